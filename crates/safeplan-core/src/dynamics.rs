@@ -1,0 +1,525 @@
+//! Known dynamics `ẋ = g(x, u) + E d`: the rate, the control set, how the disturbance enters,
+//! the constants the planner's epoch parameters need, and the motion over one step.
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ensure_finite, ensure_len, Error, Result};
+use crate::sets::{norm, ControlSet};
+use crate::world::World;
+
+/// The known part of the dynamics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Dynamics {
+    /// `ẋ = u + d`, `|u| ≤ max_speed`, in 2-D or 3-D.
+    SingleIntegrator {
+        /// Dimension (2 or 3; the world's).
+        dim: usize,
+        /// Speed bound.
+        max_speed: f64,
+    },
+    /// `ẋ = A x + B u + offset + E d`, `u` in a ball or box. The state is the position.
+    Linear {
+        /// `A`, row-major `n × n`.
+        a: Vec<f64>,
+        /// `B`, row-major `n × m`.
+        b: Vec<f64>,
+        /// Constant drift (a known current, say).
+        offset: Vec<f64>,
+        /// `E`, row-major `n × p`.
+        e: Vec<f64>,
+        /// State dimension n.
+        n: usize,
+        /// Control dimension m.
+        m: usize,
+        /// Disturbance dimension p.
+        p: usize,
+        /// The control set.
+        control_set: ControlSet,
+    },
+    /// Planar unicycle at constant speed: state `(x, y, θ)`, `ẋ = v cos θ + d_x`,
+    /// `ẏ = v sin θ + d_y`, `θ̇ = ω`, `|ω| ≤ max_turn_rate`; θ is periodic in `[−π, π)`.
+    Unicycle {
+        /// Forward speed v.
+        speed: f64,
+        /// Turn-rate bound.
+        max_turn_rate: f64,
+    },
+    /// Double integrator: state `(p, v)`, `ṗ = v`, `v̇ = u + d`, `|u| ≤ max_accel`,
+    /// `|v_i| ≤ max_speed` (part of the state box).
+    DoubleIntegrator {
+        /// Position dimension (2 or 3).
+        dim: usize,
+        /// Acceleration bound.
+        max_accel: f64,
+        /// Per-axis speed bound.
+        max_speed: f64,
+    },
+}
+
+fn positive(name: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(name, format!("must be finite and positive, got {v}")))
+    }
+}
+
+fn check_dim(dim: usize) -> Result<()> {
+    if dim == 2 || dim == 3 {
+        Ok(())
+    } else {
+        Err(Error::invalid("dim", format!("must be 2 or 3, got {dim}")))
+    }
+}
+
+impl Dynamics {
+    /// `ẋ = u + d`.
+    ///
+    /// # Errors
+    /// `dim` not 2 or 3, or a non-positive speed.
+    pub fn single_integrator(dim: usize, max_speed: f64) -> Result<Self> {
+        check_dim(dim)?;
+        positive("max_speed", max_speed)?;
+        Ok(Dynamics::SingleIntegrator { dim, max_speed })
+    }
+
+    /// `ẋ = A x + B u + offset + E d` (`E = I` when `None`).
+    ///
+    /// # Errors
+    /// Shapes that do not agree, non-finite entries, a state dimension other than 2 or 3.
+    pub fn linear(a: Vec<f64>, n: usize, b: Vec<f64>, m: usize, offset: Vec<f64>, e: Option<(Vec<f64>, usize)>, control_set: ControlSet) -> Result<Self> {
+        if n != 2 && n != 3 {
+            return Err(Error::dims("A", "shape (2, 2) or (3, 3)", format!("({n}, {n})")));
+        }
+        ensure_len("A", &a, n * n)?;
+        ensure_finite("A", &a)?;
+        if b.len() != n * m || m == 0 {
+            return Err(Error::dims("B", format!("shape ({n}, m) with m ≥ 1"), format!("{} values", b.len())));
+        }
+        ensure_finite("B", &b)?;
+        ensure_len("offset", &offset, n)?;
+        ensure_finite("offset", &offset)?;
+        if control_set.dim() != m {
+            return Err(Error::dims("control_set", format!("{m} coordinates (the columns of B)"), format!("{}", control_set.dim())));
+        }
+        let (e, p) = match e {
+            Some((e, p)) => {
+                if e.len() != n * p || p == 0 {
+                    return Err(Error::dims("E", format!("shape ({n}, p) with p ≥ 1"), format!("{} values", e.len())));
+                }
+                ensure_finite("E", &e)?;
+                (e, p)
+            }
+            None => ((0..n * n).map(|k| if k / n == k % n { 1.0 } else { 0.0 }).collect(), n),
+        };
+        Ok(Dynamics::Linear { a, b, offset, e, n, m, p, control_set })
+    }
+
+    /// The unicycle.
+    ///
+    /// # Errors
+    /// Non-positive speed or turn rate.
+    pub fn unicycle(speed: f64, max_turn_rate: f64) -> Result<Self> {
+        positive("speed", speed)?;
+        positive("max_turn_rate", max_turn_rate)?;
+        Ok(Dynamics::Unicycle { speed, max_turn_rate })
+    }
+
+    /// The double integrator.
+    ///
+    /// # Errors
+    /// `dim` not 2 or 3, non-positive bounds.
+    pub fn double_integrator(dim: usize, max_accel: f64, max_speed: f64) -> Result<Self> {
+        check_dim(dim)?;
+        positive("max_accel", max_accel)?;
+        positive("max_speed", max_speed)?;
+        Ok(Dynamics::DoubleIntegrator { dim, max_accel, max_speed })
+    }
+
+    /// Dimension of the state.
+    pub fn state_dim(&self) -> usize {
+        match self {
+            Dynamics::SingleIntegrator { dim, .. } => *dim,
+            Dynamics::Linear { n, .. } => *n,
+            Dynamics::Unicycle { .. } => 3,
+            Dynamics::DoubleIntegrator { dim, .. } => 2 * dim,
+        }
+    }
+
+    /// Dimension of the position part (the first coordinates of the state).
+    pub fn position_dim(&self) -> usize {
+        match self {
+            Dynamics::SingleIntegrator { dim, .. } | Dynamics::DoubleIntegrator { dim, .. } => *dim,
+            Dynamics::Linear { n, .. } => *n,
+            Dynamics::Unicycle { .. } => 2,
+        }
+    }
+
+    /// Dimension of a control.
+    pub fn control_dim(&self) -> usize {
+        self.control_set().dim()
+    }
+
+    /// Dimension of the disturbance `d` (the columns of `E`).
+    pub fn disturbance_dim(&self) -> usize {
+        match self {
+            Dynamics::SingleIntegrator { dim, .. } | Dynamics::DoubleIntegrator { dim, .. } => *dim,
+            Dynamics::Linear { p, .. } => *p,
+            Dynamics::Unicycle { .. } => 2,
+        }
+    }
+
+    /// Short name for messages and `repr`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Dynamics::SingleIntegrator { .. } => "SingleIntegrator",
+            Dynamics::Linear { .. } => "LinearDynamics",
+            Dynamics::Unicycle { .. } => "Unicycle",
+            Dynamics::DoubleIntegrator { .. } => "DoubleIntegrator",
+        }
+    }
+
+    /// The control set `U`.
+    pub fn control_set(&self) -> ControlSet {
+        match self {
+            Dynamics::SingleIntegrator { dim, max_speed } => ControlSet::Ball { center: vec![0.0; *dim], radius: *max_speed },
+            Dynamics::Linear { control_set, .. } => control_set.clone(),
+            Dynamics::Unicycle { max_turn_rate, .. } => ControlSet::Box { lower: vec![-max_turn_rate], upper: vec![*max_turn_rate] },
+            Dynamics::DoubleIntegrator { dim, max_accel, .. } => ControlSet::Ball { center: vec![0.0; *dim], radius: *max_accel },
+        }
+    }
+
+    /// `E`, row-major `state_dim × disturbance_dim`.
+    pub fn disturbance_matrix(&self) -> Vec<f64> {
+        let (n, p) = (self.state_dim(), self.disturbance_dim());
+        match self {
+            Dynamics::Linear { e, .. } => e.clone(),
+            Dynamics::DoubleIntegrator { dim, .. } => {
+                (0..n * p).map(|k| if k / p == dim + k % p { 1.0 } else { 0.0 }).collect()
+            }
+            _ => (0..n * p).map(|k| if k / p == k % p { 1.0 } else { 0.0 }).collect(),
+        }
+    }
+
+    /// The known rate `g(x, u)`, written into `out`.
+    pub fn known_rate(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
+        match self {
+            Dynamics::SingleIntegrator { dim, .. } => out[..*dim].copy_from_slice(&u[..*dim]),
+            Dynamics::Linear { a, b, offset, n, m, .. } => {
+                for i in 0..*n {
+                    let mut s = offset[i];
+                    for j in 0..*n {
+                        s += a[i * n + j] * x[j];
+                    }
+                    for j in 0..*m {
+                        s += b[i * m + j] * u[j];
+                    }
+                    out[i] = s;
+                }
+            }
+            Dynamics::Unicycle { speed, .. } => {
+                out[0] = speed * x[2].cos();
+                out[1] = speed * x[2].sin();
+                out[2] = u[0];
+            }
+            Dynamics::DoubleIntegrator { dim, .. } => {
+                for i in 0..*dim {
+                    out[i] = x[dim + i];
+                    out[dim + i] = u[i];
+                }
+            }
+        }
+    }
+
+    /// The full rate `g(x, u) + E d`, written into `out`.
+    pub fn rate(&self, x: &[f64], u: &[f64], d: &[f64], out: &mut [f64]) {
+        self.known_rate(x, u, out);
+        let (n, p) = (self.state_dim(), self.disturbance_dim());
+        match self {
+            Dynamics::Linear { e, .. } => {
+                for i in 0..n {
+                    out[i] += (0..p).map(|j| e[i * p + j] * d[j]).sum::<f64>();
+                }
+            }
+            Dynamics::DoubleIntegrator { dim, .. } => (0..*dim).for_each(|i| out[dim + i] += d[i]),
+            _ => (0..p).for_each(|i| out[i] += d[i]),
+        }
+    }
+
+    /// The state box `X`: the workspace box for the position and the dynamics' own bounds for
+    /// the other coordinates, with the period of each periodic coordinate.
+    pub fn state_bounds(&self, world: &World) -> (Vec<f64>, Vec<f64>, Vec<Option<f64>>) {
+        let mut lo = world.lower().to_vec();
+        let mut hi = world.upper().to_vec();
+        let mut period = vec![None; lo.len()];
+        match self {
+            Dynamics::Unicycle { .. } => {
+                lo.push(-std::f64::consts::PI);
+                hi.push(std::f64::consts::PI);
+                period.push(Some(std::f64::consts::TAU));
+            }
+            Dynamics::DoubleIntegrator { dim, max_speed, .. } => {
+                for _ in 0..*dim {
+                    lo.push(-max_speed);
+                    hi.push(*max_speed);
+                    period.push(None);
+                }
+            }
+            _ => {}
+        }
+        (lo, hi, period)
+    }
+
+    /// Checks that the dynamics fit the world.
+    ///
+    /// # Errors
+    /// A position dimension different from the world's.
+    pub fn check_world(&self, world: &World) -> Result<()> {
+        if self.position_dim() != world.dim() {
+            return Err(Error::dims(
+                "dynamics",
+                format!("positions of the world's dimension {}", world.dim()),
+                format!("{} with {}-D positions", self.name(), self.position_dim()),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The largest disturbance the controls can always overcome, when known in closed form:
+    /// a disturbance bound at or above it makes the goal unreachable from everywhere outside it.
+    pub fn control_authority(&self) -> Option<f64> {
+        match self {
+            Dynamics::SingleIntegrator { max_speed, .. } => Some(*max_speed),
+            Dynamics::Unicycle { speed, .. } => Some(*speed),
+            Dynamics::DoubleIntegrator { max_accel, .. } => Some(*max_accel),
+            Dynamics::Linear { .. } => None,
+        }
+    }
+
+    /// An upper bound `M ≥ sup |f(x, u, d)|` over the state box, the controls and
+    /// disturbances of norm at most `disturbance_sup`.
+    pub fn speed_bound(&self, world: &World, disturbance_sup: f64) -> f64 {
+        match self {
+            Dynamics::SingleIntegrator { max_speed, .. } => max_speed + disturbance_sup,
+            Dynamics::Unicycle { speed, max_turn_rate } => ((speed + disturbance_sup).powi(2) + max_turn_rate.powi(2)).sqrt(),
+            Dynamics::DoubleIntegrator { dim, max_accel, max_speed } => {
+                (*dim as f64 * max_speed * max_speed + (max_accel + disturbance_sup).powi(2)).sqrt()
+            }
+            Dynamics::Linear { a, b, offset, e, n, m, p, control_set } => {
+                let (lo, hi, _) = self.state_bounds(world);
+                let mut drift: f64 = 0.0;
+                for corner in 0..(1usize << n) {
+                    let x: Vec<f64> = (0..*n).map(|i| if (corner >> i) & 1 == 1 { hi[i] } else { lo[i] }).collect();
+                    let ax: Vec<f64> = (0..*n).map(|i| offset[i] + (0..*n).map(|j| a[i * n + j] * x[j]).sum::<f64>()).collect();
+                    drift = drift.max(norm(&ax));
+                }
+                let fro = |mat: &[f64]| mat.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let _ = (m, p);
+                drift + fro(b) * control_set.max_norm() + fro(e) * disturbance_sup
+            }
+        }
+    }
+
+    /// The Lipschitz constant `ℓ` of `f` in `x`.
+    pub fn lipschitz(&self) -> f64 {
+        match self {
+            Dynamics::SingleIntegrator { .. } => 0.0,
+            Dynamics::Unicycle { speed, .. } => *speed,
+            Dynamics::DoubleIntegrator { .. } => 1.0,
+            Dynamics::Linear { a, .. } => a.iter().map(|v| v * v).sum::<f64>().sqrt(),
+        }
+    }
+
+    /// The motion over steps of length `h`, precomputed once per step length.
+    pub fn stepper(&self, h: f64) -> Stepper {
+        let substeps = match self {
+            Dynamics::SingleIntegrator { .. } => 1,
+            Dynamics::Linear { a, .. } => {
+                if a.iter().all(|v| *v == 0.0) {
+                    1
+                } else {
+                    4
+                }
+            }
+            Dynamics::Unicycle { max_turn_rate, .. } => ((max_turn_rate * h / 0.2).ceil() as usize).max(1),
+            Dynamics::DoubleIntegrator { .. } => 4,
+        };
+        let tau = h / substeps as f64;
+        let linear = match self {
+            Dynamics::Linear { a, n, .. } => {
+                // exp([[A, I], [0, 0]] τ) = [[Φ, Γ], [0, I]]: Φ = e^{Aτ}, Γ = ∫₀^τ e^{As} ds.
+                let n = *n;
+                let mut big = DMatrix::<f64>::zeros(2 * n, 2 * n);
+                for i in 0..n {
+                    for j in 0..n {
+                        big[(i, j)] = a[i * n + j] * tau;
+                    }
+                    big[(i, n + i)] = tau;
+                }
+                let ex = big.exp();
+                let phi = (0..n * n).map(|k| ex[(k / n, k % n)]).collect();
+                let gamma = (0..n * n).map(|k| ex[(k / n, n + k % n)]).collect();
+                Some((phi, gamma))
+            }
+            _ => None,
+        };
+        Stepper { dynamics: self.clone(), h, substeps, tau, linear }
+    }
+}
+
+/// The motion of the dynamics over one step of length `h`, with the control and disturbance
+/// held constant: exact for the linear systems and the unicycle, in `substeps` pieces whose end
+/// states the caller checks for collision.
+#[derive(Debug, Clone)]
+pub struct Stepper {
+    dynamics: Dynamics,
+    /// Step length.
+    pub h: f64,
+    /// Pieces per step.
+    pub substeps: usize,
+    tau: f64,
+    linear: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+impl Stepper {
+    /// Appends the states at the end of each piece (`substeps` states, the last one the state
+    /// after `h`) to `path`.
+    pub fn step(&self, x: &[f64], u: &[f64], d: &[f64], path: &mut Vec<f64>) {
+        let n = self.dynamics.state_dim();
+        let tau = self.tau;
+        let mut cur = x[..n].to_vec();
+        let mut next = vec![0.0; n];
+        for _ in 0..self.substeps {
+            match &self.dynamics {
+                Dynamics::SingleIntegrator { dim, .. } => {
+                    for i in 0..*dim {
+                        next[i] = cur[i] + tau * (u[i] + d[i]);
+                    }
+                }
+                Dynamics::Linear { b, offset, e, n, m, p, .. } => {
+                    let (phi, gamma) = self.linear.as_ref().expect("linear stepper");
+                    let w: Vec<f64> = (0..*n)
+                        .map(|i| offset[i] + (0..*m).map(|j| b[i * m + j] * u[j]).sum::<f64>() + (0..*p).map(|j| e[i * p + j] * d[j]).sum::<f64>())
+                        .collect();
+                    for i in 0..*n {
+                        next[i] = (0..*n).map(|j| phi[i * n + j] * cur[j] + gamma[i * n + j] * w[j]).sum();
+                    }
+                }
+                Dynamics::Unicycle { speed, .. } => {
+                    let (th, w) = (cur[2], u[0]);
+                    if (w * tau).abs() < 1e-9 {
+                        next[0] = cur[0] + tau * (speed * th.cos() + d[0]);
+                        next[1] = cur[1] + tau * (speed * th.sin() + d[1]);
+                    } else {
+                        next[0] = cur[0] + speed / w * ((th + w * tau).sin() - th.sin()) + tau * d[0];
+                        next[1] = cur[1] - speed / w * ((th + w * tau).cos() - th.cos()) + tau * d[1];
+                    }
+                    next[2] = wrap_angle(th + w * tau);
+                }
+                Dynamics::DoubleIntegrator { dim, .. } => {
+                    for i in 0..*dim {
+                        let acc = u[i] + d[i];
+                        next[i] = cur[i] + tau * cur[dim + i] + 0.5 * tau * tau * acc;
+                        next[dim + i] = cur[dim + i] + tau * acc;
+                    }
+                }
+            }
+            path.extend_from_slice(&next);
+            std::mem::swap(&mut cur, &mut next);
+        }
+    }
+}
+
+/// Wraps an angle into `[−π, π)`.
+pub fn wrap_angle(a: f64) -> f64 {
+    let t = (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU);
+    t - std::f64::consts::PI
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// RK4 on the full rate, the reference for the exact steppers.
+    fn rk4(dynamics: &Dynamics, x: &[f64], u: &[f64], d: &[f64], h: f64, steps: usize) -> Vec<f64> {
+        let n = x.len();
+        let dt = h / steps as f64;
+        let mut s = x.to_vec();
+        let f = |y: &[f64]| {
+            let mut o = vec![0.0; n];
+            dynamics.rate(y, u, d, &mut o);
+            o
+        };
+        for _ in 0..steps {
+            let k1 = f(&s);
+            let y2: Vec<f64> = (0..n).map(|i| s[i] + 0.5 * dt * k1[i]).collect();
+            let k2 = f(&y2);
+            let y3: Vec<f64> = (0..n).map(|i| s[i] + 0.5 * dt * k2[i]).collect();
+            let k3 = f(&y3);
+            let y4: Vec<f64> = (0..n).map(|i| s[i] + dt * k3[i]).collect();
+            let k4 = f(&y4);
+            for i in 0..n {
+                s[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        s
+    }
+
+    fn check_against_rk4(dynamics: Dynamics, x: &[f64], u: &[f64], d: &[f64]) {
+        let h = 0.3;
+        let mut path = Vec::new();
+        let stepper = dynamics.stepper(h);
+        stepper.step(x, u, d, &mut path);
+        let n = x.len();
+        let exact = &path[path.len() - n..];
+        let reference = rk4(&dynamics, x, u, d, h, 2000);
+        for i in 0..n {
+            assert!((exact[i] - reference[i]).abs() < 1e-9, "{}: coordinate {i}: {} vs {}", dynamics.name(), exact[i], reference[i]);
+        }
+    }
+
+    #[test]
+    fn exact_steps_match_rk4() {
+        check_against_rk4(Dynamics::single_integrator(2, 1.0).unwrap(), &[0.1, 0.2], &[0.6, -0.8], &[0.1, 0.2]);
+        check_against_rk4(Dynamics::unicycle(1.0, 2.0).unwrap(), &[0.1, 0.2, 0.3], &[1.5], &[0.1, -0.2]);
+        check_against_rk4(Dynamics::double_integrator(2, 1.0, 1.0).unwrap(), &[0.1, 0.2, 0.3, -0.1], &[0.6, -0.8], &[0.1, 0.2]);
+        let lin = Dynamics::linear(
+            vec![-0.5, 1.0, -1.0, -0.2],
+            2,
+            vec![1.0, 0.0, 0.0, 1.0],
+            2,
+            vec![0.9, 0.0],
+            None,
+            ControlSet::Ball { center: vec![0.0, 0.0], radius: 1.0 },
+        )
+        .unwrap();
+        check_against_rk4(lin, &[0.3, 0.4], &[0.0, 1.0], &[0.05, 0.0]);
+    }
+
+    #[test]
+    fn disturbance_enters_through_e() {
+        let di = Dynamics::double_integrator(2, 1.0, 1.0).unwrap();
+        let e = di.disturbance_matrix();
+        assert_eq!(e, vec![0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
+        let mut out = [0.0; 4];
+        di.rate(&[0.0, 0.0, 0.5, 0.0], &[0.0, 0.0], &[0.1, 0.2], &mut out);
+        assert_eq!(out, [0.5, 0.0, 0.1, 0.2]);
+    }
+
+    #[test]
+    fn bad_parameters_are_errors() {
+        assert!(Dynamics::single_integrator(2, -1.0).is_err());
+        assert!(Dynamics::single_integrator(4, 1.0).is_err());
+        assert!(Dynamics::unicycle(1.0, f64::NAN).is_err());
+        assert!(Dynamics::linear(vec![0.0; 3], 2, vec![1.0; 2], 1, vec![0.0; 2], None, ControlSet::Ball { center: vec![0.0], radius: 1.0 }).is_err());
+    }
+
+    #[test]
+    fn wrap_angle_is_in_range() {
+        for k in -20..20 {
+            let a = wrap_angle(k as f64 * 0.7);
+            assert!((-std::f64::consts::PI..std::f64::consts::PI).contains(&a));
+        }
+    }
+}

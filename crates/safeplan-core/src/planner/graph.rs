@@ -1,0 +1,250 @@
+//! The sampled game as an AND/OR graph: for each sample, groups of branches, each branch a
+//! list of candidate successors. For the paper's order (`max_d min_u`) a group is one
+//! disturbance and holds one branch, the union over inputs; for the controller's order
+//! (`min_u max_d`) a group is one input and holds one branch per disturbance.
+
+use rayon::prelude::*;
+
+use crate::dynamics::Stepper;
+use crate::error::{Error, Result};
+
+use super::params::EpochParams;
+use super::problem::Problem;
+use super::successor::{branch, Outcome, SampleSet, Scratch};
+
+/// Marks a candidate that is a goal hit: the low bits index [`Graph::hits`].
+pub const HIT: u32 = 1 << 31;
+
+/// The branches of every sample, in compressed rows.
+#[derive(Debug, Clone, Default)]
+pub struct Graph {
+    /// Groups per node.
+    pub groups: usize,
+    /// Branches per group.
+    pub per_group: usize,
+    /// Whether the outer operator is the max over disturbances (the paper's order).
+    pub disturbance_first: bool,
+    /// Cost of a step to a sampled successor, κ.
+    pub kappa: f64,
+    /// Goal nodes (value 0).
+    pub goal: Vec<bool>,
+    /// Start of each branch's candidates; one more entry than branches.
+    pub offsets: Vec<u32>,
+    /// Candidates: sample indices, or [`HIT`] `| k`.
+    pub candidates: Vec<u32>,
+    /// Goal-hit costs.
+    pub hits: Vec<f64>,
+}
+
+/// One node's rows, built in parallel and appended in order.
+struct NodeRows {
+    lens: Vec<u32>,
+    candidates: Vec<u32>,
+    hits: Vec<f64>,
+}
+
+/// Everything the successor rule needs in one epoch.
+pub struct EpochContext<'a> {
+    /// The problem.
+    pub problem: &'a Problem,
+    /// The epoch's parameters.
+    pub params: &'a EpochParams,
+    /// Motion over one step.
+    pub stepper: &'a Stepper,
+    /// The sample set.
+    pub samples: SampleSet<'a>,
+    /// Inputs, row-major `|U| × control_dim`.
+    pub inputs: &'a [f64],
+}
+
+impl EpochContext<'_> {
+    /// Number of inputs.
+    pub fn input_count(&self) -> usize {
+        self.inputs.len() / self.problem.dynamics.control_dim()
+    }
+
+    /// All branch outcomes from `x`: calls `f(u, d, outcome, candidates)` for every input and
+    /// disturbance extreme point, inputs outermost.
+    pub fn for_each_branch(&self, x: &[f64], scratch: &mut Scratch, disturbances: &mut Vec<f64>, mut f: impl FnMut(usize, usize, Outcome, &[u32])) {
+        let p = self.problem.dynamics.disturbance_dim();
+        let m = self.problem.dynamics.control_dim();
+        self.problem.disturbance.extreme_points(&x[..self.problem.position_dim()], p, disturbances);
+        let nd = disturbances.len() / p;
+        for u in 0..self.input_count() {
+            for d in 0..nd {
+                let o = branch(
+                    self.problem,
+                    self.params,
+                    self.stepper,
+                    &self.samples,
+                    x,
+                    &self.inputs[u * m..(u + 1) * m],
+                    &disturbances[d * p..(d + 1) * p],
+                    scratch,
+                );
+                f(u, d, o, &scratch.candidates);
+            }
+        }
+    }
+
+    fn node_rows(&self, x: &[f64], groups: usize, per_group: usize, disturbance_first: bool, scratch: &mut Scratch, dist: &mut Vec<f64>) -> NodeRows {
+        let branches = groups * per_group;
+        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); branches];
+        let mut hit_cost: Vec<f64> = vec![f64::INFINITY; branches];
+        self.for_each_branch(x, scratch, dist, |u, d, o, cands| {
+            let b = if disturbance_first { d } else { u * per_group + d };
+            match o {
+                Outcome::Dead => {}
+                Outcome::Hit(c) => hit_cost[b] = hit_cost[b].min(c),
+                Outcome::Candidates => lists[b].extend_from_slice(cands),
+            }
+        });
+        let mut rows = NodeRows { lens: Vec::with_capacity(branches), candidates: Vec::new(), hits: Vec::new() };
+        for b in 0..branches {
+            let list = &mut lists[b];
+            list.sort_unstable();
+            list.dedup();
+            let before = rows.candidates.len();
+            if hit_cost[b].is_finite() {
+                rows.candidates.push(HIT | rows.hits.len() as u32);
+                rows.hits.push(hit_cost[b]);
+            }
+            rows.candidates.extend_from_slice(list);
+            rows.lens.push((rows.candidates.len() - before) as u32);
+        }
+        rows
+    }
+}
+
+impl Graph {
+    /// An empty graph for `n` nodes of the given shape.
+    pub fn new(ctx: &EpochContext, goal: Vec<bool>) -> Self {
+        let nd = ctx.problem.disturbance.count(ctx.problem.dynamics.disturbance_dim());
+        let disturbance_first = ctx.problem.settings.scheme.disturbance_first();
+        let (groups, per_group) = if disturbance_first { (nd, 1) } else { (ctx.input_count(), nd) };
+        Graph { groups, per_group, disturbance_first, kappa: ctx.params.kappa, goal, offsets: vec![0], candidates: Vec::new(), hits: Vec::new() }
+    }
+
+    /// Nodes whose rows are built.
+    pub fn built(&self) -> usize {
+        (self.offsets.len() - 1) / (self.groups * self.per_group)
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.goal.len()
+    }
+
+    /// Whether the graph has no nodes.
+    pub fn is_empty(&self) -> bool {
+        self.goal.is_empty()
+    }
+
+    /// Branches per node.
+    pub fn branches_per_node(&self) -> usize {
+        self.groups * self.per_group
+    }
+
+    /// Builds the rows of the next `count` nodes (in parallel, appended in order).
+    ///
+    /// # Errors
+    /// More candidates than 32-bit offsets can address.
+    pub fn build_more(&mut self, ctx: &EpochContext, count: usize) -> Result<()> {
+        let start = self.built();
+        let end = (start + count).min(self.len());
+        let n = ctx.problem.state_dim();
+        let (groups, per_group, df) = (self.groups, self.per_group, self.disturbance_first);
+        let goal = &self.goal;
+        let rows: Vec<NodeRows> = (start..end)
+            .into_par_iter()
+            .map_init(
+                || (Scratch::default(), Vec::new()),
+                |(scratch, dist), i| {
+                    if goal[i] {
+                        NodeRows { lens: vec![0; groups * per_group], candidates: Vec::new(), hits: Vec::new() }
+                    } else {
+                        ctx.node_rows(&ctx.samples.states[i * n..(i + 1) * n], groups, per_group, df, scratch, dist)
+                    }
+                },
+            )
+            .collect();
+        for r in rows {
+            let base = self.hits.len() as u32;
+            for &len in &r.lens {
+                let last = *self.offsets.last().expect("offsets start with 0") as u64;
+                let next = last + len as u64;
+                if next >= HIT as u64 {
+                    return Err(Error::ResourceLimit("the successor graph has more than 2^31 entries: use fewer samples or inputs".into()));
+                }
+                self.offsets.push(next as u32);
+            }
+            self.candidates.extend(r.candidates.iter().map(|&c| if c & HIT != 0 { HIT | ((c & !HIT) + base) } else { c }));
+            self.hits.extend_from_slice(&r.hits);
+        }
+        Ok(())
+    }
+
+    /// Value of branch `b` under the values `t`.
+    #[inline]
+    pub fn branch_value(&self, b: usize, t: &[f64]) -> f64 {
+        let (s, e) = (self.offsets[b] as usize, self.offsets[b + 1] as usize);
+        let mut best_t = f64::INFINITY;
+        let mut best_hit = f64::INFINITY;
+        for &c in &self.candidates[s..e] {
+            if c & HIT != 0 {
+                best_hit = best_hit.min(self.hits[(c & !HIT) as usize]);
+            } else {
+                best_t = best_t.min(t[c as usize]);
+            }
+        }
+        best_hit.min(self.kappa + best_t)
+    }
+
+    /// The Bellman operator at node `i` under the values `t`.
+    pub fn node_value(&self, i: usize, t: &[f64]) -> f64 {
+        self.combine(i, |b| self.branch_value(b, t))
+    }
+
+    /// Combines node `i`'s branch values (given by `value`) with the game's operators.
+    #[inline]
+    pub fn combine(&self, i: usize, value: impl Fn(usize) -> f64) -> f64 {
+        if self.goal[i] {
+            return 0.0;
+        }
+        let base = i * self.groups * self.per_group;
+        if self.disturbance_first {
+            // max over groups (d) of min over branches.
+            let mut outer = f64::NEG_INFINITY;
+            for g in 0..self.groups {
+                let mut mid = f64::INFINITY;
+                for j in 0..self.per_group {
+                    mid = mid.min(value(base + g * self.per_group + j));
+                }
+                outer = outer.max(mid);
+                if outer == f64::INFINITY {
+                    break;
+                }
+            }
+            outer
+        } else {
+            // min over groups (u) of max over branches (d).
+            let mut outer = f64::INFINITY;
+            for g in 0..self.groups {
+                let mut mid = f64::NEG_INFINITY;
+                for j in 0..self.per_group {
+                    mid = mid.max(value(base + g * self.per_group + j));
+                    if mid >= outer {
+                        break;
+                    }
+                }
+                outer = outer.min(mid);
+            }
+            outer
+        }
+    }
+
+    /// Bytes held by the graph.
+    pub fn memory_bytes(&self) -> usize {
+        self.offsets.capacity() * 4 + self.candidates.capacity() * 4 + self.hits.capacity() * 8 + self.goal.capacity()
+    }
+}

@@ -1,0 +1,555 @@
+//! The anytime game planner (the paper's iGame, Algorithms 2–3, with the corrections of the
+//! design notes): incremental sampling in epochs, the sampled AND/OR graph, its exact fixed
+//! point, and the robust feedback at arbitrary states by the same one-step lookahead.
+//!
+//! `solve` may be called again and continues; running out of time is a status, not an error.
+//! Queries read the last *completed* epoch, so they are consistent at any moment.
+
+mod graph;
+mod params;
+mod problem;
+mod solve;
+mod successor;
+
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+pub use graph::Graph;
+pub use params::{EpochParams, PlannerSettings, Scheme, SolverKind};
+pub use problem::Problem;
+pub use solve::{residual, Knuth, Solver, Sweeps};
+pub use successor::{Outcome, SampleSet, Scratch};
+
+use crate::dynamics::Stepper;
+use crate::error::{Error, Result};
+use crate::sampling::{dispersion_bound, Sampler};
+use crate::sets::{DisturbanceSet, Region};
+use crate::spatial::{SpatialIndex, MAX_DIM};
+use crate::world::{check_points, World};
+use graph::EpochContext;
+
+/// Samples drawn between deadline checks.
+const SAMPLE_CHUNK: usize = 8192;
+/// Nodes whose rows are built between deadline checks.
+const BUILD_CHUNK: usize = 4096;
+/// Candidate draws per accepted sample before the free space is declared too small.
+const MAX_REJECTIONS: usize = 100_000;
+
+/// How a call to [`Planner::solve`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Status {
+    /// All requested samples are in and their fixed point is solved.
+    Converged,
+    /// The time budget ran out first; calling `solve` again continues.
+    TimeLimit,
+    /// Solved, but no state outside the goal can be guaranteed to reach it.
+    Unreachable,
+}
+
+impl Status {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Converged => "converged",
+            Status::TimeLimit => "time_limit",
+            Status::Unreachable => "unreachable",
+        }
+    }
+}
+
+/// What a call to [`Planner::solve`] achieved.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SolveReport {
+    /// How it ended.
+    pub status: Status,
+    /// Samples of the solution queries use.
+    pub samples: usize,
+    /// Completed epochs so far.
+    pub epochs: usize,
+    /// Value-iteration sweeps so far (a Knuth pass counts as one).
+    pub sweeps: usize,
+    /// Bellman residual of the current solution (0 at the exact fixed point).
+    pub residual: f64,
+    /// Seconds spent in `solve` so far, over all calls.
+    pub seconds: f64,
+    /// Bytes of the last epoch's graph.
+    pub graph_bytes: usize,
+}
+
+/// A completed epoch: what queries read.
+struct Solution {
+    params: EpochParams,
+    values: Vec<f64>,
+    clearance: Vec<f64>,
+    inputs: Vec<f64>,
+    index: SpatialIndex,
+    stepper: Stepper,
+    residual: f64,
+    graph_bytes: usize,
+}
+
+enum Stage {
+    Sampling,
+    Building(Box<Graph>),
+    Solving(Box<Graph>, Solver),
+}
+
+/// An epoch in progress.
+struct Work {
+    target: usize,
+    stage: Stage,
+    params: Option<EpochParams>,
+    index: Option<SpatialIndex>,
+    clearance: Vec<f64>,
+    inputs: Vec<f64>,
+    stepper: Option<Stepper>,
+}
+
+/// The anytime game planner.
+///
+/// # Example
+/// ```
+/// use safeplan_core::{dynamics::Dynamics, planner::{Planner, PlannerSettings}, sets::{DisturbanceSet, Region}, world::World};
+/// let world = World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![], 0.0).unwrap();
+/// let goal = Region::new_ball(vec![0.8, 0.8], 0.1).unwrap();
+/// let dist = DisturbanceSet::Ball { radius: 0.3, directions: 8 };
+/// let mut p = Planner::new(world, Dynamics::single_integrator(2, 1.0).unwrap(), goal, dist, PlannerSettings::default(), 0).unwrap();
+/// p.solve(2000, None, &|| false).unwrap();
+/// assert!(p.time_to_goal(&[0.2, 0.2]).unwrap()[0].is_finite());
+/// ```
+pub struct Planner {
+    problem: Problem,
+    seed: u64,
+    sampler: Sampler,
+    store: Vec<f64>,
+    solution: Option<Solution>,
+    work: Option<Work>,
+    epochs: usize,
+    sweeps: usize,
+    seconds: f64,
+}
+
+impl Planner {
+    /// A planner for the game of reaching `goal` in `world` under `dynamics` against every
+    /// disturbance of `disturbance`.
+    ///
+    /// # Errors
+    /// See [`Problem::new`].
+    pub fn new(world: World, dynamics: crate::dynamics::Dynamics, goal: Region, disturbance: DisturbanceSet, settings: PlannerSettings, seed: u64) -> Result<Self> {
+        if let DisturbanceSet::Ball { directions, .. } = &disturbance {
+            if *directions != settings.disturbance_directions {
+                return Err(Error::invalid("disturbance_directions", "the disturbance set and the settings disagree"));
+            }
+        }
+        let problem = Problem::new(world, dynamics, goal, disturbance, settings)?;
+        if problem.state_dim() > MAX_DIM {
+            return Err(Error::invalid("dynamics", format!("state dimension {} exceeds the supported {MAX_DIM}", problem.state_dim())));
+        }
+        let sampler = Sampler::new(problem.settings.sampler, problem.lower.clone(), problem.upper.clone(), seed);
+        Ok(Planner { problem, seed, sampler, store: Vec::new(), solution: None, work: None, epochs: 0, sweeps: 0, seconds: 0.0 })
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &Problem {
+        &self.problem
+    }
+
+    /// The seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Parameters of the current solution.
+    pub fn params(&self) -> Option<&EpochParams> {
+        self.solution.as_ref().map(|s| &s.params)
+    }
+
+    /// Samples of the current solution, row-major `n × state_dim`.
+    pub fn samples(&self) -> &[f64] {
+        let n = self.solution.as_ref().map_or(0, |s| s.params.samples);
+        &self.store[..n * self.problem.state_dim()]
+    }
+
+    /// Times to goal at the samples of the current solution.
+    pub fn sample_times(&self) -> &[f64] {
+        self.solution.as_ref().map_or(&[], |s| &s.values)
+    }
+
+    /// The inputs `U_n` of the current solution, row-major.
+    pub fn inputs(&self) -> &[f64] {
+        self.solution.as_ref().map_or(&[], |s| &s.inputs)
+    }
+
+    /// The report of the state as it is.
+    pub fn report(&self, status: Status) -> SolveReport {
+        SolveReport {
+            status,
+            samples: self.solution.as_ref().map_or(0, |s| s.params.samples),
+            epochs: self.epochs,
+            sweeps: self.sweeps,
+            residual: self.solution.as_ref().map_or(f64::INFINITY, |s| s.residual),
+            seconds: self.seconds,
+            graph_bytes: self.solution.as_ref().map_or(0, |s| s.graph_bytes),
+        }
+    }
+
+    /// Grows the sample set to `max_samples` in epochs and solves each epoch's fixed point,
+    /// until done, past `deadline`, or `stop()` returns true (checked between chunks of work of
+    /// a few tens of milliseconds). Work in progress is kept for the next call.
+    ///
+    /// # Errors
+    /// `max_samples` of zero, a free space too small to sample, or a graph too large.
+    pub fn solve(&mut self, max_samples: usize, deadline: Option<Instant>, stop: &dyn Fn() -> bool) -> Result<SolveReport> {
+        if max_samples == 0 {
+            return Err(Error::invalid("max_samples", "must be positive"));
+        }
+        let started = Instant::now();
+        let result = self.solve_inner(max_samples, deadline, stop);
+        self.seconds += started.elapsed().as_secs_f64();
+        let status = result?;
+        Ok(self.report(status))
+    }
+
+    fn solve_inner(&mut self, max_samples: usize, deadline: Option<Instant>, stop: &dyn Fn() -> bool) -> Result<Status> {
+        loop {
+            let current = self.solution.as_ref().map_or(0, |s| s.params.samples);
+            if self.work.is_none() {
+                if current >= max_samples {
+                    return Ok(self.final_status());
+                }
+                let target = self.problem.settings.next_epoch_size(current).min(max_samples);
+                self.work = Some(Work { target, stage: Stage::Sampling, params: None, index: None, clearance: Vec::new(), inputs: Vec::new(), stepper: None });
+            }
+            if stop() || deadline.is_some_and(|d| Instant::now() >= d) {
+                return Ok(Status::TimeLimit);
+            }
+            let slice = Instant::now() + Duration::from_millis(40);
+            let slice = deadline.map_or(slice, |d| d.min(slice));
+            self.advance(slice)?;
+        }
+    }
+
+    fn final_status(&self) -> Status {
+        match &self.solution {
+            Some(s) if s.values.iter().enumerate().all(|(i, t)| !t.is_finite() || *t == 0.0 || i >= s.values.len()) => Status::Unreachable,
+            _ => Status::Converged,
+        }
+    }
+
+    /// Advances the epoch in progress until `slice` passes.
+    fn advance(&mut self, slice: Instant) -> Result<()> {
+        let mut work = self.work.take().expect("work in progress");
+        let result = self.advance_work(&mut work, slice);
+        match result {
+            Ok(true) => self.publish(work),
+            Ok(false) => self.work = Some(work),
+            Err(e) => {
+                self.work = Some(work);
+                return Err(e);
+            }
+        }
+        Ok(())
+    }
+
+    /// Returns true when the epoch's fixed point is reached.
+    fn advance_work(&mut self, work: &mut Work, slice: Instant) -> Result<bool> {
+        let dim = self.problem.state_dim();
+        loop {
+            match &mut work.stage {
+                Stage::Sampling => {
+                    let have = self.store.len() / dim;
+                    if have < work.target {
+                        self.draw_samples((work.target - have).min(SAMPLE_CHUNK))?;
+                    } else {
+                        self.prepare_epoch(work);
+                        let params = work.params.as_ref().expect("params");
+                        let ctx = context(&self.problem, params, work, &self.store);
+                        let goal = (0..work.target).map(|i| self.problem.is_goal_state(&self.store[i * dim..(i + 1) * dim], params.goal_dilation)).collect();
+                        work.stage = Stage::Building(Box::new(Graph::new(&ctx, goal)));
+                    }
+                }
+                Stage::Building(graph) => {
+                    let params = work.params.as_ref().expect("params");
+                    let ctx = EpochContext {
+                        problem: &self.problem,
+                        params,
+                        stepper: work.stepper.as_ref().expect("stepper"),
+                        samples: SampleSet { states: &self.store[..work.target * dim], clearance: &work.clearance, index: work.index.as_ref().expect("index") },
+                        inputs: &work.inputs,
+                    };
+                    if graph.built() < graph.len() {
+                        graph.build_more(&ctx, BUILD_CHUNK)?;
+                    } else {
+                        let graph = match std::mem::replace(&mut work.stage, Stage::Sampling) {
+                            Stage::Building(g) => g,
+                            _ => unreachable!("stage is Building"),
+                        };
+                        let solver = match self.problem.settings.solver {
+                            SolverKind::Knuth => Solver::Knuth(Box::new(Knuth::new(&graph))),
+                            SolverKind::Sweeps => Solver::Sweeps(Sweeps::new(&graph, self.problem.settings.max_sweeps)),
+                        };
+                        work.stage = Stage::Solving(graph, solver);
+                    }
+                }
+                Stage::Solving(graph, solver) => {
+                    if solver.work(graph, slice) {
+                        return Ok(true);
+                    }
+                }
+            }
+            if Instant::now() >= slice {
+                return Ok(false);
+            }
+        }
+    }
+
+    fn draw_samples(&mut self, count: usize) -> Result<()> {
+        let dim = self.problem.state_dim();
+        let mut x = vec![0.0; dim];
+        for _ in 0..count {
+            let mut tries = 0;
+            loop {
+                self.sampler.next_into(&mut x);
+                if self.problem.is_free(&x) {
+                    break;
+                }
+                tries += 1;
+                if tries > MAX_REJECTIONS {
+                    return Err(Error::InvalidProblem("the free space is too small to sample: almost every state collides".into()));
+                }
+            }
+            self.store.extend_from_slice(&x);
+        }
+        Ok(())
+    }
+
+    /// Index, clearances, dispersion bound and the epoch's parameters.
+    fn prepare_epoch(&self, work: &mut Work) {
+        let dim = self.problem.state_dim();
+        let pd = self.problem.position_dim();
+        let n = work.target;
+        let states = &self.store[..n * dim];
+        let index = SpatialIndex::new(states, dim, &self.problem.lower, &self.problem.periodic);
+        work.clearance = states.par_chunks(dim).map(|x| self.problem.world.clearance(&x[..pd])).collect();
+        let s = &self.problem.settings;
+        let probes = ((s.probes_per_sample * n as f64) as usize).clamp(100, s.max_probes);
+        let zeta = dispersion_bound(&index, &self.problem.lower, &self.problem.upper, probes, |p| self.problem.world.clearance(&p[..pd]));
+        let params = EpochParams::new(s, n, zeta, self.problem.speed_bound, self.problem.lipschitz);
+        let m = self.problem.dynamics.control_dim();
+        let control_set = self.problem.dynamics.control_set();
+        let mut inputs = vec![0.0; params.inputs * m];
+        for (k, u) in inputs.chunks_mut(m).enumerate() {
+            control_set.input(k, u);
+        }
+        work.inputs = inputs;
+        work.stepper = Some(self.problem.dynamics.stepper(params.step));
+        work.index = Some(index);
+        work.params = Some(params);
+    }
+
+    fn publish(&mut self, work: Work) {
+        let Work { stage, params, index, clearance, inputs, stepper, .. } = work;
+        let (graph, solver) = match stage {
+            Stage::Solving(g, s) => (g, s),
+            _ => unreachable!("publish after solving"),
+        };
+        self.sweeps += solver.sweeps();
+        let values = solver.into_values();
+        let residual = residual(&graph, &values);
+        self.epochs += 1;
+        self.solution = Some(Solution {
+            params: params.expect("params"),
+            values,
+            clearance,
+            inputs,
+            index: index.expect("index"),
+            stepper: stepper.expect("stepper"),
+            residual,
+            graph_bytes: graph.memory_bytes(),
+        });
+    }
+
+    fn solution(&self) -> Result<&Solution> {
+        self.solution.as_ref().ok_or(Error::NotSolved)
+    }
+
+    /// One-step lookahead at `x`: the value and the index of the robust input.
+    fn lookahead(&self, sol: &Solution, x: &[f64], scratch: &mut Scratch, dist: &mut Vec<f64>) -> (f64, usize) {
+        let dim = self.problem.state_dim();
+        let ctx = EpochContext {
+            problem: &self.problem,
+            params: &sol.params,
+            stepper: &sol.stepper,
+            samples: SampleSet { states: &self.store[..sol.params.samples * dim], clearance: &sol.clearance, index: &sol.index },
+            inputs: &sol.inputs,
+        };
+        let nu = ctx.input_count();
+        let nd = self.problem.disturbance.count(self.problem.dynamics.disturbance_dim());
+        let mut q = vec![f64::INFINITY; nu * nd];
+        let kappa = sol.params.kappa;
+        ctx.for_each_branch(x, scratch, dist, |u, d, o, cands| {
+            q[u * nd + d] = match o {
+                Outcome::Dead => f64::INFINITY,
+                Outcome::Hit(c) => c,
+                Outcome::Candidates => kappa + cands.iter().map(|&y| sol.values[y as usize]).fold(f64::INFINITY, f64::min),
+            };
+        });
+        // The robust input: min over u of max over d; ties by fewer unreachable branches, the
+        // mean over d, then the value under the centre disturbance (the last extreme point).
+        let key = |u: usize| {
+            let row = &q[u * nd..(u + 1) * nd];
+            let worst = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let infinite = row.iter().filter(|v| !v.is_finite()).count();
+            let finite: Vec<f64> = row.iter().cloned().filter(|v| v.is_finite()).collect();
+            let mean = if finite.is_empty() { f64::INFINITY } else { finite.iter().sum::<f64>() / finite.len() as f64 };
+            (worst, infinite, mean, row[nd - 1])
+        };
+        let mut best = 0;
+        let mut best_key = key(0);
+        for u in 1..nu {
+            let k = key(u);
+            let better = k.0.total_cmp(&best_key.0).then(k.1.cmp(&best_key.1)).then(k.2.total_cmp(&best_key.2)).then(k.3.total_cmp(&best_key.3));
+            if better.is_lt() {
+                best = u;
+                best_key = k;
+            }
+        }
+        let value = if !self.problem.is_free(x) {
+            f64::INFINITY
+        } else if self.problem.is_goal_state(x, sol.params.goal_dilation) {
+            0.0
+        } else if self.problem.settings.scheme.disturbance_first() {
+            (0..nd).map(|d| (0..nu).map(|u| q[u * nd + d]).fold(f64::INFINITY, f64::min)).fold(f64::NEG_INFINITY, f64::max)
+        } else {
+            best_key.0
+        };
+        (value, best)
+    }
+
+    fn batch<T: Send>(&self, states: &[f64], f: impl Fn(&Solution, &[f64], &mut Scratch, &mut Vec<f64>) -> T + Sync) -> Result<Vec<T>> {
+        let dim = self.problem.state_dim();
+        check_points("states", states, dim)?;
+        let sol = self.solution()?;
+        Ok(states
+            .par_chunks(dim)
+            .map_init(
+                || (Scratch::default(), Vec::new(), vec![0.0; dim]),
+                |(scratch, dist, x), s| {
+                    x.copy_from_slice(s);
+                    self.problem.wrap(x);
+                    f(sol, x, scratch, dist)
+                },
+            )
+            .collect())
+    }
+
+    /// Guaranteed times to goal at `states` (row-major `m × state_dim`); ∞ outside the
+    /// capture basin, in collision or outside the state box.
+    ///
+    /// # Errors
+    /// Wrong length or non-finite values; no solution yet.
+    pub fn time_to_goal(&self, states: &[f64]) -> Result<Vec<f64>> {
+        self.batch(states, |sol, x, s, d| self.lookahead(sol, x, s, d).0)
+    }
+
+    /// The robust feedback at `states`, row-major `m × control_dim`.
+    ///
+    /// # Errors
+    /// As [`Planner::time_to_goal`].
+    pub fn control(&self, states: &[f64]) -> Result<Vec<f64>> {
+        let m = self.problem.dynamics.control_dim();
+        let rows = self.batch(states, |sol, x, s, d| {
+            let u = self.lookahead(sol, x, s, d).1;
+            sol.inputs[u * m..(u + 1) * m].to_vec()
+        })?;
+        Ok(rows.concat())
+    }
+
+    /// Bytes held by the current solution and the sample store (the graph is reported apart).
+    pub fn memory_bytes(&self) -> usize {
+        let sol = self.solution.as_ref().map_or(0, |s| (s.values.capacity() + s.clearance.capacity()) * 8 + s.params.samples * (self.problem.state_dim() * 8 + 8));
+        self.store.capacity() * 8 + sol
+    }
+}
+
+fn context<'a>(problem: &'a Problem, params: &'a EpochParams, work: &'a Work, store: &'a [f64]) -> EpochContext<'a> {
+    EpochContext {
+        problem,
+        params,
+        stepper: work.stepper.as_ref().expect("stepper"),
+        samples: SampleSet { states: &store[..work.target * problem.state_dim()], clearance: &work.clearance, index: work.index.as_ref().expect("index") },
+        inputs: &work.inputs,
+    }
+}
+
+/// The saved form of a planner: enough to rebuild it exactly.
+#[derive(Serialize, Deserialize)]
+struct Saved {
+    problem: Problem,
+    seed: u64,
+    sampler: Sampler,
+    store: Vec<f64>,
+    solution: Option<(EpochParams, Vec<f64>, f64, usize)>,
+    epochs: usize,
+    sweeps: usize,
+    seconds: f64,
+}
+
+impl Planner {
+    /// Saves the planner (the work of an unfinished epoch is redone after loading; the result
+    /// is the same).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let saved = Saved {
+            problem: self.problem.clone(),
+            seed: self.seed,
+            sampler: self.sampler.clone(),
+            store: self.store.clone(),
+            solution: self.solution.as_ref().map(|s| (s.params, s.values.clone(), s.residual, s.graph_bytes)),
+            epochs: self.epochs,
+            sweeps: self.sweeps,
+            seconds: self.seconds,
+        };
+        postcard::to_allocvec(&saved).expect("serialisable")
+    }
+
+    /// Restores a planner saved by [`Planner::to_bytes`].
+    ///
+    /// # Errors
+    /// Bytes that are not a saved planner.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
+        let saved: Saved = postcard::from_bytes(bytes).map_err(|e| Error::Corrupt(e.to_string()))?;
+        let mut p = Planner {
+            problem: saved.problem,
+            seed: saved.seed,
+            sampler: saved.sampler,
+            store: saved.store,
+            solution: None,
+            work: None,
+            epochs: saved.epochs,
+            sweeps: saved.sweeps,
+            seconds: saved.seconds,
+        };
+        if let Some((params, values, residual, graph_bytes)) = saved.solution {
+            let dim = p.problem.state_dim();
+            let pd = p.problem.position_dim();
+            let n = params.samples;
+            if values.len() != n || p.store.len() < n * dim {
+                return Err(Error::Corrupt("solution and samples disagree".into()));
+            }
+            let states = &p.store[..n * dim];
+            let index = SpatialIndex::new(states, dim, &p.problem.lower, &p.problem.periodic);
+            let clearance = states.par_chunks(dim).map(|x| p.problem.world.clearance(&x[..pd])).collect();
+            let m = p.problem.dynamics.control_dim();
+            let control_set = p.problem.dynamics.control_set();
+            let mut inputs = vec![0.0; params.inputs * m];
+            for (k, u) in inputs.chunks_mut(m).enumerate() {
+                control_set.input(k, u);
+            }
+            let stepper = p.problem.dynamics.stepper(params.step);
+            p.solution = Some(Solution { params, values, clearance, inputs, index, stepper, residual, graph_bytes });
+        }
+        Ok(p)
+    }
+}

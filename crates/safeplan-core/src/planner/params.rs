@@ -1,0 +1,213 @@
+//! Settings of the planner and the per-epoch discretisation parameters derived from them.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::sampling::SamplerKind;
+
+/// The successor rule and goal treatment of the game's Bellman step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Scheme {
+    /// The paper's iGame: min over the ball `B(x + h f, ε)` of the sampled values, goal dilated
+    /// by `M h + ζ`, `κ = h − ζ`, lower value `max_d min_u`. Optimistic at practical sample
+    /// counts; kept to reproduce the paper.
+    Igame,
+    /// Value of the nearest visible sample, exact goal hitting (`s h` for a motion entering the
+    /// goal at fraction `s`), `κ = h`, and the controller's value `min_u max_d`, which the
+    /// feedback actually guarantees.
+    Nearest,
+}
+
+impl Scheme {
+    /// Parses a scheme name.
+    ///
+    /// # Errors
+    /// An unknown name.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "igame" => Ok(Scheme::Igame),
+            "nearest" => Ok(Scheme::Nearest),
+            other => Err(Error::invalid("scheme", format!("expected 'igame' or 'nearest', got {other:?}"))),
+        }
+    }
+
+    /// The name [`Scheme::parse`] accepts.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Igame => "igame",
+            Scheme::Nearest => "nearest",
+        }
+    }
+
+    /// Whether the disturbance moves first in the Bellman step (`max_d min_u`).
+    pub fn disturbance_first(self) -> bool {
+        matches!(self, Scheme::Igame)
+    }
+}
+
+/// How each epoch's fixed point is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SolverKind {
+    /// Knuth's generalisation of Dijkstra's algorithm: exact, one pass.
+    Knuth,
+    /// Jacobi value-iteration sweeps from `T = ∞` until nothing changes (parallel).
+    Sweeps,
+}
+
+impl SolverKind {
+    /// Parses a solver name.
+    ///
+    /// # Errors
+    /// An unknown name.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "knuth" => Ok(SolverKind::Knuth),
+            "sweeps" => Ok(SolverKind::Sweeps),
+            other => Err(Error::invalid("solver", format!("expected 'knuth' or 'sweeps', got {other:?}"))),
+        }
+    }
+
+    /// The name [`SolverKind::parse`] accepts.
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverKind::Knuth => "knuth",
+            SolverKind::Sweeps => "sweeps",
+        }
+    }
+}
+
+/// Planner settings; every field has a documented default ([`Default`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlannerSettings {
+    /// Successor rule (default [`Scheme::Igame`]).
+    pub scheme: Scheme,
+    /// State sampler (default Halton: low dispersion).
+    pub sampler: SamplerKind,
+    /// Fixed-point solver (default Knuth).
+    pub solver: SolverKind,
+    /// Time-step exponent θ > 0 in `h = ζ^{1/(1+θ)}` (default 1: `h = √ζ`).
+    pub theta: f64,
+    /// Samples of the first epoch (default 1000).
+    pub initial_samples: usize,
+    /// Factor by which each epoch grows the sample set (default 1.5; > 1).
+    pub epoch_growth: f64,
+    /// Fewest inputs in `U_n` (default 8).
+    pub min_inputs: usize,
+    /// Most inputs in `U_n` (default 16); `U_n` grows as `2 ln n` in between.
+    pub max_inputs: usize,
+    /// Directions of the robust max over a disturbance disc (default 8).
+    pub disturbance_directions: usize,
+    /// Dispersion probes per sample (default 16).
+    pub probes_per_sample: f64,
+    /// Cap on the dispersion probes (default 2 000 000).
+    pub max_probes: usize,
+    /// Sweeps per epoch before giving up on convergence (default 100 000).
+    pub max_sweeps: usize,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        PlannerSettings {
+            scheme: Scheme::Igame,
+            sampler: SamplerKind::Halton,
+            solver: SolverKind::Knuth,
+            theta: 1.0,
+            initial_samples: 1000,
+            epoch_growth: 1.5,
+            min_inputs: 8,
+            max_inputs: 16,
+            disturbance_directions: 8,
+            probes_per_sample: 16.0,
+            max_probes: 2_000_000,
+            max_sweeps: 100_000,
+        }
+    }
+}
+
+impl PlannerSettings {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// The first field out of range, named.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.theta.is_finite() && self.theta > 0.0) {
+            return Err(Error::invalid("theta", format!("must be finite and > 0, got {}", self.theta)));
+        }
+        if self.initial_samples < 10 {
+            return Err(Error::invalid("initial_samples", format!("must be at least 10, got {}", self.initial_samples)));
+        }
+        if !(self.epoch_growth.is_finite() && self.epoch_growth > 1.0) {
+            return Err(Error::invalid("epoch_growth", format!("must be finite and > 1, got {}", self.epoch_growth)));
+        }
+        if self.min_inputs < 2 || self.max_inputs < self.min_inputs || self.max_inputs > 4096 {
+            return Err(Error::invalid(
+                "min_inputs/max_inputs",
+                format!("need 2 ≤ min_inputs ≤ max_inputs ≤ 4096, got {} and {}", self.min_inputs, self.max_inputs),
+            ));
+        }
+        if !(3..=256).contains(&self.disturbance_directions) {
+            return Err(Error::invalid("disturbance_directions", format!("must be in [3, 256], got {}", self.disturbance_directions)));
+        }
+        if !(self.probes_per_sample.is_finite() && self.probes_per_sample > 0.0) || self.max_probes < 100 {
+            return Err(Error::invalid("probes_per_sample/max_probes", "need probes_per_sample > 0 and max_probes ≥ 100"));
+        }
+        if self.max_sweeps == 0 {
+            return Err(Error::invalid("max_sweeps", "must be positive"));
+        }
+        Ok(())
+    }
+
+    /// Size of the input set `U_n` at `n` samples.
+    pub fn inputs_at(&self, n: usize) -> usize {
+        ((2.0 * (n.max(2) as f64).ln()).round() as usize).clamp(self.min_inputs, self.max_inputs)
+    }
+
+    /// The epoch sizes: `initial_samples · growth^k`, rounded.
+    pub fn next_epoch_size(&self, current: usize) -> usize {
+        let mut n = self.initial_samples as f64;
+        while (n.round() as usize) <= current {
+            n *= self.epoch_growth;
+        }
+        n.round() as usize
+    }
+}
+
+/// Discretisation of one epoch, derived from the dispersion bound.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EpochParams {
+    /// Samples in the epoch.
+    pub samples: usize,
+    /// Dispersion upper bound ζ.
+    pub dispersion: f64,
+    /// Time step h.
+    pub step: f64,
+    /// Cost of a step κ.
+    pub kappa: f64,
+    /// Ball radius ε of the iGame successor rule.
+    pub ball_radius: f64,
+    /// Goal dilation of the iGame rule (`M h + ζ`; 0 for exact hitting).
+    pub goal_dilation: f64,
+    /// Number of inputs |U_n|.
+    pub inputs: usize,
+}
+
+impl EpochParams {
+    /// Parameters from the dispersion bound `zeta`, the speed bound `m` and Lipschitz constant `l`.
+    pub fn new(settings: &PlannerSettings, samples: usize, zeta: f64, m: f64, l: f64) -> Self {
+        let h = zeta.powf(1.0 / (1.0 + settings.theta));
+        let (kappa, dilation) = match settings.scheme {
+            // κ = h − ζ, kept positive when ζ is large (a coarse sample set).
+            Scheme::Igame => ((h - zeta).max(0.1 * h), m * h + zeta),
+            Scheme::Nearest => (h, 0.0),
+        };
+        EpochParams {
+            samples,
+            dispersion: zeta,
+            step: h,
+            kappa,
+            ball_radius: 2.0 * zeta + l * h * zeta + m * l * h * h,
+            goal_dilation: dilation,
+            inputs: settings.inputs_at(samples),
+        }
+    }
+}

@@ -1,0 +1,169 @@
+//! The game being solved: world, dynamics, goal and disturbance set, validated together, with
+//! the constants derived from them.
+
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::{wrap_angle, Dynamics};
+use crate::error::{Error, Result};
+use crate::sets::{DisturbanceSet, Region};
+use crate::world::{GoalRegion, World};
+
+use super::params::{PlannerSettings, Scheme};
+
+/// A validated time-optimal approach–evasion problem.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Problem {
+    /// The workspace.
+    pub world: World,
+    /// The known dynamics.
+    pub dynamics: Dynamics,
+    /// The goal region on the position coordinates.
+    pub goal: GoalRegion,
+    /// The disturbance set the game is played against.
+    pub disturbance: DisturbanceSet,
+    /// Settings.
+    pub settings: PlannerSettings,
+    /// State box, lower corner.
+    pub lower: Vec<f64>,
+    /// State box, upper corner.
+    pub upper: Vec<f64>,
+    /// Period of each periodic state coordinate.
+    pub periodic: Vec<Option<f64>>,
+    /// `M ≥ sup |f|`.
+    pub speed_bound: f64,
+    /// `ℓ`, the Lipschitz constant of `f` in `x`.
+    pub lipschitz: f64,
+}
+
+impl Problem {
+    /// Validates and assembles a problem.
+    ///
+    /// # Errors
+    /// Settings out of range; dynamics that do not fit the world; a goal of the wrong dimension,
+    /// outside the workspace or inside obstacles; a disturbance set of the wrong dimension, or so
+    /// large that the controls can nowhere overcome it.
+    pub fn new(world: World, dynamics: Dynamics, goal: Region, disturbance: DisturbanceSet, settings: PlannerSettings) -> Result<Self> {
+        settings.validate()?;
+        dynamics.check_world(&world)?;
+        if goal.dim() != world.dim() {
+            return Err(Error::dims("goal", format!("{} position coordinates", world.dim()), format!("a {}-D {}", goal.dim(), goal.kind())));
+        }
+        let goal = GoalRegion::new(goal)?;
+        check_goal_reachable_region(&world, &goal)?;
+        let p = dynamics.disturbance_dim();
+        match &disturbance {
+            DisturbanceSet::Ball { radius, .. } => {
+                if !(radius.is_finite() && *radius >= 0.0) {
+                    return Err(Error::invalid("disturbance_bound", format!("must be finite and ≥ 0, got {radius}")));
+                }
+            }
+            DisturbanceSet::Grid(g) => {
+                if g.dim != p || g.lower.len() != world.dim() {
+                    return Err(Error::dims(
+                        "disturbance set",
+                        format!("boxes of dimension {p} over {}-D positions", world.dim()),
+                        format!("dimension {} over {}-D positions", g.dim, g.lower.len()),
+                    ));
+                }
+            }
+        }
+        let sup = disturbance.sup_norm(p);
+        let true_sup = match &disturbance {
+            DisturbanceSet::Ball { radius, .. } => *radius,
+            DisturbanceSet::Grid(g) => g.sup_norm(),
+        };
+        if let Some(authority) = dynamics.control_authority() {
+            if true_sup >= authority {
+                return Err(Error::InvalidProblem(format!(
+                    "the disturbance bound {true_sup} is at least the control authority {authority} of {}: \
+                     the disturbance can hold the robot still anywhere, so the goal cannot be guaranteed \
+                     from any state outside it",
+                    dynamics.name()
+                )));
+            }
+        }
+        let (lower, upper, periodic) = dynamics.state_bounds(&world);
+        let speed_bound = dynamics.speed_bound(&world, sup);
+        let lipschitz = dynamics.lipschitz();
+        Ok(Problem { world, dynamics, goal, disturbance, settings, lower, upper, periodic, speed_bound, lipschitz })
+    }
+
+    /// State dimension.
+    pub fn state_dim(&self) -> usize {
+        self.lower.len()
+    }
+
+    /// Position dimension.
+    pub fn position_dim(&self) -> usize {
+        self.world.dim()
+    }
+
+    /// Whether a state is inside the state box (periodic coordinates always are).
+    pub fn in_state_box(&self, x: &[f64]) -> bool {
+        (0..self.state_dim()).all(|i| self.periodic[i].is_some() || (x[i] >= self.lower[i] && x[i] <= self.upper[i]))
+    }
+
+    /// Whether a state is free: inside the state box with a free position.
+    pub fn is_free(&self, x: &[f64]) -> bool {
+        self.in_state_box(x) && self.world.is_free(&x[..self.position_dim()])
+    }
+
+    /// Wraps the periodic coordinates of `x` into their range.
+    pub fn wrap(&self, x: &mut [f64]) {
+        for (i, p) in self.periodic.iter().enumerate() {
+            if p.is_some() {
+                x[i] = wrap_angle(x[i]);
+            }
+        }
+    }
+
+    /// Whether the scheme treats `x` as arrived: in the goal, or for iGame within its dilation.
+    pub fn is_goal_state(&self, x: &[f64], dilation: f64) -> bool {
+        let pos = &x[..self.position_dim()];
+        match self.settings.scheme {
+            Scheme::Igame => self.goal.distance(pos) <= dilation,
+            Scheme::Nearest => self.goal.contains(pos),
+        }
+    }
+}
+
+/// The goal must meet the free workspace.
+fn check_goal_reachable_region(world: &World, goal: &GoalRegion) -> Result<()> {
+    let dim = world.dim();
+    let (glo, ghi): (Vec<f64>, Vec<f64>) = match goal.region() {
+        Region::Ball { center, radius } => (center.iter().map(|c| c - radius).collect(), center.iter().map(|c| c + radius).collect()),
+        Region::Box { lower, upper } => (lower.clone(), upper.clone()),
+        Region::Polygon { vertices } => (
+            (0..2).map(|a| vertices.iter().map(|v| v[a]).fold(f64::INFINITY, f64::min)).collect(),
+            (0..2).map(|a| vertices.iter().map(|v| v[a]).fold(f64::NEG_INFINITY, f64::max)).collect(),
+        ),
+        Region::Polyhedron { vertices } => (
+            (0..3).map(|a| vertices.iter().map(|v| v[a]).fold(f64::INFINITY, f64::min)).collect(),
+            (0..3).map(|a| vertices.iter().map(|v| v[a]).fold(f64::NEG_INFINITY, f64::max)).collect(),
+        ),
+    };
+    let lo: Vec<f64> = (0..dim).map(|a| glo[a].max(world.lower()[a])).collect();
+    let hi: Vec<f64> = (0..dim).map(|a| ghi[a].min(world.upper()[a])).collect();
+    if (0..dim).any(|a| lo[a] > hi[a]) {
+        return Err(Error::InvalidProblem(format!("the goal {:?} lies outside the workspace", goal.region())));
+    }
+    let per_axis: usize = if dim == 2 { 101 } else { 31 };
+    let total = per_axis.pow(dim as u32);
+    let mut p = vec![0.0; dim];
+    let found = (0..total).any(|k| {
+        let mut r = k;
+        for a in 0..dim {
+            let t = (r % per_axis) as f64 / (per_axis - 1) as f64;
+            r /= per_axis;
+            p[a] = lo[a] + t * (hi[a] - lo[a]);
+        }
+        goal.contains(&p) && world.is_free(&p)
+    });
+    if !found {
+        return Err(Error::InvalidProblem(format!(
+            "the goal {:?} has no free point: it lies inside obstacles (with the robot radius) or outside the workspace",
+            goal.region()
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,532 @@
+//! The workspace: bounds, obstacles and the robot's radius, with exact collision queries by
+//! parry (2-D and 3-D). Positions are the first `dim` coordinates of a state.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ensure_finite, ensure_len, Error, Result};
+use crate::sets::{dist, Region};
+
+/// Generates the parry-backed collider set of one dimension.
+macro_rules! colliders {
+    ($module:ident, $parry:ident, $dim:literal, $polytope:path) => {
+        mod $module {
+            use $parry::math::{Pose, Vector};
+            use $parry::query::{cast_shapes, Ray, ShapeCastOptions};
+            use $parry::shape::{Ball, Cuboid, Shape};
+
+            use crate::error::Result;
+            use crate::sets::Region;
+
+            pub fn vector(p: &[f64]) -> Vector {
+                let mut a = [0.0; $dim];
+                a.copy_from_slice(&p[..$dim]);
+                Vector::from_array(a)
+            }
+
+            /// A convex shape at its pose.
+            pub struct Collider {
+                pose: Pose,
+                shape: Box<dyn Shape>,
+            }
+
+            impl Collider {
+                pub fn new(region: &Region) -> Result<Self> {
+                    Ok(match region {
+                        Region::Box { lower, upper } => {
+                            let c: Vec<f64> = lower.iter().zip(upper).map(|(l, u)| 0.5 * (l + u)).collect();
+                            let h: Vec<f64> = lower.iter().zip(upper).map(|(l, u)| 0.5 * (u - l)).collect();
+                            Collider { pose: Pose::from_translation(vector(&c)), shape: Box::new(Cuboid::new(vector(&h))) }
+                        }
+                        Region::Ball { center, radius } => {
+                            Collider { pose: Pose::from_translation(vector(center)), shape: Box::new(Ball::new(*radius)) }
+                        }
+                        other => Collider { pose: Pose::IDENTITY, shape: $polytope(other)? },
+                    })
+                }
+
+                /// Distance from `p` to the solid shape (0 inside).
+                pub fn distance(&self, p: &[f64]) -> f64 {
+                    self.shape.distance_to_point(&self.pose, vector(p), true)
+                }
+
+                /// Whether the closed shape contains `p`.
+                pub fn contains(&self, p: &[f64]) -> bool {
+                    self.shape.contains_point(&self.pose, vector(p))
+                }
+
+                /// Whether a ball of `radius` swept from `p` to `q` touches the shape.
+                pub fn swept_hit(&self, p: &[f64], q: &[f64], radius: f64) -> bool {
+                    let (a, b) = (vector(p), vector(q));
+                    if radius == 0.0 {
+                        return self.entry(p, q).is_some();
+                    }
+                    let ball = Ball::new(radius);
+                    let options = ShapeCastOptions {
+                        max_time_of_impact: 1.0,
+                        target_distance: 0.0,
+                        stop_at_penetration: true,
+                        compute_impact_geometry_on_penetration: false,
+                    };
+                    match cast_shapes(&Pose::from_translation(a), b - a, &ball, &self.pose, Vector::ZERO, self.shape.as_ref(), options) {
+                        Ok(hit) => hit.is_some(),
+                        // Unsupported pairs do not occur for the shapes built here; be safe.
+                        Err(_) => true,
+                    }
+                }
+
+                /// First fraction `s ∈ [0, 1]` of the segment `p → q` inside the closed shape.
+                pub fn entry(&self, p: &[f64], q: &[f64]) -> Option<f64> {
+                    let (a, b) = (vector(p), vector(q));
+                    if self.contains(p) {
+                        return Some(0.0);
+                    }
+                    let ray = Ray::new(a, b - a);
+                    self.shape.cast_ray(&self.pose, &ray, 1.0, true)
+                }
+            }
+
+        }
+    };
+}
+
+colliders!(geometry2, parry2d_f64, 2, super::polytope2);
+colliders!(geometry3, parry3d_f64, 3, super::polytope3);
+
+fn polytope2(region: &Region) -> Result<Box<dyn parry2d_f64::shape::Shape>> {
+    use parry2d_f64::math::Vector;
+    match region {
+        Region::Polygon { vertices } => {
+            let pts: Vec<Vector> = vertices.iter().map(|v| Vector::new(v[0], v[1])).collect();
+            match parry2d_f64::shape::ConvexPolygon::from_convex_hull(&pts) {
+                Some(s) => Ok(Box::new(s)),
+                None => Err(Error::invalid("polygon vertices", "the points do not span an area")),
+            }
+        }
+        other => Err(Error::invalid("obstacle", format!("a {} is not a 2-D shape", other.kind()))),
+    }
+}
+
+fn polytope3(region: &Region) -> Result<Box<dyn parry3d_f64::shape::Shape>> {
+    use parry3d_f64::math::Vector;
+    match region {
+        Region::Polyhedron { vertices } => {
+            let pts: Vec<Vector> = vertices.iter().map(|v| Vector::new(v[0], v[1], v[2])).collect();
+            match parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(&pts) {
+                Some(s) => Ok(Box::new(s)),
+                None => Err(Error::invalid("polyhedron vertices", "the points do not span a solid (coplanar?)")),
+            }
+        }
+        other => Err(Error::invalid("obstacle", format!("a {} is not a 3-D shape", other.kind()))),
+    }
+}
+
+/// Colliders of either dimension.
+enum Colliders {
+    Two(Vec<geometry2::Collider>),
+    Three(Vec<geometry3::Collider>),
+}
+
+impl Colliders {
+    fn build(dim: usize, regions: &[Region]) -> Result<Self> {
+        Ok(match dim {
+            2 => Colliders::Two(regions.iter().map(geometry2::Collider::new).collect::<Result<_>>()?),
+            _ => Colliders::Three(regions.iter().map(geometry3::Collider::new).collect::<Result<_>>()?),
+        })
+    }
+}
+
+/// What a [`World`] is made of: the serialisable part.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WorldSpec {
+    /// Lower corner of the workspace.
+    pub lower: Vec<f64>,
+    /// Upper corner of the workspace.
+    pub upper: Vec<f64>,
+    /// Obstacles: closed convex sets.
+    pub obstacles: Vec<Region>,
+    /// Radius of the robot's disc or sphere (0: a point robot).
+    pub robot_radius: f64,
+}
+
+/// A 2-D or 3-D workspace with convex obstacles and a round robot.
+///
+/// The free set is the set of robot centres inside the workspace box whose distance to every
+/// (closed) obstacle exceeds the robot's radius. Motions are straight segments checked exactly:
+/// the robot's disc or sphere swept along the segment must not touch an obstacle.
+///
+/// # Example
+/// ```
+/// use safeplan_core::{sets::Region, world::World};
+/// let wall = Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap();
+/// let world = World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![wall], 0.0).unwrap();
+/// assert!(world.is_free(&[0.1, 0.1]));
+/// assert!(!world.motion_free(&[0.3, 0.3], &[0.7, 0.3]));
+/// ```
+#[derive(Serialize, Deserialize)]
+#[serde(try_from = "WorldSpec", into = "WorldSpec")]
+pub struct World {
+    spec: WorldSpec,
+    colliders: Colliders,
+}
+
+impl Clone for World {
+    fn clone(&self) -> Self {
+        World::from_spec(self.spec.clone()).expect("a valid world rebuilds")
+    }
+}
+
+impl std::fmt::Debug for World {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.spec.fmt(f)
+    }
+}
+
+impl From<World> for WorldSpec {
+    fn from(w: World) -> Self {
+        w.spec
+    }
+}
+
+impl TryFrom<WorldSpec> for World {
+    type Error = Error;
+    fn try_from(spec: WorldSpec) -> Result<Self> {
+        World::from_spec(spec)
+    }
+}
+
+impl World {
+    /// A validated world.
+    ///
+    /// # Errors
+    /// A dimension other than 2 or 3, an inverted or non-finite box, a negative robot radius,
+    /// obstacles of another dimension, or an empty free set (checked on a coarse grid).
+    pub fn new(lower: Vec<f64>, upper: Vec<f64>, obstacles: Vec<Region>, robot_radius: f64) -> Result<Self> {
+        World::from_spec(WorldSpec { lower, upper, obstacles, robot_radius })
+    }
+
+    fn from_spec(spec: WorldSpec) -> Result<Self> {
+        let dim = spec.lower.len();
+        if dim != 2 && dim != 3 {
+            return Err(Error::dims("world lower", "length 2 or 3", format!("length {dim}")));
+        }
+        Region::new_box(spec.lower.clone(), spec.upper.clone())?;
+        if let Some(i) = (0..dim).find(|&i| spec.lower[i] >= spec.upper[i]) {
+            return Err(Error::invalid("world", format!("the workspace has zero extent along axis {i}")));
+        }
+        if !(spec.robot_radius.is_finite() && spec.robot_radius >= 0.0) {
+            return Err(Error::invalid("robot_radius", format!("must be finite and ≥ 0, got {}", spec.robot_radius)));
+        }
+        for (k, o) in spec.obstacles.iter().enumerate() {
+            if o.dim() != dim {
+                return Err(Error::dims(format!("obstacle {k}"), format!("{dim}-D coordinates"), format!("a {}-D {}", o.dim(), o.kind())));
+            }
+        }
+        let colliders = Colliders::build(dim, &spec.obstacles)?;
+        let world = World { spec, colliders };
+        if !world.has_free_space() {
+            return Err(Error::InvalidProblem(
+                "the free space is empty: obstacles and the robot radius cover the whole workspace".into(),
+            ));
+        }
+        Ok(world)
+    }
+
+    fn has_free_space(&self) -> bool {
+        let dim = self.dim();
+        let per_axis: usize = if dim == 2 { 200 } else { 40 };
+        let total = per_axis.pow(dim as u32);
+        let mut p = vec![0.0; dim];
+        (0..total).any(|k| {
+            let mut r = k;
+            for a in 0..dim {
+                let t = ((r % per_axis) as f64 + 0.5) / per_axis as f64;
+                r /= per_axis;
+                p[a] = self.spec.lower[a] + t * (self.spec.upper[a] - self.spec.lower[a]);
+            }
+            self.is_free(&p)
+        })
+    }
+
+    /// The serialisable description.
+    pub fn spec(&self) -> &WorldSpec {
+        &self.spec
+    }
+
+    /// Workspace dimension (2 or 3).
+    pub fn dim(&self) -> usize {
+        self.spec.lower.len()
+    }
+
+    /// Lower corner.
+    pub fn lower(&self) -> &[f64] {
+        &self.spec.lower
+    }
+
+    /// Upper corner.
+    pub fn upper(&self) -> &[f64] {
+        &self.spec.upper
+    }
+
+    /// Robot radius.
+    pub fn robot_radius(&self) -> f64 {
+        self.spec.robot_radius
+    }
+
+    /// Obstacles.
+    pub fn obstacles(&self) -> &[Region] {
+        &self.spec.obstacles
+    }
+
+    /// Whether `p` lies in the closed workspace box.
+    pub fn in_bounds(&self, p: &[f64]) -> bool {
+        (0..self.dim()).all(|a| p[a] >= self.spec.lower[a] && p[a] <= self.spec.upper[a])
+    }
+
+    /// Distance from `p` to the nearest obstacle (0 inside one; +∞ without obstacles).
+    pub fn obstacle_distance(&self, p: &[f64]) -> f64 {
+        match &self.colliders {
+            Colliders::Two(c) => c.iter().map(|o| o.distance(p)).fold(f64::INFINITY, f64::min),
+            Colliders::Three(c) => c.iter().map(|o| o.distance(p)).fold(f64::INFINITY, f64::min),
+        }
+    }
+
+    /// Obstacle distance minus the robot radius: positive where the robot fits.
+    pub fn clearance(&self, p: &[f64]) -> f64 {
+        self.obstacle_distance(p) - self.spec.robot_radius
+    }
+
+    /// Whether a robot centred at `p` is inside the workspace and touches no obstacle.
+    pub fn is_free(&self, p: &[f64]) -> bool {
+        self.in_bounds(p) && self.point_clear(p)
+    }
+
+    fn point_clear(&self, p: &[f64]) -> bool {
+        let r = self.spec.robot_radius;
+        match &self.colliders {
+            Colliders::Two(c) => c.iter().all(|o| if r == 0.0 { !o.contains(p) } else { o.distance(p) > r }),
+            Colliders::Three(c) => c.iter().all(|o| if r == 0.0 { !o.contains(p) } else { o.distance(p) > r }),
+        }
+    }
+
+    /// Whether the straight motion `p → q` stays free: both ends in the workspace (a box, so
+    /// the whole segment is) and the swept robot touches no obstacle. Exact (parry), not sampled.
+    pub fn motion_free(&self, p: &[f64], q: &[f64]) -> bool {
+        self.motion_free_with(p, q, None, None)
+    }
+
+    /// [`World::motion_free`] with the end points' clearances when the caller has them: if the
+    /// two free balls around the ends cover the segment no exact query is needed.
+    pub fn motion_free_with(&self, p: &[f64], q: &[f64], clearance_p: Option<f64>, clearance_q: Option<f64>) -> bool {
+        if !(self.in_bounds(p) && self.in_bounds(q)) {
+            return false;
+        }
+        let cp = clearance_p.unwrap_or_else(|| self.clearance(p));
+        if cp <= 0.0 {
+            return false;
+        }
+        let len = dist(&p[..self.dim()], &q[..self.dim()]);
+        if cp > len {
+            return true;
+        }
+        let cq = clearance_q.unwrap_or_else(|| self.clearance(q));
+        if cq <= 0.0 {
+            return false;
+        }
+        if cp + cq > len {
+            return true;
+        }
+        let r = self.spec.robot_radius;
+        match &self.colliders {
+            Colliders::Two(c) => !c.iter().any(|o| o.swept_hit(p, q, r)),
+            Colliders::Three(c) => !c.iter().any(|o| o.swept_hit(p, q, r)),
+        }
+    }
+
+    /// First fraction `s ∈ [0, 1]` at which the segment `p → q` enters the closed `region`
+    /// (a goal), or `None`. A region of lower dimension than the world is not allowed.
+    pub fn first_entry(&self, region: &GoalRegion, p: &[f64], q: &[f64]) -> Option<f64> {
+        region.first_entry(p, q)
+    }
+}
+
+/// A goal region on the position coordinates, with exact first-entry queries.
+#[derive(Serialize, Deserialize)]
+#[serde(try_from = "Region", into = "Region")]
+pub struct GoalRegion {
+    region: Region,
+    collider: GoalCollider,
+}
+
+enum GoalCollider {
+    Two(geometry2::Collider),
+    Three(geometry3::Collider),
+}
+
+impl Clone for GoalRegion {
+    fn clone(&self) -> Self {
+        GoalRegion::new(self.region.clone()).expect("a valid goal rebuilds")
+    }
+}
+
+impl std::fmt::Debug for GoalRegion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.region.fmt(f)
+    }
+}
+
+impl From<GoalRegion> for Region {
+    fn from(g: GoalRegion) -> Self {
+        g.region
+    }
+}
+
+impl TryFrom<Region> for GoalRegion {
+    type Error = Error;
+    fn try_from(r: Region) -> Result<Self> {
+        GoalRegion::new(r)
+    }
+}
+
+impl GoalRegion {
+    /// A goal from a validated region of dimension 2 or 3.
+    ///
+    /// # Errors
+    /// A region of another dimension, or an empty ball.
+    pub fn new(region: Region) -> Result<Self> {
+        if let Region::Ball { radius, .. } = &region {
+            if *radius <= 0.0 {
+                return Err(Error::invalid("goal radius", format!("must be positive, got {radius}")));
+            }
+        }
+        let collider = match region.dim() {
+            2 => GoalCollider::Two(geometry2::Collider::new(&region)?),
+            3 => GoalCollider::Three(geometry3::Collider::new(&region)?),
+            d => return Err(Error::dims("goal", "2 or 3 coordinates", format!("{d}"))),
+        };
+        Ok(GoalRegion { region, collider })
+    }
+
+    /// The region.
+    pub fn region(&self) -> &Region {
+        &self.region
+    }
+
+    /// Dimension.
+    pub fn dim(&self) -> usize {
+        self.region.dim()
+    }
+
+    /// Whether the closed goal contains position `p`.
+    pub fn contains(&self, p: &[f64]) -> bool {
+        match &self.collider {
+            GoalCollider::Two(c) => c.contains(p),
+            GoalCollider::Three(c) => c.contains(p),
+        }
+    }
+
+    /// Distance from position `p` to the goal (0 inside).
+    pub fn distance(&self, p: &[f64]) -> f64 {
+        match &self.collider {
+            GoalCollider::Two(c) => c.distance(p),
+            GoalCollider::Three(c) => c.distance(p),
+        }
+    }
+
+    /// First fraction `s ∈ [0, 1]` of `p → q` in the goal.
+    pub fn first_entry(&self, p: &[f64], q: &[f64]) -> Option<f64> {
+        match &self.collider {
+            GoalCollider::Two(c) => c.entry(p, q),
+            GoalCollider::Three(c) => c.entry(p, q),
+        }
+    }
+}
+
+/// Checks a batch of points: `(m, dim)` row-major.
+pub fn check_points(name: &str, flat: &[f64], dim: usize) -> Result<usize> {
+    if dim == 0 || flat.len() % dim != 0 {
+        return Err(Error::dims(name, format!("shape (m, {dim})"), format!("{} values", flat.len())));
+    }
+    ensure_finite(name, flat)?;
+    Ok(flat.len() / dim)
+}
+
+/// Checks a single point's length and values.
+pub fn check_point(name: &str, p: &[f64], dim: usize) -> Result<()> {
+    ensure_len(name, p, dim)?;
+    ensure_finite(name, p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn b2() -> World {
+        World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap()], 0.0)
+            .unwrap()
+    }
+
+    #[test]
+    fn thin_wall_blocks_motion() {
+        let wall = Region::new_box(vec![0.49, 0.0], vec![0.51, 1.0]).unwrap();
+        let w = World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![wall], 0.0).unwrap();
+        assert!(!w.motion_free(&[0.45, 0.5], &[0.55, 0.5]));
+        assert!(w.motion_free(&[0.45, 0.5], &[0.48, 0.9]));
+    }
+
+    #[test]
+    fn swept_disc_respects_radius() {
+        let wall = Region::new_box(vec![0.49, 0.0], vec![0.51, 0.5]).unwrap();
+        let w = World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![wall], 0.05).unwrap();
+        // Passing 0.03 above the wall's end: the centre's path is free, the disc is not.
+        assert!(!w.motion_free(&[0.3, 0.53], &[0.7, 0.53]));
+        assert!(w.motion_free(&[0.3, 0.56], &[0.7, 0.56]));
+    }
+
+    #[test]
+    fn segment_queries_agree_with_dense_sampling() {
+        let w = b2();
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            let p = [next(), next()];
+            let q = [next(), next()];
+            if !w.is_free(&p) || !w.is_free(&q) {
+                continue;
+            }
+            let dense = (0..=4000).all(|k| {
+                let t = k as f64 / 4000.0;
+                w.is_free(&[p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])])
+            });
+            let exact = w.motion_free(&p, &q);
+            // Dense sampling can miss a corner clip; the exact query never says free when a sample collides.
+            assert!(!(exact && !dense), "exact says free, dense sampling found a collision: {p:?} -> {q:?}");
+        }
+    }
+
+    #[test]
+    fn goal_entry_fraction() {
+        let g = GoalRegion::new(Region::new_ball(vec![0.8, 0.8], 0.1).unwrap()).unwrap();
+        let s = g.first_entry(&[0.5, 0.8], &[0.9, 0.8]).unwrap();
+        assert!((s - 0.5).abs() < 1e-12);
+        assert_eq!(g.first_entry(&[0.8, 0.8], &[0.9, 0.8]), Some(0.0));
+        assert_eq!(g.first_entry(&[0.1, 0.1], &[0.2, 0.1]), None);
+    }
+
+    #[test]
+    fn empty_free_space_is_an_error() {
+        let all = Region::new_box(vec![-1.0, -1.0], vec![2.0, 2.0]).unwrap();
+        assert!(matches!(World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![all], 0.0), Err(Error::InvalidProblem(_))));
+    }
+
+    #[test]
+    fn three_d_polyhedron() {
+        let tet = Region::new_polyhedron(vec![[0.4, 0.4, 0.4], [0.6, 0.4, 0.4], [0.4, 0.6, 0.4], [0.4, 0.4, 0.6]]).unwrap();
+        let w = World::new(vec![0.0; 3], vec![1.0; 3], vec![tet], 0.0).unwrap();
+        assert!(!w.is_free(&[0.45, 0.45, 0.45]));
+        assert!(w.is_free(&[0.1, 0.1, 0.1]));
+        assert!(!w.motion_free(&[0.45, 0.45, 0.1], &[0.45, 0.45, 0.9]));
+    }
+}

@@ -1,0 +1,61 @@
+"""safeplan: safe, time-optimal feedback controllers from sampling-based games.
+
+The classes are native (compiled from Rust); this package re-exports them and
+adds what belongs to Python: exceptions, plotting and the command line.
+
+Examples
+--------
+>>> import safeplan as sp
+>>> world = sp.World(lower=[0, 0], upper=[1, 1],
+...                  obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])])
+>>> goal = sp.Ball(center=[0.8, 0.8], radius=0.1)
+>>> planner = sp.Planner(world, sp.SingleIntegrator(dim=2, max_speed=1.0), goal,
+...                      disturbance_bound=0.3, seed=0)
+>>> report = planner.solve(max_samples=4000, time_limit_secs=10.0)  # doctest: +SKIP
+"""
+
+from ._core import (
+    Ball,
+    Box,
+    DoubleIntegrator,
+    LinearDynamics,
+    Planner,
+    Polygon,
+    Polyhedron,
+    SingleIntegrator,
+    SolveReport,
+    Unicycle,
+    World,
+    __version__,
+)
+from .exceptions import (
+    DimensionError,
+    InvalidParameterError,
+    InvalidProblemError,
+    NotFittedError,
+    SafeplanError,
+    ScenarioError,
+    SingularDataError,
+)
+
+__all__ = [
+    "Ball",
+    "Box",
+    "DimensionError",
+    "DoubleIntegrator",
+    "InvalidParameterError",
+    "InvalidProblemError",
+    "LinearDynamics",
+    "NotFittedError",
+    "Planner",
+    "Polygon",
+    "Polyhedron",
+    "SafeplanError",
+    "ScenarioError",
+    "SingleIntegrator",
+    "SingularDataError",
+    "SolveReport",
+    "Unicycle",
+    "World",
+    "__version__",
+]

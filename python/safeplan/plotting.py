@@ -1,0 +1,187 @@
+"""Figures of worlds, value functions and trajectories (matplotlib).
+
+The functions draw into a given ``Axes`` or a new figure and return
+``(figure, axes)``; they never call ``plt.show``. Without a display (on Linux,
+no ``DISPLAY`` or ``WAYLAND_DISPLAY``) and no backend chosen by the user,
+pyplot is started on the non-interactive Agg backend.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+import matplotlib
+import numpy as np
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Patch, Rectangle
+from matplotlib.patches import Polygon as PolygonPatch
+
+from ._core import Ball, Box, Polygon
+
+#: Colour of the region outside the capture basin (time to goal infinite).
+OUTSIDE_COLOR = "0.8"
+OBSTACLE_COLOR = "0.25"
+GOAL_COLOR = "tab:green"
+TRAJECTORY_COLOR = "tab:red"
+
+
+def _pyplot():
+    """Import pyplot, on the Agg backend when there is no display to draw on."""
+    if "matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND"):
+        headless = not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+        if sys.platform.startswith("linux") and headless:
+            matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _figure_axes(ax):
+    if ax is None:
+        fig, ax = _pyplot().subplots(figsize=(6.4, 5.2), layout="constrained")
+        return fig, ax
+    return ax.figure, ax
+
+
+def _patch(shape, **style):
+    """A matplotlib patch for a Box, Ball or Polygon (first two coordinates)."""
+    if isinstance(shape, Box):
+        lo, hi = np.asarray(shape.lower)[:2], np.asarray(shape.upper)[:2]
+        return Rectangle(tuple(lo), *(hi - lo), **style)
+    if isinstance(shape, Ball):
+        return Circle(tuple(np.asarray(shape.center)[:2]), float(shape.radius), **style)
+    if isinstance(shape, Polygon):
+        return PolygonPatch(np.asarray(shape.vertices)[:, :2], closed=True, **style)
+    raise TypeError(f"cannot draw a {type(shape).__name__}; expected Box, Ball or Polygon")
+
+
+def plot_world(world, goal, ax=None):
+    """Draw the workspace bounds, the obstacles and the goal.
+
+    Parameters
+    ----------
+    world : World
+        Its ``lower`` and ``upper`` bounds (first two coordinates) and its
+        ``obstacles`` (``Box``, ``Ball`` or ``Polygon``) are drawn.
+    goal : Ball or Box
+        Goal region, drawn on its first two coordinates.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into; a new figure is made when ``None``.
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+    ax : matplotlib.axes.Axes
+
+    Raises
+    ------
+    TypeError
+        If an obstacle or the goal is of a type that cannot be drawn in 2-D.
+    """
+    fig, ax = _figure_axes(ax)
+    lo, hi = np.asarray(world.lower, dtype=float)[:2], np.asarray(world.upper, dtype=float)[:2]
+    bounds = Rectangle(tuple(lo), *(hi - lo), fill=False, edgecolor="black", lw=1.5, zorder=3)
+    ax.add_patch(bounds)
+    for i, obstacle in enumerate(world.obstacles):
+        patch = _patch(obstacle, facecolor=OBSTACLE_COLOR, edgecolor="black", lw=0.8,
+                       label="obstacle" if i == 0 else None, zorder=3)
+        ax.add_patch(patch)
+        patch.set_clip_path(bounds)  # obstacles may reach beyond the workspace
+    ax.add_patch(_patch(goal, facecolor=GOAL_COLOR, edgecolor="black", alpha=0.75, lw=1.0,
+                        label="goal", zorder=4))
+    margin = 0.03 * float(np.max(hi - lo))
+    ax.set_xlim(lo[0] - margin, hi[0] + margin)
+    ax.set_ylim(lo[1] - margin, hi[1] + margin)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    return fig, ax
+
+
+def _plot_trajectories(ax, trajectories: Sequence[Any]) -> None:
+    for i, traj in enumerate(trajectories):
+        path = np.asarray(traj, dtype=float)
+        if path.ndim != 2 or path.shape[1] < 2 or len(path) == 0:
+            raise ValueError(f"a trajectory must have shape (k, >=2), got {path.shape}")
+        first = i == 0
+        ax.plot(path[:, 0], path[:, 1], color=TRAJECTORY_COLOR, lw=1.8, zorder=5,
+                label="closed loop" if first else None)
+        ax.plot(*path[0, :2], "o", color=TRAJECTORY_COLOR, mec="black", ms=7, zorder=6,
+                label="start" if first else None)
+        ax.plot(*path[-1, :2], "X", color=TRAJECTORY_COLOR, mec="black", ms=8, zorder=6,
+                label="end" if first else None)
+
+
+def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=True, fixed=None):
+    """Draw a planner's time to goal over the workspace, with the world and trajectories.
+
+    Parameters
+    ----------
+    planner : Planner
+        A planner; ``planner.time_to_goal`` is evaluated on a grid over the
+        first two coordinates of ``planner.world``.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into; a new figure is made when ``None``.
+    resolution : int, default 151
+        Grid points per axis.
+    trajectories : sequence of array_like, shape (k, >=2)
+        Paths to draw, with start and end markers.
+    show_kernel : bool, default True
+        Draw the boundary of the capture basin: the free states with an infinite
+        time to goal are grey, and this line separates them from the rest.
+    fixed : array_like, shape (state_dim - 2,), optional
+        Values of the state coordinates beyond the first two (e.g. heading,
+        velocity); zeros by default.
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+    ax : matplotlib.axes.Axes
+    """
+    resolution = int(resolution)
+    if resolution < 2:
+        raise ValueError(f"resolution must be at least 2, got {resolution}")
+    world = planner.world
+    samples = np.asarray(planner.samples)
+    state_dim = samples.shape[1] if samples.ndim == 2 else 2
+    extra = np.zeros(state_dim - 2) if fixed is None else np.asarray(fixed, dtype=float)
+    if extra.shape != (state_dim - 2,):
+        raise ValueError(f"fixed must have shape ({state_dim - 2},), got {extra.shape}")
+
+    lo, hi = np.asarray(world.lower, dtype=float)[:2], np.asarray(world.upper, dtype=float)[:2]
+    xs = np.linspace(lo[0], hi[0], resolution)
+    ys = np.linspace(lo[1], hi[1], resolution)
+    gx, gy = np.meshgrid(xs, ys)
+    states = np.column_stack([gx.ravel(), gy.ravel(), np.tile(extra, (gx.size, 1))])
+    times = np.asarray(planner.time_to_goal(states), dtype=float).reshape(gx.shape)
+    finite = np.isfinite(times)
+    # Obstacles are drawn over the map; only free states can be outside the basin.
+    free = np.asarray(world.is_free(states[:, :2]), dtype=bool).reshape(gx.shape)
+    outside = free & ~finite
+
+    fig, ax = _figure_axes(ax)
+    cmap = matplotlib.colormaps["viridis"].with_extremes(bad=OUTSIDE_COLOR)
+    vmax = float(times[finite].max()) if finite.any() and times[finite].max() > 0 else 1.0
+    mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(times), cmap=cmap, vmin=0.0, vmax=vmax,
+                         shading="nearest", rasterized=True)
+    fig.colorbar(mesh, ax=ax, label="time to goal [s]")
+    handles = []
+    if outside.any():
+        handles.append(Patch(facecolor=OUTSIDE_COLOR, edgecolor="0.5",
+                             label="outside capture basin"))
+        if show_kernel and not outside.all():
+            ax.contour(xs, ys, outside.astype(float), levels=[0.5], colors="black",
+                       linewidths=1.2, linestyles="dashed")
+            handles.append(Line2D([], [], color="black", lw=1.2, ls="--",
+                                  label="capture basin boundary"))
+
+    plot_world(world, planner.goal, ax=ax)
+    _plot_trajectories(ax, trajectories)
+    own, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=own + handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=3,
+              fontsize="small", frameon=False)
+    ax.set_title(f"Time to goal, n = {len(samples)} samples")
+    return fig, ax

@@ -1,0 +1,66 @@
+"""Figures: what is drawn, on what axes."""
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+import safeplan as sp
+from safeplan.plotting import plot_value, plot_world
+
+
+def test_plot_world_draws_bounds_obstacles_goal(default_world, default_goal):
+    fig = Figure()
+    ax = fig.add_subplot()
+    out_fig, out_ax = plot_world(default_world, default_goal, ax=ax)
+    assert out_fig is fig and out_ax is ax
+    assert len(ax.patches) == 3  # workspace, box, goal
+    assert ax.get_xlabel() == "x [m]" and ax.get_ylabel() == "y [m]"
+
+
+def test_plot_world_draws_every_obstacle_kind(default_goal):
+    world = sp.World(lower=[0, 0], upper=[1, 1], robot_radius=0.0, obstacles=[
+        sp.Box(lower=[0.4, 0.0], upper=[0.6, 0.3]),
+        sp.Ball(center=[0.2, 0.8], radius=0.05),
+        sp.Polygon(vertices=[[0.1, 0.1], [0.2, 0.1], [0.15, 0.2]]),
+    ])
+    _, ax = plot_world(world, default_goal, ax=Figure().add_subplot())
+    assert len(ax.patches) == 5
+
+
+def _legend_labels(ax):
+    return [t.get_text() for t in ax.get_legend().texts]
+
+
+def test_plot_value_draws_map_colorbar_and_trajectory(default_world, default_goal):
+    planner = sp.Planner(default_world, sp.SingleIntegrator(dim=2, max_speed=1.0), default_goal,
+                         disturbance_bound=0.3, seed=0)
+    planner.solve(max_samples=2000, time_limit_secs=30.0)
+    path = np.array([[0.1, 0.1], [0.4, 0.72], [0.75, 0.75]])
+    fig = Figure()
+    _, ax = plot_value(planner, ax=fig.add_subplot(), resolution=41, trajectories=[path])
+    values = ax.collections[0].get_array()
+    assert values.shape == (41, 41)
+    assert np.ma.count_masked(values) > 0  # the obstacle has no finite time
+    assert fig.axes[1].get_ylabel() == "time to goal [s]"
+    assert {"obstacle", "goal", "closed loop", "start", "end"} <= set(_legend_labels(ax))
+
+
+def test_plot_value_shows_the_region_outside_the_capture_basin(default_goal):
+    # A current of 0.9 against a net control authority of 0.7: the states
+    # downstream of the goal (x > 0.9) cannot reach it.
+    world = sp.World(lower=[0, 0], upper=[1, 1], obstacles=[], robot_radius=0.0)
+    dynamics = sp.LinearDynamics(A=np.zeros((2, 2)), B=np.eye(2), offset=[0.9, 0.0],
+                                 control_set=sp.Ball(center=[0, 0], radius=1.0))
+    planner = sp.Planner(world, dynamics, default_goal, disturbance_bound=0.3, seed=0)
+    planner.solve(max_samples=2000, time_limit_secs=30.0)
+    _, ax = plot_value(planner, ax=Figure().add_subplot(), resolution=41)
+    labels = _legend_labels(ax)
+    assert "outside capture basin" in labels and "capture basin boundary" in labels
+
+
+def test_plot_value_rejects_bad_trajectory(default_world, default_goal):
+    planner = sp.Planner(default_world, sp.SingleIntegrator(dim=2, max_speed=1.0), default_goal,
+                         disturbance_bound=0.3, seed=0)
+    planner.solve(max_samples=500, time_limit_secs=10.0)
+    with pytest.raises(ValueError, match="trajectory"):
+        plot_value(planner, ax=Figure().add_subplot(), resolution=11, trajectories=[[1.0, 2.0]])
