@@ -1,1 +1,29 @@
+//! Python bindings of safeplan: conversion and glue only; the algorithms live in safeplan-core.
 
+mod convert;
+mod dynamics;
+mod errors;
+mod geometry;
+mod planner;
+
+use pyo3::prelude::*;
+
+/// The native module `safeplan._core`.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<geometry::PyWorld>()?;
+    m.add_class::<geometry::PyBox>()?;
+    m.add_class::<geometry::PyBall>()?;
+    m.add_class::<geometry::PyPolygon>()?;
+    m.add_class::<geometry::PyPolyhedron>()?;
+    m.add_class::<dynamics::PySingleIntegrator>()?;
+    m.add_class::<dynamics::PyLinearDynamics>()?;
+    m.add_class::<dynamics::PyUnicycle>()?;
+    m.add_class::<dynamics::PyDoubleIntegrator>()?;
+    m.add_class::<planner::PyPlanner>()?;
+    m.add_class::<planner::PySolveReport>()?;
+    m.add_function(wrap_pyfunction!(dynamics::_dynamics_from_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(planner::_planner_from_bytes, m)?)?;
+    Ok(())
+}
