@@ -33,20 +33,47 @@ macro_rules! colliders {
                 pub fn new(region: &Region) -> Result<Self> {
                     Ok(match region {
                         Region::Box { lower, upper } => {
-                            let c: Vec<f64> = lower.iter().zip(upper).map(|(l, u)| 0.5 * (l + u)).collect();
-                            let h: Vec<f64> = lower.iter().zip(upper).map(|(l, u)| 0.5 * (u - l)).collect();
-                            Collider { pose: Pose::from_translation(vector(&c)), shape: Box::new(Cuboid::new(vector(&h))) }
+                            let c: Vec<f64> = lower
+                                .iter()
+                                .zip(upper)
+                                .map(|(l, u)| 0.5 * (l + u))
+                                .collect();
+                            let h: Vec<f64> = lower
+                                .iter()
+                                .zip(upper)
+                                .map(|(l, u)| 0.5 * (u - l))
+                                .collect();
+                            Collider {
+                                pose: Pose::from_translation(vector(&c)),
+                                shape: Box::new(Cuboid::new(vector(&h))),
+                            }
                         }
-                        Region::Ball { center, radius } => {
-                            Collider { pose: Pose::from_translation(vector(center)), shape: Box::new(Ball::new(*radius)) }
-                        }
-                        other => Collider { pose: Pose::IDENTITY, shape: $polytope(other)? },
+                        Region::Ball { center, radius } => Collider {
+                            pose: Pose::from_translation(vector(center)),
+                            shape: Box::new(Ball::new(*radius)),
+                        },
+                        other => Collider {
+                            pose: Pose::IDENTITY,
+                            shape: $polytope(other)?,
+                        },
                     })
                 }
 
                 /// Distance from `p` to the solid shape (0 inside).
                 pub fn distance(&self, p: &[f64]) -> f64 {
                     self.shape.distance_to_point(&self.pose, vector(p), true)
+                }
+
+                /// Signed distance from `p` to the shape's boundary: negative inside.
+                pub fn signed_distance(&self, p: &[f64]) -> f64 {
+                    let q = vector(p);
+                    let proj = self.shape.project_point(&self.pose, q, false);
+                    let d = (proj.point - q).length();
+                    if proj.is_inside {
+                        -d
+                    } else {
+                        d
+                    }
                 }
 
                 /// Whether the closed shape contains `p`.
@@ -67,7 +94,15 @@ macro_rules! colliders {
                         stop_at_penetration: true,
                         compute_impact_geometry_on_penetration: false,
                     };
-                    match cast_shapes(&Pose::from_translation(a), b - a, &ball, &self.pose, Vector::ZERO, self.shape.as_ref(), options) {
+                    match cast_shapes(
+                        &Pose::from_translation(a),
+                        b - a,
+                        &ball,
+                        &self.pose,
+                        Vector::ZERO,
+                        self.shape.as_ref(),
+                        options,
+                    ) {
                         Ok(hit) => hit.is_some(),
                         // Unsupported pairs do not occur for the shapes built here; be safe.
                         Err(_) => true,
@@ -84,7 +119,6 @@ macro_rules! colliders {
                     self.shape.cast_ray(&self.pose, &ray, 1.0, true)
                 }
             }
-
         }
     };
 }
@@ -99,10 +133,16 @@ fn polytope2(region: &Region) -> Result<Box<dyn parry2d_f64::shape::Shape>> {
             let pts: Vec<Vector> = vertices.iter().map(|v| Vector::new(v[0], v[1])).collect();
             match parry2d_f64::shape::ConvexPolygon::from_convex_hull(&pts) {
                 Some(s) => Ok(Box::new(s)),
-                None => Err(Error::invalid("polygon vertices", "the points do not span an area")),
+                None => Err(Error::invalid(
+                    "polygon vertices",
+                    "the points do not span an area",
+                )),
             }
         }
-        other => Err(Error::invalid("obstacle", format!("a {} is not a 2-D shape", other.kind()))),
+        other => Err(Error::invalid(
+            "obstacle",
+            format!("a {} is not a 2-D shape", other.kind()),
+        )),
     }
 }
 
@@ -110,13 +150,22 @@ fn polytope3(region: &Region) -> Result<Box<dyn parry3d_f64::shape::Shape>> {
     use parry3d_f64::math::Vector;
     match region {
         Region::Polyhedron { vertices } => {
-            let pts: Vec<Vector> = vertices.iter().map(|v| Vector::new(v[0], v[1], v[2])).collect();
+            let pts: Vec<Vector> = vertices
+                .iter()
+                .map(|v| Vector::new(v[0], v[1], v[2]))
+                .collect();
             match parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(&pts) {
                 Some(s) => Ok(Box::new(s)),
-                None => Err(Error::invalid("polyhedron vertices", "the points do not span a solid (coplanar?)")),
+                None => Err(Error::invalid(
+                    "polyhedron vertices",
+                    "the points do not span a solid (coplanar?)",
+                )),
             }
         }
-        other => Err(Error::invalid("obstacle", format!("a {} is not a 3-D shape", other.kind()))),
+        other => Err(Error::invalid(
+            "obstacle",
+            format!("a {} is not a 3-D shape", other.kind()),
+        )),
     }
 }
 
@@ -129,8 +178,18 @@ enum Colliders {
 impl Colliders {
     fn build(dim: usize, regions: &[Region]) -> Result<Self> {
         Ok(match dim {
-            2 => Colliders::Two(regions.iter().map(geometry2::Collider::new).collect::<Result<_>>()?),
-            _ => Colliders::Three(regions.iter().map(geometry3::Collider::new).collect::<Result<_>>()?),
+            2 => Colliders::Two(
+                regions
+                    .iter()
+                    .map(geometry2::Collider::new)
+                    .collect::<Result<_>>()?,
+            ),
+            _ => Colliders::Three(
+                regions
+                    .iter()
+                    .map(geometry3::Collider::new)
+                    .collect::<Result<_>>()?,
+            ),
         })
     }
 }
@@ -200,32 +259,57 @@ impl World {
     /// # Errors
     /// A dimension other than 2 or 3, an inverted or non-finite box, a negative robot radius,
     /// obstacles of another dimension, or an empty free set (checked on a coarse grid).
-    pub fn new(lower: Vec<f64>, upper: Vec<f64>, obstacles: Vec<Region>, robot_radius: f64) -> Result<Self> {
-        World::from_spec(WorldSpec { lower, upper, obstacles, robot_radius })
+    pub fn new(
+        lower: Vec<f64>,
+        upper: Vec<f64>,
+        obstacles: Vec<Region>,
+        robot_radius: f64,
+    ) -> Result<Self> {
+        World::from_spec(WorldSpec {
+            lower,
+            upper,
+            obstacles,
+            robot_radius,
+        })
     }
 
     fn from_spec(spec: WorldSpec) -> Result<Self> {
         let dim = spec.lower.len();
         if dim != 2 && dim != 3 {
-            return Err(Error::dims("world lower", "length 2 or 3", format!("length {dim}")));
+            return Err(Error::dims(
+                "world lower",
+                "length 2 or 3",
+                format!("length {dim}"),
+            ));
         }
         Region::new_box(spec.lower.clone(), spec.upper.clone())?;
         if let Some(i) = (0..dim).find(|&i| spec.lower[i] >= spec.upper[i]) {
-            return Err(Error::invalid("world", format!("the workspace has zero extent along axis {i}")));
+            return Err(Error::invalid(
+                "world",
+                format!("the workspace has zero extent along axis {i}"),
+            ));
         }
         if !(spec.robot_radius.is_finite() && spec.robot_radius >= 0.0) {
-            return Err(Error::invalid("robot_radius", format!("must be finite and ≥ 0, got {}", spec.robot_radius)));
+            return Err(Error::invalid(
+                "robot_radius",
+                format!("must be finite and ≥ 0, got {}", spec.robot_radius),
+            ));
         }
         for (k, o) in spec.obstacles.iter().enumerate() {
             if o.dim() != dim {
-                return Err(Error::dims(format!("obstacle {k}"), format!("{dim}-D coordinates"), format!("a {}-D {}", o.dim(), o.kind())));
+                return Err(Error::dims(
+                    format!("obstacle {k}"),
+                    format!("{dim}-D coordinates"),
+                    format!("a {}-D {}", o.dim(), o.kind()),
+                ));
             }
         }
         let colliders = Colliders::build(dim, &spec.obstacles)?;
         let world = World { spec, colliders };
         if !world.has_free_space() {
             return Err(Error::InvalidProblem(
-                "the free space is empty: obstacles and the robot radius cover the whole workspace".into(),
+                "the free space is empty: obstacles and the robot radius cover the whole workspace"
+                    .into(),
             ));
         }
         Ok(world)
@@ -282,15 +366,22 @@ impl World {
         (0..self.dim()).all(|a| p[a] >= self.spec.lower[a] && p[a] <= self.spec.upper[a])
     }
 
-    /// Distance from `p` to the nearest obstacle (0 inside one; +∞ without obstacles).
+    /// Signed distance from `p` to the nearest obstacle: negative inside one (minus the depth),
+    /// +∞ without obstacles.
     pub fn obstacle_distance(&self, p: &[f64]) -> f64 {
         match &self.colliders {
-            Colliders::Two(c) => c.iter().map(|o| o.distance(p)).fold(f64::INFINITY, f64::min),
-            Colliders::Three(c) => c.iter().map(|o| o.distance(p)).fold(f64::INFINITY, f64::min),
+            Colliders::Two(c) => c
+                .iter()
+                .map(|o| o.signed_distance(p))
+                .fold(f64::INFINITY, f64::min),
+            Colliders::Three(c) => c
+                .iter()
+                .map(|o| o.signed_distance(p))
+                .fold(f64::INFINITY, f64::min),
         }
     }
 
-    /// Obstacle distance minus the robot radius: positive where the robot fits.
+    /// Signed obstacle distance minus the robot radius: positive where the robot fits.
     pub fn clearance(&self, p: &[f64]) -> f64 {
         self.obstacle_distance(p) - self.spec.robot_radius
     }
@@ -303,8 +394,20 @@ impl World {
     fn point_clear(&self, p: &[f64]) -> bool {
         let r = self.spec.robot_radius;
         match &self.colliders {
-            Colliders::Two(c) => c.iter().all(|o| if r == 0.0 { !o.contains(p) } else { o.distance(p) > r }),
-            Colliders::Three(c) => c.iter().all(|o| if r == 0.0 { !o.contains(p) } else { o.distance(p) > r }),
+            Colliders::Two(c) => c.iter().all(|o| {
+                if r == 0.0 {
+                    !o.contains(p)
+                } else {
+                    o.distance(p) > r
+                }
+            }),
+            Colliders::Three(c) => c.iter().all(|o| {
+                if r == 0.0 {
+                    !o.contains(p)
+                } else {
+                    o.distance(p) > r
+                }
+            }),
         }
     }
 
@@ -316,7 +419,13 @@ impl World {
 
     /// [`World::motion_free`] with the end points' clearances when the caller has them: if the
     /// two free balls around the ends cover the segment no exact query is needed.
-    pub fn motion_free_with(&self, p: &[f64], q: &[f64], clearance_p: Option<f64>, clearance_q: Option<f64>) -> bool {
+    pub fn motion_free_with(
+        &self,
+        p: &[f64],
+        q: &[f64],
+        clearance_p: Option<f64>,
+        clearance_q: Option<f64>,
+    ) -> bool {
         if !(self.in_bounds(p) && self.in_bounds(q)) {
             return false;
         }
@@ -395,7 +504,10 @@ impl GoalRegion {
     pub fn new(region: Region) -> Result<Self> {
         if let Region::Ball { radius, .. } = &region {
             if *radius <= 0.0 {
-                return Err(Error::invalid("goal radius", format!("must be positive, got {radius}")));
+                return Err(Error::invalid(
+                    "goal radius",
+                    format!("must be positive, got {radius}"),
+                ));
             }
         }
         let collider = match region.dim() {
@@ -444,7 +556,11 @@ impl GoalRegion {
 /// Checks a batch of points: `(m, dim)` row-major.
 pub fn check_points(name: &str, flat: &[f64], dim: usize) -> Result<usize> {
     if dim == 0 || flat.len() % dim != 0 {
-        return Err(Error::dims(name, format!("shape (m, {dim})"), format!("{} values", flat.len())));
+        return Err(Error::dims(
+            name,
+            format!("shape (m, {dim})"),
+            format!("{} values", flat.len()),
+        ));
     }
     ensure_finite(name, flat)?;
     Ok(flat.len() / dim)
@@ -461,8 +577,13 @@ mod tests {
     use super::*;
 
     fn b2() -> World {
-        World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap()], 0.0)
-            .unwrap()
+        World::new(
+            vec![0.0, 0.0],
+            vec![1.0, 1.0],
+            vec![Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap()],
+            0.0,
+        )
+        .unwrap()
     }
 
     #[test]
@@ -487,7 +608,9 @@ mod tests {
         let w = b2();
         let mut seed = 12345u64;
         let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
         for _ in 0..2000 {
@@ -502,8 +625,19 @@ mod tests {
             });
             let exact = w.motion_free(&p, &q);
             // Dense sampling can miss a corner clip; the exact query never says free when a sample collides.
-            assert!(!(exact && !dense), "exact says free, dense sampling found a collision: {p:?} -> {q:?}");
+            assert!(
+                !(exact && !dense),
+                "exact says free, dense sampling found a collision: {p:?} -> {q:?}"
+            );
         }
+    }
+
+    #[test]
+    fn clearance_is_signed() {
+        let w = b2();
+        assert!((w.clearance(&[0.5, 0.3]) + 0.1).abs() < 1e-12);
+        assert!((w.clearance(&[0.3, 0.3]) - 0.1).abs() < 1e-12);
+        assert!((w.clearance(&[0.3, 0.8]) - 0.1f64.hypot(0.1)).abs() < 1e-12);
     }
 
     #[test]
@@ -518,12 +652,21 @@ mod tests {
     #[test]
     fn empty_free_space_is_an_error() {
         let all = Region::new_box(vec![-1.0, -1.0], vec![2.0, 2.0]).unwrap();
-        assert!(matches!(World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![all], 0.0), Err(Error::InvalidProblem(_))));
+        assert!(matches!(
+            World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![all], 0.0),
+            Err(Error::InvalidProblem(_))
+        ));
     }
 
     #[test]
     fn three_d_polyhedron() {
-        let tet = Region::new_polyhedron(vec![[0.4, 0.4, 0.4], [0.6, 0.4, 0.4], [0.4, 0.6, 0.4], [0.4, 0.4, 0.6]]).unwrap();
+        let tet = Region::new_polyhedron(vec![
+            [0.4, 0.4, 0.4],
+            [0.6, 0.4, 0.4],
+            [0.4, 0.6, 0.4],
+            [0.4, 0.4, 0.6],
+        ])
+        .unwrap();
         let w = World::new(vec![0.0; 3], vec![1.0; 3], vec![tet], 0.0).unwrap();
         assert!(!w.is_free(&[0.45, 0.45, 0.45]));
         assert!(w.is_free(&[0.1, 0.1, 0.1]));

@@ -23,7 +23,12 @@ const QUERY_CHUNK: usize = 4096;
 const CALLBACK_EVERY: Duration = Duration::from_millis(200);
 
 /// What a call to `Planner.solve` achieved.
-#[pyclass(module = "safeplan._core", name = "SolveReport", frozen, from_py_object)]
+#[pyclass(
+    module = "safeplan._core",
+    name = "SolveReport",
+    frozen,
+    from_py_object
+)]
 #[derive(Clone)]
 pub struct PySolveReport {
     report: SolveReport,
@@ -131,7 +136,12 @@ pub struct PyPlanner {
 }
 
 impl PyPlanner {
-    fn evaluate<'py, T: Send>(&self, py: Python<'py>, obj: &Bound<'py, PyAny>, f: impl Fn(&Planner, &[f64]) -> safeplan_core::Result<Vec<T>> + Sync) -> PyResult<(Vec<T>, bool)> {
+    fn evaluate<'py, T: Send>(
+        &self,
+        py: Python<'py>,
+        obj: &Bound<'py, PyAny>,
+        f: impl Fn(&Planner, &[f64]) -> safeplan_core::Result<Vec<T>> + Sync,
+    ) -> PyResult<(Vec<T>, bool)> {
         let dim = self.inner.problem().state_dim();
         let (data, _, single) = states(obj, "states", dim)?;
         let mut out = Vec::with_capacity(data.len() / dim);
@@ -163,25 +173,61 @@ fn scalar_or_array<'py>(py: Python<'py>, v: Vec<f64>, single: bool) -> PyResult<
 impl PyPlanner {
     #[new]
     #[pyo3(signature = (world, dynamics, goal, *, disturbance_bound = 0.0, seed = 0, **options))]
-    fn new(world: PyRef<'_, PyWorld>, dynamics: &Bound<'_, PyAny>, goal: &Bound<'_, PyAny>, disturbance_bound: f64, seed: u64, options: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn new(
+        world: PyRef<'_, PyWorld>,
+        dynamics: &Bound<'_, PyAny>,
+        goal: &Bound<'_, PyAny>,
+        disturbance_bound: f64,
+        seed: u64,
+        options: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let settings = settings_from(options)?;
         let dynamics = dynamics_of(dynamics)?;
         let goal = region_of(goal, "goal")?;
-        let disturbance = DisturbanceSet::Ball { radius: disturbance_bound, directions: settings.disturbance_directions };
-        Ok(PyPlanner { inner: Planner::new(world.world.clone(), dynamics, goal, disturbance, settings, seed).py()? })
+        let disturbance = DisturbanceSet::Ball {
+            radius: disturbance_bound,
+            directions: settings.disturbance_directions,
+        };
+        Ok(PyPlanner {
+            inner: Planner::new(
+                world.world.clone(),
+                dynamics,
+                goal,
+                disturbance,
+                settings,
+                seed,
+            )
+            .py()?,
+        })
     }
 
     /// Grows the samples and solves; see the stub for the full contract.
     #[pyo3(signature = (max_samples = None, time_limit_secs = None, callback = None))]
-    fn solve(&mut self, py: Python<'_>, max_samples: Option<usize>, time_limit_secs: Option<f64>, callback: Option<Bound<'_, PyAny>>) -> PyResult<PySolveReport> {
+    fn solve(
+        &mut self,
+        py: Python<'_>,
+        max_samples: Option<usize>,
+        time_limit_secs: Option<f64>,
+        callback: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<PySolveReport> {
         if let Some(t) = time_limit_secs {
             if !(t.is_finite() && t >= 0.0) {
-                return Err(InvalidParameterError::new_err(format!("time_limit_secs must be finite and ≥ 0, got {t}")));
+                return Err(InvalidParameterError::new_err(format!(
+                    "time_limit_secs must be finite and ≥ 0, got {t}"
+                )));
             }
         }
         let max = match (max_samples, time_limit_secs) {
-            (None, None) => return Err(InvalidParameterError::new_err("give max_samples, time_limit_secs or both")),
-            (Some(0), _) => return Err(InvalidParameterError::new_err("max_samples must be positive")),
+            (None, None) => {
+                return Err(InvalidParameterError::new_err(
+                    "give max_samples, time_limit_secs or both",
+                ))
+            }
+            (Some(0), _) => {
+                return Err(InvalidParameterError::new_err(
+                    "max_samples must be positive",
+                ))
+            }
             (Some(n), _) => n,
             (None, Some(_)) => 1 << 26,
         };
@@ -196,8 +242,11 @@ impl PyPlanner {
             let slice = Instant::now() + SLICE;
             let slice = end.map_or(slice, |e| e.min(slice));
             let inner = &mut self.inner;
-            let report = py.detach(|| inner.solve(max, Some(slice), &|| false)).py()?;
-            let finished = report.status != Status::TimeLimit || end.is_some_and(|e| Instant::now() >= e);
+            let report = py
+                .detach(|| inner.solve(max, Some(slice), &|| false))
+                .py()?;
+            let finished =
+                report.status != Status::TimeLimit || end.is_some_and(|e| Instant::now() >= e);
             if let Some(cb) = &callback {
                 if finished || last_callback.elapsed() >= CALLBACK_EVERY {
                     cb.call1((PySolveReport { report },))?;
@@ -212,28 +261,49 @@ impl PyPlanner {
     }
 
     /// Guaranteed time to goal at `states`; inf outside the capture basin.
-    fn time_to_goal<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn time_to_goal<'py>(
+        &self,
+        py: Python<'py>,
+        states: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let (v, single) = self.evaluate(py, states, |p, s| p.time_to_goal(s))?;
         scalar_or_array(py, v, single)
     }
 
     /// Kruzkov value `1 − exp(−T)` at `states`.
-    fn value<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn value<'py>(
+        &self,
+        py: Python<'py>,
+        states: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let (v, single) = self.evaluate(py, states, |p, s| p.time_to_goal(s))?;
         scalar_or_array(py, v.into_iter().map(|t| -(-t).exp_m1()).collect(), single)
     }
 
     /// Whether `states` lie in the capture basin (finite guaranteed time).
-    fn in_kernel<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn in_kernel<'py>(
+        &self,
+        py: Python<'py>,
+        states: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let (v, single) = self.evaluate(py, states, |p, s| p.time_to_goal(s))?;
         if single {
-            return Ok(pyo3::types::PyBool::new(py, v[0].is_finite()).to_owned().into_any());
+            return Ok(pyo3::types::PyBool::new(py, v[0].is_finite())
+                .to_owned()
+                .into_any());
         }
-        Ok(PyArray1::from_vec(py, v.into_iter().map(f64::is_finite).collect::<Vec<bool>>()).into_any())
+        Ok(
+            PyArray1::from_vec(py, v.into_iter().map(f64::is_finite).collect::<Vec<bool>>())
+                .into_any(),
+        )
     }
 
     /// The robust feedback at `states`: `(m, control_dim)`, or `(control_dim,)` for one state.
-    fn control<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn control<'py>(
+        &self,
+        py: Python<'py>,
+        states: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let m = self.inner.problem().dynamics.control_dim();
         let (v, single) = self.evaluate(py, states, |p, s| p.control(s))?;
         if single {
@@ -245,7 +315,11 @@ impl PyPlanner {
     /// Samples of the current solution, `(n, state_dim)`.
     #[getter]
     fn samples<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        to_matrix(py, self.inner.samples().to_vec(), self.inner.problem().state_dim())
+        to_matrix(
+            py,
+            self.inner.samples().to_vec(),
+            self.inner.problem().state_dim(),
+        )
     }
 
     /// Times to goal at the samples, `(n,)`.
@@ -257,7 +331,11 @@ impl PyPlanner {
     /// The current input set `U_n`, `(k, control_dim)`.
     #[getter]
     fn inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        to_matrix(py, self.inner.inputs().to_vec(), self.inner.problem().dynamics.control_dim())
+        to_matrix(
+            py,
+            self.inner.inputs().to_vec(),
+            self.inner.problem().dynamics.control_dim(),
+        )
     }
 
     /// Time step h of the current solution (None before the first epoch).
@@ -320,7 +398,9 @@ impl PyPlanner {
     /// The world.
     #[getter]
     fn world(&self) -> PyWorld {
-        PyWorld { world: self.inner.problem().world.clone() }
+        PyWorld {
+            world: self.inner.problem().world.clone(),
+        }
     }
 
     /// The goal region.
@@ -338,8 +418,14 @@ impl PyPlanner {
     /// The report of the current state.
     #[getter]
     fn report(&self) -> PySolveReport {
-        let status = if self.inner.params().is_some() { Status::Converged } else { Status::TimeLimit };
-        PySolveReport { report: self.inner.report(status) }
+        let status = if self.inner.params().is_some() {
+            Status::Converged
+        } else {
+            Status::TimeLimit
+        };
+        PySolveReport {
+            report: self.inner.report(status),
+        }
     }
 
     fn __repr__(&self) -> String {
@@ -353,8 +439,13 @@ impl PyPlanner {
         )
     }
 
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
-        let f = py.import("safeplan._core")?.getattr("_planner_from_bytes")?;
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let f = py
+            .import("safeplan._core")?
+            .getattr("_planner_from_bytes")?;
         let bytes = pyo3::types::PyBytes::new(py, &self.inner.to_bytes());
         Ok((f, PyTuple::new(py, [bytes])?))
     }
@@ -363,5 +454,7 @@ impl PyPlanner {
 /// Unpickles a planner.
 #[pyfunction]
 pub fn _planner_from_bytes(data: &[u8]) -> PyResult<PyPlanner> {
-    Ok(PyPlanner { inner: Planner::from_bytes(data).py()? })
+    Ok(PyPlanner {
+        inner: Planner::from_bytes(data).py()?,
+    })
 }

@@ -65,10 +65,18 @@ impl EpochContext<'_> {
 
     /// All branch outcomes from `x`: calls `f(u, d, outcome, candidates)` for every input and
     /// disturbance extreme point, inputs outermost.
-    pub fn for_each_branch(&self, x: &[f64], scratch: &mut Scratch, disturbances: &mut Vec<f64>, mut f: impl FnMut(usize, usize, Outcome, &[u32])) {
+    pub fn for_each_branch(
+        &self,
+        x: &[f64],
+        scratch: &mut Scratch,
+        disturbances: &mut Vec<f64>,
+        mut f: impl FnMut(usize, usize, Outcome, &[u32]),
+    ) {
         let p = self.problem.dynamics.disturbance_dim();
         let m = self.problem.dynamics.control_dim();
-        self.problem.disturbance.extreme_points(&x[..self.problem.position_dim()], p, disturbances);
+        self.problem
+            .disturbance
+            .extreme_points(&x[..self.problem.position_dim()], p, disturbances);
         let nd = disturbances.len() / p;
         for u in 0..self.input_count() {
             for d in 0..nd {
@@ -87,19 +95,35 @@ impl EpochContext<'_> {
         }
     }
 
-    fn node_rows(&self, x: &[f64], groups: usize, per_group: usize, disturbance_first: bool, scratch: &mut Scratch, dist: &mut Vec<f64>) -> NodeRows {
+    fn node_rows(
+        &self,
+        x: &[f64],
+        groups: usize,
+        per_group: usize,
+        disturbance_first: bool,
+        scratch: &mut Scratch,
+        dist: &mut Vec<f64>,
+    ) -> NodeRows {
         let branches = groups * per_group;
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); branches];
         let mut hit_cost: Vec<f64> = vec![f64::INFINITY; branches];
         self.for_each_branch(x, scratch, dist, |u, d, o, cands| {
-            let b = if disturbance_first { d } else { u * per_group + d };
+            let b = if disturbance_first {
+                d
+            } else {
+                u * per_group + d
+            };
             match o {
                 Outcome::Dead => {}
                 Outcome::Hit(c) => hit_cost[b] = hit_cost[b].min(c),
                 Outcome::Candidates => lists[b].extend_from_slice(cands),
             }
         });
-        let mut rows = NodeRows { lens: Vec::with_capacity(branches), candidates: Vec::new(), hits: Vec::new() };
+        let mut rows = NodeRows {
+            lens: Vec::with_capacity(branches),
+            candidates: Vec::new(),
+            hits: Vec::new(),
+        };
         for b in 0..branches {
             let list = &mut lists[b];
             list.sort_unstable();
@@ -119,10 +143,26 @@ impl EpochContext<'_> {
 impl Graph {
     /// An empty graph for `n` nodes of the given shape.
     pub fn new(ctx: &EpochContext, goal: Vec<bool>) -> Self {
-        let nd = ctx.problem.disturbance.count(ctx.problem.dynamics.disturbance_dim());
+        let nd = ctx
+            .problem
+            .disturbance
+            .count(ctx.problem.dynamics.disturbance_dim());
         let disturbance_first = ctx.problem.settings.scheme.disturbance_first();
-        let (groups, per_group) = if disturbance_first { (nd, 1) } else { (ctx.input_count(), nd) };
-        Graph { groups, per_group, disturbance_first, kappa: ctx.params.kappa, goal, offsets: vec![0], candidates: Vec::new(), hits: Vec::new() }
+        let (groups, per_group) = if disturbance_first {
+            (nd, 1)
+        } else {
+            (ctx.input_count(), nd)
+        };
+        Graph {
+            groups,
+            per_group,
+            disturbance_first,
+            kappa: ctx.params.kappa,
+            goal,
+            offsets: vec![0],
+            candidates: Vec::new(),
+            hits: Vec::new(),
+        }
     }
 
     /// Nodes whose rows are built.
@@ -161,9 +201,20 @@ impl Graph {
                 || (Scratch::default(), Vec::new()),
                 |(scratch, dist), i| {
                     if goal[i] {
-                        NodeRows { lens: vec![0; groups * per_group], candidates: Vec::new(), hits: Vec::new() }
+                        NodeRows {
+                            lens: vec![0; groups * per_group],
+                            candidates: Vec::new(),
+                            hits: Vec::new(),
+                        }
                     } else {
-                        ctx.node_rows(&ctx.samples.states[i * n..(i + 1) * n], groups, per_group, df, scratch, dist)
+                        ctx.node_rows(
+                            &ctx.samples.states[i * n..(i + 1) * n],
+                            groups,
+                            per_group,
+                            df,
+                            scratch,
+                            dist,
+                        )
                     }
                 },
             )
@@ -178,7 +229,13 @@ impl Graph {
                 }
                 self.offsets.push(next as u32);
             }
-            self.candidates.extend(r.candidates.iter().map(|&c| if c & HIT != 0 { HIT | ((c & !HIT) + base) } else { c }));
+            self.candidates.extend(r.candidates.iter().map(|&c| {
+                if c & HIT != 0 {
+                    HIT | ((c & !HIT) + base)
+                } else {
+                    c
+                }
+            }));
             self.hits.extend_from_slice(&r.hits);
         }
         Ok(())
@@ -245,6 +302,9 @@ impl Graph {
 
     /// Bytes held by the graph.
     pub fn memory_bytes(&self) -> usize {
-        self.offsets.capacity() * 4 + self.candidates.capacity() * 4 + self.hits.capacity() * 8 + self.goal.capacity()
+        self.offsets.capacity() * 4
+            + self.candidates.capacity() * 4
+            + self.hits.capacity() * 8
+            + self.goal.capacity()
     }
 }

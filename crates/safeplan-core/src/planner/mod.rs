@@ -137,18 +137,49 @@ impl Planner {
     ///
     /// # Errors
     /// See [`Problem::new`].
-    pub fn new(world: World, dynamics: crate::dynamics::Dynamics, goal: Region, disturbance: DisturbanceSet, settings: PlannerSettings, seed: u64) -> Result<Self> {
+    pub fn new(
+        world: World,
+        dynamics: crate::dynamics::Dynamics,
+        goal: Region,
+        disturbance: DisturbanceSet,
+        settings: PlannerSettings,
+        seed: u64,
+    ) -> Result<Self> {
         if let DisturbanceSet::Ball { directions, .. } = &disturbance {
             if *directions != settings.disturbance_directions {
-                return Err(Error::invalid("disturbance_directions", "the disturbance set and the settings disagree"));
+                return Err(Error::invalid(
+                    "disturbance_directions",
+                    "the disturbance set and the settings disagree",
+                ));
             }
         }
         let problem = Problem::new(world, dynamics, goal, disturbance, settings)?;
         if problem.state_dim() > MAX_DIM {
-            return Err(Error::invalid("dynamics", format!("state dimension {} exceeds the supported {MAX_DIM}", problem.state_dim())));
+            return Err(Error::invalid(
+                "dynamics",
+                format!(
+                    "state dimension {} exceeds the supported {MAX_DIM}",
+                    problem.state_dim()
+                ),
+            ));
         }
-        let sampler = Sampler::new(problem.settings.sampler, problem.lower.clone(), problem.upper.clone(), seed);
-        Ok(Planner { problem, seed, sampler, store: Vec::new(), solution: None, work: None, epochs: 0, sweeps: 0, seconds: 0.0 })
+        let sampler = Sampler::new(
+            problem.settings.sampler,
+            problem.lower.clone(),
+            problem.upper.clone(),
+            seed,
+        );
+        Ok(Planner {
+            problem,
+            seed,
+            sampler,
+            store: Vec::new(),
+            solution: None,
+            work: None,
+            epochs: 0,
+            sweeps: 0,
+            seconds: 0.0,
+        })
     }
 
     /// The problem.
@@ -201,7 +232,12 @@ impl Planner {
     ///
     /// # Errors
     /// `max_samples` of zero, a free space too small to sample, or a graph too large.
-    pub fn solve(&mut self, max_samples: usize, deadline: Option<Instant>, stop: &dyn Fn() -> bool) -> Result<SolveReport> {
+    pub fn solve(
+        &mut self,
+        max_samples: usize,
+        deadline: Option<Instant>,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<SolveReport> {
         if max_samples == 0 {
             return Err(Error::invalid("max_samples", "must be positive"));
         }
@@ -212,15 +248,32 @@ impl Planner {
         Ok(self.report(status))
     }
 
-    fn solve_inner(&mut self, max_samples: usize, deadline: Option<Instant>, stop: &dyn Fn() -> bool) -> Result<Status> {
+    fn solve_inner(
+        &mut self,
+        max_samples: usize,
+        deadline: Option<Instant>,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Status> {
         loop {
             let current = self.solution.as_ref().map_or(0, |s| s.params.samples);
             if self.work.is_none() {
                 if current >= max_samples {
                     return Ok(self.final_status());
                 }
-                let target = self.problem.settings.next_epoch_size(current).min(max_samples);
-                self.work = Some(Work { target, stage: Stage::Sampling, params: None, index: None, clearance: Vec::new(), inputs: Vec::new(), stepper: None });
+                let target = self
+                    .problem
+                    .settings
+                    .next_epoch_size(current)
+                    .min(max_samples);
+                self.work = Some(Work {
+                    target,
+                    stage: Stage::Sampling,
+                    params: None,
+                    index: None,
+                    clearance: Vec::new(),
+                    inputs: Vec::new(),
+                    stepper: None,
+                });
             }
             if stop() || deadline.is_some_and(|d| Instant::now() >= d) {
                 return Ok(Status::TimeLimit);
@@ -233,7 +286,14 @@ impl Planner {
 
     fn final_status(&self) -> Status {
         match &self.solution {
-            Some(s) if s.values.iter().enumerate().all(|(i, t)| !t.is_finite() || *t == 0.0 || i >= s.values.len()) => Status::Unreachable,
+            Some(s)
+                if s.values
+                    .iter()
+                    .enumerate()
+                    .all(|(i, t)| !t.is_finite() || *t == 0.0 || i >= s.values.len()) =>
+            {
+                Status::Unreachable
+            }
             _ => Status::Converged,
         }
     }
@@ -266,7 +326,14 @@ impl Planner {
                         self.prepare_epoch(work);
                         let params = work.params.as_ref().expect("params");
                         let ctx = context(&self.problem, params, work, &self.store);
-                        let goal = (0..work.target).map(|i| self.problem.is_goal_state(&self.store[i * dim..(i + 1) * dim], params.goal_dilation)).collect();
+                        let goal = (0..work.target)
+                            .map(|i| {
+                                self.problem.is_goal_state(
+                                    &self.store[i * dim..(i + 1) * dim],
+                                    params.goal_dilation,
+                                )
+                            })
+                            .collect();
                         work.stage = Stage::Building(Box::new(Graph::new(&ctx, goal)));
                     }
                 }
@@ -276,7 +343,11 @@ impl Planner {
                         problem: &self.problem,
                         params,
                         stepper: work.stepper.as_ref().expect("stepper"),
-                        samples: SampleSet { states: &self.store[..work.target * dim], clearance: &work.clearance, index: work.index.as_ref().expect("index") },
+                        samples: SampleSet {
+                            states: &self.store[..work.target * dim],
+                            clearance: &work.clearance,
+                            index: work.index.as_ref().expect("index"),
+                        },
                         inputs: &work.inputs,
                     };
                     if graph.built() < graph.len() {
@@ -288,7 +359,10 @@ impl Planner {
                         };
                         let solver = match self.problem.settings.solver {
                             SolverKind::Knuth => Solver::Knuth(Box::new(Knuth::new(&graph))),
-                            SolverKind::Sweeps => Solver::Sweeps(Sweeps::new(&graph, self.problem.settings.max_sweeps)),
+                            SolverKind::Sweeps => Solver::Sweeps(Sweeps::new(
+                                &graph,
+                                self.problem.settings.max_sweeps,
+                            )),
                         };
                         work.stage = Stage::Solving(graph, solver);
                     }
@@ -317,7 +391,9 @@ impl Planner {
                 }
                 tries += 1;
                 if tries > MAX_REJECTIONS {
-                    return Err(Error::InvalidProblem("the free space is too small to sample: almost every state collides".into()));
+                    return Err(Error::InvalidProblem(
+                        "the free space is too small to sample: almost every state collides".into(),
+                    ));
                 }
             }
             self.store.extend_from_slice(&x);
@@ -332,10 +408,19 @@ impl Planner {
         let n = work.target;
         let states = &self.store[..n * dim];
         let index = SpatialIndex::new(states, dim, &self.problem.lower, &self.problem.periodic);
-        work.clearance = states.par_chunks(dim).map(|x| self.problem.world.clearance(&x[..pd])).collect();
+        work.clearance = states
+            .par_chunks(dim)
+            .map(|x| self.problem.world.clearance(&x[..pd]))
+            .collect();
         let s = &self.problem.settings;
         let probes = ((s.probes_per_sample * n as f64) as usize).clamp(100, s.max_probes);
-        let zeta = dispersion_bound(&index, &self.problem.lower, &self.problem.upper, probes, |p| self.problem.world.clearance(&p[..pd]));
+        let zeta = dispersion_bound(
+            &index,
+            &self.problem.lower,
+            &self.problem.upper,
+            probes,
+            |p| self.problem.world.clearance(&p[..pd]),
+        );
         let params = EpochParams::new(s, n, zeta, self.problem.speed_bound, self.problem.lipschitz);
         let m = self.problem.dynamics.control_dim();
         let control_set = self.problem.dynamics.control_set();
@@ -350,7 +435,15 @@ impl Planner {
     }
 
     fn publish(&mut self, work: Work) {
-        let Work { stage, params, index, clearance, inputs, stepper, .. } = work;
+        let Work {
+            stage,
+            params,
+            index,
+            clearance,
+            inputs,
+            stepper,
+            ..
+        } = work;
         let (graph, solver) = match stage {
             Stage::Solving(g, s) => (g, s),
             _ => unreachable!("publish after solving"),
@@ -376,24 +469,43 @@ impl Planner {
     }
 
     /// One-step lookahead at `x`: the value and the index of the robust input.
-    fn lookahead(&self, sol: &Solution, x: &[f64], scratch: &mut Scratch, dist: &mut Vec<f64>) -> (f64, usize) {
+    fn lookahead(
+        &self,
+        sol: &Solution,
+        x: &[f64],
+        scratch: &mut Scratch,
+        dist: &mut Vec<f64>,
+    ) -> (f64, usize) {
         let dim = self.problem.state_dim();
         let ctx = EpochContext {
             problem: &self.problem,
             params: &sol.params,
             stepper: &sol.stepper,
-            samples: SampleSet { states: &self.store[..sol.params.samples * dim], clearance: &sol.clearance, index: &sol.index },
+            samples: SampleSet {
+                states: &self.store[..sol.params.samples * dim],
+                clearance: &sol.clearance,
+                index: &sol.index,
+            },
             inputs: &sol.inputs,
         };
         let nu = ctx.input_count();
-        let nd = self.problem.disturbance.count(self.problem.dynamics.disturbance_dim());
+        let nd = self
+            .problem
+            .disturbance
+            .count(self.problem.dynamics.disturbance_dim());
         let mut q = vec![f64::INFINITY; nu * nd];
         let kappa = sol.params.kappa;
         ctx.for_each_branch(x, scratch, dist, |u, d, o, cands| {
             q[u * nd + d] = match o {
                 Outcome::Dead => f64::INFINITY,
                 Outcome::Hit(c) => c,
-                Outcome::Candidates => kappa + cands.iter().map(|&y| sol.values[y as usize]).fold(f64::INFINITY, f64::min),
+                Outcome::Candidates => {
+                    kappa
+                        + cands
+                            .iter()
+                            .map(|&y| sol.values[y as usize])
+                            .fold(f64::INFINITY, f64::min)
+                }
             };
         });
         // The robust input: min over u of max over d; ties by fewer unreachable branches, the
@@ -403,14 +515,22 @@ impl Planner {
             let worst = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
             let infinite = row.iter().filter(|v| !v.is_finite()).count();
             let finite: Vec<f64> = row.iter().cloned().filter(|v| v.is_finite()).collect();
-            let mean = if finite.is_empty() { f64::INFINITY } else { finite.iter().sum::<f64>() / finite.len() as f64 };
+            let mean = if finite.is_empty() {
+                f64::INFINITY
+            } else {
+                finite.iter().sum::<f64>() / finite.len() as f64
+            };
             (worst, infinite, mean, row[nd - 1])
         };
         let mut best = 0;
         let mut best_key = key(0);
         for u in 1..nu {
             let k = key(u);
-            let better = k.0.total_cmp(&best_key.0).then(k.1.cmp(&best_key.1)).then(k.2.total_cmp(&best_key.2)).then(k.3.total_cmp(&best_key.3));
+            let better =
+                k.0.total_cmp(&best_key.0)
+                    .then(k.1.cmp(&best_key.1))
+                    .then(k.2.total_cmp(&best_key.2))
+                    .then(k.3.total_cmp(&best_key.3));
             if better.is_lt() {
                 best = u;
                 best_key = k;
@@ -421,14 +541,20 @@ impl Planner {
         } else if self.problem.is_goal_state(x, sol.params.goal_dilation) {
             0.0
         } else if self.problem.settings.scheme.disturbance_first() {
-            (0..nd).map(|d| (0..nu).map(|u| q[u * nd + d]).fold(f64::INFINITY, f64::min)).fold(f64::NEG_INFINITY, f64::max)
+            (0..nd)
+                .map(|d| (0..nu).map(|u| q[u * nd + d]).fold(f64::INFINITY, f64::min))
+                .fold(f64::NEG_INFINITY, f64::max)
         } else {
             best_key.0
         };
         (value, best)
     }
 
-    fn batch<T: Send>(&self, states: &[f64], f: impl Fn(&Solution, &[f64], &mut Scratch, &mut Vec<f64>) -> T + Sync) -> Result<Vec<T>> {
+    fn batch<T: Send>(
+        &self,
+        states: &[f64],
+        f: impl Fn(&Solution, &[f64], &mut Scratch, &mut Vec<f64>) -> T + Sync,
+    ) -> Result<Vec<T>> {
         let dim = self.problem.state_dim();
         check_points("states", states, dim)?;
         let sol = self.solution()?;
@@ -469,17 +595,29 @@ impl Planner {
 
     /// Bytes held by the current solution and the sample store (the graph is reported apart).
     pub fn memory_bytes(&self) -> usize {
-        let sol = self.solution.as_ref().map_or(0, |s| (s.values.capacity() + s.clearance.capacity()) * 8 + s.params.samples * (self.problem.state_dim() * 8 + 8));
+        let sol = self.solution.as_ref().map_or(0, |s| {
+            (s.values.capacity() + s.clearance.capacity()) * 8
+                + s.params.samples * (self.problem.state_dim() * 8 + 8)
+        });
         self.store.capacity() * 8 + sol
     }
 }
 
-fn context<'a>(problem: &'a Problem, params: &'a EpochParams, work: &'a Work, store: &'a [f64]) -> EpochContext<'a> {
+fn context<'a>(
+    problem: &'a Problem,
+    params: &'a EpochParams,
+    work: &'a Work,
+    store: &'a [f64],
+) -> EpochContext<'a> {
     EpochContext {
         problem,
         params,
         stepper: work.stepper.as_ref().expect("stepper"),
-        samples: SampleSet { states: &store[..work.target * problem.state_dim()], clearance: &work.clearance, index: work.index.as_ref().expect("index") },
+        samples: SampleSet {
+            states: &store[..work.target * problem.state_dim()],
+            clearance: &work.clearance,
+            index: work.index.as_ref().expect("index"),
+        },
         inputs: &work.inputs,
     }
 }
@@ -506,7 +644,10 @@ impl Planner {
             seed: self.seed,
             sampler: self.sampler.clone(),
             store: self.store.clone(),
-            solution: self.solution.as_ref().map(|s| (s.params, s.values.clone(), s.residual, s.graph_bytes)),
+            solution: self
+                .solution
+                .as_ref()
+                .map(|s| (s.params, s.values.clone(), s.residual, s.graph_bytes)),
             epochs: self.epochs,
             sweeps: self.sweeps,
             seconds: self.seconds,
@@ -519,7 +660,8 @@ impl Planner {
     /// # Errors
     /// Bytes that are not a saved planner.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
-        let saved: Saved = postcard::from_bytes(bytes).map_err(|e| Error::Corrupt(e.to_string()))?;
+        let saved: Saved =
+            postcard::from_bytes(bytes).map_err(|e| Error::Corrupt(e.to_string()))?;
         let mut p = Planner {
             problem: saved.problem,
             seed: saved.seed,
@@ -540,7 +682,10 @@ impl Planner {
             }
             let states = &p.store[..n * dim];
             let index = SpatialIndex::new(states, dim, &p.problem.lower, &p.problem.periodic);
-            let clearance = states.par_chunks(dim).map(|x| p.problem.world.clearance(&x[..pd])).collect();
+            let clearance = states
+                .par_chunks(dim)
+                .map(|x| p.problem.world.clearance(&x[..pd]))
+                .collect();
             let m = p.problem.dynamics.control_dim();
             let control_set = p.problem.dynamics.control_set();
             let mut inputs = vec![0.0; params.inputs * m];
@@ -548,7 +693,16 @@ impl Planner {
                 control_set.input(k, u);
             }
             let stepper = p.problem.dynamics.stepper(params.step);
-            p.solution = Some(Solution { params, values, clearance, inputs, index, stepper, residual, graph_bytes });
+            p.solution = Some(Solution {
+                params,
+                values,
+                clearance,
+                inputs,
+                index,
+                stepper,
+                residual,
+                graph_bytes,
+            });
         }
         Ok(p)
     }

@@ -27,7 +27,10 @@ impl Scheme {
         match name {
             "igame" => Ok(Scheme::Igame),
             "nearest" => Ok(Scheme::Nearest),
-            other => Err(Error::invalid("scheme", format!("expected 'igame' or 'nearest', got {other:?}"))),
+            other => Err(Error::invalid(
+                "scheme",
+                format!("expected 'igame' or 'nearest', got {other:?}"),
+            )),
         }
     }
 
@@ -63,7 +66,10 @@ impl SolverKind {
         match name {
             "knuth" => Ok(SolverKind::Knuth),
             "sweeps" => Ok(SolverKind::Sweeps),
-            other => Err(Error::invalid("solver", format!("expected 'knuth' or 'sweeps', got {other:?}"))),
+            other => Err(Error::invalid(
+                "solver",
+                format!("expected 'knuth' or 'sweeps', got {other:?}"),
+            )),
         }
     }
 
@@ -79,7 +85,8 @@ impl SolverKind {
 /// Planner settings; every field has a documented default ([`Default`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlannerSettings {
-    /// Successor rule (default [`Scheme::Igame`]).
+    /// Successor rule (default [`Scheme::Nearest`]: measured far more accurate than the paper's
+    /// rule, and sound; see BENCHMARKS.md).
     pub scheme: Scheme,
     /// State sampler (default Halton: low dispersion).
     pub sampler: SamplerKind,
@@ -108,7 +115,7 @@ pub struct PlannerSettings {
 impl Default for PlannerSettings {
     fn default() -> Self {
         PlannerSettings {
-            scheme: Scheme::Igame,
+            scheme: Scheme::Nearest,
             sampler: SamplerKind::Halton,
             solver: SolverKind::Knuth,
             theta: 1.0,
@@ -131,25 +138,45 @@ impl PlannerSettings {
     /// The first field out of range, named.
     pub fn validate(&self) -> Result<()> {
         if !(self.theta.is_finite() && self.theta > 0.0) {
-            return Err(Error::invalid("theta", format!("must be finite and > 0, got {}", self.theta)));
+            return Err(Error::invalid(
+                "theta",
+                format!("must be finite and > 0, got {}", self.theta),
+            ));
         }
         if self.initial_samples < 10 {
-            return Err(Error::invalid("initial_samples", format!("must be at least 10, got {}", self.initial_samples)));
+            return Err(Error::invalid(
+                "initial_samples",
+                format!("must be at least 10, got {}", self.initial_samples),
+            ));
         }
         if !(self.epoch_growth.is_finite() && self.epoch_growth > 1.0) {
-            return Err(Error::invalid("epoch_growth", format!("must be finite and > 1, got {}", self.epoch_growth)));
+            return Err(Error::invalid(
+                "epoch_growth",
+                format!("must be finite and > 1, got {}", self.epoch_growth),
+            ));
         }
         if self.min_inputs < 2 || self.max_inputs < self.min_inputs || self.max_inputs > 4096 {
             return Err(Error::invalid(
                 "min_inputs/max_inputs",
-                format!("need 2 ≤ min_inputs ≤ max_inputs ≤ 4096, got {} and {}", self.min_inputs, self.max_inputs),
+                format!(
+                    "need 2 ≤ min_inputs ≤ max_inputs ≤ 4096, got {} and {}",
+                    self.min_inputs, self.max_inputs
+                ),
             ));
         }
         if !(3..=256).contains(&self.disturbance_directions) {
-            return Err(Error::invalid("disturbance_directions", format!("must be in [3, 256], got {}", self.disturbance_directions)));
+            return Err(Error::invalid(
+                "disturbance_directions",
+                format!("must be in [3, 256], got {}", self.disturbance_directions),
+            ));
         }
-        if !(self.probes_per_sample.is_finite() && self.probes_per_sample > 0.0) || self.max_probes < 100 {
-            return Err(Error::invalid("probes_per_sample/max_probes", "need probes_per_sample > 0 and max_probes ≥ 100"));
+        if !(self.probes_per_sample.is_finite() && self.probes_per_sample > 0.0)
+            || self.max_probes < 100
+        {
+            return Err(Error::invalid(
+                "probes_per_sample/max_probes",
+                "need probes_per_sample > 0 and max_probes ≥ 100",
+            ));
         }
         if self.max_sweeps == 0 {
             return Err(Error::invalid("max_sweeps", "must be positive"));

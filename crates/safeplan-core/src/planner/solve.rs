@@ -58,7 +58,11 @@ impl Solver {
 }
 
 fn initial_values(graph: &Graph) -> Vec<f64> {
-    graph.goal.iter().map(|&g| if g { 0.0 } else { f64::INFINITY }).collect()
+    graph
+        .goal
+        .iter()
+        .map(|&g| if g { 0.0 } else { f64::INFINITY })
+        .collect()
 }
 
 /// The Bellman residual `max_i |B(T)_i − T_i|` (∞ if a node changes between finite and ∞).
@@ -91,20 +95,33 @@ impl Sweeps {
     /// Starts from the upper bound `T = ∞` (0 on the goal).
     pub fn new(graph: &Graph, max_sweeps: usize) -> Self {
         let t = initial_values(graph);
-        Sweeps { next: t.clone(), t, cursor: 0, sweeps: 0, max_sweeps }
+        Sweeps {
+            next: t.clone(),
+            t,
+            cursor: 0,
+            sweeps: 0,
+            max_sweeps,
+        }
     }
 
     /// One full sweep without deadline (used by benchmarks); returns whether anything changed.
     pub fn sweep(&mut self, graph: &Graph) -> bool {
         let t = &self.t;
-        self.next.par_iter_mut().enumerate().for_each(|(i, v)| *v = graph.node_value(i, t));
+        self.next
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = graph.node_value(i, t));
         self.finish_sweep()
     }
 
     fn finish_sweep(&mut self) -> bool {
         self.cursor = 0;
         self.sweeps += 1;
-        let changed = self.t.par_iter().zip(self.next.par_iter()).any(|(a, b)| a != b);
+        let changed = self
+            .t
+            .par_iter()
+            .zip(self.next.par_iter())
+            .any(|(a, b)| a != b);
         std::mem::swap(&mut self.t, &mut self.next);
         changed
     }
@@ -117,7 +134,10 @@ impl Sweeps {
             }
             let end = (self.cursor + SWEEP_CHUNK).min(n);
             let (t, start) = (&self.t, self.cursor);
-            self.next[start..end].par_iter_mut().enumerate().for_each(|(k, v)| *v = graph.node_value(start + k, t));
+            self.next[start..end]
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(k, v)| *v = graph.node_value(start + k, t));
             self.cursor = end;
             if end == n && !self.finish_sweep() {
                 return true;
@@ -186,7 +206,11 @@ impl Knuth {
             heap: BinaryHeap::new(),
         };
         for i in 0..n {
-            let v = if graph.goal[i] { 0.0 } else { graph.combine(i, |b| k.branch_value[b]) };
+            let v = if graph.goal[i] {
+                0.0
+            } else {
+                graph.combine(i, |b| k.branch_value[b])
+            };
             if v.is_finite() {
                 k.tentative[i] = v;
                 k.heap.push(Reverse((v.to_bits(), i as u32)));

@@ -41,7 +41,16 @@ pub struct Scratch {
 }
 
 /// Evaluates one branch from state `x` with input `u` and disturbance `d`.
-pub fn branch(problem: &Problem, params: &EpochParams, stepper: &Stepper, samples: &SampleSet, x: &[f64], u: &[f64], d: &[f64], s: &mut Scratch) -> Outcome {
+pub fn branch(
+    problem: &Problem,
+    params: &EpochParams,
+    stepper: &Stepper,
+    samples: &SampleSet,
+    x: &[f64],
+    u: &[f64],
+    d: &[f64],
+    s: &mut Scratch,
+) -> Outcome {
     let n = problem.state_dim();
     let pd = problem.position_dim();
     let exact_hitting = problem.settings.scheme == Scheme::Nearest;
@@ -50,13 +59,19 @@ pub fn branch(problem: &Problem, params: &EpochParams, stepper: &Stepper, sample
     let pieces = stepper.substeps;
     let mut prev_clear = None;
     for k in 0..pieces {
-        let from = if k == 0 { &x[..pd] } else { &s.path[(k - 1) * n..(k - 1) * n + pd] };
+        let from = if k == 0 {
+            &x[..pd]
+        } else {
+            &s.path[(k - 1) * n..(k - 1) * n + pd]
+        };
         let state = &s.path[k * n..(k + 1) * n];
         let to = &state[..pd];
         if exact_hitting {
             if let Some(frac) = problem.goal.first_entry(from, to) {
                 // Collision before the hit is collision.
-                let hit: Vec<f64> = (0..pd).map(|i| from[i] + frac * (to[i] - from[i])).collect();
+                let hit: Vec<f64> = (0..pd)
+                    .map(|i| from[i] + frac * (to[i] - from[i]))
+                    .collect();
                 if frac == 0.0 || problem.world.motion_free_with(from, &hit, prev_clear, None) {
                     return Outcome::Hit((k as f64 + frac) / pieces as f64 * stepper.h);
                 }
@@ -67,13 +82,17 @@ pub fn branch(problem: &Problem, params: &EpochParams, stepper: &Stepper, sample
             return Outcome::Dead;
         }
         let clear_to = problem.world.clearance(to);
-        if !problem.world.motion_free_with(from, to, prev_clear, Some(clear_to)) {
+        if !problem
+            .world
+            .motion_free_with(from, to, prev_clear, Some(clear_to))
+        {
             return Outcome::Dead;
         }
         prev_clear = Some(clear_to);
     }
     s.end.clear();
-    s.end.extend_from_slice(&s.path[(pieces - 1) * n..pieces * n]);
+    s.end
+        .extend_from_slice(&s.path[(pieces - 1) * n..pieces * n]);
     problem.wrap(&mut s.end);
     let end_pos = &s.end[..pd];
     let end_clear = prev_clear.unwrap_or_else(|| problem.world.clearance(end_pos));
@@ -81,14 +100,19 @@ pub fn branch(problem: &Problem, params: &EpochParams, stepper: &Stepper, sample
     let visible = |y: u32| {
         let yi = y as usize;
         let ypos = &samples.states[yi * n..yi * n + pd];
-        problem.world.motion_free_with(end_pos, ypos, Some(end_clear), Some(samples.clearance[yi]))
+        problem
+            .world
+            .motion_free_with(end_pos, ypos, Some(end_clear), Some(samples.clearance[yi]))
     };
     s.candidates.clear();
     match problem.settings.scheme {
         Scheme::Igame => {
             s.within.clear();
-            samples.index.within(&s.end, params.ball_radius, &mut s.within);
-            s.candidates.extend(s.within.iter().copied().filter(|&y| visible(y)));
+            samples
+                .index
+                .within(&s.end, params.ball_radius, &mut s.within);
+            s.candidates
+                .extend(s.within.iter().copied().filter(|&y| visible(y)));
         }
         Scheme::Nearest => {
             samples.index.nearest_k(&s.end, 4, &mut s.neighbours);
