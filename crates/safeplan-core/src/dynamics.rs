@@ -285,10 +285,8 @@ impl Dynamics {
                 out[2] = u[0];
             }
             Dynamics::DoubleIntegrator { dim, .. } => {
-                for i in 0..*dim {
-                    out[i] = x[dim + i];
-                    out[dim + i] = u[i];
-                }
+                out[..*dim].copy_from_slice(&x[*dim..2 * dim]);
+                out[*dim..2 * dim].copy_from_slice(&u[..*dim]);
             }
         }
     }
@@ -477,8 +475,10 @@ impl Stepper {
     pub fn step(&self, x: &[f64], u: &[f64], d: &[f64], path: &mut Vec<f64>) {
         let n = self.dynamics.state_dim();
         let tau = self.tau;
-        let mut cur = x[..n].to_vec();
-        let mut next = vec![0.0; n];
+        let mut cur_buf = [0.0; MAX_STATE];
+        let mut next_buf = [0.0; MAX_STATE];
+        let (mut cur, mut next) = (&mut cur_buf[..n], &mut next_buf[..n]);
+        cur.copy_from_slice(&x[..n]);
         for _ in 0..self.substeps {
             match &self.dynamics {
                 Dynamics::SingleIntegrator { dim, .. } => {
@@ -530,11 +530,14 @@ impl Stepper {
                     }
                 }
             }
-            path.extend_from_slice(&next);
+            path.extend_from_slice(next);
             std::mem::swap(&mut cur, &mut next);
         }
     }
 }
+
+/// Largest state dimension of the built-in dynamics.
+pub const MAX_STATE: usize = 6;
 
 /// Wraps an angle into `[−π, π)`.
 pub fn wrap_angle(a: f64) -> f64 {

@@ -110,7 +110,7 @@ mod tests {
     fn resumed_sampler_continues_the_same_stream() {
         for kind in [SamplerKind::Halton, SamplerKind::Uniform] {
             let mut a = Sampler::new(kind, vec![0.0, 0.0], vec![1.0, 2.0], 3);
-            let mut first = vec![[0.0; 2]; 10];
+            let mut first = [[0.0; 2]; 10];
             first.iter_mut().for_each(|p| a.next_into(p));
             let mut b = Sampler::new(kind, vec![0.0, 0.0], vec![1.0, 2.0], 3);
             let mut p = [0.0; 2];

@@ -141,6 +141,12 @@ impl Region {
         }
         let flat: Vec<f64> = vertices.iter().flatten().copied().collect();
         ensure_finite("polyhedron vertices", &flat)?;
+        if !spans_volume(&vertices) {
+            return Err(Error::invalid(
+                "polyhedron vertices",
+                "the points are coplanar: they do not span a solid",
+            ));
+        }
         Ok(Region::Polyhedron { vertices })
     }
 
@@ -177,6 +183,37 @@ impl Region {
             Region::Polyhedron { .. } => "polyhedron",
         }
     }
+}
+
+/// Whether 3-D points span a solid: the largest tetrahedron from greedy farthest choices has
+/// a volume above round-off relative to the points' extent.
+fn spans_volume(v: &[[f64; 3]]) -> bool {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let p0 = v[0];
+    let pick = |f: &dyn Fn([f64; 3]) -> f64| {
+        v.iter()
+            .copied()
+            .max_by(|a, b| f(*a).total_cmp(&f(*b)))
+            .expect("non-empty")
+    };
+    let p1 = pick(&|p| dot(sub(p, p0), sub(p, p0)));
+    let e1 = sub(p1, p0);
+    let scale = dot(e1, e1).sqrt();
+    if scale == 0.0 {
+        return false;
+    }
+    let p2 = pick(&|p| norm(&cross(e1, sub(p, p0))));
+    let nrm = cross(e1, sub(p2, p0));
+    let p3 = pick(&|p| dot(nrm, sub(p, p0)).abs());
+    dot(nrm, sub(p3, p0)).abs() > 1e-12 * scale.powi(3)
 }
 
 /// Euclidean distance.

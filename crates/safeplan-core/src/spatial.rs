@@ -138,9 +138,9 @@ impl SpatialIndex {
         });
         if !self.periodic.is_empty() {
             let r = best_d2.sqrt();
-            let first = q.to_vec();
+            let mut first = true;
             self.images(q, r, |img| {
-                if img == first.as_slice() {
+                if std::mem::take(&mut first) {
                     return;
                 }
                 let (i, d2) = with_tree!(&self.trees, img, |t, a| {

@@ -626,7 +626,7 @@ mod tests {
             let exact = w.motion_free(&p, &q);
             // Dense sampling can miss a corner clip; the exact query never says free when a sample collides.
             assert!(
-                !(exact && !dense),
+                !exact || dense,
                 "exact says free, dense sampling found a collision: {p:?} -> {q:?}"
             );
         }

@@ -6,7 +6,7 @@ use pyo3::types::PyList;
 use safeplan_core::sets::Region;
 use safeplan_core::world::{check_points, GoalRegion};
 
-use crate::convert::{matrix, to_matrix, vector};
+use crate::convert::{matrix, to_matrix, vector, Reduced};
 use crate::errors::{IntoPy, InvalidParameterError};
 
 fn fmt_vec(v: &[f64]) -> String {
@@ -95,16 +95,10 @@ impl PyBox {
             .is_ok_and(|o| o.region == self.region)
     }
 
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>),
-    )> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         Ok((
             py.get_type::<PyBox>().into_any(),
-            (self.lower(py), self.upper(py)),
+            (self.lower(py), self.upper(py)).into_pyobject(py)?,
         ))
     }
 }
@@ -168,13 +162,10 @@ impl PyBall {
             .is_ok_and(|o| o.region == self.region)
     }
 
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyArray1<f64>>, f64))> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         Ok((
             py.get_type::<PyBall>().into_any(),
-            (self.center(py), self.radius()),
+            (self.center(py), self.radius()).into_pyobject(py)?,
         ))
     }
 }
@@ -231,11 +222,11 @@ impl PyPolygon {
             .is_ok_and(|o| o.region == self.region)
     }
 
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyArray2<f64>>,))> {
-        Ok((py.get_type::<PyPolygon>().into_any(), (self.vertices(py)?,)))
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        Ok((
+            py.get_type::<PyPolygon>().into_any(),
+            (self.vertices(py)?,).into_pyobject(py)?,
+        ))
     }
 }
 
@@ -291,13 +282,10 @@ impl PyPolyhedron {
             .is_ok_and(|o| o.region == self.region)
     }
 
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyArray2<f64>>,))> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         Ok((
             py.get_type::<PyPolyhedron>().into_any(),
-            (self.vertices(py)?,),
+            (self.vertices(py)?,).into_pyobject(py)?,
         ))
     }
 }
@@ -418,8 +406,8 @@ impl PyWorld {
         ))
     }
 
-    /// Distance from each point to the nearest obstacle minus the robot radius (∞ without
-    /// obstacles; negative inside).
+    /// Signed distance from each point to the nearest obstacle minus the robot radius:
+    /// negative inside an obstacle (minus the depth), ∞ without obstacles.
     fn clearance<'py>(
         &self,
         py: Python<'py>,
@@ -467,8 +455,19 @@ impl PyWorld {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let goal = GoalRegion::new(region_of(region, "region")?).py()?;
         let dim = self.world.dim();
-        let (a, _, _) = matrix(starts, "starts", Some(dim))?;
-        let (b, _, _) = matrix(ends, "ends", Some(dim))?;
+        if goal.dim() != dim {
+            return Err(crate::errors::DimensionError::new_err(format!(
+                "region must be {dim}-D like the world, got {}-D",
+                goal.dim()
+            )));
+        }
+        let (a, m, _) = matrix(starts, "starts", Some(dim))?;
+        let (b, k, _) = matrix(ends, "ends", Some(dim))?;
+        if m != k {
+            return Err(crate::errors::DimensionError::new_err(format!(
+                "ends must have shape ({m}, {dim}) like starts, got ({k}, {dim})"
+            )));
+        }
         Ok(PyArray1::from_vec(
             py,
             a.chunks(dim)
@@ -488,18 +487,7 @@ impl PyWorld {
         )
     }
 
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        (
-            Bound<'py, PyArray1<f64>>,
-            Bound<'py, PyArray1<f64>>,
-            Bound<'py, PyList>,
-            f64,
-        ),
-    )> {
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         Ok((
             py.get_type::<PyWorld>().into_any(),
             (
@@ -507,7 +495,8 @@ impl PyWorld {
                 self.upper(py),
                 self.obstacles(py)?,
                 self.robot_radius(),
-            ),
+            )
+                .into_pyobject(py)?,
         ))
     }
 }

@@ -192,6 +192,11 @@ impl Planner {
         self.seed
     }
 
+    /// Whether an epoch is in progress (the next `solve` continues it).
+    pub fn has_pending_work(&self) -> bool {
+        self.work.is_some()
+    }
+
     /// Parameters of the current solution.
     pub fn params(&self) -> Option<&EpochParams> {
         self.solution.as_ref().map(|s| &s.params)
@@ -591,6 +596,39 @@ impl Planner {
             sol.inputs[u * m..(u + 1) * m].to_vec()
         })?;
         Ok(rows.concat())
+    }
+
+    /// The successor graph of the current solution, rebuilt (for benchmarks, tests and
+    /// inspection: solving it reproduces [`Planner::sample_times`]).
+    ///
+    /// # Errors
+    /// No solution yet, or a graph too large.
+    pub fn graph(&self) -> Result<Graph> {
+        let sol = self.solution()?;
+        let dim = self.problem.state_dim();
+        let n = sol.params.samples;
+        let ctx = EpochContext {
+            problem: &self.problem,
+            params: &sol.params,
+            stepper: &sol.stepper,
+            samples: SampleSet {
+                states: &self.store[..n * dim],
+                clearance: &sol.clearance,
+                index: &sol.index,
+            },
+            inputs: &sol.inputs,
+        };
+        let goal = (0..n)
+            .map(|i| {
+                self.problem.is_goal_state(
+                    &self.store[i * dim..(i + 1) * dim],
+                    sol.params.goal_dilation,
+                )
+            })
+            .collect();
+        let mut graph = Graph::new(&ctx, goal);
+        graph.build_more(&ctx, n)?;
+        Ok(graph)
     }
 
     /// Bytes held by the current solution and the sample store (the graph is reported apart).

@@ -115,9 +115,15 @@ pub fn branch(
                 .extend(s.within.iter().copied().filter(|&y| visible(y)));
         }
         Scheme::Nearest => {
-            samples.index.nearest_k(&s.end, 4, &mut s.neighbours);
-            if let Some(&(y, _)) = s.neighbours.iter().find(|(y, _)| visible(*y)) {
+            // The nearest sample, or if a wall hides it the nearest visible of the next few.
+            let (y, _) = samples.index.nearest(&s.end);
+            if visible(y) {
                 s.candidates.push(y);
+            } else {
+                samples.index.nearest_k(&s.end, 4, &mut s.neighbours);
+                if let Some(&(y, _)) = s.neighbours.iter().find(|(y, _)| visible(*y)) {
+                    s.candidates.push(y);
+                }
             }
         }
     }

@@ -1,0 +1,1322 @@
+"""The native module of safeplan, compiled from Rust (crates/safeplan-py).
+
+Import the classes from :mod:`safeplan`, which re-exports them. Conventions shared by
+every class:
+
+* Array-like inputs (lists, tuples, NumPy arrays of any dtype and layout) are converted
+  once to float64. Every value must be finite: NaN or infinity raises
+  :class:`~safeplan.exceptions.InvalidParameterError`; a wrong shape raises
+  :class:`~safeplan.exceptions.DimensionError`, and the message gives the expected and
+  the received shape.
+* Outputs are new arrays (float64 or bool) that the caller owns; properties return a new
+  array on every access.
+* Lengths are in the world's unit (metres, say), times in seconds, angles in radians.
+* World, shapes and dynamics are immutable. They and :class:`Planner` pickle (through
+  ``__reduce__``); :class:`SolveReport` does not. No class can be subclassed.
+"""
+
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any, ClassVar, Literal, TypedDict, final, overload
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from typing_extensions import Self, TypeAlias, Unpack
+
+__all__ = [
+    "__version__",
+    "World",
+    "Box",
+    "Ball",
+    "Polygon",
+    "Polyhedron",
+    "SingleIntegrator",
+    "LinearDynamics",
+    "Unicycle",
+    "DoubleIntegrator",
+    "Planner",
+    "SolveReport",
+    "_dynamics_from_bytes",
+    "_planner_from_bytes",
+]
+
+__version__: str
+"""Version of the native module (the Rust crate's version)."""
+
+_Shape: TypeAlias = Box | Ball | Polygon | Polyhedron
+_Dynamics: TypeAlias = SingleIntegrator | LinearDynamics | Unicycle | DoubleIntegrator
+
+# ---------------------------------------------------------------------------------------
+# Shapes
+# ---------------------------------------------------------------------------------------
+
+@final
+class Box:
+    """Axis-aligned box ``lower <= x <= upper``: an obstacle, a goal or a control set.
+
+    The box is closed. As an obstacle or a goal it must have the world's dimension (2
+    or 3); as the control set of :class:`LinearDynamics` it may have any dimension
+    (the number of columns of ``B``).
+
+    Parameters
+    ----------
+    lower : array_like, shape (k,)
+        Lower corner, ``k >= 1``.
+    upper : array_like, shape (k,)
+        Upper corner; ``lower[i] <= upper[i]`` for every ``i`` (a flat box, with
+        ``lower[i] == upper[i]``, is allowed).
+
+    Raises
+    ------
+    DimensionError
+        ``lower`` is not one-dimensional or empty, or ``upper`` has another length.
+    InvalidParameterError
+        A value is not a finite number, or ``lower[i] > upper[i]``.
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> wall = sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])
+    >>> wall.contains([[0.5, 0.0], [0.0, 0.0]])
+    array([ True, False])
+    """
+
+    def __new__(cls, lower: ArrayLike, upper: ArrayLike) -> Self: ...
+    @property
+    def lower(self) -> NDArray[np.float64]:
+        """Lower corner, shape ``(k,)`` (a new array)."""
+    @property
+    def upper(self) -> NDArray[np.float64]:
+        """Upper corner, shape ``(k,)`` (a new array)."""
+    def contains(self, points: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each point lies in the closed box.
+
+        Parameters
+        ----------
+        points : array_like, shape (m, k)
+            Points, one per row; ``k`` is the box's dimension, which must be 2 or 3.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (m,)
+            ``True`` where the point is inside or on the boundary.
+
+        Raises
+        ------
+        DimensionError
+            ``points`` is not of shape ``(m, k)``, or the box is not 2- or 3-D.
+        InvalidParameterError
+            ``points`` holds a value that is not a finite number.
+        """
+    def __eq__(self, value: object, /) -> bool:
+        """``True`` if ``value`` is a :class:`Box` with exactly the same corners."""
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+    def __reduce__(
+        self,
+    ) -> tuple[type[Box], tuple[NDArray[np.float64], NDArray[np.float64]]]:
+        """Pickle support: ``(Box, (lower, upper))``."""
+
+@final
+class Ball:
+    """Euclidean ball ``|x - center| <= radius``: an obstacle, a goal or a control set.
+
+    The ball is closed. As an obstacle or a goal it must have the world's dimension (2
+    or 3); a goal needs ``radius > 0``. As the control set of :class:`LinearDynamics` it
+    may have any dimension and needs ``radius > 0``.
+
+    Parameters
+    ----------
+    center : array_like, shape (k,)
+        Centre, ``k >= 1``.
+    radius : float
+        Radius, finite and ``>= 0``.
+
+    Raises
+    ------
+    DimensionError
+        ``center`` is not one-dimensional or is empty.
+    InvalidParameterError
+        A value is not a finite number, or ``radius < 0``.
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> goal = sp.Ball(center=[0.8, 0.8], radius=0.1)
+    >>> goal.contains([[0.8, 0.85], [0.5, 0.5]])
+    array([ True, False])
+    """
+
+    def __new__(cls, center: ArrayLike, radius: float) -> Self: ...
+    @property
+    def center(self) -> NDArray[np.float64]:
+        """Centre, shape ``(k,)`` (a new array)."""
+    @property
+    def radius(self) -> float:
+        """Radius, ``>= 0``."""
+    def contains(self, points: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each point lies in the closed ball.
+
+        Parameters
+        ----------
+        points : array_like, shape (m, k)
+            Points, one per row; ``k`` is the ball's dimension, which must be 2 or 3.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (m,)
+            ``True`` where ``|point - center| <= radius``.
+
+        Raises
+        ------
+        DimensionError
+            ``points`` is not of shape ``(m, k)``, or the ball is not 2- or 3-D.
+        InvalidParameterError
+            ``points`` holds a value that is not a finite number, or the radius is 0.
+        """
+    def __eq__(self, value: object, /) -> bool:
+        """``True`` if ``value`` is a :class:`Ball` with exactly the same centre and radius."""
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+    def __reduce__(self) -> tuple[type[Ball], tuple[NDArray[np.float64], float]]:
+        """Pickle support: ``(Ball, (center, radius))``."""
+
+@final
+class Polygon:
+    """Convex polygon in the plane: an obstacle or a goal in a 2-D world.
+
+    A non-convex obstacle is given as several convex polygons.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (k, 2)
+        The ``k >= 3`` corners in order around the polygon, clockwise or
+        counter-clockwise, without repeating the first at the end.
+
+    Raises
+    ------
+    DimensionError
+        ``vertices`` is not of shape ``(k, 2)``, or ``k < 3``.
+    InvalidParameterError
+        A value is not a finite number, two consecutive vertices coincide, the polygon
+        has zero area, or the vertex order is not convex.
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> tri = sp.Polygon(vertices=[[0.2, 0.2], [0.4, 0.2], [0.3, 0.4]])
+    >>> tri.contains([[0.3, 0.25], [0.1, 0.1]])
+    array([ True, False])
+    """
+
+    def __new__(cls, vertices: ArrayLike) -> Self: ...
+    @property
+    def vertices(self) -> NDArray[np.float64]:
+        """The vertices as given, shape ``(k, 2)`` (a new array)."""
+    def contains(self, points: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each point lies in the closed polygon.
+
+        Parameters
+        ----------
+        points : array_like, shape (m, 2)
+            Points, one per row.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (m,)
+            ``True`` where the point is inside or on the boundary.
+
+        Raises
+        ------
+        DimensionError
+            ``points`` is not of shape ``(m, 2)``.
+        InvalidParameterError
+            ``points`` holds a value that is not a finite number.
+        """
+    def __eq__(self, value: object, /) -> bool:
+        """``True`` if ``value`` is a :class:`Polygon` with exactly the same vertex list."""
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+    def __reduce__(self) -> tuple[type[Polygon], tuple[NDArray[np.float64]]]:
+        """Pickle support: ``(Polygon, (vertices,))``."""
+
+@final
+class Polyhedron:
+    """Convex polyhedron in 3-D, the convex hull of the given points: an obstacle or a goal.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (k, 3)
+        ``k >= 4`` points whose convex hull is the polyhedron; points inside the hull
+        are allowed and ignored by the geometry (but kept in :attr:`vertices`).
+
+    Raises
+    ------
+    DimensionError
+        ``vertices`` is not of shape ``(k, 3)``, or ``k < 4``.
+    InvalidParameterError
+        A value is not a finite number, or the hull of the points cannot be built.
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> tet = sp.Polyhedron(vertices=[[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    >>> tet.contains([[0.1, 0.1, 0.1], [1.0, 1.0, 1.0]])
+    array([ True, False])
+    """
+
+    def __new__(cls, vertices: ArrayLike) -> Self: ...
+    @property
+    def vertices(self) -> NDArray[np.float64]:
+        """The points as given, shape ``(k, 3)`` (a new array)."""
+    def contains(self, points: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each point lies in the closed polyhedron.
+
+        Parameters
+        ----------
+        points : array_like, shape (m, 3)
+            Points, one per row.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (m,)
+            ``True`` where the point is inside or on the boundary.
+
+        Raises
+        ------
+        DimensionError
+            ``points`` is not of shape ``(m, 3)``.
+        InvalidParameterError
+            ``points`` holds a value that is not a finite number.
+        """
+    def __eq__(self, value: object, /) -> bool:
+        """``True`` if ``value`` is a :class:`Polyhedron` with exactly the same points."""
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+    def __reduce__(self) -> tuple[type[Polyhedron], tuple[NDArray[np.float64]]]:
+        """Pickle support: ``(Polyhedron, (vertices,))``."""
+
+# ---------------------------------------------------------------------------------------
+# World
+# ---------------------------------------------------------------------------------------
+
+@final
+class World:
+    """A 2-D or 3-D workspace: a box, convex obstacles and a round robot.
+
+    The free set is the set of robot centres inside the closed workspace box whose
+    distance to every closed obstacle exceeds ``robot_radius`` (for a point robot,
+    ``robot_radius = 0``: the centres outside every obstacle). Only the centre must stay
+    in the box; the robot's radius is applied to obstacles, not to the walls. Motions
+    are straight segments, checked exactly: the robot's disc or sphere swept along the
+    segment must not touch an obstacle.
+
+    Parameters
+    ----------
+    lower : array_like, shape (dim,)
+        Lower corner of the workspace, ``dim`` 2 or 3.
+    upper : array_like, shape (dim,)
+        Upper corner; ``lower[i] < upper[i]`` for every ``i``.
+    obstacles : iterable of Box, Ball, Polygon or Polyhedron, optional
+        Closed convex obstacles of dimension ``dim`` (polygons in 2-D, polyhedra in
+        3-D; boxes and balls in both). They may overlap each other and the workspace
+        boundary. ``None`` (the default) means no obstacles.
+    robot_radius : float, default 0.0
+        Radius of the robot's disc or sphere, finite and ``>= 0``.
+
+    Raises
+    ------
+    DimensionError
+        ``lower`` has a length other than 2 or 3, ``upper`` has another length, or an
+        obstacle has another dimension than the world.
+    InvalidParameterError
+        A value is not a finite number, ``lower[i] >= upper[i]``, ``robot_radius < 0``,
+        or an obstacle is not a shape object.
+    InvalidProblemError
+        The obstacles, grown by the robot radius, leave no free space (checked at the
+        cell centres of a grid of 200 cells per axis in 2-D, 40 in 3-D).
+    TypeError
+        ``obstacles`` is not iterable.
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> world = sp.World(lower=[0, 0], upper=[1, 1],
+    ...                  obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])],
+    ...                  robot_radius=0.05)
+    >>> world.dim
+    2
+    >>> world.is_free([[0.1, 0.1], [0.5, 0.5], [0.37, 0.5]])
+    array([ True, False, False])
+    >>> world.motion_free([[0.3, 0.3], [0.3, 0.9]], [[0.7, 0.3], [0.7, 0.9]])
+    array([False,  True])
+    >>> world.clearance([[0.2, 0.5]]).round(6)
+    array([0.15])
+    >>> world.first_entry(sp.Ball(center=[0.8, 0.8], radius=0.1), [[0.8, 0.5]], [[0.8, 0.9]])
+    array([0.5])
+    >>> import pickle
+    >>> pickle.loads(pickle.dumps(world))
+    World(lower=[0, 0], upper=[1, 1], obstacles=1, robot_radius=0.05)
+    """
+
+    def __new__(
+        cls,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        obstacles: Iterable[_Shape] | None = None,
+        robot_radius: float = 0.0,
+    ) -> Self: ...
+    @property
+    def lower(self) -> NDArray[np.float64]:
+        """Lower corner of the workspace, shape ``(dim,)`` (a new array)."""
+    @property
+    def upper(self) -> NDArray[np.float64]:
+        """Upper corner of the workspace, shape ``(dim,)`` (a new array)."""
+    @property
+    def dim(self) -> int:
+        """Workspace dimension, 2 or 3."""
+    @property
+    def robot_radius(self) -> float:
+        """Radius of the robot's disc or sphere (0 for a point robot)."""
+    @property
+    def obstacles(self) -> list[Box | Ball | Polygon | Polyhedron]:
+        """The obstacles in the order given, as new shape objects (a new list)."""
+    def is_free(self, points: ArrayLike) -> NDArray[np.bool_]:
+        """Whether a robot centred at each point is in the workspace and touches no obstacle.
+
+        Parameters
+        ----------
+        points : array_like, shape (m, dim)
+            Robot centres, one per row.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (m,)
+            ``True`` where the centre lies in the closed workspace box and its distance
+            to every obstacle exceeds the robot radius (for a point robot: lies outside
+            every closed obstacle).
+
+        Raises
+        ------
+        DimensionError
+            ``points`` is not of shape ``(m, dim)``.
+        InvalidParameterError
+            ``points`` holds a value that is not a finite number.
+        """
+    def clearance(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Signed distance from each point to the nearest obstacle, minus the robot radius.
+
+        The workspace boundary is not an obstacle and does not count.
+
+        Parameters
+        ----------
+        points : array_like, shape (m, dim)
+            Robot centres, one per row.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m,)
+            ``min over obstacles of sdist(point, obstacle) - robot_radius``, where the
+            signed distance is negative inside an obstacle (minus the depth): positive
+            where the robot fits, and ``inf`` in a world without obstacles.
+
+        Raises
+        ------
+        DimensionError
+            ``points`` is not of shape ``(m, dim)``.
+        InvalidParameterError
+            ``points`` holds a value that is not a finite number.
+        """
+    def motion_free(self, starts: ArrayLike, ends: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each straight motion ``starts[i] -> ends[i]`` stays free (exact swept test).
+
+        Parameters
+        ----------
+        starts : array_like, shape (m, dim)
+            Start points of the motions.
+        ends : array_like, shape (m, dim)
+            End points, as many as ``starts``.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (m,)
+            ``True`` where both ends lie in the workspace box and the robot's disc or
+            sphere swept along the segment touches no obstacle.
+
+        Raises
+        ------
+        DimensionError
+            ``starts`` or ``ends`` is not of shape ``(m, dim)``, or they differ in ``m``.
+        InvalidParameterError
+            A value is not a finite number.
+        """
+    def first_entry(
+        self, region: _Shape, starts: ArrayLike, ends: ArrayLike
+    ) -> NDArray[np.float64]:
+        """First fraction of each straight motion that lies inside ``region``.
+
+        The motion is ``starts[i] + s * (ends[i] - starts[i])`` for ``s`` in ``[0, 1]``;
+        obstacles are ignored (use :meth:`motion_free` for them).
+
+        Parameters
+        ----------
+        region : Box, Ball, Polygon or Polyhedron
+            A closed region of the world's dimension (a goal, say); a ball needs a
+            positive radius.
+        starts : array_like, shape (m, dim)
+            Start points of the motions.
+        ends : array_like, shape (m, dim)
+            End points, as many as ``starts``.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m,)
+            The least ``s`` in ``[0, 1]`` with the point inside ``region`` (0 where the
+            start is inside), NaN where the segment never enters it.
+
+        Raises
+        ------
+        DimensionError
+            ``starts`` or ``ends`` is not of shape ``(m, dim)``, they have different
+            numbers of rows, or ``region`` is not of the world's dimension.
+        InvalidParameterError
+            ``region`` is not a shape object or is a ball of radius 0, or a value is not
+            a finite number.
+        """
+    def __reduce__(
+        self,
+    ) -> tuple[
+        type[World],
+        tuple[
+            NDArray[np.float64],
+            NDArray[np.float64],
+            list[Box | Ball | Polygon | Polyhedron],
+            float,
+        ],
+    ]:
+        """Pickle support: ``(World, (lower, upper, obstacles, robot_radius))``."""
+
+# ---------------------------------------------------------------------------------------
+# Dynamics
+# ---------------------------------------------------------------------------------------
+
+@final
+class SingleIntegrator:
+    """Single integrator ``x' = u + d`` with ``|u| <= max_speed``, in 2-D or 3-D.
+
+    The state is the position (``state_dim = dim``), the control the velocity
+    (``control_dim = dim``, the ball ``|u| <= max_speed``) and the disturbance a velocity
+    added to it (``disturbance_dim = dim``, ``E`` the identity).
+
+    Parameters
+    ----------
+    dim : int, default 2
+        Dimension of the position, 2 or 3 (the world's).
+    max_speed : float, default 1.0
+        Bound on the control's Euclidean norm, finite and ``> 0`` (length/s). A
+        planner's ``disturbance_bound`` must be below it.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``dim`` is not 2 or 3, or ``max_speed`` is not finite and positive.
+    OverflowError
+        ``dim`` is negative.
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> dyn = sp.SingleIntegrator(dim=2, max_speed=1.0)
+    >>> dyn.rate([[0.0, 0.0]], [[1.0, 0.0]], [[0.0, -0.3]])
+    array([[ 1. , -0.3]])
+    """
+
+    def __new__(cls, dim: int = 2, max_speed: float = 1.0) -> Self: ...
+    @property
+    def state_dim(self) -> int:
+        """Dimension of the state: ``dim``."""
+    @property
+    def control_dim(self) -> int:
+        """Dimension of a control: ``dim``."""
+    @property
+    def disturbance_dim(self) -> int:
+        """Dimension of the disturbance ``d`` (the columns of ``E``): ``dim``."""
+    @property
+    def disturbance_matrix(self) -> NDArray[np.float64]:
+        """``E``, through which the disturbance enters: the identity, ``(dim, dim)``."""
+    def rate(
+        self, states: ArrayLike, controls: ArrayLike, disturbances: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """The rate ``x' = u + E d`` at a batch of states, controls and disturbances.
+
+        Parameters
+        ----------
+        states : array_like, shape (m, state_dim)
+            States, one per row.
+        controls : array_like, shape (m, control_dim)
+            One control per state. Controls are not clipped to the control set.
+        disturbances : array_like, shape (m, disturbance_dim), optional
+            One disturbance per state; ``d = 0`` when omitted.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m, state_dim)
+            The time derivative of each state.
+
+        Raises
+        ------
+        DimensionError
+            An argument is not of its two-dimensional shape (a single state must be
+            passed as ``(1, state_dim)``), or the row counts differ.
+        InvalidParameterError
+            A value is not a finite number.
+        """
+    def __reduce__(self) -> tuple[Callable[[bytes], _Dynamics], tuple[bytes]]:
+        """Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``."""
+
+@final
+class LinearDynamics:
+    """Linear dynamics ``x' = A x + B u + offset + E d``, ``u`` in ``control_set``.
+
+    The state is the position, of dimension ``n`` (2 or 3, the world's).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix, ``n`` 2 or 3.
+    B : array_like, shape (n, m)
+        Input matrix, ``m >= 1``.
+    offset : array_like, shape (n,), optional
+        Constant known drift (a current, say); zeros when omitted.
+    control_set : Ball or Box
+        The controls, of dimension ``m``; a ball needs a positive radius. Required,
+        although it is a keyword with a ``None`` default.
+    E : array_like, shape (n, p), optional
+        How the disturbance enters, ``p >= 1``; the identity (``p = n``) when omitted.
+
+    Raises
+    ------
+    DimensionError
+        ``A`` is not square or not 2x2 or 3x3; ``B``, ``offset`` or ``E`` do not have
+        ``n`` rows; ``control_set`` does not have ``m`` coordinates.
+    InvalidParameterError
+        A value is not a finite number; ``control_set`` is missing, not a Ball or Box,
+        or a ball of radius 0.
+
+    Notes
+    -----
+    Unlike the other dynamics, these have no closed-form bound of the control
+    authority, so :class:`Planner` does not reject a disturbance bound too large to
+    overcome; the solution then shows how little, if anything, can be guaranteed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import safeplan as sp
+    >>> current = sp.LinearDynamics(A=np.zeros((2, 2)), B=np.eye(2), offset=[0.2, 0.0],
+    ...                             control_set=sp.Ball(center=[0, 0], radius=1.0))
+    >>> current.rate([[0.5, 0.5]], [[0.0, 1.0]])
+    array([[0.2, 1. ]])
+    """
+
+    def __new__(
+        cls,
+        A: ArrayLike,
+        B: ArrayLike,
+        offset: ArrayLike | None = None,
+        control_set: Ball | Box | None = None,
+        E: ArrayLike | None = None,
+    ) -> Self: ...
+    @property
+    def control_set(self) -> Ball | Box:
+        """The control set, as a new :class:`Ball` or :class:`Box` of dimension ``m``."""
+    @property
+    def state_dim(self) -> int:
+        """Dimension of the state, ``n``."""
+    @property
+    def control_dim(self) -> int:
+        """Dimension of a control, ``m`` (the columns of ``B``)."""
+    @property
+    def disturbance_dim(self) -> int:
+        """Dimension of the disturbance ``d``, ``p`` (the columns of ``E``)."""
+    @property
+    def disturbance_matrix(self) -> NDArray[np.float64]:
+        """``E``, through which the disturbance enters, shape ``(n, p)`` (a new array)."""
+    def rate(
+        self, states: ArrayLike, controls: ArrayLike, disturbances: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """The rate ``A x + B u + offset + E d`` at a batch of states, controls, disturbances.
+
+        Parameters
+        ----------
+        states : array_like, shape (m, state_dim)
+            States, one per row.
+        controls : array_like, shape (m, control_dim)
+            One control per state. Controls are not clipped to the control set.
+        disturbances : array_like, shape (m, disturbance_dim), optional
+            One disturbance per state; ``d = 0`` when omitted.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m, state_dim)
+            The time derivative of each state.
+
+        Raises
+        ------
+        DimensionError
+            An argument is not of its two-dimensional shape (a single state must be
+            passed as ``(1, state_dim)``), or the row counts differ.
+        InvalidParameterError
+            A value is not a finite number.
+        """
+    def __reduce__(self) -> tuple[Callable[[bytes], _Dynamics], tuple[bytes]]:
+        """Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``."""
+
+@final
+class Unicycle:
+    """Planar unicycle at constant forward speed, steered by its turn rate.
+
+    The state is ``(x, y, theta)``, with ``x' = speed cos(theta) + d_x``,
+    ``y' = speed sin(theta) + d_y`` and ``theta' = omega``, ``|omega| <= max_turn_rate``.
+    The control is ``(omega,)`` (``control_dim = 1``), the disturbance a planar
+    velocity (``disturbance_dim = 2``). The heading is periodic: planners wrap it into
+    ``[-pi, pi)``. Needs a 2-D world.
+
+    Parameters
+    ----------
+    speed : float, default 1.0
+        Forward speed, finite and ``> 0`` (length/s). A planner's
+        ``disturbance_bound`` must be below it.
+    max_turn_rate : float, default 2.0
+        Bound on ``|omega|``, finite and ``> 0`` (rad/s).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``speed`` or ``max_turn_rate`` is not finite and positive.
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> car = sp.Unicycle(speed=1.0, max_turn_rate=2.0)
+    >>> car.rate([[0.0, 0.0, 0.0]], [[0.5]])
+    array([[1. , 0. , 0.5]])
+    """
+
+    def __new__(cls, speed: float = 1.0, max_turn_rate: float = 2.0) -> Self: ...
+    @property
+    def state_dim(self) -> int:
+        """Dimension of the state: 3, ``(x, y, theta)``."""
+    @property
+    def control_dim(self) -> int:
+        """Dimension of a control: 1, the turn rate."""
+    @property
+    def disturbance_dim(self) -> int:
+        """Dimension of the disturbance ``d``: 2, a planar velocity."""
+    @property
+    def disturbance_matrix(self) -> NDArray[np.float64]:
+        """``E``, through which the disturbance enters: ``[[1, 0], [0, 1], [0, 0]]``."""
+    def rate(
+        self, states: ArrayLike, controls: ArrayLike, disturbances: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """The rate ``(speed cos theta + d_x, speed sin theta + d_y, omega)`` at a batch.
+
+        Parameters
+        ----------
+        states : array_like, shape (m, 3)
+            States ``(x, y, theta)``, one per row.
+        controls : array_like, shape (m, 1)
+            One turn rate per state. Controls are not clipped to the control set.
+        disturbances : array_like, shape (m, 2), optional
+            One disturbance per state; ``d = 0`` when omitted.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m, 3)
+            The time derivative of each state.
+
+        Raises
+        ------
+        DimensionError
+            An argument is not of its two-dimensional shape (a single state must be
+            passed as ``(1, 3)``), or the row counts differ.
+        InvalidParameterError
+            A value is not a finite number.
+        """
+    def __reduce__(self) -> tuple[Callable[[bytes], _Dynamics], tuple[bytes]]:
+        """Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``."""
+
+@final
+class DoubleIntegrator:
+    """Double integrator ``p' = v``, ``v' = u + d``, ``|u| <= max_accel``, in 2-D or 3-D.
+
+    The state is ``(p, v)`` (``state_dim = 2 dim``), the control the acceleration
+    (``control_dim = dim``, the ball ``|u| <= max_accel``) and the disturbance an
+    acceleration added to it (``disturbance_dim = dim``). Each velocity component is
+    bounded by ``max_speed``: states with ``|v_i| > max_speed`` lie outside the state
+    box, which a planner treats like a collision.
+
+    Parameters
+    ----------
+    dim : int, default 2
+        Dimension of the position, 2 or 3 (the world's).
+    max_accel : float, default 1.0
+        Bound on the control's Euclidean norm, finite and ``> 0`` (length/s²). A
+        planner's ``disturbance_bound`` must be below it.
+    max_speed : float, default 1.0
+        Bound on each velocity component, finite and ``> 0`` (length/s).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``dim`` is not 2 or 3, or a bound is not finite and positive.
+    OverflowError
+        ``dim`` is negative.
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> dyn = sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0)
+    >>> dyn.rate([[0.0, 0.0, 0.5, 0.0]], [[0.0, 1.0]])
+    array([[0.5, 0. , 0. , 1. ]])
+    """
+
+    def __new__(cls, dim: int = 2, max_accel: float = 1.0, max_speed: float = 1.0) -> Self: ...
+    @property
+    def state_dim(self) -> int:
+        """Dimension of the state: ``2 dim``, positions first."""
+    @property
+    def control_dim(self) -> int:
+        """Dimension of a control: ``dim``."""
+    @property
+    def disturbance_dim(self) -> int:
+        """Dimension of the disturbance ``d``: ``dim``."""
+    @property
+    def disturbance_matrix(self) -> NDArray[np.float64]:
+        """``E``, through which the disturbance enters: ``[[0], [I]]``, ``(2 dim, dim)``."""
+    def rate(
+        self, states: ArrayLike, controls: ArrayLike, disturbances: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """The rate ``(v, u + d)`` at a batch of states, controls and disturbances.
+
+        Parameters
+        ----------
+        states : array_like, shape (m, 2 dim)
+            States ``(p, v)``, one per row.
+        controls : array_like, shape (m, dim)
+            One acceleration per state. Controls are not clipped to the control set.
+        disturbances : array_like, shape (m, dim), optional
+            One disturbance per state; ``d = 0`` when omitted.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m, 2 dim)
+            The time derivative of each state.
+
+        Raises
+        ------
+        DimensionError
+            An argument is not of its two-dimensional shape (a single state must be
+            passed as ``(1, 2 dim)``), or the row counts differ.
+        InvalidParameterError
+            A value is not a finite number.
+        """
+    def __reduce__(self) -> tuple[Callable[[bytes], _Dynamics], tuple[bytes]]:
+        """Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``."""
+
+# ---------------------------------------------------------------------------------------
+# Planner
+# ---------------------------------------------------------------------------------------
+
+class _PlannerOptions(TypedDict, total=False):
+    """The keyword options of :class:`Planner` (fields of the core's ``PlannerSettings``)."""
+
+    scheme: Literal["igame", "nearest"]
+    solver: Literal["knuth", "sweeps"]
+    sampler: Literal["halton", "uniform"]
+    theta: float
+    initial_samples: int
+    epoch_growth: float
+    min_inputs: int
+    max_inputs: int
+    disturbance_directions: int
+    probes_per_sample: float
+    max_probes: int
+    max_sweeps: int
+
+@final
+class SolveReport:
+    """What a call to :meth:`Planner.solve` achieved (also :attr:`Planner.report`).
+
+    Reports are returned by the planner and passed to ``solve``'s callback; they
+    cannot be constructed from Python. Counters are totals over the planner's life,
+    across calls to ``solve`` (and across pickling).
+    """
+
+    @property
+    def status(self) -> Literal["converged", "time_limit", "unreachable"]:
+        """How the call ended.
+
+        ``"converged"``
+            All requested samples are in and their fixed point is solved.
+        ``"time_limit"``
+            The time budget ran out first; calling ``solve`` again continues.
+        ``"unreachable"``
+            Solved, but no sample outside the goal is guaranteed to reach it (the
+            capture basin holds only the goal).
+
+        Running out of time is a status, not an error.
+        """
+    @property
+    def samples(self) -> int:
+        """Samples of the solution that queries read (the last completed epoch; 0 before)."""
+    @property
+    def epochs(self) -> int:
+        """Completed epochs."""
+    @property
+    def sweeps(self) -> int:
+        """Value-iteration sweeps over all epochs (a one-pass Knuth solve counts as one)."""
+    @property
+    def residual(self) -> float:
+        """Bellman residual ``max_i |B(T)_i - T_i|`` of the current solution, in seconds.
+
+        0 at the exact fixed point, which ``solver="knuth"`` reaches, and ``"sweeps"``
+        too unless ``max_sweeps`` stops it; ``inf`` before the first epoch or if a
+        sample's time would change between finite and infinite.
+        """
+    @property
+    def seconds(self) -> float:
+        """Wall-clock seconds spent solving, over all calls."""
+    @property
+    def graph_bytes(self) -> int:
+        """Bytes of the last completed epoch's successor graph (0 before the first)."""
+
+@final
+class Planner:
+    """The anytime solver of the time-optimal approach–evasion game.
+
+    The robot, driven by ``dynamics`` in ``world``, must reach ``goal`` in minimum time
+    while an unknown disturbance ``|d| <= disturbance_bound`` does its worst. The
+    planner samples free states in epochs of growing size (``initial_samples``, then
+    ``epoch_growth`` times more each epoch); for each epoch it bounds the samples'
+    dispersion ``zeta``, chooses the time step ``h = zeta ** (1 / (1 + theta))`` and the
+    input set ``U_n``, builds the sampled game graph and solves its fixed point. The
+    queries (:meth:`time_to_goal`, :meth:`value`, :meth:`in_kernel`, :meth:`control`)
+    evaluate a one-step lookahead on the last *completed* epoch at any state, so they
+    are consistent at every moment.
+
+    Construction only validates; no work is done until :meth:`solve`.
+
+    Parameters
+    ----------
+    world : World
+        The workspace; its dimension must be the dynamics' position dimension.
+    dynamics : SingleIntegrator, LinearDynamics, Unicycle or DoubleIntegrator
+        The known part of the dynamics.
+    goal : Box, Ball, Polygon or Polyhedron
+        The goal region on the position coordinates, of the world's dimension; it must
+        have a free point. A ball goal needs a positive radius.
+    disturbance_bound : float, default 0.0, keyword-only
+        The bound ``r`` on the Euclidean norm of the disturbance ``d``, finite and
+        ``>= 0`` (length/s for the velocity disturbances of SingleIntegrator and
+        Unicycle, length/s² for DoubleIntegrator). It must be below the control
+        authority (``max_speed``, ``speed`` or ``max_accel``).
+    seed : int, default 0, keyword-only
+        Seed of every random choice (sampler shift or draws): a seed reproduces a run
+        exactly. ``0 <= seed < 2**64``.
+    **options
+        Settings of the algorithm, keyword-only, each with its default:
+
+        scheme : {"igame", "nearest"}, default "igame"
+            The successor rule of the Bellman step; with both, a step that collides or
+            leaves the state box is worth ``inf``. ``"igame"`` is the paper's scheme:
+            the successor value is the minimum over the values of the samples in the
+            ball ``B(x + h f, ball_radius)`` around the step's end point that are
+            visible from it (a free straight line), states within ``M h + zeta`` of the
+            goal count as arrived (goal dilation, ``M`` the speed bound), the step
+            costs ``kappa = h - zeta`` (at least ``0.1 h``), and the value is the lower
+            value ``max_d min_u`` (the disturbance moves first). It is optimistic at practical
+            sample counts and kept to reproduce the paper. ``"nearest"`` takes the value
+            of the nearest visible sample (of the 4 nearest, the first the robot can
+            move to in a straight line), hits the goal exactly (a motion entering it at
+            fraction ``s`` costs ``s h``), costs ``kappa = h`` per step, and uses the
+            controller's order ``min_u max_d``, which the feedback actually guarantees.
+        solver : {"knuth", "sweeps"}, default "knuth"
+            How each epoch's fixed point is computed: ``"knuth"``, Knuth's
+            generalisation of Dijkstra's algorithm (exact, one pass); ``"sweeps"``,
+            parallel Jacobi value-iteration sweeps from ``T = inf`` until nothing
+            changes or ``max_sweeps`` is reached. Both reach the same fixed point.
+        sampler : {"halton", "uniform"}, default "halton"
+            How states are drawn: a randomly shifted Halton sequence (low dispersion)
+            or independent uniform draws (the paper's). Draws in collision are
+            rejected.
+        theta : float, default 1.0
+            Time-step exponent ``theta > 0`` in ``h = zeta ** (1 / (1 + theta))``
+            (1 gives ``h = sqrt(zeta)``).
+        initial_samples : int, default 1000
+            Samples of the first epoch, ``>= 10``.
+        epoch_growth : float, default 1.5
+            Factor by which each epoch grows the sample set, finite and ``> 1``.
+        min_inputs : int, default 8
+            Fewest inputs in ``U_n``, ``>= 2``.
+        max_inputs : int, default 16
+            Most inputs in ``U_n``, ``min_inputs <= max_inputs <= 4096``. In between,
+            ``|U_n| = round(2 ln n)`` at ``n`` samples.
+        disturbance_directions : int, default 8
+            Vertices of the regular polygon circumscribing the disturbance disc over
+            which the robust maximum is taken (2-D disturbances; in other dimensions
+            the bounding cube's corners are used), in ``[3, 256]``.
+        probes_per_sample : float, default 16.0
+            Dispersion probes per sample for the bound ``zeta``, finite and ``> 0``.
+        max_probes : int, default 2_000_000
+            Cap on the dispersion probes, ``>= 100``.
+        max_sweeps : int, default 100_000
+            Sweeps per epoch before ``solver="sweeps"`` stops short of convergence,
+            ``>= 1``.
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown option name (the message lists the known ones); an option of the
+        wrong type or out of its range; an unknown scheme, solver or sampler name;
+        ``disturbance_bound`` negative or not finite; ``dynamics`` or ``goal`` not of
+        the classes above; a ball goal of radius 0.
+    DimensionError
+        The dynamics' position dimension or the goal's dimension differs from the
+        world's.
+    InvalidProblemError
+        The goal lies outside the workspace or has no free point (it is inside
+        obstacles grown by the robot radius), or ``disturbance_bound`` is at least the
+        control authority, so that the goal cannot be guaranteed from anywhere.
+    TypeError
+        ``world`` is not a :class:`World`.
+    OverflowError
+        ``seed`` is negative or ``>= 2**64``.
+
+    Notes
+    -----
+    The long calls release the GIL and check for Ctrl-C between pieces of work of about
+    50 ms (``solve``) or 4096 states (the queries); the queries use every core. While
+    ``solve`` runs, the planner is borrowed exclusively: any use of it from another
+    thread, or from ``solve``'s callback, raises ``RuntimeError`` ("Already mutably
+    borrowed"), and ``solve`` during a query raises ``RuntimeError`` ("Already
+    borrowed"). Queries may run concurrently with each other.
+
+    Pickling saves the problem, the settings, the seed, the samples and the last
+    completed solution; an epoch in progress is redone after loading, with the same
+    result.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import safeplan as sp
+    >>> world = sp.World(lower=[0, 0], upper=[1, 1],
+    ...                  obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])])
+    >>> goal = sp.Ball(center=[0.8, 0.8], radius=0.1)
+    >>> planner = sp.Planner(world, sp.SingleIntegrator(dim=2, max_speed=1.0), goal,
+    ...                      disturbance_bound=0.3, seed=0, scheme="nearest")
+    >>> planner.solve(max_samples=2000, time_limit_secs=30.0).status
+    'converged'
+    >>> planner.solve(max_samples=4000, time_limit_secs=30.0).samples  # continues
+    4000
+    >>> t = planner.time_to_goal([0.1, 0.1])  # one state: a float, in seconds
+    >>> bool(1.4 < t < 3.0)
+    True
+    >>> planner.in_kernel(np.array([[0.1, 0.1], [0.5, 0.5]]))  # (0.5, 0.5) is in the wall
+    array([ True, False])
+    >>> planner.control([0.1, 0.1]).shape
+    (2,)
+    >>> import pickle
+    >>> pickle.loads(pickle.dumps(planner)).time_to_goal([0.1, 0.1]) == t
+    True
+    """
+
+    def __new__(
+        cls,
+        world: World,
+        dynamics: _Dynamics,
+        goal: _Shape,
+        *,
+        disturbance_bound: float = 0.0,
+        seed: int = 0,
+        **options: Unpack[_PlannerOptions],
+    ) -> Self: ...
+    def solve(
+        self,
+        max_samples: int | None = None,
+        time_limit_secs: float | None = None,
+        callback: Callable[[SolveReport], object] | None = None,
+    ) -> SolveReport:
+        """Grow the samples in epochs and solve each epoch's game, within the budgets.
+
+        Resumable (anytime): a later call continues where the last stopped, keeping the
+        samples and the work of an unfinished epoch, so two calls give the same result
+        as one longer call. The queries read the last completed epoch throughout.
+
+        Parameters
+        ----------
+        max_samples : int, optional
+            Total sample budget, ``> 0``: epochs stop growing at this size. An epoch
+            left unfinished by an earlier call is finished first, even if it is larger
+            than the budget; otherwise a budget at or below the current solution's size
+            returns at once. Samples are never removed. Without a budget the samples
+            grow until the time runs out (up to ``2**26``), and the status is
+            ``"time_limit"``.
+        time_limit_secs : float, optional
+            Wall-clock budget of this call in seconds, finite and ``>= 0``.
+        callback : callable, optional
+            Called as ``callback(report)`` with a :class:`SolveReport` about every
+            0.2 s (between pieces of work of about 50 ms, once at least 0.2 s have
+            passed since the call began or since the last callback) and once at the end
+            with the returned report, in the calling thread with the GIL held. It must
+            not use the planner (that raises ``RuntimeError``); an exception it raises
+            stops the solve and propagates, keeping the work done.
+
+        Returns
+        -------
+        SolveReport
+            The state after the call; ``status`` is ``"time_limit"`` when the time ran
+            out before ``max_samples`` were solved.
+
+        Raises
+        ------
+        InvalidParameterError
+            Neither ``max_samples`` nor ``time_limit_secs`` is given, ``max_samples``
+            is 0, ``time_limit_secs`` is negative or not finite, or ``callback`` is not
+            callable.
+        InvalidProblemError
+            The free space is too small to sample (almost every state collides).
+        MemoryError
+            An epoch's successor graph exceeds ``2**31`` entries.
+        KeyboardInterrupt
+            Ctrl-C, within about 50 ms. The work done so far is kept: the planner
+            stays usable and a new call continues.
+        OverflowError
+            ``max_samples`` is negative.
+
+        Examples
+        --------
+        >>> import safeplan as sp
+        >>> world = sp.World(lower=[0, 0], upper=[1, 1])
+        >>> planner = sp.Planner(world, sp.SingleIntegrator(), sp.Ball([0.8, 0.8], 0.1))
+        >>> seen = []
+        >>> report = planner.solve(max_samples=1500, callback=seen.append)
+        >>> report.status, report.samples, report.epochs
+        ('converged', 1500, 2)
+        >>> seen[-1].samples
+        1500
+        """
+    @overload
+    def time_to_goal(self, states: Sequence[float]) -> float:
+        """Guaranteed time to reach the goal from each state, in seconds.
+
+        The one-step lookahead on the last completed epoch, with the scheme's successor
+        rule and order (``max_d min_u`` for ``"igame"``, ``min_u max_d`` for
+        ``"nearest"``): 0 in the goal (for ``"igame"``, within the goal dilation
+        ``M h + zeta``), ``inf`` outside the capture basin, in collision or outside the
+        state box. Periodic coordinates (a unicycle's heading) are wrapped first.
+
+        Parameters
+        ----------
+        states : array_like, shape (m, state_dim) or (state_dim,)
+            States, one per row, or one state.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m,), or float
+            The times; a Python ``float`` for a single state of shape ``(state_dim,)``.
+
+        Raises
+        ------
+        NotFittedError
+            No epoch has completed yet: call :meth:`solve` first.
+        DimensionError
+            ``states`` is not of shape ``(m, state_dim)`` or ``(state_dim,)``.
+        InvalidParameterError
+            ``states`` holds a value that is not a finite number.
+        KeyboardInterrupt
+            Ctrl-C, checked every 4096 states.
+        """
+    @overload
+    def time_to_goal(self, states: Sequence[Sequence[float]]) -> NDArray[np.float64]: ...
+    @overload
+    def time_to_goal(self, states: ArrayLike) -> Any: ...
+    @overload
+    def value(self, states: Sequence[float]) -> float:
+        """Kruzkov value ``1 - exp(-T)`` of the time to goal ``T`` at each state.
+
+        A bounded form of :meth:`time_to_goal`: 0 in the goal, 1 outside the capture
+        basin.
+
+        Parameters
+        ----------
+        states : array_like, shape (m, state_dim) or (state_dim,)
+            States, one per row, or one state.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m,), or float
+            Values in ``[0, 1]``; a Python ``float`` for a single state of shape
+            ``(state_dim,)``.
+
+        Raises
+        ------
+        NotFittedError
+            No epoch has completed yet: call :meth:`solve` first.
+        DimensionError
+            ``states`` is not of shape ``(m, state_dim)`` or ``(state_dim,)``.
+        InvalidParameterError
+            ``states`` holds a value that is not a finite number.
+        KeyboardInterrupt
+            Ctrl-C, checked every 4096 states.
+        """
+    @overload
+    def value(self, states: Sequence[Sequence[float]]) -> NDArray[np.float64]: ...
+    @overload
+    def value(self, states: ArrayLike) -> Any: ...
+    @overload
+    def in_kernel(self, states: Sequence[float]) -> bool:
+        """Whether each state lies in the capture basin (a finite guaranteed time to goal).
+
+        Parameters
+        ----------
+        states : array_like, shape (m, state_dim) or (state_dim,)
+            States, one per row, or one state.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (m,), or bool
+            ``isfinite(time_to_goal(states))``; a Python ``bool`` for a single state of
+            shape ``(state_dim,)``.
+
+        Raises
+        ------
+        NotFittedError
+            No epoch has completed yet: call :meth:`solve` first.
+        DimensionError
+            ``states`` is not of shape ``(m, state_dim)`` or ``(state_dim,)``.
+        InvalidParameterError
+            ``states`` holds a value that is not a finite number.
+        KeyboardInterrupt
+            Ctrl-C, checked every 4096 states.
+        """
+    @overload
+    def in_kernel(self, states: Sequence[Sequence[float]]) -> NDArray[np.bool_]: ...
+    @overload
+    def in_kernel(self, states: ArrayLike) -> Any: ...
+    def control(self, states: ArrayLike) -> NDArray[np.float64]:
+        """The robust feedback control at each state.
+
+        The input of ``U_n`` (:attr:`inputs`) minimising the worst case over the
+        disturbances of the one-step lookahead (``min_u max_d``, for both schemes);
+        ties go to fewer unreachable branches, then the lower mean, then the lower value
+        without disturbance. Hold it for at most one time step :attr:`step_secs`.
+        Outside the capture basin the control is a best effort, not a guarantee.
+
+        Parameters
+        ----------
+        states : array_like, shape (m, state_dim) or (state_dim,)
+            States, one per row, or one state.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m, control_dim) or (control_dim,)
+            One control per state; shape ``(control_dim,)`` for a single state of shape
+            ``(state_dim,)``.
+
+        Raises
+        ------
+        NotFittedError
+            No epoch has completed yet: call :meth:`solve` first.
+        DimensionError
+            ``states`` is not of shape ``(m, state_dim)`` or ``(state_dim,)``.
+        InvalidParameterError
+            ``states`` holds a value that is not a finite number.
+        KeyboardInterrupt
+            Ctrl-C, checked every 4096 states.
+        """
+    @property
+    def samples(self) -> NDArray[np.float64]:
+        """Samples of the current solution, shape ``(n, state_dim)``; ``n = 0`` before."""
+    @property
+    def sample_times(self) -> NDArray[np.float64]:
+        """Times to goal at the :attr:`samples` in seconds, shape ``(n,)``.
+
+        ``inf`` at the samples outside the capture basin; empty before the first epoch.
+        """
+    @property
+    def inputs(self) -> NDArray[np.float64]:
+        """The current input set ``U_n``, shape ``(k, control_dim)``; ``k = 0`` before."""
+    @property
+    def step_secs(self) -> float | None:
+        """Time step ``h`` of the current solution in seconds; ``None`` before."""
+    @property
+    def dispersion(self) -> float | None:
+        """Dispersion upper bound ``zeta`` of the current samples; ``None`` before.
+
+        An upper bound on ``max over free states x of min over samples s of |x - s|``,
+        measured in the state coordinates.
+        """
+    @property
+    def ball_radius(self) -> float | None:
+        """Ball radius ``epsilon`` of the iGame successor rule; ``None`` before.
+
+        ``2 zeta + l h zeta + M l h**2`` with ``l`` the Lipschitz constant and ``M`` the
+        speed bound of the dynamics; computed for both schemes, used by ``"igame"``.
+        """
+    @property
+    def kappa(self) -> float | None:
+        """The cost ``kappa`` of a step to a sampled successor, seconds; ``None`` before.
+
+        ``h`` for ``scheme="nearest"``, ``max(h - zeta, 0.1 h)`` for ``"igame"``.
+        """
+    @property
+    def scheme(self) -> Literal["igame", "nearest"]:
+        """The successor scheme, ``"igame"`` or ``"nearest"``."""
+    @property
+    def seed(self) -> int:
+        """The seed."""
+    @property
+    def disturbance_bound(self) -> float:
+        """The disturbance bound ``r``."""
+    @property
+    def state_dim(self) -> int:
+        """Dimension of the state."""
+    @property
+    def control_dim(self) -> int:
+        """Dimension of a control."""
+    @property
+    def world(self) -> World:
+        """The world (a new, equal object)."""
+    @property
+    def goal(self) -> Box | Ball | Polygon | Polyhedron:
+        """The goal region (a new, equal shape object)."""
+    @property
+    def dynamics(self) -> SingleIntegrator | LinearDynamics | Unicycle | DoubleIntegrator:
+        """The dynamics (a new, equal object)."""
+    @property
+    def report(self) -> SolveReport:
+        """A report of the planner as it is, without solving.
+
+        Its ``status`` is ``"converged"`` once an epoch has completed and
+        ``"time_limit"`` before; :meth:`solve`'s own report tells the outcome of a call.
+        """
+    def __reduce__(self) -> tuple[Callable[[bytes], Planner], tuple[bytes]]:
+        """Pickle support: ``(_planner_from_bytes, (saved bytes,))``."""
+
+# ---------------------------------------------------------------------------------------
+# Unpickling helpers (private)
+# ---------------------------------------------------------------------------------------
+
+def _dynamics_from_bytes(data: bytes) -> _Dynamics:
+    """Rebuild a dynamics object from the bytes of its ``__reduce__`` (unpickling).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``data`` is not a saved dynamics object.
+    """
+
+def _planner_from_bytes(data: bytes) -> Planner:
+    """Rebuild a planner from the bytes of its ``__reduce__`` (unpickling).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``data`` is not a saved planner.
+    """
