@@ -35,7 +35,12 @@ __all__ = [
     "DoubleIntegrator",
     "Planner",
     "SolveReport",
+    "Rollout",
+    "UniformField",
+    "VortexField",
+    "GridField",
     "_dynamics_from_bytes",
+    "_field_from_bytes",
     "_planner_from_bytes",
 ]
 
@@ -44,6 +49,7 @@ __version__: str
 
 _Shape: TypeAlias = Box | Ball | Polygon | Polyhedron
 _Dynamics: TypeAlias = SingleIntegrator | LinearDynamics | Unicycle | DoubleIntegrator
+_Field: TypeAlias = UniformField | VortexField | GridField
 
 # ---------------------------------------------------------------------------------------
 # Shapes
@@ -1293,11 +1299,181 @@ class Planner:
     def report(self) -> SolveReport:
         """A report of the planner as it is, without solving.
 
-        Its ``status`` is ``"converged"`` once an epoch has completed and
-        ``"time_limit"`` before; :meth:`solve`'s own report tells the outcome of a call.
+        Its ``status`` is ``"converged"`` once an epoch has completed and no later epoch
+        is in progress, ``"time_limit"`` otherwise; :meth:`solve`'s own report tells the
+        outcome of a call.
+        """
+    def rollout(
+        self,
+        start: ArrayLike,
+        disturbance: _Field | Literal["adversarial"] | None = None,
+        *,
+        dt_secs: float | None = None,
+        control_period_secs: float | None = None,
+        sensor_period_secs: float | None = None,
+        max_time_secs: float = 20.0,
+    ) -> Rollout:
+        """Drive the robust feedback from ``start`` in closed loop.
+
+        The dynamics ``g(x, u) + E d_true(x)`` are integrated with RK4 at ``dt_secs``;
+        :meth:`control` is evaluated every ``control_period_secs`` and held in between;
+        the state is recorded every ``sensor_period_secs``. Every RK4 step is checked
+        for collision (exact swept test) and for leaving the state box; the run stops at
+        goal entry, collision, exit or ``max_time_secs``.
+
+        Parameters
+        ----------
+        start : array_like, shape (state_dim,)
+            A free start state.
+        disturbance : UniformField, VortexField, GridField, "adversarial" or None
+            The true disturbance. ``"adversarial"`` pushes with norm
+            :attr:`disturbance_bound` against the steepest descent of the planner's own
+            time to goal (``E^T grad T``, central differences), re-aimed every control
+            period: the worst case the game guards against. ``None``: no disturbance.
+        dt_secs : float, optional
+            RK4 step; default a tenth of the control period.
+        control_period_secs : float, optional
+            How long a control is held; default ``step_secs / 2``.
+        sensor_period_secs : float, optional
+            Recording period; default the control period.
+        max_time_secs : float, default 20.0
+            Time-out.
+
+        Returns
+        -------
+        Rollout
+
+        Raises
+        ------
+        NotFittedError
+            No epoch has completed yet.
+        InvalidProblemError
+            ``start`` is in collision or outside the state box.
+        DimensionError
+            ``start`` has the wrong length, or the field the wrong dimension.
+        InvalidParameterError
+            Non-finite values, non-positive periods, or an unknown ``disturbance``.
         """
     def __reduce__(self) -> tuple[Callable[[bytes], Planner], tuple[bytes]]:
         """Pickle support: ``(_planner_from_bytes, (saved bytes,))``."""
+
+# ---------------------------------------------------------------------------------------
+# Disturbance fields and rollouts
+# ---------------------------------------------------------------------------------------
+
+@final
+class UniformField:
+    """A constant disturbance ``d(x) = value``.
+
+    Parameters
+    ----------
+    value : array_like, shape (p,)
+    """
+
+    def __new__(cls, value: ArrayLike) -> Self: ...
+    def __call__(self, points: ArrayLike) -> NDArray[np.float64]:
+        """The disturbance at ``(m, 2)`` positions, shape ``(m, p)``."""
+    @property
+    def sup_norm(self) -> float:
+        """``sup |d|`` over the plane."""
+    @property
+    def dim(self) -> int:
+        """Dimension ``p`` of the disturbance."""
+    def __reduce__(self) -> tuple[Callable[[bytes], _Field], tuple[bytes]]: ...
+
+@final
+class VortexField:
+    """A counter-clockwise vortex ``d(x) = strength R90 (x - c) / max(|x - c|, core_radius)``.
+
+    ``|d| <= strength`` everywhere; inside ``core_radius`` the speed falls off linearly to
+    zero at the centre.
+
+    Parameters
+    ----------
+    center : array_like, shape (2,)
+    strength : float
+        Peak speed, ``>= 0``.
+    core_radius : float, default 0.1
+        ``> 0``.
+
+    Raises
+    ------
+    InvalidParameterError
+        Non-finite values, a negative strength or a non-positive core radius.
+    """
+
+    def __new__(cls, center: ArrayLike, strength: float, core_radius: float = 0.1) -> Self: ...
+    def __call__(self, points: ArrayLike) -> NDArray[np.float64]:
+        """The disturbance at ``(m, 2)`` positions, shape ``(m, 2)``."""
+    @property
+    def sup_norm(self) -> float:
+        """``sup |d|`` over the plane (the strength)."""
+    @property
+    def dim(self) -> int:
+        """Dimension of the disturbance (2)."""
+    def __reduce__(self) -> tuple[Callable[[bytes], _Field], tuple[bytes]]: ...
+
+@final
+class GridField:
+    """Disturbance values on a regular grid over ``[lower, upper]``.
+
+    Bilinear inside the grid, clamped to the nearest edge value outside it.
+
+    Parameters
+    ----------
+    lower, upper : array_like, shape (2,)
+        Corners of the grid.
+    values : array_like, shape (nx, ny, p)
+        ``values[i, j]`` is the disturbance at ``lower + (i, j) * (upper - lower) /
+        (nx - 1, ny - 1)``; ``nx, ny >= 2``.
+
+    Raises
+    ------
+    DimensionError
+        ``values`` is not 3-D or has fewer than two points along an axis.
+    InvalidParameterError
+        Non-finite values or ``lower >= upper`` on an axis.
+    """
+
+    def __new__(cls, lower: ArrayLike, upper: ArrayLike, values: ArrayLike) -> Self: ...
+    def __call__(self, points: ArrayLike) -> NDArray[np.float64]:
+        """The disturbance at ``(m, 2)`` positions, shape ``(m, p)``."""
+    @property
+    def sup_norm(self) -> float:
+        """``max |d|`` over the grid nodes (which bounds the interpolant)."""
+    @property
+    def dim(self) -> int:
+        """Dimension ``p`` of the disturbance."""
+    def __reduce__(self) -> tuple[Callable[[bytes], _Field], tuple[bytes]]: ...
+
+@final
+class Rollout:
+    """One closed-loop run, from :meth:`Planner.rollout`."""
+
+    @property
+    def times(self) -> NDArray[np.float64]:
+        """Times of the recorded states, shape ``(k,)``; the last is the end of the run."""
+    @property
+    def states(self) -> NDArray[np.float64]:
+        """Recorded states, shape ``(k, state_dim)``."""
+    @property
+    def controls(self) -> NDArray[np.float64]:
+        """The control held from each recorded state on, shape ``(k, control_dim)``."""
+    @property
+    def reached(self) -> bool:
+        """Whether the goal was reached."""
+    @property
+    def collided(self) -> bool:
+        """Whether the robot touched an obstacle."""
+    @property
+    def exited(self) -> bool:
+        """Whether the state left the state box (workspace or speed bounds)."""
+    @property
+    def time_to_goal(self) -> float:
+        """Time of goal entry in seconds; ``inf`` if not reached."""
+    @property
+    def min_clearance(self) -> float:
+        """Least clearance to the obstacles along the run (every RK4 step)."""
 
 # ---------------------------------------------------------------------------------------
 # Unpickling helpers (private)
@@ -1320,3 +1496,6 @@ def _planner_from_bytes(data: bytes) -> Planner:
     InvalidParameterError
         ``data`` is not a saved planner.
     """
+
+def _field_from_bytes(data: bytes) -> _Field:
+    """Rebuild a field from the bytes of its ``__reduce__`` (unpickling)."""

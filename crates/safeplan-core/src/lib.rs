@@ -6,9 +6,11 @@
 
 pub mod dynamics;
 pub mod error;
+pub mod fields;
 pub mod planner;
 pub mod sampling;
 pub mod sets;
+pub mod sim;
 pub mod spatial;
 pub mod world;
 

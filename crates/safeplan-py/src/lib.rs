@@ -5,6 +5,7 @@ mod dynamics;
 mod errors;
 mod geometry;
 mod planner;
+mod sim;
 
 use pyo3::prelude::*;
 
@@ -23,6 +24,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<dynamics::PyDoubleIntegrator>()?;
     m.add_class::<planner::PyPlanner>()?;
     m.add_class::<planner::PySolveReport>()?;
+    m.add_class::<sim::PyUniformField>()?;
+    m.add_class::<sim::PyVortexField>()?;
+    m.add_class::<sim::PyGridField>()?;
+    m.add_class::<sim::PyRollout>()?;
+    m.add_function(wrap_pyfunction!(sim::_field_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(dynamics::_dynamics_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(planner::_planner_from_bytes, m)?)?;
     Ok(())

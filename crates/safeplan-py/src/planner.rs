@@ -6,14 +6,18 @@ use std::time::{Duration, Instant};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use safeplan_core::planner::{Planner, PlannerSettings, Scheme, SolveReport, SolverKind, Status};
+use safeplan_core::planner::{
+    Planner, PlannerSettings, RolloutDisturbance, Scheme, SolveReport, SolverKind, Status,
+};
 use safeplan_core::sampling::SamplerKind;
 use safeplan_core::sets::DisturbanceSet;
+use safeplan_core::sim::SimSettings;
 
 use crate::convert::{states, to_matrix};
 use crate::dynamics::{dynamics_object, dynamics_of};
 use crate::errors::{IntoPy, InvalidParameterError};
 use crate::geometry::{region_of, shape_object, PyWorld};
+use crate::sim::{field_of, PyRollout};
 
 /// Length of one piece of work between checks for Ctrl-C.
 const SLICE: Duration = Duration::from_millis(50);
@@ -310,6 +314,56 @@ impl PyPlanner {
             return Ok(PyArray1::from_vec(py, v).into_any());
         }
         Ok(to_matrix(py, v, m)?.into_any())
+    }
+
+    /// Drives the robust feedback from `start` in closed loop against a true disturbance.
+    #[pyo3(signature = (start, disturbance = None, *, dt_secs = None, control_period_secs = None, sensor_period_secs = None, max_time_secs = 20.0))]
+    fn rollout(
+        &self,
+        py: Python<'_>,
+        start: &Bound<'_, PyAny>,
+        disturbance: Option<&Bound<'_, PyAny>>,
+        dt_secs: Option<f64>,
+        control_period_secs: Option<f64>,
+        sensor_period_secs: Option<f64>,
+        max_time_secs: f64,
+    ) -> PyResult<PyRollout> {
+        let dim = self.inner.problem().state_dim();
+        let start = crate::convert::vector(start, "start", Some(dim))?;
+        let h = self
+            .params()
+            .map(|p| p.step)
+            .ok_or_else(|| crate::errors::to_py(safeplan_core::Error::NotSolved))?;
+        let disturbance = match disturbance {
+            None => RolloutDisturbance::Zero,
+            Some(obj) => {
+                if let Some(field) = field_of(obj) {
+                    RolloutDisturbance::Field(field)
+                } else if obj.extract::<String>().is_ok_and(|s| s == "adversarial") {
+                    RolloutDisturbance::Adversarial {
+                        radius: self.disturbance_bound(),
+                    }
+                } else {
+                    return Err(InvalidParameterError::new_err("disturbance must be None, 'adversarial', or a UniformField, VortexField or GridField"));
+                }
+            }
+        };
+        let control = control_period_secs.unwrap_or(0.5 * h);
+        let settings = SimSettings {
+            dt_secs: dt_secs.unwrap_or(control / 10.0),
+            control_period_secs: control,
+            sensor_period_secs: sensor_period_secs.unwrap_or(control),
+            max_time_secs,
+        };
+        let inner = &self.inner;
+        let rollout = py
+            .detach(|| inner.rollout(&start, &disturbance, &settings))
+            .py()?;
+        Ok(PyRollout {
+            rollout,
+            state_dim: dim,
+            control_dim: self.inner.problem().dynamics.control_dim(),
+        })
     }
 
     /// Samples of the current solution, `(n, state_dim)`.

@@ -24,8 +24,10 @@ pub use successor::{Outcome, SampleSet, Scratch};
 
 use crate::dynamics::Stepper;
 use crate::error::{Error, Result};
+use crate::fields::Field;
 use crate::sampling::{dispersion_bound, Sampler};
 use crate::sets::{DisturbanceSet, Region};
+use crate::sim::{simulate, Rollout, SimSettings};
 use crate::spatial::{SpatialIndex, MAX_DIM};
 use crate::world::{check_points, World};
 use graph::EpochContext;
@@ -76,6 +78,21 @@ pub struct SolveReport {
     pub seconds: f64,
     /// Bytes of the last epoch's graph.
     pub graph_bytes: usize,
+}
+
+/// The true disturbance of a rollout.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RolloutDisturbance {
+    /// None.
+    Zero,
+    /// A field over the positions.
+    Field(Field),
+    /// The worst case for the planner's own values: norm `radius` against `∇T`, re-aimed at
+    /// every control period.
+    Adversarial {
+        /// Its norm.
+        radius: f64,
+    },
 }
 
 /// A completed epoch: what queries read.
@@ -629,6 +646,78 @@ impl Planner {
         let mut graph = Graph::new(&ctx, goal);
         graph.build_more(&ctx, n)?;
         Ok(graph)
+    }
+
+    /// Drives the robust feedback from `start` in closed loop (see [`crate::sim::simulate`]).
+    ///
+    /// # Errors
+    /// No solution yet, a start in collision, a field of the wrong dimension, bad settings.
+    pub fn rollout(
+        &self,
+        start: &[f64],
+        disturbance: &RolloutDisturbance,
+        settings: &SimSettings,
+    ) -> Result<Rollout> {
+        let sol = self.solution()?;
+        let p = self.problem.dynamics.disturbance_dim();
+        if let RolloutDisturbance::Field(f) = disturbance {
+            if f.dim() != p {
+                return Err(Error::dims(
+                    "disturbance field",
+                    format!("{p} components"),
+                    format!("{}", f.dim()),
+                ));
+            }
+        }
+        let held = std::cell::RefCell::new(vec![0.0; p]);
+        let mut controller = |x: &[f64]| -> Result<Vec<f64>> {
+            if let RolloutDisturbance::Adversarial { radius } = disturbance {
+                *held.borrow_mut() = self.adversarial(sol, x, *radius);
+            }
+            self.control(x)
+        };
+        let mut field = |_t: f64, pos: &[f64], d: &mut [f64]| match disturbance {
+            RolloutDisturbance::Zero => d.iter_mut().for_each(|v| *v = 0.0),
+            RolloutDisturbance::Field(f) => f.eval(pos, d),
+            RolloutDisturbance::Adversarial { .. } => d.copy_from_slice(&held.borrow()),
+        };
+        simulate(&self.problem, start, settings, &mut controller, &mut field)
+    }
+
+    /// The disturbance of norm `radius` pushing against the steepest descent of T at `x`
+    /// (along `Eᵀ ∇T`, by central differences over half a step's travel).
+    fn adversarial(&self, sol: &Solution, x: &[f64], radius: f64) -> Vec<f64> {
+        let n = self.problem.state_dim();
+        let p = self.problem.dynamics.disturbance_dim();
+        let e = self.problem.dynamics.disturbance_matrix();
+        let delta = 0.5 * sol.params.step * self.problem.speed_bound;
+        let mut probes = Vec::with_capacity(2 * n * n);
+        for i in 0..n {
+            for sign in [1.0, -1.0] {
+                let mut y = x.to_vec();
+                y[i] += sign * delta;
+                probes.extend(y);
+            }
+        }
+        let t = self.time_to_goal(&probes).unwrap_or_default();
+        let grad: Vec<f64> = (0..n)
+            .map(|i| {
+                let (a, b) = (t[2 * i], t[2 * i + 1]);
+                if a.is_finite() && b.is_finite() {
+                    (a - b) / (2.0 * delta)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let mut d: Vec<f64> = (0..p)
+            .map(|j| (0..n).map(|i| e[i * p + j] * grad[i]).sum())
+            .collect();
+        let norm = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm > 0.0 {
+            d.iter_mut().for_each(|v| *v *= radius / norm);
+        }
+        d
     }
 
     /// Bytes held by the current solution and the sample store (the graph is reported apart).

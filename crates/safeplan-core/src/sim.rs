@@ -1,0 +1,202 @@
+//! Closed-loop simulation: integrate `g + E d_true` with RK4 at a fine step, hold each control
+//! for the control period, record the state at the sensor period, check every sub-step for
+//! collision, and stop at the goal, on collision, on leaving the state box, or at a time-out.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ensure_finite, Error, Result};
+use crate::planner::Problem;
+
+/// Settings of a rollout.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SimSettings {
+    /// RK4 step (default 0.002 s).
+    pub dt_secs: f64,
+    /// How long each control is held (default 0.05 s).
+    pub control_period_secs: f64,
+    /// Sampling period of the recorded states (default 0.05 s).
+    pub sensor_period_secs: f64,
+    /// Time-out (default 20 s).
+    pub max_time_secs: f64,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            dt_secs: 0.002,
+            control_period_secs: 0.05,
+            sensor_period_secs: 0.05,
+            max_time_secs: 20.0,
+        }
+    }
+}
+
+impl SimSettings {
+    /// Checks the fields.
+    ///
+    /// # Errors
+    /// A non-positive or non-finite period, or a step larger than the periods.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("dt_secs", self.dt_secs),
+            ("control_period_secs", self.control_period_secs),
+            ("sensor_period_secs", self.sensor_period_secs),
+            ("max_time_secs", self.max_time_secs),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid(
+                    name,
+                    format!("must be finite and positive, got {v}"),
+                ));
+            }
+        }
+        if self.dt_secs > self.control_period_secs.min(self.sensor_period_secs) {
+            return Err(Error::invalid(
+                "dt_secs",
+                "must not exceed the control and sensor periods",
+            ));
+        }
+        if self.max_time_secs / self.dt_secs > 5e7 {
+            return Err(Error::invalid(
+                "dt_secs",
+                "too many steps: raise dt_secs or lower max_time_secs",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One closed-loop run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Rollout {
+    /// Times of the recorded states.
+    pub times: Vec<f64>,
+    /// Recorded states, row-major.
+    pub states: Vec<f64>,
+    /// The control held from each recorded state on, row-major.
+    pub controls: Vec<f64>,
+    /// Whether the goal was reached.
+    pub reached: bool,
+    /// Whether the robot touched an obstacle.
+    pub collided: bool,
+    /// Whether the state left the state box (the workspace, or a speed bound).
+    pub exited: bool,
+    /// Time of goal entry (∞ if not reached).
+    pub time_to_goal: f64,
+    /// Least clearance seen along the run (every RK4 step).
+    pub min_clearance: f64,
+}
+
+/// Simulates from `start`: `controller(x)` gives the control (held for the control period),
+/// `disturbance(t, x, d)` the true disturbance at the RK4 stages.
+///
+/// # Errors
+/// A start in collision or outside the state box, invalid settings, or a controller error.
+pub fn simulate(
+    problem: &Problem,
+    start: &[f64],
+    settings: &SimSettings,
+    controller: &mut dyn FnMut(&[f64]) -> Result<Vec<f64>>,
+    disturbance: &mut dyn FnMut(f64, &[f64], &mut [f64]),
+) -> Result<Rollout> {
+    settings.validate()?;
+    let n = problem.state_dim();
+    let pd = problem.position_dim();
+    let p = problem.dynamics.disturbance_dim();
+    if start.len() != n {
+        return Err(Error::dims(
+            "start",
+            format!("length {n}"),
+            format!("length {}", start.len()),
+        ));
+    }
+    ensure_finite("start", start)?;
+    if !problem.is_free(start) {
+        return Err(Error::StartInCollision {
+            state: start.to_vec(),
+        });
+    }
+    let mut x = start.to_vec();
+    problem.wrap(&mut x);
+    let mut out = Rollout {
+        time_to_goal: f64::INFINITY,
+        min_clearance: problem.world.clearance(&x[..pd]),
+        ..Default::default()
+    };
+    if problem.goal.contains(&x[..pd]) {
+        out.reached = true;
+        out.time_to_goal = 0.0;
+        out.times.push(0.0);
+        out.states.extend_from_slice(&x);
+        out.controls.extend(controller(&x)?);
+        return Ok(out);
+    }
+    let steps_per_control = (settings.control_period_secs / settings.dt_secs)
+        .round()
+        .max(1.0) as usize;
+    let steps_per_sensor = (settings.sensor_period_secs / settings.dt_secs)
+        .round()
+        .max(1.0) as usize;
+    let dt = settings.control_period_secs / steps_per_control as f64;
+    let total = (settings.max_time_secs / dt).ceil() as usize;
+    let mut u = Vec::new();
+    let mut d = vec![0.0; p];
+    let mut rate = |t: f64, y: &[f64], u: &[f64], k: &mut [f64]| {
+        disturbance(t, &y[..pd], &mut d);
+        problem.dynamics.rate(y, u, &d, k);
+    };
+    let (mut k1, mut k2, mut k3, mut k4) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut y = vec![0.0; n];
+    let mut next = vec![0.0; n];
+    for step in 0..total {
+        let t = step as f64 * dt;
+        if step % steps_per_control == 0 {
+            u = controller(&x)?;
+        }
+        if step % steps_per_sensor == 0 {
+            out.times.push(t);
+            out.states.extend_from_slice(&x);
+            out.controls.extend_from_slice(&u);
+        }
+        rate(t, &x, &u, &mut k1);
+        (0..n).for_each(|i| y[i] = x[i] + 0.5 * dt * k1[i]);
+        rate(t + 0.5 * dt, &y, &u, &mut k2);
+        (0..n).for_each(|i| y[i] = x[i] + 0.5 * dt * k2[i]);
+        rate(t + 0.5 * dt, &y, &u, &mut k3);
+        (0..n).for_each(|i| y[i] = x[i] + dt * k3[i]);
+        rate(t + dt, &y, &u, &mut k4);
+        (0..n)
+            .for_each(|i| next[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        let (from, to) = (&x[..pd], &next[..pd]);
+        if let Some(s) = problem.goal.first_entry(from, to) {
+            let hit: Vec<f64> = (0..pd).map(|i| from[i] + s * (to[i] - from[i])).collect();
+            if problem.world.motion_free(from, &hit) {
+                out.reached = true;
+                out.time_to_goal = t + s * dt;
+                let state: Vec<f64> = (0..n).map(|i| x[i] + s * (next[i] - x[i])).collect();
+                out.times.push(out.time_to_goal);
+                out.states.extend_from_slice(&state);
+                out.controls.extend_from_slice(&u);
+                return Ok(out);
+            }
+        }
+        if !problem.in_state_box(&next) {
+            out.exited = true;
+        } else if !problem.world.motion_free(from, to) {
+            out.collided = true;
+        }
+        out.min_clearance = out.min_clearance.min(problem.world.clearance(to));
+        std::mem::swap(&mut x, &mut next);
+        problem.wrap(&mut x);
+        if out.exited || out.collided {
+            out.times.push(t + dt);
+            out.states.extend_from_slice(&x);
+            out.controls.extend_from_slice(&u);
+            return Ok(out);
+        }
+    }
+    out.times.push(total as f64 * dt);
+    out.states.extend_from_slice(&x);
+    out.controls.extend_from_slice(&u);
+    Ok(out)
+}

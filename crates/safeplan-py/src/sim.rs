@@ -1,0 +1,241 @@
+//! Disturbance fields (`UniformField`, `VortexField`, `GridField`) and rollouts (`Rollout`).
+
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use safeplan_core::fields::Field;
+use safeplan_core::sim::Rollout;
+
+use crate::convert::{array, matrix, to_matrix, vector};
+use crate::errors::{DimensionError, IntoPy};
+
+/// Evaluates a field at `(m, 2)` positions.
+fn eval<'py>(
+    field: &Field,
+    py: Python<'py>,
+    points: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (data, m, k) = matrix(points, "points", None)?;
+    if k < 2 {
+        return Err(DimensionError::new_err(format!(
+            "points must have shape (m, 2), got ({m}, {k})"
+        )));
+    }
+    let p = field.dim();
+    let mut out = vec![0.0; m * p];
+    for (row, o) in data.chunks(k).zip(out.chunks_mut(p)) {
+        field.eval(row, o);
+    }
+    to_matrix(py, out, p)
+}
+
+macro_rules! field_methods {
+    ($ty:ident, { $($own:tt)* }) => {
+        #[pymethods]
+        impl $ty {
+            $($own)*
+
+            /// The disturbance at `(m, 2)` positions: `(m, p)`.
+            fn __call__<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+                eval(&self.field, py, points)
+            }
+
+            /// `sup |d|` over the plane.
+            #[getter]
+            fn sup_norm(&self) -> f64 {
+                self.field.sup_norm()
+            }
+
+            /// Dimension of the disturbance.
+            #[getter]
+            fn dim(&self) -> usize {
+                self.field.dim()
+            }
+
+            fn __repr__(&self) -> String {
+                format!("{:?}", self.field)
+            }
+
+            fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::convert::Reduced<'py>> {
+                let f = py.import("safeplan._core")?.getattr("_field_from_bytes")?;
+                Ok((f, (postcard::to_allocvec(&self.field).expect("serialisable"),).into_pyobject(py)?))
+            }
+        }
+    };
+}
+
+/// A constant disturbance `d(x) = value`.
+#[pyclass(
+    module = "safeplan._core",
+    name = "UniformField",
+    frozen,
+    from_py_object
+)]
+#[derive(Clone)]
+pub struct PyUniformField {
+    pub(crate) field: Field,
+}
+
+field_methods!(PyUniformField, {
+    #[new]
+    fn new(value: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Ok(PyUniformField {
+            field: Field::Uniform {
+                value: vector(value, "value", None)?,
+            },
+        })
+    }
+});
+
+/// A counter-clockwise vortex `d(x) = strength · R₉₀(x − c) / max(|x − c|, core_radius)`.
+#[pyclass(
+    module = "safeplan._core",
+    name = "VortexField",
+    frozen,
+    from_py_object
+)]
+#[derive(Clone)]
+pub struct PyVortexField {
+    pub(crate) field: Field,
+}
+
+field_methods!(PyVortexField, {
+    #[new]
+    #[pyo3(signature = (center, strength, core_radius = 0.1))]
+    fn new(center: &Bound<'_, PyAny>, strength: f64, core_radius: f64) -> PyResult<Self> {
+        let c = vector(center, "center", Some(2))?;
+        Ok(PyVortexField {
+            field: Field::vortex([c[0], c[1]], strength, core_radius).py()?,
+        })
+    }
+});
+
+/// Values `(nx, ny, p)` on a regular grid over `[lower, upper]`, bilinear and clamped.
+#[pyclass(module = "safeplan._core", name = "GridField", frozen, from_py_object)]
+#[derive(Clone)]
+pub struct PyGridField {
+    pub(crate) field: Field,
+}
+
+field_methods!(PyGridField, {
+    #[new]
+    fn new(
+        lower: &Bound<'_, PyAny>,
+        upper: &Bound<'_, PyAny>,
+        values: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let lo = vector(lower, "lower", Some(2))?;
+        let hi = vector(upper, "upper", Some(2))?;
+        let v = array(values, "values")?;
+        if v.shape.len() != 3 {
+            return Err(DimensionError::new_err(format!(
+                "values must have shape (nx, ny, p), got {:?}",
+                v.shape
+            )));
+        }
+        let field = Field::grid(
+            [lo[0], lo[1]],
+            [hi[0], hi[1]],
+            [v.shape[0], v.shape[1]],
+            v.data,
+            v.shape[2],
+        )
+        .py()?;
+        Ok(PyGridField { field })
+    }
+});
+
+/// Reads a field object.
+pub fn field_of(obj: &Bound<'_, PyAny>) -> Option<Field> {
+    if let Ok(f) = obj.extract::<PyUniformField>() {
+        return Some(f.field);
+    }
+    if let Ok(f) = obj.extract::<PyVortexField>() {
+        return Some(f.field);
+    }
+    obj.extract::<PyGridField>().ok().map(|f| f.field)
+}
+
+/// Unpickles a field.
+#[pyfunction]
+pub fn _field_from_bytes(py: Python<'_>, data: Vec<u8>) -> PyResult<Py<PyAny>> {
+    let field: Field = postcard::from_bytes(&data).map_err(|e| {
+        crate::errors::InvalidParameterError::new_err(format!("not a saved field: {e}"))
+    })?;
+    Ok(match field {
+        Field::Uniform { .. } => Py::new(py, PyUniformField { field })?.into_any(),
+        Field::Vortex { .. } => Py::new(py, PyVortexField { field })?.into_any(),
+        Field::Grid { .. } => Py::new(py, PyGridField { field })?.into_any(),
+    })
+}
+
+/// One closed-loop run.
+#[pyclass(module = "safeplan._core", name = "Rollout", frozen)]
+pub struct PyRollout {
+    pub(crate) rollout: Rollout,
+    pub(crate) state_dim: usize,
+    pub(crate) control_dim: usize,
+}
+
+#[pymethods]
+impl PyRollout {
+    /// Times of the recorded states, `(k,)`.
+    #[getter]
+    fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.rollout.times)
+    }
+
+    /// Recorded states, `(k, state_dim)`.
+    #[getter]
+    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_matrix(py, self.rollout.states.clone(), self.state_dim)
+    }
+
+    /// The control held from each recorded state on, `(k, control_dim)`.
+    #[getter]
+    fn controls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_matrix(py, self.rollout.controls.clone(), self.control_dim)
+    }
+
+    /// Whether the goal was reached.
+    #[getter]
+    fn reached(&self) -> bool {
+        self.rollout.reached
+    }
+
+    /// Whether the robot touched an obstacle.
+    #[getter]
+    fn collided(&self) -> bool {
+        self.rollout.collided
+    }
+
+    /// Whether the state left the state box.
+    #[getter]
+    fn exited(&self) -> bool {
+        self.rollout.exited
+    }
+
+    /// Time of goal entry (inf if not reached).
+    #[getter]
+    fn time_to_goal(&self) -> f64 {
+        self.rollout.time_to_goal
+    }
+
+    /// Least clearance along the run.
+    #[getter]
+    fn min_clearance(&self) -> f64 {
+        self.rollout.min_clearance
+    }
+
+    fn __repr__(&self) -> String {
+        let r = &self.rollout;
+        format!(
+            "Rollout(reached={}, collided={}, exited={}, time_to_goal={}, min_clearance={:.4}, states={})",
+            r.reached,
+            r.collided,
+            r.exited,
+            r.time_to_goal,
+            r.min_clearance,
+            r.times.len()
+        )
+    }
+}
