@@ -832,8 +832,8 @@ class DoubleIntegrator:
 class _PlannerOptions(TypedDict, total=False):
     """The keyword options of :class:`Planner` (fields of the core's ``PlannerSettings``)."""
 
-    scheme: Literal["igame", "nearest"]
-    solver: Literal["knuth", "sweeps"]
+    scheme: Literal["igame", "nearest", "barycentric"]
+    solver: Literal["auto", "knuth", "sweeps"]
     sampler: Literal["halton", "uniform"]
     theta: float
     initial_samples: int
@@ -855,8 +855,8 @@ class SolveReport:
     """
 
     @property
-    def status(self) -> Literal["converged", "time_limit", "unreachable"]:
-        """How the call ended.
+    def status(self) -> Literal["converged", "time_limit", "unreachable", "running"]:
+        """How the call ended (``"running"`` in the progress reports of a callback).
 
         ``"converged"``
             All requested samples are in and their fixed point is solved.
@@ -928,7 +928,7 @@ class Planner:
     **options
         Settings of the algorithm, keyword-only, each with its default:
 
-        scheme : {"igame", "nearest"}, default "igame"
+        scheme : {"nearest", "igame", "barycentric"}, default "nearest"
             The successor rule of the Bellman step; with both, a step that collides or
             leaves the state box is worth ``inf``. ``"igame"`` is the paper's scheme:
             the successor value is the minimum over the values of the samples in the
@@ -941,28 +941,40 @@ class Planner:
             of the nearest visible sample (of the 4 nearest, the first the robot can
             move to in a straight line), hits the goal exactly (a motion entering it at
             fraction ``s`` costs ``s h``), costs ``kappa = h`` per step, and uses the
-            controller's order ``min_u max_d``, which the feedback actually guarantees.
-        solver : {"knuth", "sweeps"}, default "knuth"
+            controller's order ``min_u max_d``, which the feedback actually guarantees;
+            it is the default, chosen by measurement (BENCHMARKS.md). With every scheme
+            an input whose motion could collide under *any* disturbance of the bound
+            (the convex hull the vertex motions sweep, not only the vertices) is
+            excluded. ``"barycentric"`` (2-D states only) interpolates linearly on the
+            Delaunay triangulation of the samples, a successor being unreachable if any
+            stencil vertex is (a sound but conservative rule: its capture basin can be
+            smaller than ``"nearest"``'s); otherwise as ``"nearest"``.
+        solver : {"auto", "knuth", "sweeps"}, default "auto"
             How each epoch's fixed point is computed: ``"knuth"``, Knuth's
-            generalisation of Dijkstra's algorithm (exact, one pass); ``"sweeps"``,
-            parallel Jacobi value-iteration sweeps from ``T = inf`` until nothing
-            changes or ``max_sweeps`` is reached. Both reach the same fixed point.
+            generalisation of Dijkstra's algorithm (exact, one pass; not for
+            ``"barycentric"``); ``"sweeps"``, parallel Jacobi value-iteration sweeps
+            from ``T = inf`` until nothing changes or ``max_sweeps`` is reached (for
+            interpolation: from the max-vertex rule's exact solution, down to round-off);
+            ``"auto"``, Knuth where it applies, else sweeps. They reach the same fixed
+            point.
         sampler : {"halton", "uniform"}, default "halton"
             How states are drawn: a randomly shifted Halton sequence (low dispersion)
             or independent uniform draws (the paper's). Draws in collision are
             rejected.
-        theta : float, default 1.0
+        theta : float, default 0.5
             Time-step exponent ``theta > 0`` in ``h = zeta ** (1 / (1 + theta))``
-            (1 gives ``h = sqrt(zeta)``).
+            (the paper's 1 gives ``h = sqrt(zeta)``; 0.5, measured more accurate on B2
+            and B3, gives ``h = zeta ** (2/3)``).
         initial_samples : int, default 1000
             Samples of the first epoch, ``>= 10``.
         epoch_growth : float, default 1.5
             Factor by which each epoch grows the sample set, finite and ``> 1``.
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
-        max_inputs : int, default 16
+        max_inputs : int, default 32
             Most inputs in ``U_n``, ``min_inputs <= max_inputs <= 4096``. In between,
-            ``|U_n| = round(2 ln n)`` at ``n`` samples.
+            ``|U_n|`` is ``4 ln n`` rounded down to a power of two (evenly spread nested
+            directions) at ``n`` samples.
         disturbance_directions : int, default 8
             Vertices of the regular polygon circumscribing the disturbance disc over
             which the robust maximum is taken (2-D disturbances; in other dimensions
@@ -1272,8 +1284,8 @@ class Planner:
         ``h`` for ``scheme="nearest"``, ``max(h - zeta, 0.1 h)`` for ``"igame"``.
         """
     @property
-    def scheme(self) -> Literal["igame", "nearest"]:
-        """The successor scheme, ``"igame"`` or ``"nearest"``."""
+    def scheme(self) -> Literal["igame", "nearest", "barycentric"]:
+        """The successor scheme, ``"nearest"``, ``"igame"`` or ``"barycentric"``."""
     @property
     def seed(self) -> int:
         """The seed."""

@@ -12,53 +12,29 @@ use safeplan_core::world::World;
 use std::time::{Duration, Instant};
 
 fn planner(n: usize, scheme: Scheme) -> Planner {
-    let world = World::new(
-        vec![0.0, 0.0],
-        vec![1.0, 1.0],
-        vec![Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap()],
-        0.0,
-    )
-    .unwrap();
+    let world = World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap()], 0.0).unwrap();
     let goal = Region::new_ball(vec![0.8, 0.8], 0.1).unwrap();
-    let settings = PlannerSettings {
-        scheme,
-        initial_samples: n,
-        min_inputs: 16,
-        max_inputs: 16,
-        disturbance_directions: 8,
-        ..Default::default()
-    };
+    let settings =
+        PlannerSettings { scheme, initial_samples: n, min_inputs: 16, max_inputs: 16, disturbance_directions: 8, ..Default::default() };
     let mut p = Planner::new(
         world,
         Dynamics::single_integrator(2, 1.0).unwrap(),
         goal,
-        DisturbanceSet::Ball {
-            radius: 0.3,
-            directions: 8,
-        },
+        DisturbanceSet::Ball { radius: 0.3, directions: 8 },
         settings,
         0,
     )
     .unwrap();
     let t = Instant::now();
     p.solve(n, None, &|| false).unwrap();
-    eprintln!(
-        "[{}] n = {n}: solve (sampling + graph + Knuth) {:.2} s",
-        scheme.name(),
-        t.elapsed().as_secs_f64()
-    );
+    eprintln!("[{}] n = {n}: solve (sampling + graph + Knuth) {:.2} s", scheme.name(), t.elapsed().as_secs_f64());
     p
 }
 
 fn sweeps(c: &mut Criterion) {
     let mut group = c.benchmark_group("sweep");
-    group
-        .sample_size(10)
-        .measurement_time(Duration::from_secs(5));
-    for (scheme, sizes) in [
-        (Scheme::Nearest, vec![1_000usize, 10_000, 100_000]),
-        (Scheme::Igame, vec![1_000, 10_000]),
-    ] {
+    group.sample_size(10).measurement_time(Duration::from_secs(5));
+    for (scheme, sizes) in [(Scheme::Nearest, vec![1_000usize, 10_000, 100_000]), (Scheme::Igame, vec![1_000, 10_000])] {
         for n in sizes {
             let p = planner(n, scheme);
             let graph = p.graph().unwrap();
@@ -72,22 +48,14 @@ fn sweeps(c: &mut Criterion) {
             );
             let mut s = Sweeps::new(&graph, usize::MAX);
             s.t.copy_from_slice(p.sample_times());
-            group.bench_with_input(
-                BenchmarkId::new(format!("{}/jacobi", scheme.name()), n),
-                &n,
-                |b, _| b.iter(|| s.sweep(&graph)),
-            );
-            group.bench_with_input(
-                BenchmarkId::new(format!("{}/knuth", scheme.name()), n),
-                &n,
-                |b, _| {
-                    b.iter(|| {
-                        let mut k = Solver::Knuth(Box::new(Knuth::new(&graph)));
-                        k.work(&graph, Instant::now() + Duration::from_secs(3600));
-                        k
-                    })
-                },
-            );
+            group.bench_with_input(BenchmarkId::new(format!("{}/jacobi", scheme.name()), n), &n, |b, _| b.iter(|| s.sweep(&graph)));
+            group.bench_with_input(BenchmarkId::new(format!("{}/knuth", scheme.name()), n), &n, |b, _| {
+                b.iter(|| {
+                    let mut k = Solver::Knuth(Box::new(Knuth::new(&graph)));
+                    k.work(&graph, Instant::now() + Duration::from_secs(3600));
+                    k
+                })
+            });
         }
     }
     group.finish();

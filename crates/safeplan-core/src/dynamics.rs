@@ -61,10 +61,7 @@ fn positive(name: &str, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(
-            name,
-            format!("must be finite and positive, got {v}"),
-        ))
+        Err(Error::invalid(name, format!("must be finite and positive, got {v}")))
     }
 }
 
@@ -101,60 +98,30 @@ impl Dynamics {
         control_set: ControlSet,
     ) -> Result<Self> {
         if n != 2 && n != 3 {
-            return Err(Error::dims(
-                "A",
-                "shape (2, 2) or (3, 3)",
-                format!("({n}, {n})"),
-            ));
+            return Err(Error::dims("A", "shape (2, 2) or (3, 3)", format!("({n}, {n})")));
         }
         ensure_len("A", &a, n * n)?;
         ensure_finite("A", &a)?;
         if b.len() != n * m || m == 0 {
-            return Err(Error::dims(
-                "B",
-                format!("shape ({n}, m) with m ≥ 1"),
-                format!("{} values", b.len()),
-            ));
+            return Err(Error::dims("B", format!("shape ({n}, m) with m ≥ 1"), format!("{} values", b.len())));
         }
         ensure_finite("B", &b)?;
         ensure_len("offset", &offset, n)?;
         ensure_finite("offset", &offset)?;
         if control_set.dim() != m {
-            return Err(Error::dims(
-                "control_set",
-                format!("{m} coordinates (the columns of B)"),
-                format!("{}", control_set.dim()),
-            ));
+            return Err(Error::dims("control_set", format!("{m} coordinates (the columns of B)"), format!("{}", control_set.dim())));
         }
         let (e, p) = match e {
             Some((e, p)) => {
                 if e.len() != n * p || p == 0 {
-                    return Err(Error::dims(
-                        "E",
-                        format!("shape ({n}, p) with p ≥ 1"),
-                        format!("{} values", e.len()),
-                    ));
+                    return Err(Error::dims("E", format!("shape ({n}, p) with p ≥ 1"), format!("{} values", e.len())));
                 }
                 ensure_finite("E", &e)?;
                 (e, p)
             }
-            None => (
-                (0..n * n)
-                    .map(|k| if k / n == k % n { 1.0 } else { 0.0 })
-                    .collect(),
-                n,
-            ),
+            None => ((0..n * n).map(|k| if k / n == k % n { 1.0 } else { 0.0 }).collect(), n),
         };
-        Ok(Dynamics::Linear {
-            a,
-            b,
-            offset,
-            e,
-            n,
-            m,
-            p,
-            control_set,
-        })
+        Ok(Dynamics::Linear { a, b, offset, e, n, m, p, control_set })
     }
 
     /// The unicycle.
@@ -164,10 +131,7 @@ impl Dynamics {
     pub fn unicycle(speed: f64, max_turn_rate: f64) -> Result<Self> {
         positive("speed", speed)?;
         positive("max_turn_rate", max_turn_rate)?;
-        Ok(Dynamics::Unicycle {
-            speed,
-            max_turn_rate,
-        })
+        Ok(Dynamics::Unicycle { speed, max_turn_rate })
     }
 
     /// The double integrator.
@@ -178,11 +142,7 @@ impl Dynamics {
         check_dim(dim)?;
         positive("max_accel", max_accel)?;
         positive("max_speed", max_speed)?;
-        Ok(Dynamics::DoubleIntegrator {
-            dim,
-            max_accel,
-            max_speed,
-        })
+        Ok(Dynamics::DoubleIntegrator { dim, max_accel, max_speed })
     }
 
     /// Dimension of the state.
@@ -231,19 +191,10 @@ impl Dynamics {
     /// The control set `U`.
     pub fn control_set(&self) -> ControlSet {
         match self {
-            Dynamics::SingleIntegrator { dim, max_speed } => ControlSet::Ball {
-                center: vec![0.0; *dim],
-                radius: *max_speed,
-            },
+            Dynamics::SingleIntegrator { dim, max_speed } => ControlSet::Ball { center: vec![0.0; *dim], radius: *max_speed },
             Dynamics::Linear { control_set, .. } => control_set.clone(),
-            Dynamics::Unicycle { max_turn_rate, .. } => ControlSet::Box {
-                lower: vec![-max_turn_rate],
-                upper: vec![*max_turn_rate],
-            },
-            Dynamics::DoubleIntegrator { dim, max_accel, .. } => ControlSet::Ball {
-                center: vec![0.0; *dim],
-                radius: *max_accel,
-            },
+            Dynamics::Unicycle { max_turn_rate, .. } => ControlSet::Box { lower: vec![-max_turn_rate], upper: vec![*max_turn_rate] },
+            Dynamics::DoubleIntegrator { dim, max_accel, .. } => ControlSet::Ball { center: vec![0.0; *dim], radius: *max_accel },
         }
     }
 
@@ -252,12 +203,8 @@ impl Dynamics {
         let (n, p) = (self.state_dim(), self.disturbance_dim());
         match self {
             Dynamics::Linear { e, .. } => e.clone(),
-            Dynamics::DoubleIntegrator { dim, .. } => (0..n * p)
-                .map(|k| if k / p == dim + k % p { 1.0 } else { 0.0 })
-                .collect(),
-            _ => (0..n * p)
-                .map(|k| if k / p == k % p { 1.0 } else { 0.0 })
-                .collect(),
+            Dynamics::DoubleIntegrator { dim, .. } => (0..n * p).map(|k| if k / p == dim + k % p { 1.0 } else { 0.0 }).collect(),
+            _ => (0..n * p).map(|k| if k / p == k % p { 1.0 } else { 0.0 }).collect(),
         }
     }
 
@@ -265,9 +212,7 @@ impl Dynamics {
     pub fn known_rate(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         match self {
             Dynamics::SingleIntegrator { dim, .. } => out[..*dim].copy_from_slice(&u[..*dim]),
-            Dynamics::Linear {
-                a, b, offset, n, m, ..
-            } => {
+            Dynamics::Linear { a, b, offset, n, m, .. } => {
                 for i in 0..*n {
                     let mut s = offset[i];
                     for j in 0..*n {
@@ -361,36 +306,16 @@ impl Dynamics {
     pub fn speed_bound(&self, world: &World, disturbance_sup: f64) -> f64 {
         match self {
             Dynamics::SingleIntegrator { max_speed, .. } => max_speed + disturbance_sup,
-            Dynamics::Unicycle {
-                speed,
-                max_turn_rate,
-            } => ((speed + disturbance_sup).powi(2) + max_turn_rate.powi(2)).sqrt(),
-            Dynamics::DoubleIntegrator {
-                dim,
-                max_accel,
-                max_speed,
-            } => {
+            Dynamics::Unicycle { speed, max_turn_rate } => ((speed + disturbance_sup).powi(2) + max_turn_rate.powi(2)).sqrt(),
+            Dynamics::DoubleIntegrator { dim, max_accel, max_speed } => {
                 (*dim as f64 * max_speed * max_speed + (max_accel + disturbance_sup).powi(2)).sqrt()
             }
-            Dynamics::Linear {
-                a,
-                b,
-                offset,
-                e,
-                n,
-                m,
-                p,
-                control_set,
-            } => {
+            Dynamics::Linear { a, b, offset, e, n, m, p, control_set } => {
                 let (lo, hi, _) = self.state_bounds(world);
                 let mut drift: f64 = 0.0;
                 for corner in 0..(1usize << n) {
-                    let x: Vec<f64> = (0..*n)
-                        .map(|i| if (corner >> i) & 1 == 1 { hi[i] } else { lo[i] })
-                        .collect();
-                    let ax: Vec<f64> = (0..*n)
-                        .map(|i| offset[i] + (0..*n).map(|j| a[i * n + j] * x[j]).sum::<f64>())
-                        .collect();
+                    let x: Vec<f64> = (0..*n).map(|i| if (corner >> i) & 1 == 1 { hi[i] } else { lo[i] }).collect();
+                    let ax: Vec<f64> = (0..*n).map(|i| offset[i] + (0..*n).map(|j| a[i * n + j] * x[j]).sum::<f64>()).collect();
                     drift = drift.max(norm(&ax));
                 }
                 let fro = |mat: &[f64]| mat.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -421,9 +346,7 @@ impl Dynamics {
                     4
                 }
             }
-            Dynamics::Unicycle { max_turn_rate, .. } => {
-                ((max_turn_rate * h / 0.2).ceil() as usize).max(1)
-            }
+            Dynamics::Unicycle { max_turn_rate, .. } => ((max_turn_rate * h / 0.2).ceil() as usize).max(1),
             Dynamics::DoubleIntegrator { .. } => 4,
         };
         let tau = h / substeps as f64;
@@ -445,13 +368,7 @@ impl Dynamics {
             }
             _ => None,
         };
-        Stepper {
-            dynamics: self.clone(),
-            h,
-            substeps,
-            tau,
-            linear,
-        }
+        Stepper { dynamics: self.clone(), h, substeps, tau, linear }
     }
 }
 
@@ -486,15 +403,7 @@ impl Stepper {
                         next[i] = cur[i] + tau * (u[i] + d[i]);
                     }
                 }
-                Dynamics::Linear {
-                    b,
-                    offset,
-                    e,
-                    n,
-                    m,
-                    p,
-                    ..
-                } => {
+                Dynamics::Linear { b, offset, e, n, m, p, .. } => {
                     let (phi, gamma) = self.linear.as_ref().expect("linear stepper");
                     let w: Vec<f64> = (0..*n)
                         .map(|i| {
@@ -504,9 +413,7 @@ impl Stepper {
                         })
                         .collect();
                     for i in 0..*n {
-                        next[i] = (0..*n)
-                            .map(|j| phi[i * n + j] * cur[j] + gamma[i * n + j] * w[j])
-                            .sum();
+                        next[i] = (0..*n).map(|j| phi[i * n + j] * cur[j] + gamma[i * n + j] * w[j]).sum();
                     }
                 }
                 Dynamics::Unicycle { speed, .. } => {
@@ -515,10 +422,8 @@ impl Stepper {
                         next[0] = cur[0] + tau * (speed * th.cos() + d[0]);
                         next[1] = cur[1] + tau * (speed * th.sin() + d[1]);
                     } else {
-                        next[0] =
-                            cur[0] + speed / w * ((th + w * tau).sin() - th.sin()) + tau * d[0];
-                        next[1] =
-                            cur[1] - speed / w * ((th + w * tau).cos() - th.cos()) + tau * d[1];
+                        next[0] = cur[0] + speed / w * ((th + w * tau).sin() - th.sin()) + tau * d[0];
+                        next[1] = cur[1] - speed / w * ((th + w * tau).cos() - th.cos()) + tau * d[1];
                     }
                     next[2] = wrap_angle(th + w * tau);
                 }
@@ -583,36 +488,15 @@ mod tests {
         let exact = &path[path.len() - n..];
         let reference = rk4(&dynamics, x, u, d, h, 2000);
         for i in 0..n {
-            assert!(
-                (exact[i] - reference[i]).abs() < 1e-9,
-                "{}: coordinate {i}: {} vs {}",
-                dynamics.name(),
-                exact[i],
-                reference[i]
-            );
+            assert!((exact[i] - reference[i]).abs() < 1e-9, "{}: coordinate {i}: {} vs {}", dynamics.name(), exact[i], reference[i]);
         }
     }
 
     #[test]
     fn exact_steps_match_rk4() {
-        check_against_rk4(
-            Dynamics::single_integrator(2, 1.0).unwrap(),
-            &[0.1, 0.2],
-            &[0.6, -0.8],
-            &[0.1, 0.2],
-        );
-        check_against_rk4(
-            Dynamics::unicycle(1.0, 2.0).unwrap(),
-            &[0.1, 0.2, 0.3],
-            &[1.5],
-            &[0.1, -0.2],
-        );
-        check_against_rk4(
-            Dynamics::double_integrator(2, 1.0, 1.0).unwrap(),
-            &[0.1, 0.2, 0.3, -0.1],
-            &[0.6, -0.8],
-            &[0.1, 0.2],
-        );
+        check_against_rk4(Dynamics::single_integrator(2, 1.0).unwrap(), &[0.1, 0.2], &[0.6, -0.8], &[0.1, 0.2]);
+        check_against_rk4(Dynamics::unicycle(1.0, 2.0).unwrap(), &[0.1, 0.2, 0.3], &[1.5], &[0.1, -0.2]);
+        check_against_rk4(Dynamics::double_integrator(2, 1.0, 1.0).unwrap(), &[0.1, 0.2, 0.3, -0.1], &[0.6, -0.8], &[0.1, 0.2]);
         let lin = Dynamics::linear(
             vec![-0.5, 1.0, -1.0, -0.2],
             2,
@@ -620,10 +504,7 @@ mod tests {
             2,
             vec![0.9, 0.0],
             None,
-            ControlSet::Ball {
-                center: vec![0.0, 0.0],
-                radius: 1.0,
-            },
+            ControlSet::Ball { center: vec![0.0, 0.0], radius: 1.0 },
         )
         .unwrap();
         check_against_rk4(lin, &[0.3, 0.4], &[0.0, 1.0], &[0.05, 0.0]);
@@ -651,10 +532,7 @@ mod tests {
             1,
             vec![0.0; 2],
             None,
-            ControlSet::Ball {
-                center: vec![0.0],
-                radius: 1.0
-            }
+            ControlSet::Ball { center: vec![0.0], radius: 1.0 }
         )
         .is_err());
     }

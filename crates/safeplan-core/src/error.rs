@@ -54,23 +54,12 @@ pub type Result<T> = std::result::Result<T, Error>;
 impl Error {
     /// Shorthand for [`Error::InvalidParameter`].
     pub fn invalid(name: impl Into<String>, reason: impl Into<String>) -> Self {
-        Error::InvalidParameter {
-            name: name.into(),
-            reason: reason.into(),
-        }
+        Error::InvalidParameter { name: name.into(), reason: reason.into() }
     }
 
     /// Shorthand for [`Error::DimensionMismatch`].
-    pub fn dims(
-        what: impl Into<String>,
-        expected: impl Into<String>,
-        got: impl Into<String>,
-    ) -> Self {
-        Error::DimensionMismatch {
-            what: what.into(),
-            expected: expected.into(),
-            got: got.into(),
-        }
+    pub fn dims(what: impl Into<String>, expected: impl Into<String>, got: impl Into<String>) -> Self {
+        Error::DimensionMismatch { what: what.into(), expected: expected.into(), got: got.into() }
     }
 }
 
@@ -78,10 +67,7 @@ impl Error {
 pub fn ensure_finite(name: &str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(i) => Err(Error::invalid(
-            name,
-            format!("all values must be finite, got {} at index {i}", values[i]),
-        )),
+        Some(i) => Err(Error::invalid(name, format!("all values must be finite, got {} at index {i}", values[i]))),
     }
 }
 
@@ -90,10 +76,6 @@ pub fn ensure_len(name: &str, values: &[f64], len: usize) -> Result<()> {
     if values.len() == len {
         Ok(())
     } else {
-        Err(Error::dims(
-            name,
-            format!("length {len}"),
-            format!("length {}", values.len()),
-        ))
+        Err(Error::dims(name, format!("length {len}"), format!("length {}", values.len())))
     }
 }

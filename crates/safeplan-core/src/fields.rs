@@ -46,22 +46,12 @@ impl Field {
     pub fn vortex(center: [f64; 2], strength: f64, core_radius: f64) -> Result<Self> {
         ensure_finite("vortex center", &center)?;
         if !(strength.is_finite() && strength >= 0.0) {
-            return Err(Error::invalid(
-                "vortex strength",
-                format!("must be finite and ≥ 0, got {strength}"),
-            ));
+            return Err(Error::invalid("vortex strength", format!("must be finite and ≥ 0, got {strength}")));
         }
         if !(core_radius.is_finite() && core_radius > 0.0) {
-            return Err(Error::invalid(
-                "vortex core_radius",
-                format!("must be finite and > 0, got {core_radius}"),
-            ));
+            return Err(Error::invalid("vortex core_radius", format!("must be finite and > 0, got {core_radius}")));
         }
-        Ok(Field::Vortex {
-            center,
-            strength,
-            core_radius,
-        })
+        Ok(Field::Vortex { center, strength, core_radius })
     }
 
     /// A validated grid field.
@@ -69,20 +59,11 @@ impl Field {
     /// # Errors
     /// Fewer than two points per axis, values of the wrong length, non-finite values, or an
     /// inverted box.
-    pub fn grid(
-        lower: [f64; 2],
-        upper: [f64; 2],
-        shape: [usize; 2],
-        values: Vec<f64>,
-        dim: usize,
-    ) -> Result<Self> {
+    pub fn grid(lower: [f64; 2], upper: [f64; 2], shape: [usize; 2], values: Vec<f64>, dim: usize) -> Result<Self> {
         ensure_finite("grid lower", &lower)?;
         ensure_finite("grid upper", &upper)?;
         if lower[0] >= upper[0] || lower[1] >= upper[1] {
-            return Err(Error::invalid(
-                "grid",
-                "lower must be below upper on both axes",
-            ));
+            return Err(Error::invalid("grid", "lower must be below upper on both axes"));
         }
         if shape[0] < 2 || shape[1] < 2 || dim == 0 {
             return Err(Error::dims(
@@ -93,13 +74,7 @@ impl Field {
         }
         ensure_len("grid values", &values, shape[0] * shape[1] * dim)?;
         ensure_finite("grid values", &values)?;
-        Ok(Field::Grid {
-            lower,
-            upper,
-            shape,
-            values,
-            dim,
-        })
+        Ok(Field::Grid { lower, upper, shape, values, dim })
     }
 
     /// Dimension of the disturbance.
@@ -115,23 +90,13 @@ impl Field {
     pub fn eval(&self, p: &[f64], out: &mut [f64]) {
         match self {
             Field::Uniform { value } => out[..value.len()].copy_from_slice(value),
-            Field::Vortex {
-                center,
-                strength,
-                core_radius,
-            } => {
+            Field::Vortex { center, strength, core_radius } => {
                 let (dx, dy) = (p[0] - center[0], p[1] - center[1]);
                 let scale = strength / dx.hypot(dy).max(*core_radius);
                 out[0] = -dy * scale;
                 out[1] = dx * scale;
             }
-            Field::Grid {
-                lower,
-                upper,
-                shape,
-                values,
-                dim,
-            } => {
+            Field::Grid { lower, upper, shape, values, dim } => {
                 let mut idx = [0usize; 2];
                 let mut frac = [0.0; 2];
                 for a in 0..2 {
@@ -159,10 +124,7 @@ impl Field {
         match self {
             Field::Uniform { value } => value.iter().map(|v| v * v).sum::<f64>().sqrt(),
             Field::Vortex { strength, .. } => *strength,
-            Field::Grid { values, dim, .. } => values
-                .chunks(*dim)
-                .map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt())
-                .fold(0.0, f64::max),
+            Field::Grid { values, dim, .. } => values.chunks(*dim).map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max),
         }
     }
 }

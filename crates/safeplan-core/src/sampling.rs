@@ -34,14 +34,7 @@ impl Sampler {
     pub fn new(kind: SamplerKind, lower: Vec<f64>, upper: Vec<f64>, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let shift = (0..lower.len()).map(|_| rng.random::<f64>()).collect();
-        Sampler {
-            kind,
-            lower,
-            upper,
-            shift,
-            index: 0,
-            rng,
-        }
+        Sampler { kind, lower, upper, shift, index: 0, rng }
     }
 
     /// The next candidate state (not yet checked for collision), written into `out`.
@@ -49,9 +42,7 @@ impl Sampler {
         self.index += 1;
         for (i, o) in out.iter_mut().enumerate() {
             let t = match self.kind {
-                SamplerKind::Halton => {
-                    (radical_inverse(self.index, PRIMES[i]) + self.shift[i]).fract()
-                }
+                SamplerKind::Halton => (radical_inverse(self.index, PRIMES[i]) + self.shift[i]).fract(),
                 SamplerKind::Uniform => self.rng.random::<f64>(),
             };
             *o = self.lower[i] + t * (self.upper[i] - self.lower[i]);
@@ -75,12 +66,8 @@ pub fn dispersion_bound(
     let dim = lower.len();
     let volume: f64 = (0..dim).map(|i| upper[i] - lower[i]).product();
     let spacing = (volume / probes.max(1) as f64).powf(1.0 / dim as f64);
-    let counts: Vec<usize> = (0..dim)
-        .map(|i| (((upper[i] - lower[i]) / spacing).ceil() as usize).max(1))
-        .collect();
-    let steps: Vec<f64> = (0..dim)
-        .map(|i| (upper[i] - lower[i]) / counts[i] as f64)
-        .collect();
+    let counts: Vec<usize> = (0..dim).map(|i| (((upper[i] - lower[i]) / spacing).ceil() as usize).max(1)).collect();
+    let steps: Vec<f64> = (0..dim).map(|i| (upper[i] - lower[i]) / counts[i] as f64).collect();
     let rho = 0.5 * steps.iter().map(|s| s * s).sum::<f64>().sqrt();
     let total: usize = counts.iter().product();
     let worst = (0..total)

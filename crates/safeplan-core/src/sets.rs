@@ -49,10 +49,7 @@ impl Region {
         if let Some(i) = (0..lower.len()).find(|&i| lower[i] > upper[i]) {
             return Err(Error::invalid(
                 "box",
-                format!(
-                    "lower must not exceed upper, got lower[{i}] = {} > upper[{i}] = {}",
-                    lower[i], upper[i]
-                ),
+                format!("lower must not exceed upper, got lower[{i}] = {} > upper[{i}] = {}", lower[i], upper[i]),
             ));
         }
         Ok(Region::Box { lower, upper })
@@ -65,17 +62,10 @@ impl Region {
     pub fn new_ball(center: Vec<f64>, radius: f64) -> Result<Self> {
         ensure_finite("ball center", &center)?;
         if center.is_empty() {
-            return Err(Error::dims(
-                "ball center",
-                "at least one coordinate",
-                "none",
-            ));
+            return Err(Error::dims("ball center", "at least one coordinate", "none"));
         }
         if !(radius.is_finite() && radius >= 0.0) {
-            return Err(Error::invalid(
-                "ball radius",
-                format!("must be finite and ≥ 0, got {radius}"),
-            ));
+            return Err(Error::invalid("ball radius", format!("must be finite and ≥ 0, got {radius}")));
         }
         Ok(Region::Ball { center, radius })
     }
@@ -87,11 +77,7 @@ impl Region {
     /// non-convex vertex order (non-convex obstacles must be given as several convex parts).
     pub fn new_polygon(vertices: Vec<[f64; 2]>) -> Result<Self> {
         if vertices.len() < 3 {
-            return Err(Error::dims(
-                "polygon vertices",
-                "shape (k, 2) with k ≥ 3",
-                format!("k = {}", vertices.len()),
-            ));
+            return Err(Error::dims("polygon vertices", "shape (k, 2) with k ≥ 3", format!("k = {}", vertices.len())));
         }
         let flat: Vec<f64> = vertices.iter().flatten().copied().collect();
         ensure_finite("polygon vertices", &flat)?;
@@ -101,10 +87,7 @@ impl Region {
         for i in 0..k {
             let (a, b, c) = (vertices[i], vertices[(i + 1) % k], vertices[(i + 2) % k]);
             if a == b {
-                return Err(Error::invalid(
-                    "polygon vertices",
-                    format!("vertex {i} is repeated"),
-                ));
+                return Err(Error::invalid("polygon vertices", format!("vertex {i} is repeated")));
             }
             area2 += a[0] * b[1] - b[0] * a[1];
             let cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
@@ -119,10 +102,7 @@ impl Region {
             }
         }
         if area2.abs() <= f64::EPSILON {
-            return Err(Error::invalid(
-                "polygon vertices",
-                "the polygon has zero area",
-            ));
+            return Err(Error::invalid("polygon vertices", "the polygon has zero area"));
         }
         Ok(Region::Polygon { vertices })
     }
@@ -133,19 +113,12 @@ impl Region {
     /// Fewer than four points or non-finite values.
     pub fn new_polyhedron(vertices: Vec<[f64; 3]>) -> Result<Self> {
         if vertices.len() < 4 {
-            return Err(Error::dims(
-                "polyhedron vertices",
-                "shape (k, 3) with k ≥ 4",
-                format!("k = {}", vertices.len()),
-            ));
+            return Err(Error::dims("polyhedron vertices", "shape (k, 3) with k ≥ 4", format!("k = {}", vertices.len())));
         }
         let flat: Vec<f64> = vertices.iter().flatten().copied().collect();
         ensure_finite("polyhedron vertices", &flat)?;
         if !spans_volume(&vertices) {
-            return Err(Error::invalid(
-                "polyhedron vertices",
-                "the points are coplanar: they do not span a solid",
-            ));
+            return Err(Error::invalid("polyhedron vertices", "the points are coplanar: they do not span a solid"));
         }
         Ok(Region::Polyhedron { vertices })
     }
@@ -164,11 +137,7 @@ impl Region {
     /// [`crate::world::World`] through parry).
     pub fn contains_simple(&self, p: &[f64]) -> Option<bool> {
         match self {
-            Region::Box { lower, upper } => Some(
-                p.iter()
-                    .zip(lower.iter().zip(upper))
-                    .all(|(x, (l, u))| *x >= *l && *x <= *u),
-            ),
+            Region::Box { lower, upper } => Some(p.iter().zip(lower.iter().zip(upper)).all(|(x, (l, u))| *x >= *l && *x <= *u)),
             Region::Ball { center, radius } => Some(dist(p, center) <= *radius),
             _ => None,
         }
@@ -189,21 +158,10 @@ impl Region {
 /// a volume above round-off relative to the points' extent.
 fn spans_volume(v: &[[f64; 3]]) -> bool {
     let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let cross = |a: [f64; 3], b: [f64; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
+    let cross = |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
     let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let p0 = v[0];
-    let pick = |f: &dyn Fn([f64; 3]) -> f64| {
-        v.iter()
-            .copied()
-            .max_by(|a, b| f(*a).total_cmp(&f(*b)))
-            .expect("non-empty")
-    };
+    let pick = |f: &dyn Fn([f64; 3]) -> f64| v.iter().copied().max_by(|a, b| f(*a).total_cmp(&f(*b))).expect("non-empty");
     let p1 = pick(&|p| dot(sub(p, p0), sub(p, p0)));
     let e1 = sub(p1, p0);
     let scale = dot(e1, e1).sqrt();
@@ -218,11 +176,7 @@ fn spans_volume(v: &[[f64; 3]]) -> bool {
 
 /// Euclidean distance.
 pub fn dist(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<f64>()
-        .sqrt()
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
 }
 
 /// Euclidean norm.
@@ -275,24 +229,12 @@ impl ControlSet {
         match region {
             Region::Ball { center, radius } => {
                 if *radius <= 0.0 {
-                    return Err(Error::invalid(
-                        "control_set",
-                        "a control ball needs a positive radius",
-                    ));
+                    return Err(Error::invalid("control_set", "a control ball needs a positive radius"));
                 }
-                Ok(ControlSet::Ball {
-                    center: center.clone(),
-                    radius: *radius,
-                })
+                Ok(ControlSet::Ball { center: center.clone(), radius: *radius })
             }
-            Region::Box { lower, upper } => Ok(ControlSet::Box {
-                lower: lower.clone(),
-                upper: upper.clone(),
-            }),
-            other => Err(Error::invalid(
-                "control_set",
-                format!("must be a Ball or a Box, got a {}", other.kind()),
-            )),
+            Region::Box { lower, upper } => Ok(ControlSet::Box { lower: lower.clone(), upper: upper.clone() }),
+            other => Err(Error::invalid("control_set", format!("must be a Ball or a Box, got a {}", other.kind()))),
         }
     }
 
@@ -308,12 +250,7 @@ impl ControlSet {
     pub fn max_norm(&self) -> f64 {
         match self {
             ControlSet::Ball { center, radius } => norm(center) + radius,
-            ControlSet::Box { lower, upper } => lower
-                .iter()
-                .zip(upper)
-                .map(|(l, u)| l.abs().max(u.abs()).powi(2))
-                .sum::<f64>()
-                .sqrt(),
+            ControlSet::Box { lower, upper } => lower.iter().zip(upper).map(|(l, u)| l.abs().max(u.abs()).powi(2)).sum::<f64>().sqrt(),
         }
     }
 
@@ -338,9 +275,7 @@ impl ControlSet {
                     // Then Halton points of the box: interior inputs matter in discrete time
                     // (a unicycle needs ω = 0 to drive straight).
                     let j = (k - corners + 1) as u64;
-                    (0..m)
-                        .map(|i| radical_inverse(j, PRIMES[i % PRIMES.len()]))
-                        .collect()
+                    (0..m).map(|i| radical_inverse(j, PRIMES[i % PRIMES.len()])).collect()
                 };
                 for i in 0..m {
                     out[i] = lower[i] + t[i] * (upper[i] - lower[i]);
@@ -371,9 +306,7 @@ fn sphere_point(m: usize, k: usize) -> Vec<f64> {
                 return v;
             }
             let j = (k - 2 * m + 1) as u64;
-            let mut v: Vec<f64> = (0..m)
-                .map(|i| 2.0 * radical_inverse(j, PRIMES[i % PRIMES.len()]) - 1.0)
-                .collect();
+            let mut v: Vec<f64> = (0..m).map(|i| 2.0 * radical_inverse(j, PRIMES[i % PRIMES.len()]) - 1.0).collect();
             let n = norm(&v).max(1e-12);
             v.iter_mut().for_each(|x| *x /= n);
             v
@@ -406,21 +339,10 @@ impl GridBoxField {
     /// # Errors
     /// Shapes that do not match, non-finite values, `low > high`, or an axis with fewer than
     /// two grid points.
-    pub fn new(
-        lower: Vec<f64>,
-        upper: Vec<f64>,
-        shape: Vec<usize>,
-        low: Vec<f64>,
-        high: Vec<f64>,
-        dim: usize,
-    ) -> Result<Self> {
+    pub fn new(lower: Vec<f64>, upper: Vec<f64>, shape: Vec<usize>, low: Vec<f64>, high: Vec<f64>, dim: usize) -> Result<Self> {
         Region::new_box(lower.clone(), upper.clone())?;
         if shape.len() != lower.len() || shape.iter().any(|&s| s < 2) {
-            return Err(Error::dims(
-                "grid shape",
-                format!("{} axes with ≥ 2 points each", lower.len()),
-                format!("{shape:?}"),
-            ));
+            return Err(Error::dims("grid shape", format!("{} axes with ≥ 2 points each", lower.len()), format!("{shape:?}")));
         }
         let nodes: usize = shape.iter().product();
         ensure_len("grid low values", &low, nodes * dim)?;
@@ -430,14 +352,7 @@ impl GridBoxField {
         if low.iter().zip(&high).any(|(l, h)| l > h) {
             return Err(Error::invalid("grid box field", "low must not exceed high"));
         }
-        Ok(GridBoxField {
-            lower,
-            upper,
-            shape,
-            low,
-            high,
-            dim,
-        })
+        Ok(GridBoxField { lower, upper, shape, low, high, dim })
     }
 
     /// The box at position `p`, written into `lo` and `hi`.
@@ -447,8 +362,7 @@ impl GridBoxField {
         let mut frac = vec![0.0; k];
         for a in 0..k {
             let cells = (self.shape[a] - 1) as f64;
-            let t = ((p[a] - self.lower[a]) / (self.upper[a] - self.lower[a]) * cells)
-                .clamp(0.0, cells);
+            let t = ((p[a] - self.lower[a]) / (self.upper[a] - self.lower[a]) * cells).clamp(0.0, cells);
             let i = (t.floor() as usize).min(self.shape[a] - 2);
             base[a] = i;
             frac[a] = t - i as f64;
@@ -478,15 +392,7 @@ impl GridBoxField {
         let nodes = self.low.len() / self.dim.max(1);
         (0..nodes)
             .map(|n| {
-                (0..self.dim)
-                    .map(|j| {
-                        self.low[n * self.dim + j]
-                            .abs()
-                            .max(self.high[n * self.dim + j].abs())
-                            .powi(2)
-                    })
-                    .sum::<f64>()
-                    .sqrt()
+                (0..self.dim).map(|j| self.low[n * self.dim + j].abs().max(self.high[n * self.dim + j].abs()).powi(2)).sum::<f64>().sqrt()
             })
             .fold(0.0, f64::max)
     }
@@ -603,10 +509,7 @@ mod tests {
 
     #[test]
     fn ball_inputs_are_nested_and_on_the_boundary() {
-        let u = ControlSet::Ball {
-            center: vec![0.0, 0.0],
-            radius: 2.0,
-        };
+        let u = ControlSet::Ball { center: vec![0.0, 0.0], radius: 2.0 };
         let mut out = [0.0; 2];
         for k in 0..32 {
             u.input(k, &mut out);
@@ -619,19 +522,13 @@ mod tests {
     #[test]
     fn circumscribed_polygon_covers_the_disturbance_ball() {
         // Every direction's support value of the polygon is at least that of the ball.
-        let d = DisturbanceSet::Ball {
-            radius: 0.3,
-            directions: 8,
-        };
+        let d = DisturbanceSet::Ball { radius: 0.3, directions: 8 };
         let mut pts = Vec::new();
         d.extreme_points(&[0.0, 0.0], 2, &mut pts);
         assert_eq!(pts.len() / 2, d.count(2));
         for k in 0..360 {
             let a = (k as f64).to_radians();
-            let s = pts
-                .chunks(2)
-                .map(|q| q[0] * a.cos() + q[1] * a.sin())
-                .fold(f64::MIN, f64::max);
+            let s = pts.chunks(2).map(|q| q[0] * a.cos() + q[1] * a.sin()).fold(f64::MIN, f64::max);
             assert!(s >= 0.3 - 1e-12, "support {s} at {k} degrees");
         }
     }

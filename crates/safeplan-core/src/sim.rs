@@ -22,12 +22,7 @@ pub struct SimSettings {
 
 impl Default for SimSettings {
     fn default() -> Self {
-        SimSettings {
-            dt_secs: 0.002,
-            control_period_secs: 0.05,
-            sensor_period_secs: 0.05,
-            max_time_secs: 20.0,
-        }
+        SimSettings { dt_secs: 0.002, control_period_secs: 0.05, sensor_period_secs: 0.05, max_time_secs: 20.0 }
     }
 }
 
@@ -44,23 +39,14 @@ impl SimSettings {
             ("max_time_secs", self.max_time_secs),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid(
-                    name,
-                    format!("must be finite and positive, got {v}"),
-                ));
+                return Err(Error::invalid(name, format!("must be finite and positive, got {v}")));
             }
         }
         if self.dt_secs > self.control_period_secs.min(self.sensor_period_secs) {
-            return Err(Error::invalid(
-                "dt_secs",
-                "must not exceed the control and sensor periods",
-            ));
+            return Err(Error::invalid("dt_secs", "must not exceed the control and sensor periods"));
         }
         if self.max_time_secs / self.dt_secs > 5e7 {
-            return Err(Error::invalid(
-                "dt_secs",
-                "too many steps: raise dt_secs or lower max_time_secs",
-            ));
+            return Err(Error::invalid("dt_secs", "too many steps: raise dt_secs or lower max_time_secs"));
         }
         Ok(())
     }
@@ -87,6 +73,9 @@ pub struct Rollout {
     pub min_clearance: f64,
 }
 
+/// The true disturbance of a rollout: `(t, position, d)` writes `d`.
+pub type DisturbanceFn<'a> = dyn FnMut(f64, &[f64], &mut [f64]) + 'a;
+
 /// Simulates from `start`: `controller(x)` gives the control (held for the control period),
 /// `disturbance(t, x, d)` the true disturbance at the RK4 stages.
 ///
@@ -97,32 +86,22 @@ pub fn simulate(
     start: &[f64],
     settings: &SimSettings,
     controller: &mut dyn FnMut(&[f64]) -> Result<Vec<f64>>,
-    disturbance: &mut dyn FnMut(f64, &[f64], &mut [f64]),
+    disturbance: &mut DisturbanceFn,
 ) -> Result<Rollout> {
     settings.validate()?;
     let n = problem.state_dim();
     let pd = problem.position_dim();
     let p = problem.dynamics.disturbance_dim();
     if start.len() != n {
-        return Err(Error::dims(
-            "start",
-            format!("length {n}"),
-            format!("length {}", start.len()),
-        ));
+        return Err(Error::dims("start", format!("length {n}"), format!("length {}", start.len())));
     }
     ensure_finite("start", start)?;
     if !problem.is_free(start) {
-        return Err(Error::StartInCollision {
-            state: start.to_vec(),
-        });
+        return Err(Error::StartInCollision { state: start.to_vec() });
     }
     let mut x = start.to_vec();
     problem.wrap(&mut x);
-    let mut out = Rollout {
-        time_to_goal: f64::INFINITY,
-        min_clearance: problem.world.clearance(&x[..pd]),
-        ..Default::default()
-    };
+    let mut out = Rollout { time_to_goal: f64::INFINITY, min_clearance: problem.world.clearance(&x[..pd]), ..Default::default() };
     if problem.goal.contains(&x[..pd]) {
         out.reached = true;
         out.time_to_goal = 0.0;
@@ -131,12 +110,8 @@ pub fn simulate(
         out.controls.extend(controller(&x)?);
         return Ok(out);
     }
-    let steps_per_control = (settings.control_period_secs / settings.dt_secs)
-        .round()
-        .max(1.0) as usize;
-    let steps_per_sensor = (settings.sensor_period_secs / settings.dt_secs)
-        .round()
-        .max(1.0) as usize;
+    let steps_per_control = (settings.control_period_secs / settings.dt_secs).round().max(1.0) as usize;
+    let steps_per_sensor = (settings.sensor_period_secs / settings.dt_secs).round().max(1.0) as usize;
     let dt = settings.control_period_secs / steps_per_control as f64;
     let total = (settings.max_time_secs / dt).ceil() as usize;
     let mut u = Vec::new();
@@ -165,8 +140,7 @@ pub fn simulate(
         rate(t + 0.5 * dt, &y, &u, &mut k3);
         (0..n).for_each(|i| y[i] = x[i] + dt * k3[i]);
         rate(t + dt, &y, &u, &mut k4);
-        (0..n)
-            .for_each(|i| next[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        (0..n).for_each(|i| next[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
         let (from, to) = (&x[..pd], &next[..pd]);
         if let Some(s) = problem.goal.first_entry(from, to) {
             let hit: Vec<f64> = (0..pd).map(|i| from[i] + s * (to[i] - from[i])).collect();

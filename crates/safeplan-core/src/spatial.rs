@@ -9,7 +9,7 @@ use kiddo::immutable::float::kdtree::ImmutableKdTree;
 /// Largest state dimension the index supports.
 pub const MAX_DIM: usize = 6;
 
-type Tree<const K: usize> = ImmutableKdTree<f64, u32, K, 32>;
+type Tree<const K: usize> = ImmutableKdTree<f64, u32, K, 16>;
 
 enum Trees {
     D1(Tree<1>),
@@ -53,10 +53,7 @@ macro_rules! with_tree {
 }
 
 fn build<const K: usize>(points: &[f64]) -> Tree<K> {
-    let rows: Vec<[f64; K]> = points
-        .chunks_exact(K)
-        .map(|c| c.try_into().expect("row"))
-        .collect();
+    let rows: Vec<[f64; K]> = points.chunks_exact(K).map(|c| c.try_into().expect("row")).collect();
     Tree::<K>::new_from_slice(&rows)
 }
 
@@ -73,10 +70,7 @@ impl SpatialIndex {
     /// Builds the index. `periodic[c] = Some(period)` makes coordinate `c` wrap, with points
     /// expected in `[lower[c], lower[c] + period)`.
     pub fn new(points: &[f64], dim: usize, lower: &[f64], periodic: &[Option<f64>]) -> Self {
-        assert!(
-            (1..=MAX_DIM).contains(&dim),
-            "dimension {dim} not supported"
-        );
+        assert!((1..=MAX_DIM).contains(&dim), "dimension {dim} not supported");
         let trees = match dim {
             1 => Trees::D1(build::<1>(points)),
             2 => Trees::D2(build::<2>(points)),
@@ -85,17 +79,8 @@ impl SpatialIndex {
             5 => Trees::D5(build::<5>(points)),
             _ => Trees::D6(build::<6>(points)),
         };
-        let periodic = periodic
-            .iter()
-            .enumerate()
-            .filter_map(|(c, p)| p.map(|p| (c, lower[c], p)))
-            .collect();
-        SpatialIndex {
-            dim,
-            len: points.len() / dim,
-            periodic,
-            trees,
-        }
+        let periodic = periodic.iter().enumerate().filter_map(|(c, p)| p.map(|p| (c, lower[c], p))).collect();
+        SpatialIndex { dim, len: points.len() / dim, periodic, trees }
     }
 
     /// Number of points.
@@ -213,9 +198,7 @@ mod tests {
         let mut s = 7u64;
         (0..n * dim)
             .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
                 (s >> 11) as f64 / (1u64 << 53) as f64
             })
             .collect()
@@ -245,18 +228,13 @@ mod tests {
         let queries = lcg_points(200, dim);
         let mut got = Vec::new();
         for q in queries.chunks(dim) {
-            let brute: Vec<f64> = pts
-                .chunks(dim)
-                .map(|p| wrapped_dist(p, q, &periodic))
-                .collect();
+            let brute: Vec<f64> = pts.chunks(dim).map(|p| wrapped_dist(p, q, &periodic)).collect();
             let (i, d) = idx.nearest(q);
             let best = brute.iter().cloned().fold(f64::INFINITY, f64::min);
             assert!((d - best).abs() < 1e-12 && (brute[i as usize] - best).abs() < 1e-12);
             got.clear();
             idx.within(q, 0.08, &mut got);
-            let want: Vec<u32> = (0..brute.len() as u32)
-                .filter(|&k| brute[k as usize] <= 0.08)
-                .collect();
+            let want: Vec<u32> = (0..brute.len() as u32).filter(|&k| brute[k as usize] <= 0.08).collect();
             assert_eq!(got, want);
             let mut knn = Vec::new();
             idx.nearest_k(q, 5, &mut knn);

@@ -33,29 +33,14 @@ macro_rules! colliders {
                 pub fn new(region: &Region) -> Result<Self> {
                     Ok(match region {
                         Region::Box { lower, upper } => {
-                            let c: Vec<f64> = lower
-                                .iter()
-                                .zip(upper)
-                                .map(|(l, u)| 0.5 * (l + u))
-                                .collect();
-                            let h: Vec<f64> = lower
-                                .iter()
-                                .zip(upper)
-                                .map(|(l, u)| 0.5 * (u - l))
-                                .collect();
-                            Collider {
-                                pose: Pose::from_translation(vector(&c)),
-                                shape: Box::new(Cuboid::new(vector(&h))),
-                            }
+                            let c: Vec<f64> = lower.iter().zip(upper).map(|(l, u)| 0.5 * (l + u)).collect();
+                            let h: Vec<f64> = lower.iter().zip(upper).map(|(l, u)| 0.5 * (u - l)).collect();
+                            Collider { pose: Pose::from_translation(vector(&c)), shape: Box::new(Cuboid::new(vector(&h))) }
                         }
-                        Region::Ball { center, radius } => Collider {
-                            pose: Pose::from_translation(vector(center)),
-                            shape: Box::new(Ball::new(*radius)),
-                        },
-                        other => Collider {
-                            pose: Pose::IDENTITY,
-                            shape: $polytope(other)?,
-                        },
+                        Region::Ball { center, radius } => {
+                            Collider { pose: Pose::from_translation(vector(center)), shape: Box::new(Ball::new(*radius)) }
+                        }
+                        other => Collider { pose: Pose::IDENTITY, shape: $polytope(other)? },
                     })
                 }
 
@@ -69,11 +54,31 @@ macro_rules! colliders {
                     let q = vector(p);
                     let proj = self.shape.project_point(&self.pose, q, false);
                     let d = (proj.point - q).length();
+                    if d.is_nan() {
+                        // The projection is undefined at a symmetry centre (a ball's centre):
+                        // measure from a point a hair away, which is off the centre.
+                        let mut a = q.to_array();
+                        a[0] += 1e-9;
+                        let proj = self.shape.project_point(&self.pose, Vector::from_array(a), false);
+                        let d = (proj.point - Vector::from_array(a)).length() + 1e-9;
+                        return if d.is_nan() {
+                            self.distance(p)
+                        } else if proj.is_inside {
+                            -d
+                        } else {
+                            d
+                        };
+                    }
                     if proj.is_inside {
                         -d
                     } else {
                         d
                     }
+                }
+
+                /// The point of the solid shape nearest to `p` (`p` itself inside).
+                pub fn closest_point(&self, p: &[f64]) -> Vec<f64> {
+                    self.shape.project_point(&self.pose, vector(p), true).point.to_array().to_vec()
                 }
 
                 /// Whether the closed shape contains `p`.
@@ -94,17 +99,17 @@ macro_rules! colliders {
                         stop_at_penetration: true,
                         compute_impact_geometry_on_penetration: false,
                     };
-                    match cast_shapes(
-                        &Pose::from_translation(a),
-                        b - a,
-                        &ball,
-                        &self.pose,
-                        Vector::ZERO,
-                        self.shape.as_ref(),
-                        options,
-                    ) {
+                    match cast_shapes(&Pose::from_translation(a), b - a, &ball, &self.pose, Vector::ZERO, self.shape.as_ref(), options) {
                         Ok(hit) => hit.is_some(),
                         // Unsupported pairs do not occur for the shapes built here; be safe.
+                        Err(_) => true,
+                    }
+                }
+
+                /// Whether the convex hull `hull` comes within `radius` of the shape.
+                pub fn hull_hit(&self, hull: &dyn Shape, radius: f64) -> bool {
+                    match $parry::query::distance(&Pose::IDENTITY, hull, &self.pose, self.shape.as_ref()) {
+                        Ok(d) => d.distance <= radius,
                         Err(_) => true,
                     }
                 }
@@ -133,16 +138,10 @@ fn polytope2(region: &Region) -> Result<Box<dyn parry2d_f64::shape::Shape>> {
             let pts: Vec<Vector> = vertices.iter().map(|v| Vector::new(v[0], v[1])).collect();
             match parry2d_f64::shape::ConvexPolygon::from_convex_hull(&pts) {
                 Some(s) => Ok(Box::new(s)),
-                None => Err(Error::invalid(
-                    "polygon vertices",
-                    "the points do not span an area",
-                )),
+                None => Err(Error::invalid("polygon vertices", "the points do not span an area")),
             }
         }
-        other => Err(Error::invalid(
-            "obstacle",
-            format!("a {} is not a 2-D shape", other.kind()),
-        )),
+        other => Err(Error::invalid("obstacle", format!("a {} is not a 2-D shape", other.kind()))),
     }
 }
 
@@ -150,22 +149,13 @@ fn polytope3(region: &Region) -> Result<Box<dyn parry3d_f64::shape::Shape>> {
     use parry3d_f64::math::Vector;
     match region {
         Region::Polyhedron { vertices } => {
-            let pts: Vec<Vector> = vertices
-                .iter()
-                .map(|v| Vector::new(v[0], v[1], v[2]))
-                .collect();
+            let pts: Vec<Vector> = vertices.iter().map(|v| Vector::new(v[0], v[1], v[2])).collect();
             match parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(&pts) {
                 Some(s) => Ok(Box::new(s)),
-                None => Err(Error::invalid(
-                    "polyhedron vertices",
-                    "the points do not span a solid (coplanar?)",
-                )),
+                None => Err(Error::invalid("polyhedron vertices", "the points do not span a solid (coplanar?)")),
             }
         }
-        other => Err(Error::invalid(
-            "obstacle",
-            format!("a {} is not a 3-D shape", other.kind()),
-        )),
+        other => Err(Error::invalid("obstacle", format!("a {} is not a 3-D shape", other.kind()))),
     }
 }
 
@@ -178,18 +168,8 @@ enum Colliders {
 impl Colliders {
     fn build(dim: usize, regions: &[Region]) -> Result<Self> {
         Ok(match dim {
-            2 => Colliders::Two(
-                regions
-                    .iter()
-                    .map(geometry2::Collider::new)
-                    .collect::<Result<_>>()?,
-            ),
-            _ => Colliders::Three(
-                regions
-                    .iter()
-                    .map(geometry3::Collider::new)
-                    .collect::<Result<_>>()?,
-            ),
+            2 => Colliders::Two(regions.iter().map(geometry2::Collider::new).collect::<Result<_>>()?),
+            _ => Colliders::Three(regions.iter().map(geometry3::Collider::new).collect::<Result<_>>()?),
         })
     }
 }
@@ -259,58 +239,31 @@ impl World {
     /// # Errors
     /// A dimension other than 2 or 3, an inverted or non-finite box, a negative robot radius,
     /// obstacles of another dimension, or an empty free set (checked on a coarse grid).
-    pub fn new(
-        lower: Vec<f64>,
-        upper: Vec<f64>,
-        obstacles: Vec<Region>,
-        robot_radius: f64,
-    ) -> Result<Self> {
-        World::from_spec(WorldSpec {
-            lower,
-            upper,
-            obstacles,
-            robot_radius,
-        })
+    pub fn new(lower: Vec<f64>, upper: Vec<f64>, obstacles: Vec<Region>, robot_radius: f64) -> Result<Self> {
+        World::from_spec(WorldSpec { lower, upper, obstacles, robot_radius })
     }
 
     fn from_spec(spec: WorldSpec) -> Result<Self> {
         let dim = spec.lower.len();
         if dim != 2 && dim != 3 {
-            return Err(Error::dims(
-                "world lower",
-                "length 2 or 3",
-                format!("length {dim}"),
-            ));
+            return Err(Error::dims("world lower", "length 2 or 3", format!("length {dim}")));
         }
         Region::new_box(spec.lower.clone(), spec.upper.clone())?;
         if let Some(i) = (0..dim).find(|&i| spec.lower[i] >= spec.upper[i]) {
-            return Err(Error::invalid(
-                "world",
-                format!("the workspace has zero extent along axis {i}"),
-            ));
+            return Err(Error::invalid("world", format!("the workspace has zero extent along axis {i}")));
         }
         if !(spec.robot_radius.is_finite() && spec.robot_radius >= 0.0) {
-            return Err(Error::invalid(
-                "robot_radius",
-                format!("must be finite and ≥ 0, got {}", spec.robot_radius),
-            ));
+            return Err(Error::invalid("robot_radius", format!("must be finite and ≥ 0, got {}", spec.robot_radius)));
         }
         for (k, o) in spec.obstacles.iter().enumerate() {
             if o.dim() != dim {
-                return Err(Error::dims(
-                    format!("obstacle {k}"),
-                    format!("{dim}-D coordinates"),
-                    format!("a {}-D {}", o.dim(), o.kind()),
-                ));
+                return Err(Error::dims(format!("obstacle {k}"), format!("{dim}-D coordinates"), format!("a {}-D {}", o.dim(), o.kind())));
             }
         }
         let colliders = Colliders::build(dim, &spec.obstacles)?;
         let world = World { spec, colliders };
         if !world.has_free_space() {
-            return Err(Error::InvalidProblem(
-                "the free space is empty: obstacles and the robot radius cover the whole workspace"
-                    .into(),
-            ));
+            return Err(Error::InvalidProblem("the free space is empty: obstacles and the robot radius cover the whole workspace".into()));
         }
         Ok(world)
     }
@@ -370,14 +323,8 @@ impl World {
     /// +∞ without obstacles.
     pub fn obstacle_distance(&self, p: &[f64]) -> f64 {
         match &self.colliders {
-            Colliders::Two(c) => c
-                .iter()
-                .map(|o| o.signed_distance(p))
-                .fold(f64::INFINITY, f64::min),
-            Colliders::Three(c) => c
-                .iter()
-                .map(|o| o.signed_distance(p))
-                .fold(f64::INFINITY, f64::min),
+            Colliders::Two(c) => c.iter().map(|o| o.signed_distance(p)).fold(f64::INFINITY, f64::min),
+            Colliders::Three(c) => c.iter().map(|o| o.signed_distance(p)).fold(f64::INFINITY, f64::min),
         }
     }
 
@@ -394,20 +341,8 @@ impl World {
     fn point_clear(&self, p: &[f64]) -> bool {
         let r = self.spec.robot_radius;
         match &self.colliders {
-            Colliders::Two(c) => c.iter().all(|o| {
-                if r == 0.0 {
-                    !o.contains(p)
-                } else {
-                    o.distance(p) > r
-                }
-            }),
-            Colliders::Three(c) => c.iter().all(|o| {
-                if r == 0.0 {
-                    !o.contains(p)
-                } else {
-                    o.distance(p) > r
-                }
-            }),
+            Colliders::Two(c) => c.iter().all(|o| if r == 0.0 { !o.contains(p) } else { o.distance(p) > r }),
+            Colliders::Three(c) => c.iter().all(|o| if r == 0.0 { !o.contains(p) } else { o.distance(p) > r }),
         }
     }
 
@@ -419,13 +354,7 @@ impl World {
 
     /// [`World::motion_free`] with the end points' clearances when the caller has them: if the
     /// two free balls around the ends cover the segment no exact query is needed.
-    pub fn motion_free_with(
-        &self,
-        p: &[f64],
-        q: &[f64],
-        clearance_p: Option<f64>,
-        clearance_q: Option<f64>,
-    ) -> bool {
+    pub fn motion_free_with(&self, p: &[f64], q: &[f64], clearance_p: Option<f64>, clearance_q: Option<f64>) -> bool {
         if !(self.in_bounds(p) && self.in_bounds(q)) {
             return false;
         }
@@ -448,6 +377,36 @@ impl World {
         match &self.colliders {
             Colliders::Two(c) => !c.iter().any(|o| o.swept_hit(p, q, r)),
             Colliders::Three(c) => !c.iter().any(|o| o.swept_hit(p, q, r)),
+        }
+    }
+
+    /// Whether the convex hull of the positions `points` (row-major `k × dim`) stays free:
+    /// inside the workspace and clear of every obstacle by the robot radius. The swept set of a
+    /// motion under every disturbance of a polytope is such a hull (the motion is affine in the
+    /// disturbance). Degenerate hulls (collinear or coplanar points) are checked as the
+    /// segments between consecutive points.
+    pub fn hull_free(&self, points: &[f64]) -> bool {
+        let dim = self.dim();
+        if !points.chunks_exact(dim).all(|p| self.in_bounds(p)) {
+            return false;
+        }
+        let r = self.spec.robot_radius;
+        let segments = |pts: &[f64]| pts.chunks_exact(dim).zip(pts.chunks_exact(dim).skip(1)).all(|(a, b)| self.motion_free(a, b));
+        match &self.colliders {
+            Colliders::Two(c) => {
+                let pts: Vec<parry2d_f64::math::Vector> = points.chunks_exact(2).map(geometry2::vector).collect();
+                match parry2d_f64::shape::ConvexPolygon::from_convex_hull(&pts) {
+                    Some(hull) => !c.iter().any(|o| o.hull_hit(&hull, r)),
+                    None => segments(points),
+                }
+            }
+            Colliders::Three(c) => {
+                let pts: Vec<parry3d_f64::math::Vector> = points.chunks_exact(3).map(geometry3::vector).collect();
+                match parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(&pts) {
+                    Some(hull) => !c.iter().any(|o| o.hull_hit(&hull, r)),
+                    None => segments(points),
+                }
+            }
         }
     }
 
@@ -504,10 +463,7 @@ impl GoalRegion {
     pub fn new(region: Region) -> Result<Self> {
         if let Region::Ball { radius, .. } = &region {
             if *radius <= 0.0 {
-                return Err(Error::invalid(
-                    "goal radius",
-                    format!("must be positive, got {radius}"),
-                ));
+                return Err(Error::invalid("goal radius", format!("must be positive, got {radius}")));
             }
         }
         let collider = match region.dim() {
@@ -544,6 +500,14 @@ impl GoalRegion {
         }
     }
 
+    /// The goal point nearest to position `p`.
+    pub fn closest_point(&self, p: &[f64]) -> Vec<f64> {
+        match &self.collider {
+            GoalCollider::Two(c) => c.closest_point(p),
+            GoalCollider::Three(c) => c.closest_point(p),
+        }
+    }
+
     /// First fraction `s ∈ [0, 1]` of `p → q` in the goal.
     pub fn first_entry(&self, p: &[f64], q: &[f64]) -> Option<f64> {
         match &self.collider {
@@ -556,11 +520,7 @@ impl GoalRegion {
 /// Checks a batch of points: `(m, dim)` row-major.
 pub fn check_points(name: &str, flat: &[f64], dim: usize) -> Result<usize> {
     if dim == 0 || flat.len() % dim != 0 {
-        return Err(Error::dims(
-            name,
-            format!("shape (m, {dim})"),
-            format!("{} values", flat.len()),
-        ));
+        return Err(Error::dims(name, format!("shape (m, {dim})"), format!("{} values", flat.len())));
     }
     ensure_finite(name, flat)?;
     Ok(flat.len() / dim)
@@ -577,13 +537,7 @@ mod tests {
     use super::*;
 
     fn b2() -> World {
-        World::new(
-            vec![0.0, 0.0],
-            vec![1.0, 1.0],
-            vec![Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap()],
-            0.0,
-        )
-        .unwrap()
+        World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap()], 0.0).unwrap()
     }
 
     #[test]
@@ -608,9 +562,7 @@ mod tests {
         let w = b2();
         let mut seed = 12345u64;
         let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
         for _ in 0..2000 {
@@ -625,11 +577,27 @@ mod tests {
             });
             let exact = w.motion_free(&p, &q);
             // Dense sampling can miss a corner clip; the exact query never says free when a sample collides.
-            assert!(
-                !exact || dense,
-                "exact says free, dense sampling found a collision: {p:?} -> {q:?}"
-            );
+            assert!(!exact || dense, "exact says free, dense sampling found a collision: {p:?} -> {q:?}");
         }
+    }
+
+    #[test]
+    fn hull_check_catches_a_corner_between_vertices() {
+        let w = b2();
+        // The fan from (0.3, 0.68) to a point above the box and one left of it: each segment
+        // passes the corner (0.4, 0.7), their hull holds it.
+        let fan = [0.3, 0.68, 0.5, 0.75, 0.39, 0.6];
+        assert!(w.motion_free(&fan[0..2], &fan[2..4]) && w.motion_free(&fan[0..2], &fan[4..6]));
+        assert!(!w.hull_free(&fan));
+        assert!(w.hull_free(&[0.1, 0.1, 0.2, 0.1, 0.15, 0.2]));
+    }
+
+    #[test]
+    fn clearance_at_a_ball_centre_is_not_free() {
+        let ball = Region::new_ball(vec![0.5, 0.5], 0.1).unwrap();
+        let w = World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![ball], 0.0).unwrap();
+        assert!((w.clearance(&[0.5, 0.5]) + 0.1).abs() < 1e-8);
+        assert!(!w.motion_free(&[0.5, 0.5], &[0.5, 0.52]));
     }
 
     #[test]
@@ -652,21 +620,12 @@ mod tests {
     #[test]
     fn empty_free_space_is_an_error() {
         let all = Region::new_box(vec![-1.0, -1.0], vec![2.0, 2.0]).unwrap();
-        assert!(matches!(
-            World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![all], 0.0),
-            Err(Error::InvalidProblem(_))
-        ));
+        assert!(matches!(World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![all], 0.0), Err(Error::InvalidProblem(_))));
     }
 
     #[test]
     fn three_d_polyhedron() {
-        let tet = Region::new_polyhedron(vec![
-            [0.4, 0.4, 0.4],
-            [0.6, 0.4, 0.4],
-            [0.4, 0.6, 0.4],
-            [0.4, 0.4, 0.6],
-        ])
-        .unwrap();
+        let tet = Region::new_polyhedron(vec![[0.4, 0.4, 0.4], [0.6, 0.4, 0.4], [0.4, 0.6, 0.4], [0.4, 0.4, 0.6]]).unwrap();
         let w = World::new(vec![0.0; 3], vec![1.0; 3], vec![tet], 0.0).unwrap();
         assert!(!w.is_free(&[0.45, 0.45, 0.45]));
         assert!(w.is_free(&[0.1, 0.1, 0.1]));

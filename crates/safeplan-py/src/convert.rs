@@ -17,14 +17,7 @@ pub struct Array {
 fn shape_str(shape: &[usize]) -> String {
     match shape.len() {
         1 => format!("({},)", shape[0]),
-        _ => format!(
-            "({})",
-            shape
-                .iter()
-                .map(|s| s.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
+        _ => format!("({})", shape.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(", ")),
     }
 }
 
@@ -32,21 +25,15 @@ fn shape_str(shape: &[usize]) -> String {
 pub fn array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Array> {
     let py = obj.py();
     let np = py.import("numpy")?;
-    let converted = np.call_method1("asarray", (obj, "float64")).map_err(|e| {
-        InvalidParameterError::new_err(format!(
-            "{name} must be an array of numbers: {}",
-            e.value(py)
-        ))
-    })?;
-    let arr: PyReadonlyArrayDyn<f64> = converted.extract().map_err(|_| {
-        InvalidParameterError::new_err(format!("{name} must be an array of numbers"))
-    })?;
+    let converted = np
+        .call_method1("asarray", (obj, "float64"))
+        .map_err(|e| InvalidParameterError::new_err(format!("{name} must be an array of numbers: {}", e.value(py))))?;
+    let arr: PyReadonlyArrayDyn<f64> =
+        converted.extract().map_err(|_| InvalidParameterError::new_err(format!("{name} must be an array of numbers")))?;
     let shape = arr.shape().to_vec();
     let data: Vec<f64> = arr.as_array().iter().copied().collect();
     if let Some(bad) = data.iter().find(|v| !v.is_finite()) {
-        return Err(InvalidParameterError::new_err(format!(
-            "{name} must be finite, got {bad}"
-        )));
+        return Err(InvalidParameterError::new_err(format!("{name} must be finite, got {bad}")));
     }
     Ok(Array { data, shape })
 }
@@ -56,27 +43,17 @@ pub fn vector(obj: &Bound<'_, PyAny>, name: &str, len: Option<usize>) -> PyResul
     let a = array(obj, name)?;
     if a.shape.len() != 1 || len.is_some_and(|l| a.shape[0] != l) {
         let want = len.map_or("shape (k,)".to_string(), |l| format!("shape ({l},)"));
-        return Err(DimensionError::new_err(format!(
-            "{name} must have {want}, got {}",
-            shape_str(&a.shape)
-        )));
+        return Err(DimensionError::new_err(format!("{name} must have {want}, got {}", shape_str(&a.shape))));
     }
     Ok(a.data)
 }
 
 /// A matrix, with an optional required number of columns.
-pub fn matrix(
-    obj: &Bound<'_, PyAny>,
-    name: &str,
-    cols: Option<usize>,
-) -> PyResult<(Vec<f64>, usize, usize)> {
+pub fn matrix(obj: &Bound<'_, PyAny>, name: &str, cols: Option<usize>) -> PyResult<(Vec<f64>, usize, usize)> {
     let a = array(obj, name)?;
     if a.shape.len() != 2 || cols.is_some_and(|c| a.shape[1] != c) {
         let want = cols.map_or("shape (m, k)".to_string(), |c| format!("shape (m, {c})"));
-        return Err(DimensionError::new_err(format!(
-            "{name} must have {want}, got {}",
-            shape_str(&a.shape)
-        )));
+        return Err(DimensionError::new_err(format!("{name} must have {want}, got {}", shape_str(&a.shape))));
     }
     Ok((a.data, a.shape[0], a.shape[1]))
 }
@@ -87,19 +64,12 @@ pub fn states(obj: &Bound<'_, PyAny>, name: &str, dim: usize) -> PyResult<(Vec<f
     match a.shape.as_slice() {
         [d] if *d == dim => Ok((a.data, 1, true)),
         [m, d] if *d == dim => Ok((a.data, *m, false)),
-        _ => Err(DimensionError::new_err(format!(
-            "{name} must have shape (m, {dim}) or ({dim},), got {}",
-            shape_str(&a.shape)
-        ))),
+        _ => Err(DimensionError::new_err(format!("{name} must have shape (m, {dim}) or ({dim},), got {}", shape_str(&a.shape)))),
     }
 }
 
 /// A new `(rows, cols)` array.
-pub fn to_matrix<'py>(
-    py: Python<'py>,
-    data: Vec<f64>,
-    cols: usize,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub fn to_matrix<'py>(py: Python<'py>, data: Vec<f64>, cols: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let rows = data.len().checked_div(cols).unwrap_or(0);
     PyArray1::from_vec(py, data).reshape([rows, cols])
 }

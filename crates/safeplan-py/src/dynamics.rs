@@ -21,17 +21,13 @@ fn rate<'py>(
     let (x, rows, _) = matrix(states, "states", Some(n))?;
     let (u, urows, _) = matrix(controls, "controls", Some(m))?;
     if urows != rows {
-        return Err(DimensionError::new_err(format!(
-            "controls must have shape ({rows}, {m}), got ({urows}, {m})"
-        )));
+        return Err(DimensionError::new_err(format!("controls must have shape ({rows}, {m}), got ({urows}, {m})")));
     }
     let dist = match disturbances {
         Some(obj) => {
             let (w, wrows, _) = matrix(obj, "disturbances", Some(p))?;
             if wrows != rows {
-                return Err(DimensionError::new_err(format!(
-                    "disturbances must have shape ({rows}, {p}), got ({wrows}, {p})"
-                )));
+                return Err(DimensionError::new_err(format!("disturbances must have shape ({rows}, {p}), got ({wrows}, {p})")));
             }
             w
         }
@@ -39,12 +35,7 @@ fn rate<'py>(
     };
     let mut out = vec![0.0; rows * n];
     for k in 0..rows {
-        d.rate(
-            &x[k * n..(k + 1) * n],
-            &u[k * m..(k + 1) * m],
-            &dist[k * p..(k + 1) * p],
-            &mut out[k * n..(k + 1) * n],
-        );
+        d.rate(&x[k * n..(k + 1) * n], &u[k * m..(k + 1) * m], &dist[k * p..(k + 1) * p], &mut out[k * n..(k + 1) * n]);
     }
     to_matrix(py, out, n)
 }
@@ -105,27 +96,15 @@ fn repr(d: &Dynamics) -> String {
             format!("SingleIntegrator(dim={dim}, max_speed={max_speed})")
         }
         Dynamics::Linear { n, m, .. } => format!("LinearDynamics(state_dim={n}, control_dim={m})"),
-        Dynamics::Unicycle {
-            speed,
-            max_turn_rate,
-        } => format!("Unicycle(speed={speed}, max_turn_rate={max_turn_rate})"),
-        Dynamics::DoubleIntegrator {
-            dim,
-            max_accel,
-            max_speed,
-        } => {
+        Dynamics::Unicycle { speed, max_turn_rate } => format!("Unicycle(speed={speed}, max_turn_rate={max_turn_rate})"),
+        Dynamics::DoubleIntegrator { dim, max_accel, max_speed } => {
             format!("DoubleIntegrator(dim={dim}, max_accel={max_accel}, max_speed={max_speed})")
         }
     }
 }
 
 /// `ẋ = u + d`, `|u| ≤ max_speed`.
-#[pyclass(
-    module = "safeplan._core",
-    name = "SingleIntegrator",
-    frozen,
-    from_py_object
-)]
+#[pyclass(module = "safeplan._core", name = "SingleIntegrator", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PySingleIntegrator {
     pub(crate) dynamics: Dynamics,
@@ -135,19 +114,12 @@ dynamics_methods!(PySingleIntegrator, {
     #[new]
     #[pyo3(signature = (dim = 2, max_speed = 1.0))]
     fn new(dim: usize, max_speed: f64) -> PyResult<Self> {
-        Ok(PySingleIntegrator {
-            dynamics: Dynamics::single_integrator(dim, max_speed).py()?,
-        })
+        Ok(PySingleIntegrator { dynamics: Dynamics::single_integrator(dim, max_speed).py()? })
     }
 });
 
 /// `ẋ = A x + B u + offset + E d`, `u` in `control_set` (a `Ball` or `Box`).
-#[pyclass(
-    module = "safeplan._core",
-    name = "LinearDynamics",
-    frozen,
-    from_py_object
-)]
+#[pyclass(module = "safeplan._core", name = "LinearDynamics", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyLinearDynamics {
     pub(crate) dynamics: Dynamics,
@@ -166,15 +138,11 @@ dynamics_methods!(PyLinearDynamics, {
     ) -> PyResult<Self> {
         let (a, rows, cols) = matrix(A, "A", None)?;
         if rows != cols {
-            return Err(DimensionError::new_err(format!(
-                "A must be square, got ({rows}, {cols})"
-            )));
+            return Err(DimensionError::new_err(format!("A must be square, got ({rows}, {cols})")));
         }
         let (b, brows, m) = matrix(B, "B", None)?;
         if brows != rows {
-            return Err(DimensionError::new_err(format!(
-                "B must have {rows} rows like A, got {brows}"
-            )));
+            return Err(DimensionError::new_err(format!("B must have {rows} rows like A, got {brows}")));
         }
         let offset = match offset {
             Some(o) => vector(o, "offset", Some(rows))?,
@@ -182,36 +150,26 @@ dynamics_methods!(PyLinearDynamics, {
         };
         let control_set = match control_set {
             Some(c) => ControlSet::from_region(&region_of(c, "control_set")?).py()?,
-            None => {
-                return Err(InvalidParameterError::new_err(
-                    "control_set is required: a Ball or a Box of controls",
-                ))
-            }
+            None => return Err(InvalidParameterError::new_err("control_set is required: a Ball or a Box of controls")),
         };
         let e = match E {
             Some(e) => {
                 let (data, erows, p) = matrix(e, "E", None)?;
                 if erows != rows {
-                    return Err(DimensionError::new_err(format!(
-                        "E must have {rows} rows like A, got {erows}"
-                    )));
+                    return Err(DimensionError::new_err(format!("E must have {rows} rows like A, got {erows}")));
                 }
                 Some((data, p))
             }
             None => None,
         };
-        Ok(PyLinearDynamics {
-            dynamics: Dynamics::linear(a, rows, b, m, offset, e, control_set).py()?,
-        })
+        Ok(PyLinearDynamics { dynamics: Dynamics::linear(a, rows, b, m, offset, e, control_set).py()? })
     }
 
     /// The control set.
     #[getter]
     fn control_set(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let region = match self.dynamics.control_set() {
-            ControlSet::Ball { center, radius } => {
-                safeplan_core::sets::Region::Ball { center, radius }
-            }
+            ControlSet::Ball { center, radius } => safeplan_core::sets::Region::Ball { center, radius },
             ControlSet::Box { lower, upper } => safeplan_core::sets::Region::Box { lower, upper },
         };
         shape_object(py, &region)
@@ -229,19 +187,12 @@ dynamics_methods!(PyUnicycle, {
     #[new]
     #[pyo3(signature = (speed = 1.0, max_turn_rate = 2.0))]
     fn new(speed: f64, max_turn_rate: f64) -> PyResult<Self> {
-        Ok(PyUnicycle {
-            dynamics: Dynamics::unicycle(speed, max_turn_rate).py()?,
-        })
+        Ok(PyUnicycle { dynamics: Dynamics::unicycle(speed, max_turn_rate).py()? })
     }
 });
 
 /// Double integrator: state `(p, v)`, control the acceleration.
-#[pyclass(
-    module = "safeplan._core",
-    name = "DoubleIntegrator",
-    frozen,
-    from_py_object
-)]
+#[pyclass(module = "safeplan._core", name = "DoubleIntegrator", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyDoubleIntegrator {
     pub(crate) dynamics: Dynamics,
@@ -251,9 +202,7 @@ dynamics_methods!(PyDoubleIntegrator, {
     #[new]
     #[pyo3(signature = (dim = 2, max_accel = 1.0, max_speed = 1.0))]
     fn new(dim: usize, max_accel: f64, max_speed: f64) -> PyResult<Self> {
-        Ok(PyDoubleIntegrator {
-            dynamics: Dynamics::double_integrator(dim, max_accel, max_speed).py()?,
-        })
+        Ok(PyDoubleIntegrator { dynamics: Dynamics::double_integrator(dim, max_accel, max_speed).py()? })
     }
 });
 
@@ -271,30 +220,24 @@ pub fn dynamics_of(obj: &Bound<'_, PyAny>) -> PyResult<Dynamics> {
     if let Ok(d) = obj.extract::<PyDoubleIntegrator>() {
         return Ok(d.dynamics);
     }
-    Err(InvalidParameterError::new_err(
-        "dynamics must be a SingleIntegrator, LinearDynamics, Unicycle or DoubleIntegrator",
-    ))
+    Err(InvalidParameterError::new_err("dynamics must be a SingleIntegrator, LinearDynamics, Unicycle or DoubleIntegrator"))
 }
 
 /// The Python object of a dynamics value.
 pub fn dynamics_object(py: Python<'_>, d: &Dynamics) -> PyResult<Py<PyAny>> {
     let dynamics = d.clone();
     Ok(match d {
-        Dynamics::SingleIntegrator { .. } => {
-            Py::new(py, PySingleIntegrator { dynamics })?.into_any()
-        }
+        Dynamics::SingleIntegrator { .. } => Py::new(py, PySingleIntegrator { dynamics })?.into_any(),
         Dynamics::Linear { .. } => Py::new(py, PyLinearDynamics { dynamics })?.into_any(),
         Dynamics::Unicycle { .. } => Py::new(py, PyUnicycle { dynamics })?.into_any(),
-        Dynamics::DoubleIntegrator { .. } => {
-            Py::new(py, PyDoubleIntegrator { dynamics })?.into_any()
-        }
+        Dynamics::DoubleIntegrator { .. } => Py::new(py, PyDoubleIntegrator { dynamics })?.into_any(),
     })
 }
 
 /// Unpickles a dynamics object.
 #[pyfunction]
 pub fn _dynamics_from_bytes(py: Python<'_>, data: Vec<u8>) -> PyResult<Py<PyAny>> {
-    let d: Dynamics = postcard::from_bytes(&data)
-        .map_err(|e| InvalidParameterError::new_err(format!("not a saved dynamics object: {e}")))?;
+    let d: Dynamics =
+        postcard::from_bytes(&data).map_err(|e| InvalidParameterError::new_err(format!("not a saved dynamics object: {e}")))?;
     dynamics_object(py, &d)
 }

@@ -10,28 +10,28 @@ use crate::convert::{matrix, to_matrix, vector, Reduced};
 use crate::errors::{IntoPy, InvalidParameterError};
 
 fn fmt_vec(v: &[f64]) -> String {
-    format!(
-        "[{}]",
-        v.iter()
-            .map(|x| format!("{x}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    )
+    format!("[{}]", v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", "))
 }
 
-fn contains<'py>(
-    py: Python<'py>,
-    region: &Region,
-    points: &Bound<'py, PyAny>,
-) -> PyResult<Bound<'py, PyArray1<bool>>> {
+fn contains<'py>(py: Python<'py>, region: &Region, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    if let Some(inside) = simple_contains(region, points)? {
+        return Ok(PyArray1::from_vec(py, inside));
+    }
     let goal = GoalRegion::new(region.clone()).py()?;
     let dim = region.dim();
     let (data, _, _) = matrix(points, "points", Some(dim))?;
     check_points("points", &data, dim).py()?;
-    Ok(PyArray1::from_vec(
-        py,
-        data.chunks(dim).map(|p| goal.contains(p)).collect(),
-    ))
+    Ok(PyArray1::from_vec(py, data.chunks(dim).map(|p| goal.contains(p)).collect()))
+}
+
+/// Membership for boxes and balls of any dimension, without a collider.
+fn simple_contains(region: &Region, points: &Bound<'_, PyAny>) -> PyResult<Option<Vec<bool>>> {
+    if !matches!(region, Region::Box { .. } | Region::Ball { .. }) {
+        return Ok(None);
+    }
+    let dim = region.dim();
+    let (data, _, _) = matrix(points, "points", Some(dim))?;
+    Ok(Some(data.chunks(dim).map(|p| region.contains_simple(p).unwrap_or(false)).collect()))
 }
 
 /// Axis-aligned box `lower ≤ x ≤ upper`: an obstacle, a goal or a control set.
@@ -48,9 +48,7 @@ impl PyBox {
     fn new(lower: &Bound<'_, PyAny>, upper: &Bound<'_, PyAny>) -> PyResult<Self> {
         let lo = vector(lower, "lower", None)?;
         let hi = vector(upper, "upper", Some(lo.len()))?;
-        Ok(PyBox {
-            region: Region::new_box(lo, hi).py()?,
-        })
+        Ok(PyBox { region: Region::new_box(lo, hi).py()? })
     }
 
     /// Lower corner.
@@ -72,11 +70,7 @@ impl PyBox {
     }
 
     /// Whether each of the `(m, dim)` points lies in the closed box.
-    fn contains<'py>(
-        &self,
-        py: Python<'py>,
-        points: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    fn contains<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         contains(py, &self.region, points)
     }
 
@@ -90,16 +84,11 @@ impl PyBox {
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other
-            .extract::<PyBox>()
-            .is_ok_and(|o| o.region == self.region)
+        other.extract::<PyBox>().is_ok_and(|o| o.region == self.region)
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
-        Ok((
-            py.get_type::<PyBox>().into_any(),
-            (self.lower(py), self.upper(py)).into_pyobject(py)?,
-        ))
+        Ok((py.get_type::<PyBox>().into_any(), (self.lower(py), self.upper(py)).into_pyobject(py)?))
     }
 }
 
@@ -115,9 +104,7 @@ impl PyBall {
     #[new]
     #[pyo3(signature = (center, radius))]
     fn new(center: &Bound<'_, PyAny>, radius: f64) -> PyResult<Self> {
-        Ok(PyBall {
-            region: Region::new_ball(vector(center, "center", None)?, radius).py()?,
-        })
+        Ok(PyBall { region: Region::new_ball(vector(center, "center", None)?, radius).py()? })
     }
 
     /// Centre.
@@ -139,11 +126,7 @@ impl PyBall {
     }
 
     /// Whether each of the `(m, dim)` points lies in the closed ball.
-    fn contains<'py>(
-        &self,
-        py: Python<'py>,
-        points: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    fn contains<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         contains(py, &self.region, points)
     }
 
@@ -157,16 +140,11 @@ impl PyBall {
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other
-            .extract::<PyBall>()
-            .is_ok_and(|o| o.region == self.region)
+        other.extract::<PyBall>().is_ok_and(|o| o.region == self.region)
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
-        Ok((
-            py.get_type::<PyBall>().into_any(),
-            (self.center(py), self.radius()).into_pyobject(py)?,
-        ))
+        Ok((py.get_type::<PyBall>().into_any(), (self.center(py), self.radius()).into_pyobject(py)?))
     }
 }
 
@@ -184,28 +162,20 @@ impl PyPolygon {
     fn new(vertices: &Bound<'_, PyAny>) -> PyResult<Self> {
         let (data, _, _) = matrix(vertices, "vertices", Some(2))?;
         let v = data.chunks(2).map(|c| [c[0], c[1]]).collect();
-        Ok(PyPolygon {
-            region: Region::new_polygon(v).py()?,
-        })
+        Ok(PyPolygon { region: Region::new_polygon(v).py()? })
     }
 
     /// Vertices, `(k, 2)`.
     #[getter]
     fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         match &self.region {
-            Region::Polygon { vertices } => {
-                to_matrix(py, vertices.iter().flatten().copied().collect(), 2)
-            }
+            Region::Polygon { vertices } => to_matrix(py, vertices.iter().flatten().copied().collect(), 2),
             _ => unreachable!("a Polygon holds a polygon"),
         }
     }
 
     /// Whether each of the `(m, 2)` points lies in the closed polygon.
-    fn contains<'py>(
-        &self,
-        py: Python<'py>,
-        points: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    fn contains<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         contains(py, &self.region, points)
     }
 
@@ -217,16 +187,11 @@ impl PyPolygon {
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other
-            .extract::<PyPolygon>()
-            .is_ok_and(|o| o.region == self.region)
+        other.extract::<PyPolygon>().is_ok_and(|o| o.region == self.region)
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
-        Ok((
-            py.get_type::<PyPolygon>().into_any(),
-            (self.vertices(py)?,).into_pyobject(py)?,
-        ))
+        Ok((py.get_type::<PyPolygon>().into_any(), (self.vertices(py)?,).into_pyobject(py)?))
     }
 }
 
@@ -253,19 +218,13 @@ impl PyPolyhedron {
     #[getter]
     fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         match &self.region {
-            Region::Polyhedron { vertices } => {
-                to_matrix(py, vertices.iter().flatten().copied().collect(), 3)
-            }
+            Region::Polyhedron { vertices } => to_matrix(py, vertices.iter().flatten().copied().collect(), 3),
             _ => unreachable!("a Polyhedron holds a polyhedron"),
         }
     }
 
     /// Whether each of the `(m, 3)` points lies in the closed polyhedron.
-    fn contains<'py>(
-        &self,
-        py: Python<'py>,
-        points: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    fn contains<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         contains(py, &self.region, points)
     }
 
@@ -277,16 +236,11 @@ impl PyPolyhedron {
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other
-            .extract::<PyPolyhedron>()
-            .is_ok_and(|o| o.region == self.region)
+        other.extract::<PyPolyhedron>().is_ok_and(|o| o.region == self.region)
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
-        Ok((
-            py.get_type::<PyPolyhedron>().into_any(),
-            (self.vertices(py)?,).into_pyobject(py)?,
-        ))
+        Ok((py.get_type::<PyPolyhedron>().into_any(), (self.vertices(py)?,).into_pyobject(py)?))
     }
 }
 
@@ -304,14 +258,8 @@ pub fn region_of(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Region> {
     if let Ok(p) = obj.extract::<PyPolyhedron>() {
         return Ok(p.region);
     }
-    let type_name = obj
-        .get_type()
-        .name()
-        .map(|n| n.to_string())
-        .unwrap_or_else(|_| "?".into());
-    Err(InvalidParameterError::new_err(format!(
-        "{what} must be a Box, Ball, Polygon or Polyhedron, got {type_name}"
-    )))
+    let type_name = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
+    Err(InvalidParameterError::new_err(format!("{what} must be a Box, Ball, Polygon or Polyhedron, got {type_name}")))
 }
 
 /// The Python object of a region.
@@ -336,12 +284,7 @@ pub struct PyWorld {
 impl PyWorld {
     #[new]
     #[pyo3(signature = (lower, upper, obstacles = None, robot_radius = 0.0))]
-    fn new(
-        lower: &Bound<'_, PyAny>,
-        upper: &Bound<'_, PyAny>,
-        obstacles: Option<&Bound<'_, PyAny>>,
-        robot_radius: f64,
-    ) -> PyResult<Self> {
+    fn new(lower: &Bound<'_, PyAny>, upper: &Bound<'_, PyAny>, obstacles: Option<&Bound<'_, PyAny>>, robot_radius: f64) -> PyResult<Self> {
         let lo = vector(lower, "lower", None)?;
         let hi = vector(upper, "upper", Some(lo.len()))?;
         let mut regions = Vec::new();
@@ -350,9 +293,7 @@ impl PyWorld {
                 regions.push(region_of(&o?, &format!("obstacles[{k}]"))?);
             }
         }
-        Ok(PyWorld {
-            world: safeplan_core::world::World::new(lo, hi, regions, robot_radius).py()?,
-        })
+        Ok(PyWorld { world: safeplan_core::world::World::new(lo, hi, regions, robot_radius).py()? })
     }
 
     /// Lower corner of the workspace.
@@ -382,43 +323,24 @@ impl PyWorld {
     /// The obstacles, as shape objects.
     #[getter]
     fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
-        let items = self
-            .world
-            .obstacles()
-            .iter()
-            .map(|r| shape_object(py, r))
-            .collect::<PyResult<Vec<_>>>()?;
+        let items = self.world.obstacles().iter().map(|r| shape_object(py, r)).collect::<PyResult<Vec<_>>>()?;
         PyList::new(py, items)
     }
 
     /// Whether a robot centred at each of the `(m, dim)` points is inside the workspace and
     /// touches no obstacle.
-    fn is_free<'py>(
-        &self,
-        py: Python<'py>,
-        points: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    fn is_free<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         let dim = self.world.dim();
         let (data, _, _) = matrix(points, "points", Some(dim))?;
-        Ok(PyArray1::from_vec(
-            py,
-            data.chunks(dim).map(|p| self.world.is_free(p)).collect(),
-        ))
+        Ok(PyArray1::from_vec(py, data.chunks(dim).map(|p| self.world.is_free(p)).collect()))
     }
 
     /// Signed distance from each point to the nearest obstacle minus the robot radius:
     /// negative inside an obstacle (minus the depth), ∞ without obstacles.
-    fn clearance<'py>(
-        &self,
-        py: Python<'py>,
-        points: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn clearance<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let dim = self.world.dim();
         let (data, _, _) = matrix(points, "points", Some(dim))?;
-        Ok(PyArray1::from_vec(
-            py,
-            data.chunks(dim).map(|p| self.world.clearance(p)).collect(),
-        ))
+        Ok(PyArray1::from_vec(py, data.chunks(dim).map(|p| self.world.clearance(p)).collect()))
     }
 
     /// Whether each straight motion `starts[i] → ends[i]` stays free (exact swept test).
@@ -432,17 +354,9 @@ impl PyWorld {
         let (a, m, _) = matrix(starts, "starts", Some(dim))?;
         let (b, k, _) = matrix(ends, "ends", Some(dim))?;
         if m != k {
-            return Err(crate::errors::DimensionError::new_err(format!(
-                "ends must have shape ({m}, {dim}) like starts, got ({k}, {dim})"
-            )));
+            return Err(crate::errors::DimensionError::new_err(format!("ends must have shape ({m}, {dim}) like starts, got ({k}, {dim})")));
         }
-        Ok(PyArray1::from_vec(
-            py,
-            a.chunks(dim)
-                .zip(b.chunks(dim))
-                .map(|(p, q)| self.world.motion_free(p, q))
-                .collect(),
-        ))
+        Ok(PyArray1::from_vec(py, a.chunks(dim).zip(b.chunks(dim)).map(|(p, q)| self.world.motion_free(p, q)).collect()))
     }
 
     /// First fraction `s ∈ [0, 1]` of each motion inside `region` (NaN where it never enters).
@@ -456,25 +370,14 @@ impl PyWorld {
         let goal = GoalRegion::new(region_of(region, "region")?).py()?;
         let dim = self.world.dim();
         if goal.dim() != dim {
-            return Err(crate::errors::DimensionError::new_err(format!(
-                "region must be {dim}-D like the world, got {}-D",
-                goal.dim()
-            )));
+            return Err(crate::errors::DimensionError::new_err(format!("region must be {dim}-D like the world, got {}-D", goal.dim())));
         }
         let (a, m, _) = matrix(starts, "starts", Some(dim))?;
         let (b, k, _) = matrix(ends, "ends", Some(dim))?;
         if m != k {
-            return Err(crate::errors::DimensionError::new_err(format!(
-                "ends must have shape ({m}, {dim}) like starts, got ({k}, {dim})"
-            )));
+            return Err(crate::errors::DimensionError::new_err(format!("ends must have shape ({m}, {dim}) like starts, got ({k}, {dim})")));
         }
-        Ok(PyArray1::from_vec(
-            py,
-            a.chunks(dim)
-                .zip(b.chunks(dim))
-                .map(|(p, q)| goal.first_entry(p, q).unwrap_or(f64::NAN))
-                .collect(),
-        ))
+        Ok(PyArray1::from_vec(py, a.chunks(dim).zip(b.chunks(dim)).map(|(p, q)| goal.first_entry(p, q).unwrap_or(f64::NAN)).collect()))
     }
 
     fn __repr__(&self) -> String {
@@ -490,13 +393,7 @@ impl PyWorld {
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         Ok((
             py.get_type::<PyWorld>().into_any(),
-            (
-                self.lower(py),
-                self.upper(py),
-                self.obstacles(py)?,
-                self.robot_radius(),
-            )
-                .into_pyobject(py)?,
+            (self.lower(py), self.upper(py), self.obstacles(py)?, self.robot_radius()).into_pyobject(py)?,
         ))
     }
 }

@@ -6,9 +6,7 @@ use std::time::{Duration, Instant};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use safeplan_core::planner::{
-    Planner, PlannerSettings, RolloutDisturbance, Scheme, SolveReport, SolverKind, Status,
-};
+use safeplan_core::planner::{Planner, PlannerSettings, RolloutDisturbance, Scheme, SolveReport, SolverKind, Status};
 use safeplan_core::sampling::SamplerKind;
 use safeplan_core::sets::DisturbanceSet;
 use safeplan_core::sim::SimSettings;
@@ -27,12 +25,7 @@ const QUERY_CHUNK: usize = 4096;
 const CALLBACK_EVERY: Duration = Duration::from_millis(200);
 
 /// What a call to `Planner.solve` achieved.
-#[pyclass(
-    module = "safeplan._core",
-    name = "SolveReport",
-    frozen,
-    from_py_object
-)]
+#[pyclass(module = "safeplan._core", name = "SolveReport", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PySolveReport {
     report: SolveReport,
@@ -40,7 +33,7 @@ pub struct PySolveReport {
 
 #[pymethods]
 impl PySolveReport {
-    /// `"converged"`, `"time_limit"` or `"unreachable"`.
+    /// `"converged"`, `"time_limit"`, `"unreachable"`, or `"running"` in progress reports.
     #[getter]
     fn status(&self) -> &'static str {
         self.report.status.name()
@@ -110,7 +103,11 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
                 s.sampler = match value.extract::<String>().map_err(bad)?.as_str() {
                     "halton" => SamplerKind::Halton,
                     "uniform" => SamplerKind::Uniform,
-                    other => return Err(InvalidParameterError::new_err(format!("invalid sampler: expected 'halton' or 'uniform', got {other:?}"))),
+                    other => {
+                        return Err(InvalidParameterError::new_err(format!(
+                            "invalid sampler: expected 'halton' or 'uniform', got {other:?}"
+                        )))
+                    }
                 }
             }
             "theta" => s.theta = value.extract().map_err(bad)?,
@@ -188,21 +185,8 @@ impl PyPlanner {
         let settings = settings_from(options)?;
         let dynamics = dynamics_of(dynamics)?;
         let goal = region_of(goal, "goal")?;
-        let disturbance = DisturbanceSet::Ball {
-            radius: disturbance_bound,
-            directions: settings.disturbance_directions,
-        };
-        Ok(PyPlanner {
-            inner: Planner::new(
-                world.world.clone(),
-                dynamics,
-                goal,
-                disturbance,
-                settings,
-                seed,
-            )
-            .py()?,
-        })
+        let disturbance = DisturbanceSet::Ball { radius: disturbance_bound, directions: settings.disturbance_directions };
+        Ok(PyPlanner { inner: Planner::new(world.world.clone(), dynamics, goal, disturbance, settings, seed).py()? })
     }
 
     /// Grows the samples and solves; see the stub for the full contract.
@@ -216,22 +200,12 @@ impl PyPlanner {
     ) -> PyResult<PySolveReport> {
         if let Some(t) = time_limit_secs {
             if !(t.is_finite() && t >= 0.0) {
-                return Err(InvalidParameterError::new_err(format!(
-                    "time_limit_secs must be finite and ≥ 0, got {t}"
-                )));
+                return Err(InvalidParameterError::new_err(format!("time_limit_secs must be finite and ≥ 0, got {t}")));
             }
         }
         let max = match (max_samples, time_limit_secs) {
-            (None, None) => {
-                return Err(InvalidParameterError::new_err(
-                    "give max_samples, time_limit_secs or both",
-                ))
-            }
-            (Some(0), _) => {
-                return Err(InvalidParameterError::new_err(
-                    "max_samples must be positive",
-                ))
-            }
+            (None, None) => return Err(InvalidParameterError::new_err("give max_samples, time_limit_secs or both")),
+            (Some(0), _) => return Err(InvalidParameterError::new_err("max_samples must be positive")),
             (Some(n), _) => n,
             (None, Some(_)) => 1 << 26,
         };
@@ -246,14 +220,12 @@ impl PyPlanner {
             let slice = Instant::now() + SLICE;
             let slice = end.map_or(slice, |e| e.min(slice));
             let inner = &mut self.inner;
-            let report = py
-                .detach(|| inner.solve(max, Some(slice), &|| false))
-                .py()?;
-            let finished =
-                report.status != Status::TimeLimit || end.is_some_and(|e| Instant::now() >= e);
+            let report = py.detach(|| inner.solve(max, Some(slice), &|| false)).py()?;
+            let finished = report.status != Status::TimeLimit || end.is_some_and(|e| Instant::now() >= e);
             if let Some(cb) = &callback {
                 if finished || last_callback.elapsed() >= CALLBACK_EVERY {
-                    cb.call1((PySolveReport { report },))?;
+                    let status = if finished { report.status } else { Status::Running };
+                    cb.call1((PySolveReport { report: SolveReport { status, ..report } },))?;
                     last_callback = Instant::now();
                 }
             }
@@ -265,49 +237,28 @@ impl PyPlanner {
     }
 
     /// Guaranteed time to goal at `states`; inf outside the capture basin.
-    fn time_to_goal<'py>(
-        &self,
-        py: Python<'py>,
-        states: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    fn time_to_goal<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let (v, single) = self.evaluate(py, states, |p, s| p.time_to_goal(s))?;
         scalar_or_array(py, v, single)
     }
 
     /// Kruzkov value `1 − exp(−T)` at `states`.
-    fn value<'py>(
-        &self,
-        py: Python<'py>,
-        states: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    fn value<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let (v, single) = self.evaluate(py, states, |p, s| p.time_to_goal(s))?;
         scalar_or_array(py, v.into_iter().map(|t| -(-t).exp_m1()).collect(), single)
     }
 
     /// Whether `states` lie in the capture basin (finite guaranteed time).
-    fn in_kernel<'py>(
-        &self,
-        py: Python<'py>,
-        states: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    fn in_kernel<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let (v, single) = self.evaluate(py, states, |p, s| p.time_to_goal(s))?;
         if single {
-            return Ok(pyo3::types::PyBool::new(py, v[0].is_finite())
-                .to_owned()
-                .into_any());
+            return Ok(pyo3::types::PyBool::new(py, v[0].is_finite()).to_owned().into_any());
         }
-        Ok(
-            PyArray1::from_vec(py, v.into_iter().map(f64::is_finite).collect::<Vec<bool>>())
-                .into_any(),
-        )
+        Ok(PyArray1::from_vec(py, v.into_iter().map(f64::is_finite).collect::<Vec<bool>>()).into_any())
     }
 
     /// The robust feedback at `states`: `(m, control_dim)`, or `(control_dim,)` for one state.
-    fn control<'py>(
-        &self,
-        py: Python<'py>,
-        states: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    fn control<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let m = self.inner.problem().dynamics.control_dim();
         let (v, single) = self.evaluate(py, states, |p, s| p.control(s))?;
         if single {
@@ -330,21 +281,18 @@ impl PyPlanner {
     ) -> PyResult<PyRollout> {
         let dim = self.inner.problem().state_dim();
         let start = crate::convert::vector(start, "start", Some(dim))?;
-        let h = self
-            .params()
-            .map(|p| p.step)
-            .ok_or_else(|| crate::errors::to_py(safeplan_core::Error::NotSolved))?;
+        let h = self.params().map(|p| p.step).ok_or_else(|| crate::errors::to_py(safeplan_core::Error::NotSolved))?;
         let disturbance = match disturbance {
             None => RolloutDisturbance::Zero,
             Some(obj) => {
                 if let Some(field) = field_of(obj) {
                     RolloutDisturbance::Field(field)
                 } else if obj.extract::<String>().is_ok_and(|s| s == "adversarial") {
-                    RolloutDisturbance::Adversarial {
-                        radius: self.disturbance_bound(),
-                    }
+                    RolloutDisturbance::Adversarial { radius: self.disturbance_bound() }
                 } else {
-                    return Err(InvalidParameterError::new_err("disturbance must be None, 'adversarial', or a UniformField, VortexField or GridField"));
+                    return Err(InvalidParameterError::new_err(
+                        "disturbance must be None, 'adversarial', or a UniformField, VortexField or GridField",
+                    ));
                 }
             }
         };
@@ -356,24 +304,14 @@ impl PyPlanner {
             max_time_secs,
         };
         let inner = &self.inner;
-        let rollout = py
-            .detach(|| inner.rollout(&start, &disturbance, &settings))
-            .py()?;
-        Ok(PyRollout {
-            rollout,
-            state_dim: dim,
-            control_dim: self.inner.problem().dynamics.control_dim(),
-        })
+        let rollout = py.detach(|| inner.rollout(&start, &disturbance, &settings)).py()?;
+        Ok(PyRollout { rollout, state_dim: dim, control_dim: self.inner.problem().dynamics.control_dim() })
     }
 
     /// Samples of the current solution, `(n, state_dim)`.
     #[getter]
     fn samples<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        to_matrix(
-            py,
-            self.inner.samples().to_vec(),
-            self.inner.problem().state_dim(),
-        )
+        to_matrix(py, self.inner.samples().to_vec(), self.inner.problem().state_dim())
     }
 
     /// Times to goal at the samples, `(n,)`.
@@ -385,11 +323,7 @@ impl PyPlanner {
     /// The current input set `U_n`, `(k, control_dim)`.
     #[getter]
     fn inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        to_matrix(
-            py,
-            self.inner.inputs().to_vec(),
-            self.inner.problem().dynamics.control_dim(),
-        )
+        to_matrix(py, self.inner.inputs().to_vec(), self.inner.problem().dynamics.control_dim())
     }
 
     /// Time step h of the current solution (None before the first epoch).
@@ -452,9 +386,7 @@ impl PyPlanner {
     /// The world.
     #[getter]
     fn world(&self) -> PyWorld {
-        PyWorld {
-            world: self.inner.problem().world.clone(),
-        }
+        PyWorld { world: self.inner.problem().world.clone() }
     }
 
     /// The goal region.
@@ -472,14 +404,8 @@ impl PyPlanner {
     /// The report of the current state.
     #[getter]
     fn report(&self) -> PySolveReport {
-        let status = if self.inner.params().is_some() {
-            Status::Converged
-        } else {
-            Status::TimeLimit
-        };
-        PySolveReport {
-            report: self.inner.report(status),
-        }
+        let status = if self.inner.params().is_some() { Status::Converged } else { Status::TimeLimit };
+        PySolveReport { report: self.inner.report(status) }
     }
 
     fn __repr__(&self) -> String {
@@ -493,13 +419,8 @@ impl PyPlanner {
         )
     }
 
-    fn __reduce__<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
-        let f = py
-            .import("safeplan._core")?
-            .getattr("_planner_from_bytes")?;
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let f = py.import("safeplan._core")?.getattr("_planner_from_bytes")?;
         let bytes = pyo3::types::PyBytes::new(py, &self.inner.to_bytes());
         Ok((f, PyTuple::new(py, [bytes])?))
     }
@@ -508,7 +429,5 @@ impl PyPlanner {
 /// Unpickles a planner.
 #[pyfunction]
 pub fn _planner_from_bytes(data: &[u8]) -> PyResult<PyPlanner> {
-    Ok(PyPlanner {
-        inner: Planner::from_bytes(data).py()?,
-    })
+    Ok(PyPlanner { inner: Planner::from_bytes(data).py()? })
 }

@@ -9,16 +9,10 @@ use crate::convert::{array, matrix, to_matrix, vector};
 use crate::errors::{DimensionError, IntoPy};
 
 /// Evaluates a field at `(m, 2)` positions.
-fn eval<'py>(
-    field: &Field,
-    py: Python<'py>,
-    points: &Bound<'py, PyAny>,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn eval<'py>(field: &Field, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let (data, m, k) = matrix(points, "points", None)?;
     if k < 2 {
-        return Err(DimensionError::new_err(format!(
-            "points must have shape (m, 2), got ({m}, {k})"
-        )));
+        return Err(DimensionError::new_err(format!("points must have shape (m, 2), got ({m}, {k})")));
     }
     let p = field.dim();
     let mut out = vec![0.0; m * p];
@@ -64,12 +58,7 @@ macro_rules! field_methods {
 }
 
 /// A constant disturbance `d(x) = value`.
-#[pyclass(
-    module = "safeplan._core",
-    name = "UniformField",
-    frozen,
-    from_py_object
-)]
+#[pyclass(module = "safeplan._core", name = "UniformField", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyUniformField {
     pub(crate) field: Field,
@@ -78,21 +67,12 @@ pub struct PyUniformField {
 field_methods!(PyUniformField, {
     #[new]
     fn new(value: &Bound<'_, PyAny>) -> PyResult<Self> {
-        Ok(PyUniformField {
-            field: Field::Uniform {
-                value: vector(value, "value", None)?,
-            },
-        })
+        Ok(PyUniformField { field: Field::Uniform { value: vector(value, "value", None)? } })
     }
 });
 
 /// A counter-clockwise vortex `d(x) = strength · R₉₀(x − c) / max(|x − c|, core_radius)`.
-#[pyclass(
-    module = "safeplan._core",
-    name = "VortexField",
-    frozen,
-    from_py_object
-)]
+#[pyclass(module = "safeplan._core", name = "VortexField", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyVortexField {
     pub(crate) field: Field,
@@ -103,9 +83,7 @@ field_methods!(PyVortexField, {
     #[pyo3(signature = (center, strength, core_radius = 0.1))]
     fn new(center: &Bound<'_, PyAny>, strength: f64, core_radius: f64) -> PyResult<Self> {
         let c = vector(center, "center", Some(2))?;
-        Ok(PyVortexField {
-            field: Field::vortex([c[0], c[1]], strength, core_radius).py()?,
-        })
+        Ok(PyVortexField { field: Field::vortex([c[0], c[1]], strength, core_radius).py()? })
     }
 });
 
@@ -118,28 +96,14 @@ pub struct PyGridField {
 
 field_methods!(PyGridField, {
     #[new]
-    fn new(
-        lower: &Bound<'_, PyAny>,
-        upper: &Bound<'_, PyAny>,
-        values: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
+    fn new(lower: &Bound<'_, PyAny>, upper: &Bound<'_, PyAny>, values: &Bound<'_, PyAny>) -> PyResult<Self> {
         let lo = vector(lower, "lower", Some(2))?;
         let hi = vector(upper, "upper", Some(2))?;
         let v = array(values, "values")?;
         if v.shape.len() != 3 {
-            return Err(DimensionError::new_err(format!(
-                "values must have shape (nx, ny, p), got {:?}",
-                v.shape
-            )));
+            return Err(DimensionError::new_err(format!("values must have shape (nx, ny, p), got {:?}", v.shape)));
         }
-        let field = Field::grid(
-            [lo[0], lo[1]],
-            [hi[0], hi[1]],
-            [v.shape[0], v.shape[1]],
-            v.data,
-            v.shape[2],
-        )
-        .py()?;
+        let field = Field::grid([lo[0], lo[1]], [hi[0], hi[1]], [v.shape[0], v.shape[1]], v.data, v.shape[2]).py()?;
         Ok(PyGridField { field })
     }
 });
@@ -158,9 +122,8 @@ pub fn field_of(obj: &Bound<'_, PyAny>) -> Option<Field> {
 /// Unpickles a field.
 #[pyfunction]
 pub fn _field_from_bytes(py: Python<'_>, data: Vec<u8>) -> PyResult<Py<PyAny>> {
-    let field: Field = postcard::from_bytes(&data).map_err(|e| {
-        crate::errors::InvalidParameterError::new_err(format!("not a saved field: {e}"))
-    })?;
+    let field: Field =
+        postcard::from_bytes(&data).map_err(|e| crate::errors::InvalidParameterError::new_err(format!("not a saved field: {e}")))?;
     Ok(match field {
         Field::Uniform { .. } => Py::new(py, PyUniformField { field })?.into_any(),
         Field::Vortex { .. } => Py::new(py, PyVortexField { field })?.into_any(),

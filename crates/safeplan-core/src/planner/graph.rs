@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 
 use super::params::EpochParams;
 use super::problem::Problem;
-use super::successor::{branch, Outcome, SampleSet, Scratch};
+use super::successor::{branch, swept_free, Outcome, SampleSet, Scratch};
 
 /// Marks a candidate that is a goal hit: the low bits index [`Graph::hits`].
 pub const HIT: u32 = 1 << 31;
@@ -34,6 +34,10 @@ pub struct Graph {
     pub candidates: Vec<u32>,
     /// Goal-hit costs.
     pub hits: Vec<f64>,
+    /// Whether branches are weighted stencils (`κ + Σ w T(y)`) rather than minima.
+    pub interpolating: bool,
+    /// Weights parallel to `candidates` when interpolating (0 for hits).
+    pub weights: Vec<f64>,
 }
 
 /// One node's rows, built in parallel and appended in order.
@@ -41,6 +45,7 @@ struct NodeRows {
     lens: Vec<u32>,
     candidates: Vec<u32>,
     hits: Vec<f64>,
+    weights: Vec<f64>,
 }
 
 /// Everything the successor rule needs in one epoch.
@@ -70,28 +75,41 @@ impl EpochContext<'_> {
         x: &[f64],
         scratch: &mut Scratch,
         disturbances: &mut Vec<f64>,
-        mut f: impl FnMut(usize, usize, Outcome, &[u32]),
+        mut f: impl FnMut(usize, usize, Outcome, &[u32], &[f64]),
     ) {
         let p = self.problem.dynamics.disturbance_dim();
         let m = self.problem.dynamics.control_dim();
-        self.problem
-            .disturbance
-            .extreme_points(&x[..self.problem.position_dim()], p, disturbances);
+        self.problem.disturbance.extreme_points(&x[..self.problem.position_dim()], p, disturbances);
         let nd = disturbances.len() / p;
+        let free_radius = self.problem.world.clearance(&x[..self.problem.position_dim()]);
+        let n = self.problem.state_dim();
+        let pieces = self.stepper.substeps;
+        let len = pieces * n;
         for u in 0..self.input_count() {
+            let input = &self.inputs[u * m..(u + 1) * m];
+            let mut paths = std::mem::take(&mut scratch.paths);
+            paths.clear();
             for d in 0..nd {
-                let o = branch(
-                    self.problem,
-                    self.params,
-                    self.stepper,
-                    &self.samples,
-                    x,
-                    &self.inputs[u * m..(u + 1) * m],
-                    &disturbances[d * p..(d + 1) * p],
-                    scratch,
-                );
-                f(u, d, o, &scratch.candidates);
+                self.stepper.step(x, input, &disturbances[d * p..(d + 1) * p], &mut paths);
             }
+            if nd > 1 && !swept_free(self.problem, x, &paths, nd, pieces, free_radius, scratch) {
+                (0..nd).for_each(|d| f(u, d, Outcome::Dead, &[], &[]));
+            } else {
+                for d in 0..nd {
+                    let o = branch(
+                        self.problem,
+                        self.params,
+                        self.stepper,
+                        &self.samples,
+                        x,
+                        &paths[d * len..(d + 1) * len],
+                        free_radius,
+                        scratch,
+                    );
+                    f(u, d, o, &scratch.candidates, &scratch.weights);
+                }
+            }
+            scratch.paths = paths;
         }
     }
 
@@ -105,27 +123,41 @@ impl EpochContext<'_> {
         dist: &mut Vec<f64>,
     ) -> NodeRows {
         let branches = groups * per_group;
+        let interpolating = self.problem.settings.scheme.interpolates();
+        let mut rows = NodeRows { lens: Vec::with_capacity(branches), candidates: Vec::new(), hits: Vec::new(), weights: Vec::new() };
+        if !disturbance_first {
+            // One branch per (u, d), visited in branch order: append directly.
+            self.for_each_branch(x, scratch, dist, |_, _, o, cands, w| {
+                let before = rows.candidates.len();
+                match o {
+                    Outcome::Dead => {}
+                    Outcome::Hit(c) => {
+                        rows.candidates.push(HIT | rows.hits.len() as u32);
+                        rows.hits.push(c);
+                        if interpolating {
+                            rows.weights.push(0.0);
+                        }
+                    }
+                    Outcome::Candidates => {
+                        rows.candidates.extend_from_slice(cands);
+                        if interpolating {
+                            rows.weights.extend_from_slice(w);
+                        }
+                    }
+                }
+                rows.lens.push((rows.candidates.len() - before) as u32);
+            });
+            return rows;
+        }
+        // The paper's order: one branch per d, the union over inputs of their candidates.
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); branches];
         let mut hit_cost: Vec<f64> = vec![f64::INFINITY; branches];
-        self.for_each_branch(x, scratch, dist, |u, d, o, cands| {
-            let b = if disturbance_first {
-                d
-            } else {
-                u * per_group + d
-            };
-            match o {
-                Outcome::Dead => {}
-                Outcome::Hit(c) => hit_cost[b] = hit_cost[b].min(c),
-                Outcome::Candidates => lists[b].extend_from_slice(cands),
-            }
+        self.for_each_branch(x, scratch, dist, |_, d, o, cands, _| match o {
+            Outcome::Dead => {}
+            Outcome::Hit(c) => hit_cost[d] = hit_cost[d].min(c),
+            Outcome::Candidates => lists[d].extend_from_slice(cands),
         });
-        let mut rows = NodeRows {
-            lens: Vec::with_capacity(branches),
-            candidates: Vec::new(),
-            hits: Vec::new(),
-        };
-        for b in 0..branches {
-            let list = &mut lists[b];
+        for (b, list) in lists.iter_mut().enumerate() {
             list.sort_unstable();
             list.dedup();
             let before = rows.candidates.len();
@@ -143,16 +175,9 @@ impl EpochContext<'_> {
 impl Graph {
     /// An empty graph for `n` nodes of the given shape.
     pub fn new(ctx: &EpochContext, goal: Vec<bool>) -> Self {
-        let nd = ctx
-            .problem
-            .disturbance
-            .count(ctx.problem.dynamics.disturbance_dim());
+        let nd = ctx.problem.disturbance.count(ctx.problem.dynamics.disturbance_dim());
         let disturbance_first = ctx.problem.settings.scheme.disturbance_first();
-        let (groups, per_group) = if disturbance_first {
-            (nd, 1)
-        } else {
-            (ctx.input_count(), nd)
-        };
+        let (groups, per_group) = if disturbance_first { (nd, 1) } else { (ctx.input_count(), nd) };
         Graph {
             groups,
             per_group,
@@ -162,6 +187,8 @@ impl Graph {
             offsets: vec![0],
             candidates: Vec::new(),
             hits: Vec::new(),
+            interpolating: ctx.problem.settings.scheme.interpolates(),
+            weights: Vec::new(),
         }
     }
 
@@ -201,20 +228,9 @@ impl Graph {
                 || (Scratch::default(), Vec::new()),
                 |(scratch, dist), i| {
                     if goal[i] {
-                        NodeRows {
-                            lens: vec![0; groups * per_group],
-                            candidates: Vec::new(),
-                            hits: Vec::new(),
-                        }
+                        NodeRows { lens: vec![0; groups * per_group], candidates: Vec::new(), hits: Vec::new(), weights: Vec::new() }
                     } else {
-                        ctx.node_rows(
-                            &ctx.samples.states[i * n..(i + 1) * n],
-                            groups,
-                            per_group,
-                            df,
-                            scratch,
-                            dist,
-                        )
+                        ctx.node_rows(&ctx.samples.states[i * n..(i + 1) * n], groups, per_group, df, scratch, dist)
                     }
                 },
             )
@@ -229,14 +245,9 @@ impl Graph {
                 }
                 self.offsets.push(next as u32);
             }
-            self.candidates.extend(r.candidates.iter().map(|&c| {
-                if c & HIT != 0 {
-                    HIT | ((c & !HIT) + base)
-                } else {
-                    c
-                }
-            }));
+            self.candidates.extend(r.candidates.iter().map(|&c| if c & HIT != 0 { HIT | ((c & !HIT) + base) } else { c }));
             self.hits.extend_from_slice(&r.hits);
+            self.weights.extend_from_slice(&r.weights);
         }
         Ok(())
     }
@@ -245,6 +256,9 @@ impl Graph {
     #[inline]
     pub fn branch_value(&self, b: usize, t: &[f64]) -> f64 {
         let (s, e) = (self.offsets[b] as usize, self.offsets[b + 1] as usize);
+        if self.interpolating {
+            return self.stencil_value(s, e, t);
+        }
         let mut best_t = f64::INFINITY;
         let mut best_hit = f64::INFINITY;
         for &c in &self.candidates[s..e] {
@@ -257,9 +271,43 @@ impl Graph {
         best_hit.min(self.kappa + best_t)
     }
 
+    /// `κ + Σ w T(y)` over candidates `s..e` (a lone hit is its cost; ∞ if a vertex is ∞).
+    #[inline]
+    fn stencil_value(&self, s: usize, e: usize, t: &[f64]) -> f64 {
+        if s == e {
+            return f64::INFINITY;
+        }
+        let c = self.candidates[s];
+        if c & HIT != 0 {
+            return self.hits[(c & !HIT) as usize];
+        }
+        let mut v = self.kappa;
+        for k in s..e {
+            v += self.weights[k] * t[self.candidates[k] as usize];
+        }
+        if v.is_nan() {
+            f64::INFINITY
+        } else {
+            v
+        }
+    }
+
     /// The Bellman operator at node `i` under the values `t`.
     pub fn node_value(&self, i: usize, t: &[f64]) -> f64 {
         self.combine(i, |b| self.branch_value(b, t))
+    }
+
+    /// Node `i`'s value after a decrease of branch values in group `g` only, given its value
+    /// `before` (branch values only decrease during Knuth's pass). For the controller's order
+    /// (min over groups) that is `min(before, group g)`; otherwise the whole node is combined.
+    #[inline]
+    pub fn combine_group_change(&self, i: usize, g: usize, branch_value: &[f64], before: f64) -> f64 {
+        if self.disturbance_first || self.goal[i] {
+            return self.combine(i, |b| branch_value[b]);
+        }
+        let base = (i * self.groups + g) * self.per_group;
+        let group = branch_value[base..base + self.per_group].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        before.min(group)
     }
 
     /// Combines node `i`'s branch values (given by `value`) with the game's operators.
@@ -302,9 +350,6 @@ impl Graph {
 
     /// Bytes held by the graph.
     pub fn memory_bytes(&self) -> usize {
-        self.offsets.capacity() * 4
-            + self.candidates.capacity() * 4
-            + self.hits.capacity() * 8
-            + self.goal.capacity()
+        self.offsets.capacity() * 4 + self.candidates.capacity() * 4 + self.hits.capacity() * 8 + self.goal.capacity()
     }
 }

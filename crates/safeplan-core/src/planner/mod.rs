@@ -19,12 +19,13 @@ use serde::{Deserialize, Serialize};
 pub use graph::Graph;
 pub use params::{EpochParams, PlannerSettings, Scheme, SolverKind};
 pub use problem::Problem;
-pub use solve::{residual, Knuth, Solver, Sweeps};
+pub use solve::{residual, residual_range, Knuth, Solver, Sweeps};
 pub use successor::{Outcome, SampleSet, Scratch};
 
 use crate::dynamics::Stepper;
 use crate::error::{Error, Result};
 use crate::fields::Field;
+use crate::interpolation::Stencils;
 use crate::sampling::{dispersion_bound, Sampler};
 use crate::sets::{DisturbanceSet, Region};
 use crate::sim::{simulate, Rollout, SimSettings};
@@ -34,8 +35,10 @@ use graph::EpochContext;
 
 /// Samples drawn between deadline checks.
 const SAMPLE_CHUNK: usize = 8192;
-/// Nodes whose rows are built between deadline checks.
-const BUILD_CHUNK: usize = 4096;
+/// Most nodes whose rows are built between deadline checks.
+const BUILD_CHUNK: usize = 8192;
+/// Nodes whose residual is checked between deadline checks.
+const VERIFY_CHUNK: usize = 16_384;
 /// Candidate draws per accepted sample before the free space is declared too small.
 const MAX_REJECTIONS: usize = 100_000;
 
@@ -48,6 +51,8 @@ pub enum Status {
     TimeLimit,
     /// Solved, but no state outside the goal can be guaranteed to reach it.
     Unreachable,
+    /// Still working (the status of progress reports during a call).
+    Running,
 }
 
 impl Status {
@@ -57,6 +62,7 @@ impl Status {
             Status::Converged => "converged",
             Status::TimeLimit => "time_limit",
             Status::Unreachable => "unreachable",
+            Status::Running => "running",
         }
     }
 }
@@ -102,6 +108,7 @@ struct Solution {
     clearance: Vec<f64>,
     inputs: Vec<f64>,
     index: SpatialIndex,
+    stencils: Option<Stencils>,
     stepper: Stepper,
     residual: f64,
     graph_bytes: usize,
@@ -111,6 +118,7 @@ enum Stage {
     Sampling,
     Building(Box<Graph>),
     Solving(Box<Graph>, Solver),
+    Verifying(Box<Graph>, Solver),
 }
 
 /// An epoch in progress.
@@ -119,9 +127,12 @@ struct Work {
     stage: Stage,
     params: Option<EpochParams>,
     index: Option<SpatialIndex>,
+    stencils: Option<Stencils>,
     clearance: Vec<f64>,
     inputs: Vec<f64>,
     stepper: Option<Stepper>,
+    build_chunk: usize,
+    residual: Option<(usize, f64)>,
 }
 
 /// The anytime game planner.
@@ -164,39 +175,15 @@ impl Planner {
     ) -> Result<Self> {
         if let DisturbanceSet::Ball { directions, .. } = &disturbance {
             if *directions != settings.disturbance_directions {
-                return Err(Error::invalid(
-                    "disturbance_directions",
-                    "the disturbance set and the settings disagree",
-                ));
+                return Err(Error::invalid("disturbance_directions", "the disturbance set and the settings disagree"));
             }
         }
         let problem = Problem::new(world, dynamics, goal, disturbance, settings)?;
         if problem.state_dim() > MAX_DIM {
-            return Err(Error::invalid(
-                "dynamics",
-                format!(
-                    "state dimension {} exceeds the supported {MAX_DIM}",
-                    problem.state_dim()
-                ),
-            ));
+            return Err(Error::invalid("dynamics", format!("state dimension {} exceeds the supported {MAX_DIM}", problem.state_dim())));
         }
-        let sampler = Sampler::new(
-            problem.settings.sampler,
-            problem.lower.clone(),
-            problem.upper.clone(),
-            seed,
-        );
-        Ok(Planner {
-            problem,
-            seed,
-            sampler,
-            store: Vec::new(),
-            solution: None,
-            work: None,
-            epochs: 0,
-            sweeps: 0,
-            seconds: 0.0,
-        })
+        let sampler = Sampler::new(problem.settings.sampler, problem.lower.clone(), problem.upper.clone(), seed);
+        Ok(Planner { problem, seed, sampler, store: Vec::new(), solution: None, work: None, epochs: 0, sweeps: 0, seconds: 0.0 })
     }
 
     /// The problem.
@@ -254,12 +241,7 @@ impl Planner {
     ///
     /// # Errors
     /// `max_samples` of zero, a free space too small to sample, or a graph too large.
-    pub fn solve(
-        &mut self,
-        max_samples: usize,
-        deadline: Option<Instant>,
-        stop: &dyn Fn() -> bool,
-    ) -> Result<SolveReport> {
+    pub fn solve(&mut self, max_samples: usize, deadline: Option<Instant>, stop: &dyn Fn() -> bool) -> Result<SolveReport> {
         if max_samples == 0 {
             return Err(Error::invalid("max_samples", "must be positive"));
         }
@@ -270,23 +252,14 @@ impl Planner {
         Ok(self.report(status))
     }
 
-    fn solve_inner(
-        &mut self,
-        max_samples: usize,
-        deadline: Option<Instant>,
-        stop: &dyn Fn() -> bool,
-    ) -> Result<Status> {
+    fn solve_inner(&mut self, max_samples: usize, deadline: Option<Instant>, stop: &dyn Fn() -> bool) -> Result<Status> {
         loop {
             let current = self.solution.as_ref().map_or(0, |s| s.params.samples);
             if self.work.is_none() {
                 if current >= max_samples {
                     return Ok(self.final_status());
                 }
-                let target = self
-                    .problem
-                    .settings
-                    .next_epoch_size(current)
-                    .min(max_samples);
+                let target = self.problem.settings.next_epoch_size(current).min(max_samples);
                 self.work = Some(Work {
                     target,
                     stage: Stage::Sampling,
@@ -294,7 +267,10 @@ impl Planner {
                     index: None,
                     clearance: Vec::new(),
                     inputs: Vec::new(),
+                    stencils: None,
                     stepper: None,
+                    build_chunk: 256,
+                    residual: None,
                 });
             }
             if stop() || deadline.is_some_and(|d| Instant::now() >= d) {
@@ -308,14 +284,7 @@ impl Planner {
 
     fn final_status(&self) -> Status {
         match &self.solution {
-            Some(s)
-                if s.values
-                    .iter()
-                    .enumerate()
-                    .all(|(i, t)| !t.is_finite() || *t == 0.0 || i >= s.values.len()) =>
-            {
-                Status::Unreachable
-            }
+            Some(s) if s.values.iter().enumerate().all(|(i, t)| !t.is_finite() || *t == 0.0 || i >= s.values.len()) => Status::Unreachable,
             _ => Status::Converged,
         }
     }
@@ -349,12 +318,7 @@ impl Planner {
                         let params = work.params.as_ref().expect("params");
                         let ctx = context(&self.problem, params, work, &self.store);
                         let goal = (0..work.target)
-                            .map(|i| {
-                                self.problem.is_goal_state(
-                                    &self.store[i * dim..(i + 1) * dim],
-                                    params.goal_dilation,
-                                )
-                            })
+                            .map(|i| self.problem.is_goal_state(&self.store[i * dim..(i + 1) * dim], params.goal_dilation))
                             .collect();
                         work.stage = Stage::Building(Box::new(Graph::new(&ctx, goal)));
                     }
@@ -369,28 +333,48 @@ impl Planner {
                             states: &self.store[..work.target * dim],
                             clearance: &work.clearance,
                             index: work.index.as_ref().expect("index"),
+                            stencils: work.stencils.as_ref(),
                         },
                         inputs: &work.inputs,
                     };
                     if graph.built() < graph.len() {
-                        graph.build_more(&ctx, BUILD_CHUNK)?;
+                        // Chunks sized to take about a slice's tenth, so stops are answered promptly.
+                        let started = Instant::now();
+                        graph.build_more(&ctx, work.build_chunk)?;
+                        let secs = started.elapsed().as_secs_f64().max(1e-6);
+                        work.build_chunk = ((work.build_chunk as f64 * 0.004 / secs) as usize).clamp(16, BUILD_CHUNK);
                     } else {
                         let graph = match std::mem::replace(&mut work.stage, Stage::Sampling) {
                             Stage::Building(g) => g,
                             _ => unreachable!("stage is Building"),
                         };
-                        let solver = match self.problem.settings.solver {
+                        let solver = match self.problem.settings.solver_used() {
                             SolverKind::Knuth => Solver::Knuth(Box::new(Knuth::new(&graph))),
-                            SolverKind::Sweeps => Solver::Sweeps(Sweeps::new(
-                                &graph,
-                                self.problem.settings.max_sweeps,
-                            )),
+                            _ if graph.interpolating => {
+                                Solver::Bounded(Box::new(Knuth::new(&graph)), None, self.problem.settings.max_sweeps)
+                            }
+                            _ => Solver::Sweeps(Sweeps::new(&graph, self.problem.settings.max_sweeps)),
                         };
                         work.stage = Stage::Solving(graph, solver);
                     }
                 }
                 Stage::Solving(graph, solver) => {
                     if solver.work(graph, slice) {
+                        work.residual = Some((0, 0.0));
+                        let (graph, solver) = match std::mem::replace(&mut work.stage, Stage::Sampling) {
+                            Stage::Solving(g, s) => (g, s),
+                            _ => unreachable!("stage is Solving"),
+                        };
+                        work.stage = Stage::Verifying(graph, solver);
+                    }
+                }
+                Stage::Verifying(graph, solver) => {
+                    // The Bellman residual of the result, in chunks: 0 at an exact fixed point.
+                    let (start, worst) = work.residual.expect("verifying");
+                    let end = (start + VERIFY_CHUNK).min(graph.len());
+                    let r = residual_range(graph, solver.values(), start, end);
+                    work.residual = Some((end, worst.max(r)));
+                    if end == graph.len() {
                         return Ok(true);
                     }
                 }
@@ -413,9 +397,7 @@ impl Planner {
                 }
                 tries += 1;
                 if tries > MAX_REJECTIONS {
-                    return Err(Error::InvalidProblem(
-                        "the free space is too small to sample: almost every state collides".into(),
-                    ));
+                    return Err(Error::InvalidProblem("the free space is too small to sample: almost every state collides".into()));
                 }
             }
             self.store.extend_from_slice(&x);
@@ -430,19 +412,10 @@ impl Planner {
         let n = work.target;
         let states = &self.store[..n * dim];
         let index = SpatialIndex::new(states, dim, &self.problem.lower, &self.problem.periodic);
-        work.clearance = states
-            .par_chunks(dim)
-            .map(|x| self.problem.world.clearance(&x[..pd]))
-            .collect();
+        work.clearance = states.par_chunks(dim).map(|x| self.problem.world.clearance(&x[..pd])).collect();
         let s = &self.problem.settings;
         let probes = ((s.probes_per_sample * n as f64) as usize).clamp(100, s.max_probes);
-        let zeta = dispersion_bound(
-            &index,
-            &self.problem.lower,
-            &self.problem.upper,
-            probes,
-            |p| self.problem.world.clearance(&p[..pd]),
-        );
+        let zeta = dispersion_bound(&index, &self.problem.lower, &self.problem.upper, probes, |p| self.problem.world.clearance(&p[..pd]));
         let params = EpochParams::new(s, n, zeta, self.problem.speed_bound, self.problem.lipschitz);
         let m = self.problem.dynamics.control_dim();
         let control_set = self.problem.dynamics.control_set();
@@ -452,27 +425,20 @@ impl Planner {
         }
         work.inputs = inputs;
         work.stepper = Some(self.problem.dynamics.stepper(params.step));
+        work.stencils = self.problem.stencils(states);
         work.index = Some(index);
         work.params = Some(params);
     }
 
     fn publish(&mut self, work: Work) {
-        let Work {
-            stage,
-            params,
-            index,
-            clearance,
-            inputs,
-            stepper,
-            ..
-        } = work;
+        let Work { stage, params, index, stencils, clearance, inputs, stepper, residual, .. } = work;
         let (graph, solver) = match stage {
-            Stage::Solving(g, s) => (g, s),
-            _ => unreachable!("publish after solving"),
+            Stage::Verifying(g, s) => (g, s),
+            _ => unreachable!("publish after verifying"),
         };
         self.sweeps += solver.sweeps();
         let values = solver.into_values();
-        let residual = residual(&graph, &values);
+        let residual = residual.map_or(f64::INFINITY, |r| r.1);
         self.epochs += 1;
         self.solution = Some(Solution {
             params: params.expect("params"),
@@ -480,6 +446,7 @@ impl Planner {
             clearance,
             inputs,
             index: index.expect("index"),
+            stencils,
             stepper: stepper.expect("stepper"),
             residual,
             graph_bytes: graph.memory_bytes(),
@@ -491,13 +458,7 @@ impl Planner {
     }
 
     /// One-step lookahead at `x`: the value and the index of the robust input.
-    fn lookahead(
-        &self,
-        sol: &Solution,
-        x: &[f64],
-        scratch: &mut Scratch,
-        dist: &mut Vec<f64>,
-    ) -> (f64, usize) {
+    fn lookahead(&self, sol: &Solution, x: &[f64], scratch: &mut Scratch, dist: &mut Vec<f64>) -> (f64, usize) {
         let dim = self.problem.state_dim();
         let ctx = EpochContext {
             problem: &self.problem,
@@ -507,27 +468,22 @@ impl Planner {
                 states: &self.store[..sol.params.samples * dim],
                 clearance: &sol.clearance,
                 index: &sol.index,
+                stencils: sol.stencils.as_ref(),
             },
             inputs: &sol.inputs,
         };
         let nu = ctx.input_count();
-        let nd = self
-            .problem
-            .disturbance
-            .count(self.problem.dynamics.disturbance_dim());
+        let nd = self.problem.disturbance.count(self.problem.dynamics.disturbance_dim());
         let mut q = vec![f64::INFINITY; nu * nd];
         let kappa = sol.params.kappa;
-        ctx.for_each_branch(x, scratch, dist, |u, d, o, cands| {
+        ctx.for_each_branch(x, scratch, dist, |u, d, o, cands, weights| {
             q[u * nd + d] = match o {
                 Outcome::Dead => f64::INFINITY,
                 Outcome::Hit(c) => c,
-                Outcome::Candidates => {
-                    kappa
-                        + cands
-                            .iter()
-                            .map(|&y| sol.values[y as usize])
-                            .fold(f64::INFINITY, f64::min)
+                Outcome::Candidates if weights.is_empty() => {
+                    kappa + cands.iter().map(|&y| sol.values[y as usize]).fold(f64::INFINITY, f64::min)
                 }
+                Outcome::Candidates => kappa + cands.iter().zip(weights).map(|(&y, w)| w * sol.values[y as usize]).sum::<f64>(),
             };
         });
         // The robust input: min over u of max over d; ties by fewer unreachable branches, the
@@ -537,11 +493,7 @@ impl Planner {
             let worst = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
             let infinite = row.iter().filter(|v| !v.is_finite()).count();
             let finite: Vec<f64> = row.iter().cloned().filter(|v| v.is_finite()).collect();
-            let mean = if finite.is_empty() {
-                f64::INFINITY
-            } else {
-                finite.iter().sum::<f64>() / finite.len() as f64
-            };
+            let mean = if finite.is_empty() { f64::INFINITY } else { finite.iter().sum::<f64>() / finite.len() as f64 };
             (worst, infinite, mean, row[nd - 1])
         };
         let mut best = 0;
@@ -549,10 +501,7 @@ impl Planner {
         for u in 1..nu {
             let k = key(u);
             let better =
-                k.0.total_cmp(&best_key.0)
-                    .then(k.1.cmp(&best_key.1))
-                    .then(k.2.total_cmp(&best_key.2))
-                    .then(k.3.total_cmp(&best_key.3));
+                k.0.total_cmp(&best_key.0).then(k.1.cmp(&best_key.1)).then(k.2.total_cmp(&best_key.2)).then(k.3.total_cmp(&best_key.3));
             if better.is_lt() {
                 best = u;
                 best_key = k;
@@ -563,20 +512,14 @@ impl Planner {
         } else if self.problem.is_goal_state(x, sol.params.goal_dilation) {
             0.0
         } else if self.problem.settings.scheme.disturbance_first() {
-            (0..nd)
-                .map(|d| (0..nu).map(|u| q[u * nd + d]).fold(f64::INFINITY, f64::min))
-                .fold(f64::NEG_INFINITY, f64::max)
+            (0..nd).map(|d| (0..nu).map(|u| q[u * nd + d]).fold(f64::INFINITY, f64::min)).fold(f64::NEG_INFINITY, f64::max)
         } else {
             best_key.0
         };
         (value, best)
     }
 
-    fn batch<T: Send>(
-        &self,
-        states: &[f64],
-        f: impl Fn(&Solution, &[f64], &mut Scratch, &mut Vec<f64>) -> T + Sync,
-    ) -> Result<Vec<T>> {
+    fn batch<T: Send>(&self, states: &[f64], f: impl Fn(&Solution, &[f64], &mut Scratch, &mut Vec<f64>) -> T + Sync) -> Result<Vec<T>> {
         let dim = self.problem.state_dim();
         check_points("states", states, dim)?;
         let sol = self.solution()?;
@@ -632,17 +575,11 @@ impl Planner {
                 states: &self.store[..n * dim],
                 clearance: &sol.clearance,
                 index: &sol.index,
+                stencils: sol.stencils.as_ref(),
             },
             inputs: &sol.inputs,
         };
-        let goal = (0..n)
-            .map(|i| {
-                self.problem.is_goal_state(
-                    &self.store[i * dim..(i + 1) * dim],
-                    sol.params.goal_dilation,
-                )
-            })
-            .collect();
+        let goal = (0..n).map(|i| self.problem.is_goal_state(&self.store[i * dim..(i + 1) * dim], sol.params.goal_dilation)).collect();
         let mut graph = Graph::new(&ctx, goal);
         graph.build_more(&ctx, n)?;
         Ok(graph)
@@ -652,21 +589,12 @@ impl Planner {
     ///
     /// # Errors
     /// No solution yet, a start in collision, a field of the wrong dimension, bad settings.
-    pub fn rollout(
-        &self,
-        start: &[f64],
-        disturbance: &RolloutDisturbance,
-        settings: &SimSettings,
-    ) -> Result<Rollout> {
+    pub fn rollout(&self, start: &[f64], disturbance: &RolloutDisturbance, settings: &SimSettings) -> Result<Rollout> {
         let sol = self.solution()?;
         let p = self.problem.dynamics.disturbance_dim();
         if let RolloutDisturbance::Field(f) = disturbance {
             if f.dim() != p {
-                return Err(Error::dims(
-                    "disturbance field",
-                    format!("{p} components"),
-                    format!("{}", f.dim()),
-                ));
+                return Err(Error::dims("disturbance field", format!("{p} components"), format!("{}", f.dim())));
             }
         }
         let held = std::cell::RefCell::new(vec![0.0; p]);
@@ -710,9 +638,7 @@ impl Planner {
                 }
             })
             .collect();
-        let mut d: Vec<f64> = (0..p)
-            .map(|j| (0..n).map(|i| e[i * p + j] * grad[i]).sum())
-            .collect();
+        let mut d: Vec<f64> = (0..p).map(|j| (0..n).map(|i| e[i * p + j] * grad[i]).sum()).collect();
         let norm = d.iter().map(|v| v * v).sum::<f64>().sqrt();
         if norm > 0.0 {
             d.iter_mut().for_each(|v| *v *= radius / norm);
@@ -722,20 +648,15 @@ impl Planner {
 
     /// Bytes held by the current solution and the sample store (the graph is reported apart).
     pub fn memory_bytes(&self) -> usize {
-        let sol = self.solution.as_ref().map_or(0, |s| {
-            (s.values.capacity() + s.clearance.capacity()) * 8
-                + s.params.samples * (self.problem.state_dim() * 8 + 8)
-        });
+        let sol = self
+            .solution
+            .as_ref()
+            .map_or(0, |s| (s.values.capacity() + s.clearance.capacity()) * 8 + s.params.samples * (self.problem.state_dim() * 8 + 8));
         self.store.capacity() * 8 + sol
     }
 }
 
-fn context<'a>(
-    problem: &'a Problem,
-    params: &'a EpochParams,
-    work: &'a Work,
-    store: &'a [f64],
-) -> EpochContext<'a> {
+fn context<'a>(problem: &'a Problem, params: &'a EpochParams, work: &'a Work, store: &'a [f64]) -> EpochContext<'a> {
     EpochContext {
         problem,
         params,
@@ -744,6 +665,7 @@ fn context<'a>(
             states: &store[..work.target * problem.state_dim()],
             clearance: &work.clearance,
             index: work.index.as_ref().expect("index"),
+            stencils: work.stencils.as_ref(),
         },
         inputs: &work.inputs,
     }
@@ -771,10 +693,7 @@ impl Planner {
             seed: self.seed,
             sampler: self.sampler.clone(),
             store: self.store.clone(),
-            solution: self
-                .solution
-                .as_ref()
-                .map(|s| (s.params, s.values.clone(), s.residual, s.graph_bytes)),
+            solution: self.solution.as_ref().map(|s| (s.params, s.values.clone(), s.residual, s.graph_bytes)),
             epochs: self.epochs,
             sweeps: self.sweeps,
             seconds: self.seconds,
@@ -787,8 +706,7 @@ impl Planner {
     /// # Errors
     /// Bytes that are not a saved planner.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
-        let saved: Saved =
-            postcard::from_bytes(bytes).map_err(|e| Error::Corrupt(e.to_string()))?;
+        let saved: Saved = postcard::from_bytes(bytes).map_err(|e| Error::Corrupt(e.to_string()))?;
         let mut p = Planner {
             problem: saved.problem,
             seed: saved.seed,
@@ -809,10 +727,7 @@ impl Planner {
             }
             let states = &p.store[..n * dim];
             let index = SpatialIndex::new(states, dim, &p.problem.lower, &p.problem.periodic);
-            let clearance = states
-                .par_chunks(dim)
-                .map(|x| p.problem.world.clearance(&x[..pd]))
-                .collect();
+            let clearance = states.par_chunks(dim).map(|x| p.problem.world.clearance(&x[..pd])).collect();
             let m = p.problem.dynamics.control_dim();
             let control_set = p.problem.dynamics.control_set();
             let mut inputs = vec![0.0; params.inputs * m];
@@ -820,16 +735,8 @@ impl Planner {
                 control_set.input(k, u);
             }
             let stepper = p.problem.dynamics.stepper(params.step);
-            p.solution = Some(Solution {
-                params,
-                values,
-                clearance,
-                inputs,
-                index,
-                stepper,
-                residual,
-                graph_bytes,
-            });
+            let stencils = p.problem.stencils(states);
+            p.solution = Some(Solution { params, values, clearance, inputs, index, stencils, stepper, residual, graph_bytes });
         }
         Ok(p)
     }

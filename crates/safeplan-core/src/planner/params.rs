@@ -16,6 +16,10 @@ pub enum Scheme {
     /// goal at fraction `s`), `κ = h`, and the controller's value `min_u max_d`, which the
     /// feedback actually guarantees.
     Nearest,
+    /// Barycentric interpolation on the Delaunay triangulation of the samples (2-D states),
+    /// any unreachable stencil vertex making the successor unreachable; otherwise as
+    /// [`Scheme::Nearest`] (whose rule it falls back to outside the samples' hull).
+    Barycentric,
 }
 
 impl Scheme {
@@ -27,10 +31,8 @@ impl Scheme {
         match name {
             "igame" => Ok(Scheme::Igame),
             "nearest" => Ok(Scheme::Nearest),
-            other => Err(Error::invalid(
-                "scheme",
-                format!("expected 'igame' or 'nearest', got {other:?}"),
-            )),
+            "barycentric" => Ok(Scheme::Barycentric),
+            other => Err(Error::invalid("scheme", format!("expected 'igame', 'nearest' or 'barycentric', got {other:?}"))),
         }
     }
 
@@ -39,7 +41,18 @@ impl Scheme {
         match self {
             Scheme::Igame => "igame",
             Scheme::Nearest => "nearest",
+            Scheme::Barycentric => "barycentric",
         }
+    }
+
+    /// Whether successors are weighted stencils (solved by sweeps, not Knuth's algorithm).
+    pub fn interpolates(self) -> bool {
+        matches!(self, Scheme::Barycentric)
+    }
+
+    /// Whether a branch entering the goal is worth its exact hitting time.
+    pub fn exact_hitting(self) -> bool {
+        !matches!(self, Scheme::Igame)
     }
 
     /// Whether the disturbance moves first in the Bellman step (`max_d min_u`).
@@ -51,6 +64,8 @@ impl Scheme {
 /// How each epoch's fixed point is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum SolverKind {
+    /// Knuth's algorithm where it applies (min rules), sweeps for interpolation.
+    Auto,
     /// Knuth's generalisation of Dijkstra's algorithm: exact, one pass.
     Knuth,
     /// Jacobi value-iteration sweeps from `T = ∞` until nothing changes (parallel).
@@ -64,18 +79,17 @@ impl SolverKind {
     /// An unknown name.
     pub fn parse(name: &str) -> Result<Self> {
         match name {
+            "auto" => Ok(SolverKind::Auto),
             "knuth" => Ok(SolverKind::Knuth),
             "sweeps" => Ok(SolverKind::Sweeps),
-            other => Err(Error::invalid(
-                "solver",
-                format!("expected 'knuth' or 'sweeps', got {other:?}"),
-            )),
+            other => Err(Error::invalid("solver", format!("expected 'auto', 'knuth' or 'sweeps', got {other:?}"))),
         }
     }
 
     /// The name [`SolverKind::parse`] accepts.
     pub fn name(self) -> &'static str {
         match self {
+            SolverKind::Auto => "auto",
             SolverKind::Knuth => "knuth",
             SolverKind::Sweeps => "sweeps",
         }
@@ -90,9 +104,10 @@ pub struct PlannerSettings {
     pub scheme: Scheme,
     /// State sampler (default Halton: low dispersion).
     pub sampler: SamplerKind,
-    /// Fixed-point solver (default Knuth).
+    /// Fixed-point solver (default auto: Knuth for the min rules, sweeps for interpolation).
     pub solver: SolverKind,
-    /// Time-step exponent θ > 0 in `h = ζ^{1/(1+θ)}` (default 1: `h = √ζ`).
+    /// Time-step exponent θ > 0 in `h = ζ^{1/(1+θ)}` (default 0.5: `h = ζ^{2/3}`, measured
+    /// more accurate than the paper's θ = 1 on B2 and B3; see BENCHMARKS.md).
     pub theta: f64,
     /// Samples of the first epoch (default 1000).
     pub initial_samples: usize,
@@ -100,7 +115,7 @@ pub struct PlannerSettings {
     pub epoch_growth: f64,
     /// Fewest inputs in `U_n` (default 8).
     pub min_inputs: usize,
-    /// Most inputs in `U_n` (default 16); `U_n` grows as `2 ln n` in between.
+    /// Most inputs in `U_n` (default 32); `U_n` grows as `4 ln n`, in powers of two, between.
     pub max_inputs: usize,
     /// Directions of the robust max over a disturbance disc (default 8).
     pub disturbance_directions: usize,
@@ -117,12 +132,12 @@ impl Default for PlannerSettings {
         PlannerSettings {
             scheme: Scheme::Nearest,
             sampler: SamplerKind::Halton,
-            solver: SolverKind::Knuth,
-            theta: 1.0,
+            solver: SolverKind::Auto,
+            theta: 0.5,
             initial_samples: 1000,
             epoch_growth: 1.5,
             min_inputs: 8,
-            max_inputs: 16,
+            max_inputs: 32,
             disturbance_directions: 8,
             probes_per_sample: 16.0,
             max_probes: 2_000_000,
@@ -138,44 +153,30 @@ impl PlannerSettings {
     /// The first field out of range, named.
     pub fn validate(&self) -> Result<()> {
         if !(self.theta.is_finite() && self.theta > 0.0) {
-            return Err(Error::invalid(
-                "theta",
-                format!("must be finite and > 0, got {}", self.theta),
-            ));
+            return Err(Error::invalid("theta", format!("must be finite and > 0, got {}", self.theta)));
         }
         if self.initial_samples < 10 {
-            return Err(Error::invalid(
-                "initial_samples",
-                format!("must be at least 10, got {}", self.initial_samples),
-            ));
+            return Err(Error::invalid("initial_samples", format!("must be at least 10, got {}", self.initial_samples)));
         }
         if !(self.epoch_growth.is_finite() && self.epoch_growth > 1.0) {
-            return Err(Error::invalid(
-                "epoch_growth",
-                format!("must be finite and > 1, got {}", self.epoch_growth),
-            ));
+            return Err(Error::invalid("epoch_growth", format!("must be finite and > 1, got {}", self.epoch_growth)));
         }
         if self.min_inputs < 2 || self.max_inputs < self.min_inputs || self.max_inputs > 4096 {
             return Err(Error::invalid(
                 "min_inputs/max_inputs",
-                format!(
-                    "need 2 ≤ min_inputs ≤ max_inputs ≤ 4096, got {} and {}",
-                    self.min_inputs, self.max_inputs
-                ),
+                format!("need 2 ≤ min_inputs ≤ max_inputs ≤ 4096, got {} and {}", self.min_inputs, self.max_inputs),
             ));
         }
         if !(3..=256).contains(&self.disturbance_directions) {
-            return Err(Error::invalid(
-                "disturbance_directions",
-                format!("must be in [3, 256], got {}", self.disturbance_directions),
-            ));
+            return Err(Error::invalid("disturbance_directions", format!("must be in [3, 256], got {}", self.disturbance_directions)));
         }
-        if !(self.probes_per_sample.is_finite() && self.probes_per_sample > 0.0)
-            || self.max_probes < 100
-        {
+        if !(self.probes_per_sample.is_finite() && self.probes_per_sample > 0.0) || self.max_probes < 100 {
+            return Err(Error::invalid("probes_per_sample/max_probes", "need probes_per_sample > 0 and max_probes ≥ 100"));
+        }
+        if self.solver == SolverKind::Knuth && self.scheme.interpolates() {
             return Err(Error::invalid(
-                "probes_per_sample/max_probes",
-                "need probes_per_sample > 0 and max_probes ≥ 100",
+                "solver",
+                "Knuth's algorithm needs a min rule; interpolation is solved by sweeps ('auto' or 'sweeps')",
             ));
         }
         if self.max_sweeps == 0 {
@@ -184,9 +185,21 @@ impl PlannerSettings {
         Ok(())
     }
 
-    /// Size of the input set `U_n` at `n` samples.
+    /// Size of the input set `U_n` at `n` samples: `4 ln n` rounded down to a power of two
+    /// (evenly spread nested directions), clamped to `[min_inputs, max_inputs]`.
     pub fn inputs_at(&self, n: usize) -> usize {
-        ((2.0 * (n.max(2) as f64).ln()).round() as usize).clamp(self.min_inputs, self.max_inputs)
+        let want = (4.0 * (n.max(2) as f64).ln()) as usize;
+        let pow2 = if want == 0 { 1 } else { 1usize << (usize::BITS - 1 - want.leading_zeros()) };
+        pow2.clamp(self.min_inputs, self.max_inputs)
+    }
+
+    /// The solver actually used.
+    pub fn solver_used(&self) -> SolverKind {
+        match (self.solver, self.scheme.interpolates()) {
+            (SolverKind::Auto, true) => SolverKind::Sweeps,
+            (SolverKind::Auto, false) => SolverKind::Knuth,
+            (s, _) => s,
+        }
     }
 
     /// The epoch sizes: `initial_samples · growth^k`, rounded.
@@ -225,7 +238,7 @@ impl EpochParams {
         let (kappa, dilation) = match settings.scheme {
             // κ = h − ζ, kept positive when ζ is large (a coarse sample set).
             Scheme::Igame => ((h - zeta).max(0.1 * h), m * h + zeta),
-            Scheme::Nearest => (h, 0.0),
+            Scheme::Nearest | Scheme::Barycentric => (h, 0.0),
         };
         EpochParams {
             samples,

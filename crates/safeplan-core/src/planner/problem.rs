@@ -42,13 +42,7 @@ impl Problem {
     /// Settings out of range; dynamics that do not fit the world; a goal of the wrong dimension,
     /// outside the workspace or inside obstacles; a disturbance set of the wrong dimension, or so
     /// large that the controls can nowhere overcome it.
-    pub fn new(
-        world: World,
-        dynamics: Dynamics,
-        goal: Region,
-        disturbance: DisturbanceSet,
-        settings: PlannerSettings,
-    ) -> Result<Self> {
+    pub fn new(world: World, dynamics: Dynamics, goal: Region, disturbance: DisturbanceSet, settings: PlannerSettings) -> Result<Self> {
         settings.validate()?;
         dynamics.check_world(&world)?;
         if goal.dim() != world.dim() {
@@ -64,10 +58,7 @@ impl Problem {
         match &disturbance {
             DisturbanceSet::Ball { radius, .. } => {
                 if !(radius.is_finite() && *radius >= 0.0) {
-                    return Err(Error::invalid(
-                        "disturbance_bound",
-                        format!("must be finite and ≥ 0, got {radius}"),
-                    ));
+                    return Err(Error::invalid("disturbance_bound", format!("must be finite and ≥ 0, got {radius}")));
                 }
             }
             DisturbanceSet::Grid(g) => {
@@ -96,20 +87,15 @@ impl Problem {
             }
         }
         let (lower, upper, periodic) = dynamics.state_bounds(&world);
+        if settings.scheme == Scheme::Barycentric && lower.len() != 2 {
+            return Err(Error::invalid(
+                "scheme",
+                format!("'barycentric' interpolates on a 2-D Delaunay triangulation; this state is {}-D: use 'nearest'", lower.len()),
+            ));
+        }
         let speed_bound = dynamics.speed_bound(&world, sup);
         let lipschitz = dynamics.lipschitz();
-        Ok(Problem {
-            world,
-            dynamics,
-            goal,
-            disturbance,
-            settings,
-            lower,
-            upper,
-            periodic,
-            speed_bound,
-            lipschitz,
-        })
+        Ok(Problem { world, dynamics, goal, disturbance, settings, lower, upper, periodic, speed_bound, lipschitz })
     }
 
     /// State dimension.
@@ -124,8 +110,7 @@ impl Problem {
 
     /// Whether a state is inside the state box (periodic coordinates always are).
     pub fn in_state_box(&self, x: &[f64]) -> bool {
-        (0..self.state_dim())
-            .all(|i| self.periodic[i].is_some() || (x[i] >= self.lower[i] && x[i] <= self.upper[i]))
+        (0..self.state_dim()).all(|i| self.periodic[i].is_some() || (x[i] >= self.lower[i] && x[i] <= self.upper[i]))
     }
 
     /// Whether a state is free: inside the state box with a free position.
@@ -142,12 +127,23 @@ impl Problem {
         }
     }
 
+    /// The Delaunay stencils of an interpolating scheme over these states.
+    pub fn stencils(&self, states: &[f64]) -> Option<crate::interpolation::Stencils> {
+        if self.settings.scheme.interpolates() {
+            crate::interpolation::Stencils::new(states)
+        } else {
+            None
+        }
+    }
+
     /// Whether the scheme treats `x` as arrived: in the goal, or for iGame within its dilation.
     pub fn is_goal_state(&self, x: &[f64], dilation: f64) -> bool {
         let pos = &x[..self.position_dim()];
         match self.settings.scheme {
-            Scheme::Igame => self.goal.distance(pos) <= dilation,
-            Scheme::Nearest => self.goal.contains(pos),
+            // The paper's dilated goal, but only where the goal is in sight: a dilation that
+            // reaches through a wall would mark the far side as arrived.
+            Scheme::Igame => self.goal.distance(pos) <= dilation && self.world.motion_free(pos, &self.goal.closest_point(pos)),
+            Scheme::Nearest | Scheme::Barycentric => self.goal.contains(pos),
         }
     }
 }
@@ -156,45 +152,21 @@ impl Problem {
 fn check_goal_reachable_region(world: &World, goal: &GoalRegion) -> Result<()> {
     let dim = world.dim();
     let (glo, ghi): (Vec<f64>, Vec<f64>) = match goal.region() {
-        Region::Ball { center, radius } => (
-            center.iter().map(|c| c - radius).collect(),
-            center.iter().map(|c| c + radius).collect(),
-        ),
+        Region::Ball { center, radius } => (center.iter().map(|c| c - radius).collect(), center.iter().map(|c| c + radius).collect()),
         Region::Box { lower, upper } => (lower.clone(), upper.clone()),
         Region::Polygon { vertices } => (
-            (0..2)
-                .map(|a| vertices.iter().map(|v| v[a]).fold(f64::INFINITY, f64::min))
-                .collect(),
-            (0..2)
-                .map(|a| {
-                    vertices
-                        .iter()
-                        .map(|v| v[a])
-                        .fold(f64::NEG_INFINITY, f64::max)
-                })
-                .collect(),
+            (0..2).map(|a| vertices.iter().map(|v| v[a]).fold(f64::INFINITY, f64::min)).collect(),
+            (0..2).map(|a| vertices.iter().map(|v| v[a]).fold(f64::NEG_INFINITY, f64::max)).collect(),
         ),
         Region::Polyhedron { vertices } => (
-            (0..3)
-                .map(|a| vertices.iter().map(|v| v[a]).fold(f64::INFINITY, f64::min))
-                .collect(),
-            (0..3)
-                .map(|a| {
-                    vertices
-                        .iter()
-                        .map(|v| v[a])
-                        .fold(f64::NEG_INFINITY, f64::max)
-                })
-                .collect(),
+            (0..3).map(|a| vertices.iter().map(|v| v[a]).fold(f64::INFINITY, f64::min)).collect(),
+            (0..3).map(|a| vertices.iter().map(|v| v[a]).fold(f64::NEG_INFINITY, f64::max)).collect(),
         ),
     };
     let lo: Vec<f64> = (0..dim).map(|a| glo[a].max(world.lower()[a])).collect();
     let hi: Vec<f64> = (0..dim).map(|a| ghi[a].min(world.upper()[a])).collect();
     if (0..dim).any(|a| lo[a] > hi[a]) {
-        return Err(Error::InvalidProblem(format!(
-            "the goal {:?} lies outside the workspace",
-            goal.region()
-        )));
+        return Err(Error::InvalidProblem(format!("the goal {:?} lies outside the workspace", goal.region())));
     }
     let per_axis: usize = if dim == 2 { 101 } else { 31 };
     let total = per_axis.pow(dim as u32);

@@ -12,8 +12,29 @@ use super::graph::{Graph, HIT};
 
 /// Nodes per parallel chunk of a sweep.
 const SWEEP_CHUNK: usize = 16_384;
+/// Candidates scanned between deadline checks in Knuth's set-up.
+const SETUP_CHUNK: usize = 1 << 21;
+
+/// The end of the run of branches from `start` holding about [`SETUP_CHUNK`] candidates.
+fn chunk_end(graph: &Graph, start: usize, branches: usize) -> usize {
+    let limit = graph.offsets[start] as usize + SETUP_CHUNK;
+    let mut end = (start + 1).min(branches);
+    let mut step = 1024;
+    while end < branches {
+        let next = (end + step).min(branches);
+        if graph.offsets[next] as usize > limit {
+            if step == 1 {
+                break;
+            }
+            step /= 2;
+        } else {
+            end = next;
+        }
+    }
+    end
+}
 /// Heap pops between deadline checks.
-const KNUTH_CHUNK: usize = 50_000;
+const KNUTH_CHUNK: usize = 1024;
 
 /// A solver in progress.
 pub enum Solver {
@@ -21,6 +42,9 @@ pub enum Solver {
     Knuth(Box<Knuth>),
     /// Jacobi sweeps.
     Sweeps(Sweeps),
+    /// Interpolation: Knuth's pass on the max-vertex rule for an upper bound with the right
+    /// capture basin, then sweeps descending from it.
+    Bounded(Box<Knuth>, Option<Sweeps>, usize),
 }
 
 impl Solver {
@@ -29,6 +53,15 @@ impl Solver {
         match self {
             Solver::Knuth(k) => k.work(graph, deadline),
             Solver::Sweeps(s) => s.work(graph, deadline),
+            Solver::Bounded(k, sweeps, max_sweeps) => {
+                if sweeps.is_none() {
+                    if !k.work(graph, deadline) {
+                        return false;
+                    }
+                    *sweeps = Some(Sweeps::from_values(graph, k.t.clone(), *max_sweeps));
+                }
+                sweeps.as_mut().expect("sweeps").work(graph, deadline)
+            }
         }
     }
 
@@ -37,6 +70,7 @@ impl Solver {
         match self {
             Solver::Knuth(k) => &k.t,
             Solver::Sweeps(s) => &s.t,
+            Solver::Bounded(k, s, _) => s.as_ref().map_or(&k.t, |s| &s.t),
         }
     }
 
@@ -45,6 +79,7 @@ impl Solver {
         match self {
             Solver::Knuth(_) => 1,
             Solver::Sweeps(s) => s.sweeps,
+            Solver::Bounded(_, s, _) => 1 + s.as_ref().map_or(0, |s| s.sweeps),
         }
     }
 
@@ -53,21 +88,24 @@ impl Solver {
         match self {
             Solver::Knuth(k) => k.t,
             Solver::Sweeps(s) => s.t,
+            Solver::Bounded(k, s, _) => s.map_or(k.t, |s| s.t),
         }
     }
 }
 
 fn initial_values(graph: &Graph) -> Vec<f64> {
-    graph
-        .goal
-        .iter()
-        .map(|&g| if g { 0.0 } else { f64::INFINITY })
-        .collect()
+    graph.goal.iter().map(|&g| if g { 0.0 } else { f64::INFINITY }).collect()
 }
 
 /// The Bellman residual `max_i |B(T)_i − T_i|` (∞ if a node changes between finite and ∞).
+/// Exactly 0 at the fixed point of a min rule; round-off for interpolation.
 pub fn residual(graph: &Graph, t: &[f64]) -> f64 {
-    (0..graph.len())
+    residual_range(graph, t, 0, graph.len())
+}
+
+/// [`residual`] over the nodes `start..end`.
+pub fn residual_range(graph: &Graph, t: &[f64], start: usize, end: usize) -> f64 {
+    (start..end)
         .into_par_iter()
         .map(|i| {
             let v = graph.node_value(i, t);
@@ -89,39 +127,38 @@ pub struct Sweeps {
     /// Completed sweeps.
     pub sweeps: usize,
     max_sweeps: usize,
+    tolerance: f64,
 }
 
 impl Sweeps {
     /// Starts from the upper bound `T = ∞` (0 on the goal).
     pub fn new(graph: &Graph, max_sweeps: usize) -> Self {
-        let t = initial_values(graph);
-        Sweeps {
-            next: t.clone(),
-            t,
-            cursor: 0,
-            sweeps: 0,
-            max_sweeps,
-        }
+        Sweeps::from_values(graph, initial_values(graph), max_sweeps)
+    }
+
+    /// Starts from given values (an upper bound of the fixed point, so the sweeps descend).
+    pub fn from_values(graph: &Graph, t: Vec<f64>, max_sweeps: usize) -> Self {
+        let tolerance = if graph.interpolating { 1e-12 } else { 0.0 };
+        Sweeps { next: t.clone(), t, cursor: 0, sweeps: 0, max_sweeps, tolerance }
     }
 
     /// One full sweep without deadline (used by benchmarks); returns whether anything changed.
     pub fn sweep(&mut self, graph: &Graph) -> bool {
         let t = &self.t;
-        self.next
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, v)| *v = graph.node_value(i, t));
+        self.next.par_iter_mut().enumerate().for_each(|(i, v)| *v = graph.node_value(i, t));
         self.finish_sweep()
     }
 
     fn finish_sweep(&mut self) -> bool {
         self.cursor = 0;
         self.sweeps += 1;
+        // Min rules settle exactly; interpolation converges geometrically, to round-off.
+        let tol = self.tolerance;
         let changed = self
             .t
             .par_iter()
             .zip(self.next.par_iter())
-            .any(|(a, b)| a != b);
+            .any(|(a, b)| a != b && !(a.is_finite() && b.is_finite() && (a - b).abs() <= tol * (1.0 + a.abs())));
         std::mem::swap(&mut self.t, &mut self.next);
         changed
     }
@@ -134,10 +171,7 @@ impl Sweeps {
             }
             let end = (self.cursor + SWEEP_CHUNK).min(n);
             let (t, start) = (&self.t, self.cursor);
-            self.next[start..end]
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(k, v)| *v = graph.node_value(start + k, t));
+            self.next[start..end].par_iter_mut().enumerate().for_each(|(k, v)| *v = graph.node_value(start + k, t));
             self.cursor = end;
             if end == n && !self.finish_sweep() {
                 return true;
@@ -151,6 +185,9 @@ impl Sweeps {
 
 /// Knuth's algorithm on the AND/OR graph.
 ///
+/// On an interpolating graph it solves the *max-vertex* rule (`κ + max_j T(y_j)`, a superior
+/// function), an upper bound of the interpolation from which sweeps then descend.
+///
 /// Nodes are settled in increasing `T`. A branch's value is `min(hit cost, κ + T(y))` for the
 /// first settled candidate y (later ones are larger). A node's tentative value combines its
 /// branches' current values; since every later candidate is at least the current settled value
@@ -161,65 +198,116 @@ pub struct Knuth {
     settled: Vec<bool>,
     tentative: Vec<f64>,
     branch_value: Vec<f64>,
-    branch_resolved: Vec<bool>,
+    branch_pending: Vec<u32>,
     reverse_offsets: Vec<usize>,
     reverse: Vec<u32>,
+    fill: Vec<usize>,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
+    setup: Setup,
+}
+
+/// Where Knuth's set-up stands (it runs in chunks like everything else).
+#[derive(Debug, Clone, Copy)]
+enum Setup {
+    Count(usize),
+    Fill(usize),
+    Seed(usize),
+    Ready,
 }
 
 impl Knuth {
-    /// Prepares the pass: reverse adjacency, hit costs, the heap seeded with the goal and with
-    /// nodes whose branches all hit the goal.
+    /// Prepares the pass; the set-up itself (reverse adjacency, hit costs, seeding the heap
+    /// with the goal and the nodes whose branches all hit it) is done in chunks by `work`.
     pub fn new(graph: &Graph) -> Self {
         let n = graph.len();
         let branches = graph.offsets.len() - 1;
-        let mut counts = vec![0usize; n + 1];
-        for &c in &graph.candidates {
-            if c & HIT == 0 {
-                counts[c as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            counts[i + 1] += counts[i];
-        }
-        let mut fill = counts.clone();
-        let mut reverse = vec![0u32; counts[n]];
-        let mut branch_value = vec![f64::INFINITY; branches];
-        for b in 0..branches {
-            for &c in &graph.candidates[graph.offsets[b] as usize..graph.offsets[b + 1] as usize] {
-                if c & HIT != 0 {
-                    branch_value[b] = branch_value[b].min(graph.hits[(c & !HIT) as usize]);
-                } else {
-                    reverse[fill[c as usize]] = b as u32;
-                    fill[c as usize] += 1;
-                }
-            }
-        }
-        let mut k = Knuth {
+        Knuth {
             t: initial_values(graph),
             settled: vec![false; n],
             tentative: vec![f64::INFINITY; n],
-            branch_value,
-            branch_resolved: vec![false; branches],
-            reverse_offsets: counts,
-            reverse,
+            branch_value: vec![f64::INFINITY; branches],
+            branch_pending: vec![0; branches],
+            reverse_offsets: vec![0; n + 1],
+            reverse: Vec::new(),
+            fill: Vec::new(),
             heap: BinaryHeap::new(),
-        };
-        for i in 0..n {
-            let v = if graph.goal[i] {
-                0.0
-            } else {
-                graph.combine(i, |b| k.branch_value[b])
-            };
-            if v.is_finite() {
-                k.tentative[i] = v;
-                k.heap.push(Reverse((v.to_bits(), i as u32)));
+            setup: Setup::Count(0),
+        }
+    }
+
+    /// Advances the set-up; returns true when the heap is ready.
+    fn set_up(&mut self, graph: &Graph, deadline: Instant) -> bool {
+        let n = graph.len();
+        let branches = graph.offsets.len() - 1;
+        loop {
+            match self.setup {
+                Setup::Count(start) => {
+                    let end = chunk_end(graph, start, branches);
+                    for b in start..end {
+                        for &c in &graph.candidates[graph.offsets[b] as usize..graph.offsets[b + 1] as usize] {
+                            if c & HIT != 0 {
+                                self.branch_value[b] = self.branch_value[b].min(graph.hits[(c & !HIT) as usize]);
+                            } else {
+                                self.reverse_offsets[c as usize + 1] += 1;
+                                self.branch_pending[b] += 1;
+                            }
+                        }
+                        // A min rule resolves on its first settled candidate; a stencil, read
+                        // as the max over its vertices (an upper bound of the interpolation),
+                        // on its last.
+                        if !graph.interpolating {
+                            self.branch_pending[b] = self.branch_pending[b].min(1);
+                        }
+                    }
+                    if end < branches {
+                        self.setup = Setup::Count(end);
+                    } else {
+                        for i in 0..n {
+                            self.reverse_offsets[i + 1] += self.reverse_offsets[i];
+                        }
+                        self.fill = self.reverse_offsets[..n].to_vec();
+                        self.reverse = vec![0; self.reverse_offsets[n]];
+                        self.setup = Setup::Fill(0);
+                    }
+                }
+                Setup::Fill(start) => {
+                    let end = chunk_end(graph, start, branches);
+                    for b in start..end {
+                        for &c in &graph.candidates[graph.offsets[b] as usize..graph.offsets[b + 1] as usize] {
+                            if c & HIT == 0 {
+                                self.reverse[self.fill[c as usize]] = b as u32;
+                                self.fill[c as usize] += 1;
+                            }
+                        }
+                    }
+                    self.setup = if end < branches { Setup::Fill(end) } else { Setup::Seed(0) };
+                }
+                Setup::Seed(start) => {
+                    let end = (start + 4096).min(n);
+                    for i in start..end {
+                        let v = if graph.goal[i] { 0.0 } else { graph.combine(i, |b| self.branch_value[b]) };
+                        if v.is_finite() {
+                            self.tentative[i] = v;
+                            self.heap.push(Reverse((v.to_bits(), i as u32)));
+                        }
+                    }
+                    self.setup = if end < n { Setup::Seed(end) } else { Setup::Ready };
+                    if end == n {
+                        self.fill = Vec::new();
+                    }
+                }
+                Setup::Ready => return true,
+            }
+            if Instant::now() >= deadline {
+                return false;
             }
         }
-        k
     }
 
     fn work(&mut self, graph: &Graph, deadline: Instant) -> bool {
+        if !self.set_up(graph, deadline) {
+            return false;
+        }
         let per_node = graph.branches_per_node();
         let mut pops = 0;
         while let Some(Reverse((bits, y))) = self.heap.pop() {
@@ -233,15 +321,20 @@ impl Knuth {
             let candidate = graph.kappa + v;
             for r in self.reverse_offsets[y]..self.reverse_offsets[y + 1] {
                 let b = self.reverse[r] as usize;
-                if self.branch_resolved[b] {
+                if self.branch_pending[b] == 0 {
                     continue;
                 }
-                self.branch_resolved[b] = true;
+                self.branch_pending[b] -= 1;
+                if self.branch_pending[b] > 0 {
+                    continue;
+                }
                 if candidate < self.branch_value[b] {
                     self.branch_value[b] = candidate;
                     let i = b / per_node;
                     if !self.settled[i] {
-                        let nv = graph.combine(i, |bb| self.branch_value[bb]);
+                        // Only the group of b can have changed: combine it, then the node.
+                        let g = (b % per_node) / graph.per_group;
+                        let nv = graph.combine_group_change(i, g, &self.branch_value, self.tentative[i]);
                         if nv < self.tentative[i] {
                             self.tentative[i] = nv;
                             self.heap.push(Reverse((nv.to_bits(), i as u32)));

@@ -3,6 +3,7 @@
 //! arbitrary states both use this one function, so the solver and the controller never mix rules.
 
 use crate::dynamics::Stepper;
+use crate::interpolation::Stencils;
 use crate::spatial::SpatialIndex;
 
 use super::params::{EpochParams, Scheme};
@@ -16,6 +17,8 @@ pub struct SampleSet<'a> {
     pub clearance: &'a [f64],
     /// Index over the states.
     pub index: &'a SpatialIndex,
+    /// Delaunay stencils (interpolating schemes).
+    pub stencils: Option<&'a Stencils>,
 }
 
 /// What one branch `(x, u, d)` of the Bellman step is worth, before the values are known.
@@ -25,53 +28,95 @@ pub enum Outcome {
     Dead,
     /// The motion enters the goal after this time (exact hitting).
     Hit(f64),
-    /// `κ + min T(y)` over the candidates written to the scratch list.
+    /// `κ + min T(y)` over the candidates written to the scratch list, or with weights
+    /// `κ + Σ w T(y)`.
     Candidates,
 }
 
 /// Scratch buffers for [`branch`], one per thread.
 #[derive(Default)]
 pub struct Scratch {
-    path: Vec<f64>,
     neighbours: Vec<(u32, f64)>,
     within: Vec<u32>,
     /// Candidates of the last [`Outcome::Candidates`].
     pub candidates: Vec<u32>,
+    /// Their weights, for interpolating schemes (empty otherwise).
+    pub weights: Vec<f64>,
+    stencil: Vec<(u32, f64)>,
     end: Vec<f64>,
+    fan: Vec<f64>,
+    hull: Vec<f64>,
+    /// The motions of one input under every disturbance: `nd × substeps` states.
+    pub paths: Vec<f64>,
 }
 
-/// Evaluates one branch from state `x` with input `u` and disturbance `d`.
+/// Whether the motion from `x` under input `u` stays free for *every* disturbance of the
+/// polytope whose extreme points are `disturbances`, not just at its vertices: the motion is
+/// affine in the (constant) disturbance, so over one piece of the step the positions sweep
+/// the convex hull of the vertex motions' positions at the piece's two ends.
+pub fn swept_free(problem: &Problem, x: &[f64], paths: &[f64], nd: usize, pieces: usize, free_radius: f64, s: &mut Scratch) -> bool {
+    let n = problem.state_dim();
+    let pd = problem.position_dim();
+    s.fan.clear();
+    for d in 0..nd {
+        for k in 0..pieces {
+            let at = (d * pieces + k) * n;
+            s.fan.extend_from_slice(&paths[at..at + pd]);
+        }
+    }
+    let origin = &x[..pd];
+    let reach = s.fan.chunks_exact(pd).map(|q| crate::sets::dist(q, origin)).fold(0.0, f64::max);
+    if free_radius > reach {
+        // Everything swept lies in a free ball around x; the workspace box is convex.
+        return s.fan.chunks_exact(pd).all(|q| problem.world.in_bounds(q));
+    }
+    for k in 0..pieces {
+        s.hull.clear();
+        if k == 0 {
+            s.hull.extend_from_slice(origin);
+        }
+        for d in 0..nd {
+            let base = (d * pieces + k) * pd;
+            if k > 0 {
+                s.hull.extend_from_slice(&s.fan[base - pd..base]);
+            }
+            s.hull.extend_from_slice(&s.fan[base..base + pd]);
+        }
+        if !problem.world.hull_free(&s.hull) {
+            return false;
+        }
+    }
+    true
+}
+
+/// Evaluates one branch from state `x` whose motion (the states after each piece of the
+/// step, from [`Stepper::step`]) is `path`.
 pub fn branch(
     problem: &Problem,
     params: &EpochParams,
     stepper: &Stepper,
     samples: &SampleSet,
     x: &[f64],
-    u: &[f64],
-    d: &[f64],
+    path: &[f64],
+    free_radius: f64,
     s: &mut Scratch,
 ) -> Outcome {
     let n = problem.state_dim();
     let pd = problem.position_dim();
-    let exact_hitting = problem.settings.scheme == Scheme::Nearest;
-    s.path.clear();
-    stepper.step(x, u, d, &mut s.path);
+    let exact_hitting = problem.settings.scheme.exact_hitting();
     let pieces = stepper.substeps;
-    let mut prev_clear = None;
+    // Clearance of x: a ball of this radius around it is free, and clearance is 1-Lipschitz,
+    // so points inside need no collision query.
+    let origin = &x[..pd];
+    let mut prev_clear = Some(free_radius);
     for k in 0..pieces {
-        let from = if k == 0 {
-            &x[..pd]
-        } else {
-            &s.path[(k - 1) * n..(k - 1) * n + pd]
-        };
-        let state = &s.path[k * n..(k + 1) * n];
+        let from = if k == 0 { &x[..pd] } else { &path[(k - 1) * n..(k - 1) * n + pd] };
+        let state = &path[k * n..(k + 1) * n];
         let to = &state[..pd];
         if exact_hitting {
             if let Some(frac) = problem.goal.first_entry(from, to) {
                 // Collision before the hit is collision.
-                let hit: Vec<f64> = (0..pd)
-                    .map(|i| from[i] + frac * (to[i] - from[i]))
-                    .collect();
+                let hit: Vec<f64> = (0..pd).map(|i| from[i] + frac * (to[i] - from[i])).collect();
                 if frac == 0.0 || problem.world.motion_free_with(from, &hit, prev_clear, None) {
                     return Outcome::Hit((k as f64 + frac) / pieces as f64 * stepper.h);
                 }
@@ -81,48 +126,64 @@ pub fn branch(
         if !problem.in_state_box(state) {
             return Outcome::Dead;
         }
+        let inner = free_radius - crate::sets::dist(to, origin);
+        if inner > 0.0 {
+            prev_clear = Some(inner);
+            continue;
+        }
         let clear_to = problem.world.clearance(to);
-        if !problem
-            .world
-            .motion_free_with(from, to, prev_clear, Some(clear_to))
-        {
+        if !problem.world.motion_free_with(from, to, prev_clear, Some(clear_to)) {
             return Outcome::Dead;
         }
         prev_clear = Some(clear_to);
     }
     s.end.clear();
-    s.end
-        .extend_from_slice(&s.path[(pieces - 1) * n..pieces * n]);
+    s.end.extend_from_slice(&path[(pieces - 1) * n..pieces * n]);
     problem.wrap(&mut s.end);
-    let end_pos = &s.end[..pd];
+    let mut end_buf = [0.0; 3];
+    end_buf[..pd].copy_from_slice(&s.end[..pd]);
+    let end_pos = &end_buf[..pd];
     let end_clear = prev_clear.unwrap_or_else(|| problem.world.clearance(end_pos));
     // Ball or stencil members must be visible from the successor point.
     let visible = |y: u32| {
         let yi = y as usize;
         let ypos = &samples.states[yi * n..yi * n + pd];
-        problem
-            .world
-            .motion_free_with(end_pos, ypos, Some(end_clear), Some(samples.clearance[yi]))
+        problem.world.motion_free_with(end_pos, ypos, Some(end_clear), Some(samples.clearance[yi]))
     };
     s.candidates.clear();
+    s.weights.clear();
+    let nearest_visible = |s: &mut Scratch| {
+        // The nearest sample, or if a wall hides it the nearest visible of the next few.
+        let (y, _) = samples.index.nearest(&s.end);
+        if visible(y) {
+            s.candidates.push(y);
+        } else {
+            samples.index.nearest_k(&s.end, 4, &mut s.neighbours);
+            if let Some(&(y, _)) = s.neighbours.iter().find(|(y, _)| visible(*y)) {
+                s.candidates.push(y);
+            }
+        }
+    };
     match problem.settings.scheme {
         Scheme::Igame => {
             s.within.clear();
-            samples
-                .index
-                .within(&s.end, params.ball_radius, &mut s.within);
-            s.candidates
-                .extend(s.within.iter().copied().filter(|&y| visible(y)));
+            samples.index.within(&s.end, params.ball_radius, &mut s.within);
+            s.candidates.extend(s.within.iter().copied().filter(|&y| visible(y)));
         }
-        Scheme::Nearest => {
-            // The nearest sample, or if a wall hides it the nearest visible of the next few.
-            let (y, _) = samples.index.nearest(&s.end);
-            if visible(y) {
-                s.candidates.push(y);
-            } else {
-                samples.index.nearest_k(&s.end, 4, &mut s.neighbours);
-                if let Some(&(y, _)) = s.neighbours.iter().find(|(y, _)| visible(*y)) {
+        Scheme::Nearest => nearest_visible(s),
+        Scheme::Barycentric => {
+            let stencils = samples.stencils.expect("stencils for an interpolating scheme");
+            let inside = stencils.stencil(&s.end, &mut s.stencil);
+            if inside && s.stencil.iter().all(|&(y, _)| visible(y)) {
+                for &(y, w) in &s.stencil {
                     s.candidates.push(y);
+                    s.weights.push(w);
+                }
+            } else {
+                // Outside the hull or with a vertex behind a wall: the nearest visible sample.
+                nearest_visible(s);
+                if !s.candidates.is_empty() {
+                    s.weights.push(1.0);
                 }
             }
         }

@@ -1,0 +1,544 @@
+"""Peers on benchmark B2 (DESIGN.md section 7): hj-reachability against safeplan.
+
+One run solves the same time-optimal reach-avoid game
+
+    x' = u + d,  |u| <= 1,  |d| <= 0.3,  x in [0, 1]^2,
+    obstacle: the closed box [0.4, 0.6] x [-0.1, 0.7] (extended below the domain edge),
+    goal: the closed disk of centre (0.8, 0.8) and radius 0.1,
+
+with
+
+* hj-reachability (JAX on CPU, grid level sets) at 51^2, 101^2 and 201^2 nodes (plus
+  11^2, 21^2 and 31^2, so that its error range overlaps safeplan's), and
+* safeplan at n = 2000 ... 32000 samples (default scheme, one epoch) and with
+  ``scheme="igame"`` at n = 2000 and 8000,
+
+and scores both against the visibility-graph truth of ``tests/groundtruth.py``
+(``T* = (D_geo(x, c) - rho)^+ / (1 - r)``, pure NumPy/SciPy, shared with neither method)
+on the same held-out points: seeded uniform points with clearance >= 0.02 from the obstacle
+and >= 0.05 from the goal circle.
+
+hj-reachability setup. ``ControlAndDisturbanceAffineDynamics`` with ``f = 0``,
+``G_u = G_d = I``, control set ``hj.sets.Ball(0, 1)`` (the control minimises the value),
+disturbance set ``hj.sets.Ball(0, 0.3)`` (it maximises). Initial value
+``max(l, g)`` with ``l`` the goal's signed distance and ``g = -sdf_obstacle`` (positive
+inside the box); ``SolverSettings.with_accuracy("high", ...)`` (WENO3 + TVD-RK3) with the
+library's ``backwards_reachable_tube`` Hamiltonian postprocessor and the value
+postprocessor ``V <- max(min(V, l), g)`` (reach-avoid). The value is propagated backward
+over ``[0, -T_max]`` and stored every ``--hj-dt`` seconds. The minimum time to reach at a
+point is the first output time at which its value, interpolated bilinearly in space
+(``scipy.interpolate.RegularGridInterpolator`` on every stored slice), is ``<= 0``, refined
+by linear interpolation in time between the two bracketing slices; a point whose value
+stays positive up to ``T_max`` is unreachable. Wall time is reported for the first call
+(JIT compile plus run) and, separately, for the fastest of ``--repeat`` further calls
+(run only).
+
+safeplan: ``Planner(world, dyn, goal, disturbance_bound=0.3, seed=0, initial_samples=n)``
+then ``solve(max_samples=n)``, a single epoch; solve time is the report's ``seconds``
+(fastest of ``--repeat`` identical, seeded runs), query time is ``time_to_goal`` on the
+held-out points.
+
+Errors: mean and max |dT| are over the held-out points the method calls reachable (its
+time is finite); the points it calls unreachable are counted separately (every held-out
+point is reachable in truth). The signed mean of ``T - T*`` shows whether a method is
+optimistic (< 0) or conservative (> 0).
+
+Usage::
+
+    python benches/peers_b2.py                 # full run
+    python benches/peers_b2.py --quick         # 21^2, 51^2 and n = 2000, 8000 only
+    python benches/peers_b2.py --json out.json # also save every number
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
+
+import groundtruth as gt  # noqa: E402
+import safeplan as sp  # noqa: E402
+
+R = 0.3  # disturbance bound
+MAX_SPEED = 1.0
+OBSTACLE = (np.array([0.4, -0.1]), np.array([0.6, 0.7]))
+
+FULL_GRIDS = (51, 101, 201)
+#: Coarser hj grids, added so that hj's error range overlaps safeplan's and the time
+#: ratios at equal accuracy are interpolated rather than extrapolated.
+COARSE_GRIDS = (11, 21, 31)
+FULL_SAMPLES = (2000, 4000, 8000, 16000, 32000)
+FULL_IGAME = (2000, 8000)
+QUICK_GRIDS = (21, 51)
+QUICK_SAMPLES = (2000, 8000)
+QUICK_IGAME = (2000,)
+
+
+# ---------------------------------------------------------------------------------------
+# Held-out points and scoring
+# ---------------------------------------------------------------------------------------
+
+
+def held_out_points(count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` seeded uniform points of the B2 evaluation set and their true times."""
+    rng = np.random.default_rng(seed)
+    kept: list[np.ndarray] = []
+    total = 0
+    while total < count:
+        cand = rng.uniform(gt.LOWER, gt.UPPER, size=(4 * count, 2))
+        cand = cand[gt.clearance_mask(cand, 0.02) & gt.goal_boundary_mask(cand, min_dist=0.05)]
+        cand = cand[np.isfinite(gt.b2_time(cand, R))]
+        kept.append(cand)
+        total += len(cand)
+    points = np.vstack(kept)[:count]
+    return points, gt.b2_time(points, R)
+
+
+def score(pred: np.ndarray, truth: np.ndarray) -> dict:
+    """Error statistics of predicted times against the (finite) truth."""
+    finite = np.isfinite(pred)
+    err = pred[finite] - truth[finite]
+    abs_err = np.abs(err)
+    return {
+        "mean_abs_err": float(abs_err.mean()) if finite.any() else math.nan,
+        "max_abs_err": float(abs_err.max()) if finite.any() else math.nan,
+        "mean_signed_err": float(err.mean()) if finite.any() else math.nan,
+        "unreachable_frac": float(1.0 - finite.mean()),
+    }
+
+
+# ---------------------------------------------------------------------------------------
+# hj-reachability
+# ---------------------------------------------------------------------------------------
+
+
+def hj_available() -> str | None:
+    """The reason hj-reachability cannot run, or ``None`` if it can."""
+    try:
+        import hj_reachability  # noqa: F401
+        import jax  # noqa: F401
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        return f"hj-reachability / JAX not importable: {exc}"
+    return None
+
+
+def run_hj(nodes: int, points: np.ndarray, horizon: float, dt: float, repeat: int) -> dict:
+    """Solve B2 with hj-reachability on a ``nodes x nodes`` grid; times at ``points``."""
+    import hj_reachability as hj
+    import jax.numpy as jnp
+    from scipy.interpolate import RegularGridInterpolator
+
+    class SingleIntegrator(hj.ControlAndDisturbanceAffineDynamics):
+        """x' = u + d, |u| <= 1 (minimises), |d| <= R (maximises)."""
+
+        def __init__(self) -> None:
+            super().__init__(
+                control_mode="min",
+                disturbance_mode="max",
+                control_space=hj.sets.Ball(jnp.zeros(2), jnp.array(MAX_SPEED)),
+                disturbance_space=hj.sets.Ball(jnp.zeros(2), jnp.array(R)),
+            )
+
+        def open_loop_dynamics(self, state, time):
+            return jnp.zeros(2)
+
+        def control_jacobian(self, state, time):
+            return jnp.eye(2)
+
+        def disturbance_jacobian(self, state, time):
+            return jnp.eye(2)
+
+    grid = hj.Grid.from_lattice_parameters_and_boundary_conditions(
+        hj.sets.Box(np.array(gt.LOWER), np.array(gt.UPPER)), (nodes, nodes)
+    )
+    states = grid.states
+    target = jnp.linalg.norm(states - jnp.asarray(gt.B2_CENTER), axis=-1) - gt.B2_RADIUS
+    lo, hi = jnp.asarray(OBSTACLE[0]), jnp.asarray(OBSTACLE[1])
+    q = jnp.maximum(lo - states, states - hi)
+    obstacle_sdf = jnp.linalg.norm(jnp.maximum(q, 0.0), axis=-1) + jnp.minimum(q.max(axis=-1), 0.0)
+    avoid = -obstacle_sdf  # positive inside the obstacle
+
+    settings = hj.SolverSettings.with_accuracy(
+        "high",
+        hamiltonian_postprocessor=hj.solver.backwards_reachable_tube,
+        value_postprocessor=lambda t, v: jnp.maximum(jnp.minimum(v, target), avoid),
+    )
+    steps = int(round(horizon / dt))
+    times = jnp.linspace(0.0, -steps * dt, steps + 1)
+    initial = jnp.maximum(target, avoid)
+    dynamics = SingleIntegrator()
+
+    def solve():
+        return hj.solve(settings, dynamics, grid, times, initial, progress_bar=False)
+
+    t0 = time.perf_counter()
+    values = solve().block_until_ready()
+    first_secs = time.perf_counter() - t0
+    run_secs = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        again = solve().block_until_ready()
+        run_secs = min(run_secs, time.perf_counter() - t0)
+    del again
+
+    # Bilinear interpolation of every stored slice, then the first zero crossing in time.
+    t0 = time.perf_counter()
+    vals = np.moveaxis(np.asarray(values, dtype=np.float64), 0, -1)  # (nx, ny, K + 1)
+    axes = tuple(np.asarray(c, dtype=np.float64) for c in grid.coordinate_vectors)
+    vp = RegularGridInterpolator(axes, vals, method="linear")(points)  # (m, K + 1)
+    below = vp <= 0.0
+    hit = below.any(axis=1)
+    first = np.argmax(below, axis=1)
+    t_abs = -np.asarray(times, dtype=np.float64)
+    pred = np.full(len(points), np.inf)
+    at_zero = hit & (first == 0)
+    pred[at_zero] = 0.0
+    later = np.flatnonzero(hit & (first > 0))
+    k = first[later]
+    v_prev, v_next = vp[later, k - 1], vp[later, k]
+    frac = v_prev / np.maximum(v_prev - v_next, 1e-300)
+    pred[later] = t_abs[k - 1] + frac * (t_abs[k] - t_abs[k - 1])
+    query_secs = time.perf_counter() - t0
+
+    return {
+        "method": "hj-reachability",
+        "resolution": f"{nodes}^2",
+        "nodes": nodes,
+        "first_call_secs": first_secs,
+        "seconds": run_secs,
+        "query_secs": query_secs,
+        "pred": pred,
+    }
+
+
+# ---------------------------------------------------------------------------------------
+# safeplan
+# ---------------------------------------------------------------------------------------
+
+
+def run_safeplan(n: int, scheme: str | None, points: np.ndarray, repeat: int) -> dict:
+    """Solve B2 with safeplan at ``n`` samples in one epoch; times at ``points``."""
+    world = sp.World(
+        lower=gt.LOWER, upper=gt.UPPER, obstacles=[sp.Box(lower=OBSTACLE[0], upper=OBSTACLE[1])]
+    )
+    goal = sp.Ball(center=gt.B2_CENTER, radius=gt.B2_RADIUS)
+    dyn = sp.SingleIntegrator(dim=2, max_speed=MAX_SPEED)
+    options = {} if scheme is None else {"scheme": scheme}
+    solve_secs = math.inf
+    pred = None
+    planner = None
+    for _ in range(max(repeat, 1)):
+        planner = sp.Planner(
+            world, dyn, goal, disturbance_bound=R, seed=0, initial_samples=n, **options
+        )
+        report = planner.solve(max_samples=n)
+        if report.status != "converged" or report.epochs != 1:
+            raise RuntimeError(f"safeplan n={n}: status {report.status}, {report.epochs} epochs")
+        solve_secs = min(solve_secs, report.seconds)
+    assert planner is not None
+    t0 = time.perf_counter()
+    pred = planner.time_to_goal(points)
+    query_secs = time.perf_counter() - t0
+    return {
+        "method": f"safeplan ({planner.scheme})",
+        "resolution": f"n={n}",
+        "samples": n,
+        "scheme": planner.scheme,
+        "seconds": solve_secs,
+        "query_secs": query_secs,
+        "pred": pred,
+    }
+
+
+# ---------------------------------------------------------------------------------------
+# Time ratios at comparable accuracy
+# ---------------------------------------------------------------------------------------
+
+
+def time_at_error(curve: list[dict], err: float, key: str = "seconds") -> tuple[float | None, str]:
+    """Solve time at which a method's error curve reaches ``err`` (log-log interpolation).
+
+    ``curve`` is sorted by resolution. Returns ``(seconds, how)``; ``None`` if the curve
+    never reaches ``err``.
+    """
+    errs = [c["mean_abs_err"] for c in curve]
+    secs = [c[key] for c in curve]
+    if errs[0] <= err:
+        return secs[0], f"already at {curve[0]['resolution']} (upper bound)"
+    for i in range(1, len(curve)):
+        if errs[i] <= err < errs[i - 1]:
+            e0, e1 = math.log(errs[i - 1]), math.log(errs[i])
+            s0, s1 = math.log(secs[i - 1]), math.log(secs[i])
+            t = math.exp(s0 + (math.log(err) - e0) / (e1 - e0) * (s1 - s0))
+            return t, f"between {curve[i - 1]['resolution']} and {curve[i]['resolution']}"
+    return None, f"not reached by {curve[-1]['resolution']}"
+
+
+def compare(rows: list[dict]) -> list[dict]:
+    """Print and return the solve-time ratios safeplan / hj-reachability at equal mean |dT|.
+
+    Both directions: hj's time interpolated to each safeplan run's error, and safeplan's
+    time interpolated to each hj grid's error (log-log, along each method's own curve).
+    """
+    hj_rows = sorted(
+        (r for r in rows if r["method"] == "hj-reachability"), key=lambda r: r["nodes"]
+    )
+    sp_rows = sorted(
+        (r for r in rows if r["method"].startswith("safeplan") and r["scheme"] != "igame"),
+        key=lambda r: r["samples"],
+    )
+    out: list[dict] = []
+    if not hj_rows or not sp_rows:
+        return out
+    print()
+    print(
+        "Solve-time ratio safeplan / hj-reachability at equal mean abs dT (the other method's "
+        "time\ninterpolated log-log along its own error curve; hj times exclude the JIT compile):"
+    )
+    for r in sp_rows:
+        t_hj, how = time_at_error(hj_rows, r["mean_abs_err"])
+        ratio = None if t_hj is None else r["seconds"] / t_hj
+        t_hj_first, _ = time_at_error(hj_rows, r["mean_abs_err"], "first_call_secs")
+        ratio_first = None if t_hj_first is None else r["seconds"] / t_hj_first
+        out.append(
+            {
+                "at": f"safeplan {r['resolution']}",
+                "mean_abs_err": r["mean_abs_err"],
+                "safeplan_seconds": r["seconds"],
+                "hj_seconds": t_hj,
+                "hj_first_call_secs": t_hj_first,
+                "how": "hj " + how,
+                "ratio": ratio,
+                "ratio_vs_first_call": ratio_first,
+            }
+        )
+        bound = ">= " if how.startswith("already") else ""
+        tail = "-" if ratio is None else f"{bound}{ratio:,.0f}x"
+        out[-1]["ratio_is"] = "lower bound" if bound else "estimate"
+        print(
+            f"  safeplan {r['resolution']:>8} (mean {r['mean_abs_err']:.4f}, {r['seconds']:.3f} s)"
+            f" vs hj {fmt(t_hj, '.4f')} s ({how}): ratio {tail}"
+            + ("" if ratio_first is None else f" ({ratio_first:.2f}x vs hj's compile + run)")
+        )
+    for h in hj_rows:
+        t_sp, how = time_at_error(sp_rows, h["mean_abs_err"])
+        ratio = None if t_sp is None else t_sp / h["seconds"]
+        out.append(
+            {
+                "at": f"hj {h['resolution']}",
+                "mean_abs_err": h["mean_abs_err"],
+                "safeplan_seconds": t_sp,
+                "hj_seconds": h["seconds"],
+                "how": "safeplan " + how,
+                "ratio": ratio,
+            }
+        )
+        bound = "<= " if how.startswith("already") else ""
+        tail = "-" if ratio is None else f"{bound}{ratio:,.0f}x"
+        out[-1]["ratio_is"] = "upper bound" if bound else "estimate"
+        print(
+            f"  hj {h['resolution']:>14} (mean {h['mean_abs_err']:.4f}, {h['seconds']:.3f} s)"
+            f" vs safeplan {fmt(t_sp, '.3f')} s ({how}): ratio {tail}"
+        )
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# Main
+# ---------------------------------------------------------------------------------------
+
+
+def git_commit() -> str:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            cwd=os.path.dirname(os.path.abspath(__file__)),
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=os.path.dirname(os.path.abspath(__file__)),
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        return out.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def native_build() -> str:
+    """Fingerprint of the loaded native module: sha256 prefix and modification time."""
+    import hashlib
+
+    path = sp._core.__file__
+    try:
+        with open(path, "rb") as fh:
+            digest = hashlib.sha256(fh.read()).hexdigest()[:12]
+        stamp = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(os.path.getmtime(path)))
+    except OSError:
+        return "unknown"
+    return f"{os.path.basename(path)} sha256 {digest}, built {stamp} UTC"
+
+
+def load_average() -> str:
+    try:
+        return "/".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "n/a"
+
+
+def fmt(x: float, spec: str) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    return format(x, spec)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="small subset (under a minute)")
+    parser.add_argument("--json", metavar="PATH", help="save the results as JSON")
+    parser.add_argument("--points", type=int, default=2000, help="held-out points (2000)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the held-out points (0)")
+    parser.add_argument("--repeat", type=int, default=3, help="timed repeats, fastest kept (3)")
+    parser.add_argument("--hj-horizon", type=float, default=3.0, help="T_max, seconds (3.0)")
+    parser.add_argument("--hj-dt", type=float, default=0.01, help="output spacing, s (0.01)")
+    parser.add_argument("--no-hj", action="store_true", help="skip hj-reachability")
+    parser.add_argument(
+        "--no-coarse", action="store_true", help="skip the extra coarse hj grids 11^2 to 31^2"
+    )
+    args = parser.parse_args(argv)
+
+    grids = QUICK_GRIDS if args.quick else FULL_GRIDS
+    if not args.quick and not args.no_coarse:
+        grids = tuple(sorted(set(COARSE_GRIDS) | set(grids)))
+    samples = QUICK_SAMPLES if args.quick else FULL_SAMPLES
+    igame = QUICK_IGAME if args.quick else FULL_IGAME
+
+    points, truth = held_out_points(args.points, args.seed)
+    print(
+        f"B2 peers: {len(points)} held-out points (seed {args.seed}), truth T* in "
+        f"[{truth.min():.3f}, {truth.max():.3f}] s, mean {truth.mean():.3f} s"
+    )
+    print(
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+        f"{platform.python_version()}, safeplan {sp.__version__}, commit {git_commit()}, "
+        f"load average {load_average()}"
+    )
+    build = native_build()  # read once: others may rebuild the file while this runs
+    print(f"native module: {build}")
+
+    rows: list[dict] = []
+    hj_note = "skipped (--no-hj)" if args.no_hj else hj_available()
+    if hj_note is None:
+        import hj_reachability as hj
+        import jax
+
+        print(
+            f"hj-reachability {hj.__version__}, JAX {jax.__version__} on "
+            f"{jax.devices()[0].platform}, float32, accuracy 'high' (WENO3 + TVD-RK3), "
+            f"T_max {args.hj_horizon} s, output every {args.hj_dt} s"
+        )
+        for nodes in grids:
+            row = run_hj(nodes, points, args.hj_horizon, args.hj_dt, args.repeat)
+            rows.append(row)
+            print(
+                f"  hj {row['resolution']:>6}: first call {row['first_call_secs']:.2f} s, "
+                f"run {row['seconds']:.2f} s",
+                flush=True,
+            )
+    else:
+        print(f"hj-reachability: {hj_note}")
+
+    for n in samples:
+        rows.append(run_safeplan(n, None, points, args.repeat))
+        print(f"  safeplan default n={n}: {rows[-1]['seconds']:.2f} s", flush=True)
+    for n in igame:
+        rows.append(run_safeplan(n, "igame", points, args.repeat))
+        print(f"  safeplan igame n={n}: {rows[-1]['seconds']:.2f} s", flush=True)
+
+    for row in rows:
+        row.update(score(row.pop("pred"), truth))
+
+    print()
+    columns = [
+        ("method", 22, "<"),
+        ("res.", 8, ">"),
+        ("solve s", 8, ">"),
+        ("1st call s", 10, ">"),
+        ("query s", 7, ">"),
+        ("mean abs dT", 11, ">"),
+        ("max abs dT", 10, ">"),
+        ("mean dT", 8, ">"),
+        ("unreach.", 8, ">"),
+    ]
+    print("| " + " | ".join(f"{name:{al}{w}}" for name, w, al in columns) + " |")
+    print(
+        "|"
+        + "|".join(("-" * (w + 1) + ":") if al == ">" else "-" * (w + 2) for _, w, al in columns)
+        + "|"
+    )
+    for row in rows:
+        cells = [
+            row["method"],
+            row["resolution"],
+            f"{row['seconds']:.3f}",
+            fmt(row.get("first_call_secs"), ".2f"),
+            f"{row['query_secs']:.3f}",
+            fmt(row["mean_abs_err"], ".4f"),
+            fmt(row["max_abs_err"], ".4f"),
+            fmt(row["mean_signed_err"], "+.4f"),
+            f"{100 * row['unreachable_frac']:.2f}%",
+        ]
+        print("| " + " | ".join(f"{c:{al}{w}}" for c, (_, w, al) in zip(cells, columns)) + " |")
+    print(
+        "solve s: hj = fastest run after JIT compile (1st call s = compile + run); safeplan = "
+        "SolveReport.seconds.\nabs dT over the points the method calls reachable; "
+        "dT = T - T* (> 0: conservative); unreach. = held-out points called unreachable."
+    )
+
+    ratios = compare(rows)
+
+    print(
+        "\nNote: timings on a shared, noisy 2-core machine (fastest of "
+        f"{args.repeat} repeats, load average now {load_average()}); JAX and safeplan both "
+        "use every core."
+    )
+
+    if args.json:
+        out = {
+            "benchmark": "B2 peers",
+            "command": "python benches/peers_b2.py" + (" --quick" if args.quick else ""),
+            "points": len(points),
+            "seed": args.seed,
+            "repeat": args.repeat,
+            "hj_horizon": args.hj_horizon,
+            "hj_dt": args.hj_dt,
+            "hj_note": hj_note,
+            "commit": git_commit(),
+            "cores": os.cpu_count(),
+            "load_average_end": load_average(),
+            "native_build": build,
+            "rows": rows,
+            "ratios": ratios,
+            "grids": list(grids),
+        }
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(out, fh, indent=2)
+        print(f"saved {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
