@@ -1,6 +1,6 @@
 //! One full value-iteration sweep on the default world (DESIGN.md §7 B2) at n = 1k, 10k and
-//! 100k samples, 16 inputs × 8 disturbance directions (plus the centre), for each scheme; and
-//! the Knuth one-pass solve of the same graph. Memory of the graph is printed once per size.
+//! 100k samples, 16 inputs × 8 disturbance directions (plus the centre), for each scheme; the
+//! Knuth one-pass solve of the same graph, and sweeps from `T = ∞` to convergence. Memory of the graph is printed once per size.
 //!
 //! `cargo bench -p safeplan-core --bench sweep`
 
@@ -49,6 +49,16 @@ fn sweeps(c: &mut Criterion) {
             let mut s = Sweeps::new(&graph, usize::MAX);
             s.t.copy_from_slice(p.sample_times());
             group.bench_with_input(BenchmarkId::new(format!("{}/jacobi", scheme.name()), n), &n, |b, _| b.iter(|| s.sweep(&graph)));
+            if n <= 10_000 {
+                // Sweeps from T = ∞ until nothing changes: what Knuth's one pass replaces.
+                group.bench_with_input(BenchmarkId::new(format!("{}/sweeps_to_convergence", scheme.name()), n), &n, |b, _| {
+                    b.iter(|| {
+                        let mut s = Solver::Sweeps(Sweeps::new(&graph, usize::MAX));
+                        s.work(&graph, Instant::now() + Duration::from_secs(3600));
+                        s.sweeps()
+                    })
+                });
+            }
             group.bench_with_input(BenchmarkId::new(format!("{}/knuth", scheme.name()), n), &n, |b, _| {
                 b.iter(|| {
                     let mut k = Solver::Knuth(Box::new(Knuth::new(&graph)));

@@ -115,9 +115,14 @@ pub fn branch(
         let to = &state[..pd];
         if exact_hitting {
             if let Some(frac) = problem.goal.first_entry(from, to) {
-                // Collision before the hit is collision.
-                let hit: Vec<f64> = (0..pd).map(|i| from[i] + frac * (to[i] - from[i])).collect();
-                if frac == 0.0 || problem.world.motion_free_with(from, &hit, prev_clear, None) {
+                // Collision, or leaving the state box (a speed bound), before the hit is death.
+                let before = if k == 0 { &x[..n] } else { &path[(k - 1) * n..k * n] };
+                let at_hit: Vec<f64> = (0..n).map(|i| before[i] + frac * (state[i] - before[i])).collect();
+                let hit = &at_hit[..pd];
+                if !problem.in_state_box(&at_hit) {
+                    return Outcome::Dead;
+                }
+                if frac == 0.0 || problem.world.motion_free_with(from, hit, prev_clear, None) {
                     return Outcome::Hit((k as f64 + frac) / pieces as f64 * stepper.h);
                 }
                 return Outcome::Dead;
