@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import safeplan as sp
+from checks import raises_documented
 
 RNG_SEED = 11
 
@@ -201,7 +202,4 @@ BAD_PARAMETERS = [
 @pytest.mark.parametrize(("call", "cls", "fragment"), [b[1:] for b in BAD_PARAMETERS],
                          ids=[b[0] for b in BAD_PARAMETERS])
 def test_bad_parameters_raise_the_documented_class(call, cls, fragment):
-    with pytest.raises(cls, match=fragment) as info:
-        call()
-    assert isinstance(info.value, sp.SafeplanError)
-    assert isinstance(info.value, ValueError)
+    raises_documented(call, cls, fragment)

@@ -25,6 +25,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 import safeplan as sp
+from checks import raises_documented
 from groundtruth import (
     b1_time,
     b2_time,
@@ -746,10 +747,7 @@ BAD_INPUT = [
 @pytest.mark.parametrize(("call", "cls", "fragment"), [b[1:] for b in BAD_INPUT],
                          ids=[b[0] for b in BAD_INPUT])
 def test_bad_input_raises_the_documented_class(call, cls, fragment):
-    with pytest.raises(cls, match=fragment) as info:
-        call()
-    assert isinstance(info.value, sp.SafeplanError)
-    assert isinstance(info.value, ValueError)
+    raises_documented(call, cls, fragment)
 
 
 def test_rejected_solve_leaves_the_planner_usable():

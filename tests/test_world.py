@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import safeplan as sp
+from checks import raises_documented
 from groundtruth import box_distance, segments_hit_box
 
 B2_BOX = (np.array([0.4, -0.1]), np.array([0.6, 0.7]))
@@ -474,10 +475,7 @@ BAD_INPUT = [
 @pytest.mark.parametrize(("call", "cls", "fragment"), [b[1:] for b in BAD_INPUT],
                          ids=[b[0] for b in BAD_INPUT])
 def test_bad_input_raises_the_documented_class(call, cls, fragment):
-    with pytest.raises(cls, match=fragment) as info:
-        call()
-    assert isinstance(info.value, sp.SafeplanError)
-    assert isinstance(info.value, ValueError)
+    raises_documented(call, cls, fragment)
 
 
 # --- regressions: inputs that were once accepted silently or panicked ------------------------
