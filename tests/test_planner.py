@@ -812,3 +812,16 @@ def test_higher_dimensional_dynamics(dynamics, in_goal, start, speed_limit, cont
         np.testing.assert_allclose(planner.time_to_goal(shifted), planner.time_to_goal(x),
                                    rtol=1e-12)
 
+
+
+def test_a_disturbance_stronger_than_the_controls_is_reported_unreachable():
+    # Linear dynamics have no closed-form authority check at construction: with |B u| <= 0.1
+    # against |d| <= 0.3 the solve itself must say that nothing outside the goal is guaranteed.
+    weak = sp.LinearDynamics(A=np.zeros((2, 2)), B=0.1 * np.eye(2), offset=[0.0, 0.0],
+                             control_set=sp.Ball(center=[0, 0], radius=1.0))
+    world = sp.World(lower=[0, 0], upper=[1, 1])
+    planner = sp.Planner(world, weak, sp.Ball(center=[0.5, 0.5], radius=0.1),
+                         disturbance_bound=0.3, seed=0)
+    assert planner.solve(max_samples=2000).status == "unreachable"
+    assert np.isposinf(planner.time_to_goal([[0.2, 0.2], [0.5, 0.65]])).all()
+    assert planner.time_to_goal([0.5, 0.5]) == 0.0

@@ -284,7 +284,8 @@ impl Planner {
 
     fn final_status(&self) -> Status {
         match &self.solution {
-            Some(s) if s.values.iter().enumerate().all(|(i, t)| !t.is_finite() || *t == 0.0 || i >= s.values.len()) => Status::Unreachable,
+            // Only goal samples (value 0) finite: nothing outside the goal is guaranteed.
+            Some(s) if s.values.iter().all(|t| !t.is_finite() || *t == 0.0) => Status::Unreachable,
             _ => Status::Converged,
         }
     }
