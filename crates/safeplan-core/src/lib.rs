@@ -6,6 +6,7 @@
 
 pub mod dynamics;
 pub mod error;
+pub mod estimator;
 pub mod fields;
 pub mod interpolation;
 pub mod planner;

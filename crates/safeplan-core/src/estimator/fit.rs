@@ -1,0 +1,244 @@
+//! The LS-SVM solve: one Cholesky factorisation of `Z = Ω + I/γ`, two right-hand sides.
+//!
+//! With `ν = Z⁻¹Y`, `η = Z⁻¹1`, `c = 1ᵀη`: `b = 1ᵀν / c`, `α = ν − η b`, and
+//! `d̂(x) = Σ_i α_i K(x, X_i) + b`. Several outputs (columns of `Y`) share the factorisation.
+//! When the smoother is needed, `P = Z⁻¹ − ηηᵀ/c` (the top-left block of the inverse of the
+//! bordered KKT matrix) is formed once from the factor.
+
+use faer::linalg::solvers::DenseSolveCore;
+use faer::prelude::Solve;
+use faer::{Mat, MatRef, Side};
+use serde::{Deserialize, Serialize};
+
+use super::kernel::{self, KernelKind};
+use crate::error::{Error, Result};
+
+/// Smallest acceptable `min_i L_ii² / max_i L_ii²` of the Cholesky factor; below it the system
+/// is treated as singular (its condition number is at least the inverse of this ratio). The
+/// pivots of `Ω + I/γ` are at least `1/γ` and at most `1 + 1/γ`, so every `γ ≤ 1e12` passes.
+const MIN_PIVOT_RATIO: f64 = 1e-12;
+
+/// The smoother data of a fit: everything `l(x)` and `L` need.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Smoother {
+    /// `P = Z⁻¹ − Z⁻¹11ᵀZ⁻¹/c`, lower triangle packed column by column (symmetric).
+    pub p_packed: Vec<f64>,
+    /// `Z⁻¹1 / c`: the smoother weights of the bias term.
+    pub eta_over_c: Vec<f64>,
+}
+
+impl Smoother {
+    /// `P` as a dense `n × n` matrix.
+    pub fn p_matrix(&self, n: usize) -> Mat<f64> {
+        Mat::from_fn(n, n, |i, j| self.p_packed[Self::packed_offset(n, i, j)])
+    }
+
+    /// Offset of `P_ij` in the packed lower triangle (column-major, column `j` holds rows
+    /// `j..n`).
+    pub fn packed_offset(n: usize, i: usize, j: usize) -> usize {
+        let (i, j) = if i >= j { (i, j) } else { (j, i) };
+        // Columns 0..j hold n + (n − 1) + … + (n − j + 1) = j·n − j(j − 1)/2 entries.
+        j * n - j * j.saturating_sub(1) / 2 + (i - j)
+    }
+
+    /// Packs the lower triangle of a symmetric matrix.
+    fn pack(p: MatRef<'_, f64>) -> Vec<f64> {
+        let n = p.nrows();
+        let mut out = Vec::with_capacity(n * (n + 1) / 2);
+        for j in 0..n {
+            for i in j..n {
+                out.push(p[(i, j)]);
+            }
+        }
+        out
+    }
+}
+
+/// A fitted LS-SVM with `k` outputs sharing `(γ, σ²)` and one factorisation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Lssvm {
+    /// Kernel family.
+    pub kernel: KernelKind,
+    /// Regularisation `γ`.
+    pub gamma: f64,
+    /// Squared bandwidth `σ²`.
+    pub sigma2: f64,
+    /// Training size.
+    pub n: usize,
+    /// Number of outputs.
+    pub k: usize,
+    /// Support values `α`, column-major `n × k`.
+    pub alpha: Vec<f64>,
+    /// Bias terms `b`, one per output.
+    pub b: Vec<f64>,
+    /// Smoother data, when requested.
+    pub smoother: Option<Smoother>,
+}
+
+impl Lssvm {
+    /// Fits the LS-SVM to `y` (column-major `n × k`) at fixed `(γ, σ²)`.
+    ///
+    /// `d2` are the squared distances of the `n` training inputs (of dimension `dim`);
+    /// `with_smoother` also forms `P` (one extra triangular inversion, `O(n³)`).
+    ///
+    /// # Errors
+    /// [`Error::Singular`] when `Ω + I/γ` is not numerically positive definite.
+    pub fn fit(
+        d2: &[f64],
+        n: usize,
+        dim: usize,
+        kernel: KernelKind,
+        gamma: f64,
+        sigma2: f64,
+        y: &[f64],
+        k: usize,
+        with_smoother: bool,
+    ) -> Result<Lssvm> {
+        debug_assert_eq!(y.len(), n * k);
+        let z = kernel::gram(d2, n, kernel, sigma2, dim, 1.0 / gamma);
+        let llt = z.llt(Side::Lower).map_err(|e| {
+            let at = match e {
+                faer::linalg::solvers::LltError::NonPositivePivot { index } => index,
+            };
+            Error::Singular(format!(
+                "the LS-SVM system Ω + I/γ ({kernel:?} kernel, γ = {gamma:e}, σ = {:e}) is not \
+                 positive definite (pivot {at} of {n}): lower the regularization γ or change the \
+                 bandwidth σ",
+                sigma2.sqrt()
+            ))
+        })?;
+        let l = llt.L();
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for i in 0..n {
+            let d = l[(i, i)] * l[(i, i)];
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+        if lo.is_nan() || lo <= MIN_PIVOT_RATIO * hi {
+            return Err(Error::Singular(format!(
+                "the LS-SVM system Ω + I/γ ({kernel:?} kernel, γ = {gamma:e}, σ = {:e}) is \
+                 ill-conditioned (condition number above {:.1e}): lower the regularization γ",
+                sigma2.sqrt(),
+                hi / lo
+            )));
+        }
+        // Right-hand sides [Y | 1] → [ν | η].
+        let mut rhs = Mat::from_fn(n, k + 1, |i, j| if j < k { y[j * n + i] } else { 1.0 });
+        llt.solve_in_place(rhs.as_mut());
+        let c: f64 = (0..n).map(|i| rhs[(i, k)]).sum();
+        if !(c.is_finite() && c > 0.0) {
+            return Err(Error::Singular(format!(
+                "the LS-SVM bias equation is degenerate (1ᵀZ⁻¹1 = {c:e}) at γ = {gamma:e}, σ = {:e}",
+                sigma2.sqrt()
+            )));
+        }
+        let mut alpha = vec![0.0; n * k];
+        let mut b = vec![0.0; k];
+        for j in 0..k {
+            let bj = (0..n).map(|i| rhs[(i, j)]).sum::<f64>() / c;
+            b[j] = bj;
+            for i in 0..n {
+                alpha[j * n + i] = rhs[(i, j)] - rhs[(i, k)] * bj;
+            }
+        }
+        let smoother = if with_smoother {
+            let mut p = llt.inverse();
+            for j in 0..n {
+                for i in 0..n {
+                    p[(i, j)] -= rhs[(i, k)] * rhs[(j, k)] / c;
+                }
+            }
+            Some(Smoother { p_packed: Smoother::pack(p.as_ref()), eta_over_c: (0..n).map(|i| rhs[(i, k)] / c).collect() })
+        } else {
+            None
+        };
+        Ok(Lssvm { kernel, gamma, sigma2, n, k, alpha, b, smoother })
+    }
+
+    /// Values at the training points, `Y − α/γ` (column-major `n × k`): exact by the KKT
+    /// equations `Ωα + b1 + α/γ = Y`.
+    pub fn fitted(&self, y: &[f64]) -> Vec<f64> {
+        y.iter().zip(&self.alpha).map(|(yi, a)| yi - a / self.gamma).collect()
+    }
+
+    /// Predictions at the columns of a cross kernel matrix `kq` (`n × m`): column-major `m × k`.
+    pub fn predict_from(&self, kq: MatRef<'_, f64>) -> Vec<f64> {
+        let m = kq.ncols();
+        let alpha = MatRef::from_column_major_slice(&self.alpha, self.n, self.k);
+        let out = kq.transpose() * alpha;
+        let mut v = vec![0.0; m * self.k];
+        for j in 0..self.k {
+            for i in 0..m {
+                v[j * m + i] = out[(i, j)] + self.b[j];
+            }
+        }
+        v
+    }
+
+    /// Closed-form leave-one-out residuals `α_i / P_ii` (column-major `n × k`), when the
+    /// smoother is present.
+    pub fn loo_residuals(&self) -> Option<Vec<f64>> {
+        let s = self.smoother.as_ref()?;
+        let n = self.n;
+        Some(
+            (0..self.k * n)
+                .map(|t| {
+                    let i = t % n;
+                    self.alpha[t] / s.p_packed[Smoother::packed_offset(n, i, i)]
+                })
+                .collect(),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data() -> (Vec<f64>, Vec<f64>, usize) {
+        let n = 25;
+        let x: Vec<f64> = (0..n).map(|i| -2.0 + 4.0 * i as f64 / (n - 1) as f64).collect();
+        let y: Vec<f64> = x.iter().enumerate().map(|(i, &t)| t.sin() + 0.05 * ((i * 7919) % 13) as f64 / 13.0).collect();
+        (x, y, n)
+    }
+
+    #[test]
+    fn estimator_fit_satisfies_the_kkt_equations() {
+        let (x, y, n) = data();
+        let d2 = kernel::pairwise_sq_dists(&x, n, 1);
+        let (gamma, sigma2) = (50.0, 0.8);
+        let m = Lssvm::fit(&d2, n, 1, KernelKind::Rbf, gamma, sigma2, &y, 1, true).unwrap();
+        let sum: f64 = m.alpha.iter().sum();
+        assert!(sum.abs() < 1e-10, "1ᵀα = {sum}");
+        let omega = kernel::gram(&d2, n, KernelKind::Rbf, sigma2, 1, 0.0);
+        for i in 0..n {
+            let lhs: f64 = (0..n).map(|j| omega[(i, j)] * m.alpha[j]).sum::<f64>() + m.b[0] + m.alpha[i] / gamma;
+            assert!((lhs - y[i]).abs() < 1e-9, "row {i}: {lhs} vs {}", y[i]);
+        }
+        let s = m.smoother.as_ref().unwrap();
+        assert!((s.eta_over_c.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn estimator_packed_offsets_cover_the_triangle_once() {
+        let n = 7;
+        let mut seen = vec![0usize; n * (n + 1) / 2];
+        for j in 0..n {
+            for i in j..n {
+                seen[Smoother::packed_offset(n, i, j)] += 1;
+                assert_eq!(Smoother::packed_offset(n, i, j), Smoother::packed_offset(n, j, i));
+            }
+        }
+        assert!(seen.iter().all(|&c| c == 1));
+    }
+
+    #[test]
+    fn estimator_huge_regularization_on_duplicates_is_singular() {
+        // Duplicated inputs make Ω singular; with 1/γ below round-off Cholesky must refuse.
+        let x = [0.0, 0.0, 1.0, 1.0, 2.0, 2.0];
+        let y = [0.0, 0.1, 1.0, 0.9, 0.0, 0.1];
+        let d2 = kernel::pairwise_sq_dists(&x, 6, 1);
+        let r = Lssvm::fit(&d2, 6, 1, KernelKind::Rbf, 1e300, 1.0, &y, 1, false);
+        assert!(matches!(r, Err(Error::Singular(_))), "{r:?}");
+    }
+}

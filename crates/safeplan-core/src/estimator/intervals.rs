@@ -1,0 +1,262 @@
+//! Bias-corrected confidence and prediction intervals (De Brabanter et al. 2011, as in the
+//! LS-SVMlab 1.8 toolbox, with the corrections of DESIGN.md §3).
+//!
+//! * Bias by double smoothing: `bias(x) = l(x)ᵀ m̃ − m̃(x)`, `m̃` a pilot LS-SVM with the
+//!   fourth-order kernel [`KernelKind::Rbf4`], tuned by its own leave-one-out error or at the
+//!   main fit's `(γ, σ)` ([`super::PilotBandwidth`]). `l(x)ᵀ m̃` is the main LS-SVM fitted to
+//!   `m̃` (one more right-hand side of the same factorisation), evaluated at `x`.
+//! * Noise variance: heteroscedastic
+//!   `σ̂²(x) = max(S(x)ᵀe², 0) / (1 + S(x)ᵀ diag(LLᵀ − L − Lᵀ))`, `S` the smoother of a second
+//!   LS-SVM fitted to the squared residuals `e²`; or homoscedastic
+//!   `σ̂² = ‖(I − L)Y‖² / tr[(I − L)ᵀ(I − L)]`.
+//! * Variance of the centre: `Σ_i w_i(x)² σ̂²(X_i)` with `w = l` (the paper) or the weights of the
+//!   bias-corrected centre (see [`IntervalVariance`]).
+//! * Intervals: `d̂ − bias ± z √Var` (confidence), `d̂ − bias ± z √(σ̂²(x) + Var)` (prediction).
+
+use faer::{Mat, MatRef};
+use serde::{Deserialize, Serialize};
+
+use super::fit::Lssvm;
+use super::kernel::{self, KernelKind};
+use super::settings::IntervalVariance;
+use super::smoother;
+use super::tuning::{self, Axis, Choice, Cost, Target};
+use crate::error::Result;
+
+/// Floor of the heteroscedastic denominator `1 + S(x)ᵀ diag(LLᵀ − L − Lᵀ)`.
+pub(crate) const DENOMINATOR_FLOOR: f64 = 1e-6;
+/// Floor of noise variances, relative to the sample variance of the output.
+pub(crate) const VARIANCE_FLOOR_REL: f64 = 1e-12;
+
+/// The noise-variance model of one group of outputs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) enum Noise {
+    /// One `σ̂²` per output.
+    Homoscedastic {
+        /// `σ̂²_j`.
+        variance: Vec<f64>,
+    },
+    /// An LS-SVM with columns `e²_1, …, e²_k, g` (`g = diag(LLᵀ − L − Lᵀ)`).
+    Heteroscedastic {
+        /// The variance model.
+        model: Lssvm,
+    },
+}
+
+/// Everything the intervals of one group of outputs sharing a factorisation need.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Group {
+    /// The outputs (columns of `Y`) of this group.
+    pub outputs: Vec<usize>,
+    /// The main fit (with smoother).
+    pub main: Lssvm,
+    /// The bias pilot (fourth-order kernel, with smoother).
+    pub pilot: Lssvm,
+    /// The noise model.
+    pub noise: Noise,
+    /// Main fit at the training points, column-major `n × k`.
+    pub fitted: Vec<f64>,
+    /// The main LS-SVM fitted to the pilot's training values `m̃` (same factorisation): its
+    /// prediction at `x` is `l(x)ᵀ m̃`, computed without forming `l(x)`. Support values,
+    /// column-major `n × k`.
+    pub smoothed_pilot_alpha: Vec<f64>,
+    /// Bias terms of that fit (length `k`).
+    pub smoothed_pilot_b: Vec<f64>,
+    /// `σ̂²(X_i)`, column-major `n × k`.
+    pub noise_train: Vec<f64>,
+    /// Floor of the noise variance, one per output.
+    pub noise_floor: Vec<f64>,
+    /// LOO scores of the main fit, the pilot and the noise model (NaN where not tuned).
+    pub scores: [f64; 3],
+}
+
+/// Interval ingredients of one group at `m` query points (each column-major `m × k`).
+pub(crate) struct Parts {
+    /// The LS-SVM prediction `d̂(x)`.
+    pub fit: Vec<f64>,
+    /// The estimated bias `l(x)ᵀ m̃ − m̃(x)`.
+    pub bias: Vec<f64>,
+    /// The variance of the interval centre.
+    pub variance: Vec<f64>,
+    /// The noise variance `σ̂²(x)`, when asked for.
+    pub noise: Option<Vec<f64>>,
+}
+
+/// `aᵀ b` for `a` (`n × m`) and column-major `b` (`n × k`), column-major `m × k`.
+fn at_b(a: MatRef<'_, f64>, b: &[f64], k: usize) -> Vec<f64> {
+    let n = a.nrows();
+    let out = a.transpose() * MatRef::from_column_major_slice(b, n, k);
+    let m = a.ncols();
+    let mut v = vec![0.0; m * k];
+    for j in 0..k {
+        for i in 0..m {
+            v[j * m + i] = out[(i, j)];
+        }
+    }
+    v
+}
+
+/// How the noise variance is estimated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum NoiseSpec {
+    /// One `σ̂²` per output.
+    Homoscedastic,
+    /// A variance LS-SVM tuned (LOO, mean absolute error as in LS-SVMlab) on these `log10` axes.
+    Heteroscedastic {
+        /// Axis of `log10 γ`.
+        gamma: Axis,
+        /// Axis of `log10 σ²`.
+        sigma2: Axis,
+    },
+}
+
+/// Sample variance (divisor `n − 1`).
+pub(crate) fn sample_variance(v: &[f64]) -> f64 {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    v.iter().map(|t| (t - mean) * (t - mean)).sum::<f64>() / (n - 1.0).max(1.0)
+}
+
+impl Group {
+    /// Fits one group of outputs: the main LS-SVM at `main`, the fourth-order pilot at `pilot`
+    /// (both with smoother data), the main system once more on the pilot's training values (for
+    /// the bias; the same factorisation solves `[Y | m̃]`), and the noise model.
+    ///
+    /// `yg` is column-major `n × k` (`k = outputs.len()`).
+    ///
+    /// # Errors
+    /// [`crate::Error::Singular`] from the solves or the variance model's tuning.
+    pub fn build(
+        d2: &[f64],
+        n: usize,
+        p: usize,
+        outputs: Vec<usize>,
+        yg: Vec<f64>,
+        main_choice: Choice,
+        pilot_choice: Choice,
+        noise: NoiseSpec,
+    ) -> Result<Group> {
+        let k = outputs.len();
+        let pilot = Lssvm::fit(d2, n, p, KernelKind::Rbf4, pilot_choice.gamma, pilot_choice.sigma2, &yg, k, true)?;
+        let pilot_train = pilot.fitted(&yg);
+        let mut rhs = yg.clone();
+        rhs.extend_from_slice(&pilot_train);
+        let both = Lssvm::fit(d2, n, p, KernelKind::Rbf, main_choice.gamma, main_choice.sigma2, &rhs, 2 * k, true)?;
+        let smoothed_pilot_alpha = both.alpha[n * k..].to_vec();
+        let smoothed_pilot_b = both.b[k..].to_vec();
+        let main_fit = Lssvm { alpha: both.alpha[..n * k].to_vec(), b: both.b[..k].to_vec(), k, ..both };
+        let floor: Vec<f64> = (0..k)
+            .map(|c| VARIANCE_FLOOR_REL * sample_variance(&yg[c * n..(c + 1) * n]).max(f64::MIN_POSITIVE) + f64::MIN_POSITIVE)
+            .collect();
+        let (noise, noise_score) = match noise {
+            NoiseSpec::Homoscedastic => (Noise::Homoscedastic { variance: homoscedastic_variance(&main_fit)? }, f64::NAN),
+            NoiseSpec::Heteroscedastic { gamma, sigma2 } => {
+                let targets = noise_targets(&main_fit)?;
+                // Each output's mean absolute LOO error relative to its mean squared residual;
+                // the last column (the denominator's g) is carried along, not scored.
+                let mut weights: Vec<f64> =
+                    (0..k).map(|c| 1.0 / (targets[c * n..(c + 1) * n].iter().sum::<f64>() / n as f64).max(floor[c])).collect();
+                weights.push(0.0);
+                let t = Target { y: &targets, k: k + 1, weights, cost: Cost::Mae };
+                let c = tuning::tune(d2, n, p, KernelKind::Rbf, &t, gamma, sigma2)?;
+                let model = Lssvm::fit(d2, n, p, KernelKind::Rbf, c.gamma, c.sigma2, &targets, k + 1, false)?;
+                (Noise::Heteroscedastic { model }, c.score)
+            }
+        };
+        let noise_train = Group::noise_at_training(&noise, &main_fit, &floor)?;
+        Ok(Group {
+            fitted: main_fit.fitted(&yg),
+            outputs,
+            main: main_fit,
+            pilot,
+            smoothed_pilot_alpha,
+            smoothed_pilot_b,
+            noise,
+            noise_train,
+            noise_floor: floor,
+            scores: [main_choice.score, pilot_choice.score, noise_score],
+        })
+    }
+
+    /// The noise variance at the training points and the floor, from the residuals of `main`.
+    pub fn noise_at_training(noise: &Noise, main: &Lssvm, floor: &[f64]) -> Result<Vec<f64>> {
+        let n = main.n;
+        let k = main.k;
+        Ok(match noise {
+            Noise::Homoscedastic { variance } => (0..n * k).map(|t| variance[t / n].max(floor[t / n])).collect(),
+            Noise::Heteroscedastic { model } => {
+                // Fitted values of the variance model: targets − α/γ.
+                let targets = noise_targets(main)?;
+                let f = model.fitted(&targets);
+                (0..n * k)
+                    .map(|t| {
+                        let (i, j) = (t % n, t / n);
+                        let den = (1.0 + f[k * n + i]).max(DENOMINATOR_FLOOR);
+                        (f[t].max(0.0) / den).max(floor[j])
+                    })
+                    .collect()
+            }
+        })
+    }
+
+    /// The interval ingredients at the row-major `m × p` queries `xq`.
+    pub fn parts(&self, x: &[f64], p: usize, xq: &[f64], kind: IntervalVariance, want_noise: bool) -> Result<Parts> {
+        let n = self.main.n;
+        let k = self.main.k;
+        let m = xq.len() / p.max(1);
+        let kq = kernel::cross_gram(x, n, xq, m, p, self.main.kernel, self.main.sigma2);
+        let fit = self.main.predict_from(kq.as_ref());
+        let l = smoother::rows_from(&self.main, kq.as_ref())?;
+        let kp = kernel::cross_gram(x, n, xq, m, p, KernelKind::Rbf4, self.pilot.sigma2);
+        let pilot_x = self.pilot.predict_from(kp.as_ref());
+        let lm = at_b(kq.as_ref(), &self.smoothed_pilot_alpha, k);
+        let bias: Vec<f64> = (0..m * k).map(|t| lm[t] + self.smoothed_pilot_b[t / m] - pilot_x[t]).collect();
+        let w = match kind {
+            IntervalVariance::Smoother => l,
+            IntervalVariance::CorrectedCentre => {
+                // w = l − L̃ᵀl + m̃(x) = P̃ (k̃(x) + l/γ̃) + Z̃⁻¹1/c̃.
+                let arg = Mat::from_fn(n, m, |i, j| kp[(i, j)] + l[(i, j)] / self.pilot.gamma);
+                smoother::rows_from(&self.pilot, arg.as_ref())?
+            }
+        };
+        let w2 = Mat::from_fn(n, m, |i, j| w[(i, j)] * w[(i, j)]);
+        let variance = at_b(w2.as_ref(), &self.noise_train, k);
+        let noise = if want_noise {
+            Some(match &self.noise {
+                Noise::Homoscedastic { variance } => (0..m * k).map(|t| variance[t / m].max(self.noise_floor[t / m])).collect(),
+                Noise::Heteroscedastic { model } => {
+                    let kv = kernel::cross_gram(x, n, xq, m, p, model.kernel, model.sigma2);
+                    let t = model.predict_from(kv.as_ref());
+                    (0..m * k)
+                        .map(|s| {
+                            let (i, j) = (s % m, s / m);
+                            let den = (1.0 + t[k * m + i]).max(DENOMINATOR_FLOOR);
+                            (t[s].max(0.0) / den).max(self.noise_floor[j])
+                        })
+                        .collect()
+                }
+            })
+        } else {
+            None
+        };
+        Ok(Parts { fit, bias, variance, noise })
+    }
+}
+
+/// The targets of the heteroscedastic variance model, column-major `n × (k + 1)`: the squared
+/// residuals `e² = (α/γ)²` of each output, then `g = diag(LLᵀ − L − Lᵀ)`.
+pub(crate) fn noise_targets(main: &Lssvm) -> Result<Vec<f64>> {
+    let mut t: Vec<f64> = main.alpha.iter().map(|a| (a / main.gamma) * (a / main.gamma)).collect();
+    t.extend(smoother::residual_gain(main)?);
+    Ok(t)
+}
+
+/// The homoscedastic `σ̂²_j = ‖e_j‖² / tr[(I − L)ᵀ(I − L)]` of every output of `main`.
+pub(crate) fn homoscedastic_variance(main: &Lssvm) -> Result<Vec<f64>> {
+    let n = main.n;
+    let g = smoother::residual_gain(main)?;
+    let trace: f64 = g.iter().map(|gi| 1.0 + gi).sum::<f64>().max(DENOMINATOR_FLOOR);
+    Ok((0..main.k)
+        .map(|j| main.alpha[j * n..(j + 1) * n].iter().map(|a| (a / main.gamma) * (a / main.gamma)).sum::<f64>() / trace)
+        .collect())
+}

@@ -1,0 +1,172 @@
+//! Kernels and kernel matrices.
+//!
+//! Convention: the RBF kernel is `K(x, z) = exp(−‖x − z‖² / σ²)` with `σ` the bandwidth; the code
+//! passes `σ²` around as `sigma2`. LS-SVMlab 1.8 uses `exp(−‖x − z‖² / (2·sig2))`, i.e.
+//! `sig2 = σ²/2`.
+
+use faer::Mat;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Below this many kernel entries, matrices are built on one thread (rayon's overhead would
+/// dominate).
+const PARALLEL_ENTRIES: usize = 1 << 15;
+
+/// The kernel families of the estimator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum KernelKind {
+    /// `exp(−‖x − z‖²/σ²)`: the main fit and the variance model.
+    Rbf,
+    /// The fourth-order Gaussian kernel `½(d + 2 − ‖u‖²) φ_d(u)` of the bias pilot, with
+    /// `u = √2 (x − z)/σ` so that its Gaussian factor is the RBF above, normalised to 1 at 0:
+    /// `(1 − 2‖x − z‖²/((d + 2) σ²)) exp(−‖x − z‖²/σ²)`. Its moments of order 1 to 3 vanish
+    /// (a smoother of order four), and its Fourier transform `∝ (2 + ‖ω‖²) e^{−‖ω‖²/2}` is
+    /// positive, so its Gram matrices are positive semi-definite.
+    Rbf4,
+}
+
+impl KernelKind {
+    /// The kernel value at squared distance `r2 = ‖x − z‖²`.
+    ///
+    /// # Arguments
+    /// * `r2` — squared Euclidean distance (≥ 0).
+    /// * `sigma2` — squared bandwidth `σ²` (> 0).
+    /// * `dim` — input dimension `d` (enters only [`KernelKind::Rbf4`]).
+    ///
+    /// # Example
+    /// ```
+    /// use safeplan_core::estimator::KernelKind;
+    /// assert!((KernelKind::Rbf.eval_sq(2.0, 2.0, 1) - (-1.0f64).exp()).abs() < 1e-15);
+    /// ```
+    pub fn eval_sq(self, r2: f64, sigma2: f64, dim: usize) -> f64 {
+        let t = r2 / sigma2;
+        match self {
+            KernelKind::Rbf => (-t).exp(),
+            KernelKind::Rbf4 => (1.0 - 2.0 * t / (dim as f64 + 2.0)) * (-t).exp(),
+        }
+    }
+}
+
+/// Squared Euclidean distance of two points.
+pub(crate) fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(u, v)| (u - v) * (u - v)).sum()
+}
+
+/// The symmetric `n × n` matrix of squared distances of the rows of `x` (row-major `n × p`),
+/// stored column-major (equal to row-major by symmetry).
+pub(crate) fn pairwise_sq_dists(x: &[f64], n: usize, p: usize) -> Vec<f64> {
+    let mut d2 = vec![0.0; n * n];
+    let fill = |(j, col): (usize, &mut [f64])| {
+        let xj = &x[j * p..(j + 1) * p];
+        for (i, v) in col.iter_mut().enumerate() {
+            *v = sq_dist(&x[i * p..(i + 1) * p], xj);
+        }
+    };
+    if n * n >= PARALLEL_ENTRIES {
+        d2.par_chunks_mut(n.max(1)).enumerate().for_each(fill);
+    } else {
+        d2.chunks_mut(n.max(1)).enumerate().for_each(fill);
+    }
+    d2
+}
+
+/// The Gram matrix `Ω_ij = K(X_i, X_j)` from precomputed squared distances, plus `shift` on the
+/// diagonal (`1/γ` gives `Z = Ω + I/γ`).
+pub(crate) fn gram(d2: &[f64], n: usize, kind: KernelKind, sigma2: f64, dim: usize, shift: f64) -> Mat<f64> {
+    debug_assert_eq!(d2.len(), n * n);
+    let mut out = Mat::<f64>::zeros(n, n);
+    fill_columns(&mut out, n * n >= PARALLEL_ENTRIES, |i, j| kind.eval_sq(d2[j * n + i], sigma2, dim) + if i == j { shift } else { 0.0 });
+    out
+}
+
+/// The cross kernel matrix `K_ij = K(X_i, Xq_j)` (`n × m`): column `j` is `k(Xq_j)`.
+///
+/// `x` is row-major `n × p`, `xq` row-major `m × p`.
+pub(crate) fn cross_gram(x: &[f64], n: usize, xq: &[f64], m: usize, p: usize, kind: KernelKind, sigma2: f64) -> Mat<f64> {
+    let mut out = Mat::<f64>::zeros(n, m);
+    fill_columns(&mut out, n * m >= PARALLEL_ENTRIES, |i, j| {
+        kind.eval_sq(sq_dist(&x[i * p..(i + 1) * p], &xq[j * p..(j + 1) * p]), sigma2, p)
+    });
+    out
+}
+
+/// Sets `out[(i, j)] = value(i, j)` column by column, in parallel if asked.
+fn fill_columns(out: &mut Mat<f64>, parallel: bool, value: impl Fn(usize, usize) -> f64 + Sync) {
+    let each = |(j, mut col): (usize, faer::ColMut<'_, f64>)| {
+        for i in 0..col.nrows() {
+            col[i] = value(i, j);
+        }
+    };
+    if parallel {
+        out.par_col_iter_mut().enumerate().for_each(each);
+    } else {
+        out.col_iter_mut().enumerate().for_each(each);
+    }
+}
+
+/// Squared-distance statistics that set the default bandwidth search range: the median squared
+/// nearest-neighbour distance and the largest squared distance. Both are positive (a fallback
+/// of `1` replaces a zero, e.g. when all inputs coincide).
+pub(crate) fn distance_scales(d2: &[f64], n: usize) -> (f64, f64) {
+    let mut nn: Vec<f64> = (0..n)
+        .map(|j| (0..n).filter(|&i| i != j).map(|i| d2[j * n + i]).filter(|&v| v > 0.0).fold(f64::INFINITY, f64::min))
+        .filter(|v| v.is_finite())
+        .collect();
+    let max = d2.iter().copied().fold(0.0, f64::max);
+    if nn.is_empty() || max <= 0.0 {
+        return (1.0, 1.0);
+    }
+    nn.sort_by(f64::total_cmp);
+    (nn[nn.len() / 2], max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn estimator_rbf4_is_a_fourth_order_kernel() {
+        // In 1-D with t = x/σ: ∫ K = c, ∫ t² K = 0 (fourth order); check by quadrature.
+        let sigma2 = 0.7_f64;
+        let (mut m0, mut m2, mut m4) = (0.0, 0.0, 0.0);
+        let h = 1e-3;
+        for k in -20_000..=20_000 {
+            let x = k as f64 * h;
+            let v = KernelKind::Rbf4.eval_sq(x * x, sigma2, 1) * h;
+            m0 += v;
+            m2 += x * x * v;
+            m4 += x.powi(4) * v;
+        }
+        assert!(m0 > 0.1);
+        assert!(m2.abs() < 1e-9 * m0, "second moment {m2}");
+        assert!(m4.abs() > 1e-3, "fourth moment {m4}");
+        // In 2-D the radial second moment ∫ ‖x‖² K d²x vanishes too.
+        let mut r0 = 0.0;
+        let mut r2 = 0.0;
+        for k in 0..20_000 {
+            let r = (k as f64 + 0.5) * h;
+            let v = KernelKind::Rbf4.eval_sq(r * r, sigma2, 2) * r * h;
+            r0 += v;
+            r2 += r * r * v;
+        }
+        assert!(r2.abs() < 1e-9 * r0, "2-D second moment {r2}");
+    }
+
+    #[test]
+    fn estimator_gram_is_symmetric_and_matches_cross_gram() {
+        let x = [0.0, 0.0, 1.0, 0.5, -0.3, 2.0];
+        let d2 = pairwise_sq_dists(&x, 3, 2);
+        let g = gram(&d2, 3, KernelKind::Rbf, 1.5, 2, 0.25);
+        let c = cross_gram(&x, 3, &x, 3, 2, KernelKind::Rbf, 1.5);
+        for i in 0..3 {
+            assert!((g[(i, i)] - 1.25).abs() < 1e-15);
+            for j in 0..3 {
+                assert_eq!(g[(i, j)], g[(j, i)]);
+                if i != j {
+                    assert!((g[(i, j)] - c[(i, j)]).abs() < 1e-15);
+                }
+            }
+        }
+        assert!((c[(0, 1)] - (-(1.0 + 0.25) / 1.5f64).exp()).abs() < 1e-15);
+    }
+}
