@@ -53,7 +53,18 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=16000)
     ap.add_argument("--schemes", nargs="+", default=["nearest", "igame", "barycentric"])
     ap.add_argument("--r", type=float, default=0.3)
+    ap.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a Planner keyword option, e.g. --option theta=1.0 --option max_inputs=16",
+    )
     args = ap.parse_args()
+    options = {}
+    for item in args.option:
+        name, value = item.split("=", 1)
+        options[name] = float(value) if "." in value else int(value)
     rng = np.random.default_rng(1)
     p2 = b2_points(rng)
     t2 = gt.b2_time(p2, r=args.r)
@@ -78,7 +89,13 @@ def main() -> None:
             ("B3", b3, zermelo, p3, t3),
         ]:
             planner = sp.Planner(
-                world, dyn, goal, disturbance_bound=args.r, scheme=scheme, initial_samples=args.n
+                world,
+                dyn,
+                goal,
+                disturbance_bound=args.r,
+                scheme=scheme,
+                initial_samples=args.n,
+                **options,
             )
             report = planner.solve(max_samples=args.n)
             t = planner.time_to_goal(pts)
