@@ -13,9 +13,33 @@
 //! factorisation of `Ω + I/γ` (and one `P`) serves all of them; likewise one pilot `(γ̃, σ̃)` and
 //! one variance model `(γ_v, σ_v)`. Otherwise each component is tuned and factorised alone.
 //!
-//! Files: [`kernel`](self::KernelKind) (kernels), `fit` (the solve), `tuning` (LOO search),
+//! Files: `kernel` (kernels, [`KernelKind`]), `fit` (the solve), `tuning` (LOO search),
 //! `smoother` (`l(x)`, `L`), `intervals` (bias, variance, bands), `normal` (quantiles),
 //! `settings`.
+//!
+//! # Measured coverage
+//!
+//! Nominal 0.95; `y = sinc(x) + s(x) ε` (normalised sinc), `x = linspace(−3, 3, 301)`, 200
+//! seeded replications, evaluated at 101 points of `[−2.5, 2.5]`; "Sinc" has `s = 0.1`,
+//! "HetSinc" `s(x) = 0.05 + 0.1 (x + 3)/6`; default heteroscedastic noise model. Monte Carlo
+//! standard error about 0.007 for the pointwise means.
+//!
+//! | problem, pilot, `(γ, σ)` tuned on | CI, paper variance | CI, corrected centre | simultaneous (corrected) | prediction |
+//! |---|---|---|---|---|
+//! | Sinc, `Tuned`, same data | 0.929 | 0.937 | 0.97 | 0.946 |
+//! | Sinc, `MatchMain`, same data | 0.921 | 0.938 | 0.975 | 0.946 |
+//! | HetSinc, `Tuned`, same data | 0.928 | 0.940 | 0.965 | 0.949 |
+//! | HetSinc, `MatchMain`, same data | 0.923 | 0.940 | 0.975 | 0.949 |
+//! | Sinc, `Tuned`, independent data | 0.922 | 0.949 | 0.975 | 0.948 |
+//! | Sinc, `MatchMain`, independent data | 0.939 | 0.954 | 0.98 | 0.947 |
+//!
+//! The paper's variance (`Σ l_i² σ̂²`) ignores the variance the bias estimate adds to the
+//! centre: that is the main cause of its under-coverage, and
+//! [`IntervalVariance::CorrectedCentre`] (the default) removes it. What remains (≈ 0.01) is the
+//! effect of choosing `(γ, σ)` on the same data (the independent-data rows). The prediction
+//! intervals needed the bandwidth search to start at the median nearest-neighbour distance:
+//! below it the variance model could nearly interpolate the squared residuals unseen by
+//! leave-one-out (pointwise `σ̂²` off by `e^{±0.5}`), and prediction intervals covered 0.93.
 //!
 //! # Example
 //! ```

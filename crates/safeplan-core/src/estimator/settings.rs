@@ -13,24 +13,30 @@ use crate::error::{Error, Result};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum IntervalVariance {
     /// `Var(x) = Σ_i l_i(x)² σ̂²(X_i)`: the variance of the *uncorrected* fit, as in the paper
-    /// (eq. 8) and LS-SVMlab's `cilssvm.m`. It ignores the noise the bias estimate adds and
-    /// under-covers (about 0.91–0.93 at nominal 0.95 on the sinc benchmark).
+    /// (eq. 8) and LS-SVMlab's `cilssvm.m`. It ignores the noise the bias estimate adds, and
+    /// under-covers: pointwise 0.92–0.93 at nominal 0.95 on the sinc benchmarks (see the
+    /// [module documentation](super)), 0.92–0.94 even when `(γ, σ)` come from independent data.
     Smoother,
     /// `Var(x) = Σ_i w_i(x)² σ̂²(X_i)` with `w(x) = l(x) − L̃ᵀ l(x) + m̃(x)`, the weights of the
     /// bias-corrected centre: "robust bias correction" (Calonico, Cattaneo & Farrell, JASA
-    /// 113:767–779, 2018). Costs a second `n × n` by `n × m` product per query batch.
+    /// 113:767–779, 2018). Pointwise 0.937–0.940 with `(γ, σ)` tuned on the same data and
+    /// 0.949–0.954 with `(γ, σ)` from independent data. Costs a second `n × n` by `n × m`
+    /// product per query batch.
     CorrectedCentre,
 }
 
 /// How the hyper-parameters of the fourth-order bias pilot `m̃` are chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum PilotBandwidth {
-    /// By the pilot's own leave-one-out error on the data (LS-SVMlab's `cilssvm.m`, which uses
-    /// 10-fold cross-validation). The pilot then smooths as much as the main fit, and the bias
-    /// correction shrinks where it is needed most.
+    /// By the pilot's own leave-one-out error on the data, independently of the main fit (as
+    /// LS-SVMlab's `cilssvm.m`, which uses 10-fold cross-validation). Measured: the pilot then
+    /// picks `σ̃ ≈ 1.1 σ`, `γ̃ ≈ 0.6 γ`, i.e. it smooths about as much as the main fit, so the
+    /// bias estimate misses what the main fit smooths away (DESIGN.md's "collapse").
     Tuned,
-    /// The pilot uses the main fit's `(γ, σ)` with the fourth-order kernel (the choice `ρ = 1`
-    /// of Calonico, Cattaneo & Farrell, 2018).
+    /// The pilot uses the main fit's `(γ, σ)` with the fourth-order kernel: the choice `ρ = 1`
+    /// of Calonico, Cattaneo & Farrell (2018), for which the corrected centre is a higher-order
+    /// smoother at the main fit's scale. Same coverage as [`PilotBandwidth::Tuned`] within the
+    /// Monte Carlo error, and a third cheaper to fit (one tuning fewer).
     MatchMain,
 }
 

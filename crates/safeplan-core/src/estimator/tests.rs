@@ -348,10 +348,11 @@ fn coverage(problem: Problem, pilot: PilotBandwidth, reps: usize, n: usize, seed
 fn estimator_sinc_coverage_monte_carlo() {
     // 20 seeded replications of LS-SVMlab's sinc problem, n = 301, nominal 0.95, default
     // settings (tuned pilot, heteroscedastic noise model). Measured with these seeds:
-    // Smoother (the paper's variance) CI 0.911, CorrectedCentre CI 0.926, PI 0.947. Over 200
-    // replications (estimator_sinc_coverage_measurement): see the report in mod.rs. Per
-    // replication the coverage is bimodal (errors are smooth in x), so the mean of 20 has a
-    // standard error of about 0.02; the bounds below fail for a variance off by ~25 %.
+    // Smoother (the paper's variance) CI 0.909, CorrectedCentre CI 0.922, prediction 0.948;
+    // over 200 replications 0.929 / 0.937 / 0.946 (estimator_sinc_coverage_measurement and the
+    // table in mod.rs). Per replication the coverage is bimodal (the errors are smooth in x), so
+    // the mean of 20 has a standard error of about 0.02: the bounds sit two of them below the
+    // measurement and fail for a standard error ~20 % too small.
     let [paper, fixed] = coverage(Problem::Sinc, PilotBandwidth::Tuned, 20, 301, 0, false);
     println!("sinc n=301, 20 reps: Smoother variance {paper:?}");
     println!("sinc n=301, 20 reps: CorrectedCentre variance {fixed:?}");
