@@ -564,6 +564,7 @@ impl FittedEstimator {
             if k == 0
                 || !lssvm_ok(&g.main, k, true)
                 || !lssvm_ok(&g.pilot, k, true)
+                || g.main.kernel != KernelKind::Rbf
                 || g.pilot.kernel != KernelKind::Rbf4
                 || g.fitted.len() != n * k
                 || g.smoothed_pilot_alpha.len() != n * k
