@@ -17,6 +17,7 @@ Examples
 from ._core import (
     Ball,
     Box,
+    DisturbanceBoxes,
     DoubleIntegrator,
     GridField,
     LinearDynamics,
@@ -32,6 +33,7 @@ from ._core import (
     World,
     __version__,
 )
+from .estimator import Estimator
 from .exceptions import (
     DimensionError,
     InvalidParameterError,
@@ -41,12 +43,15 @@ from .exceptions import (
     ScenarioError,
     SingularDataError,
 )
+from .residuals import residuals
 
 __all__ = [
     "Ball",
     "Box",
     "DimensionError",
+    "DisturbanceBoxes",
     "DoubleIntegrator",
+    "Estimator",
     "GridField",
     "InvalidParameterError",
     "InvalidProblemError",
@@ -66,4 +71,5 @@ __all__ = [
     "VortexField",
     "World",
     "__version__",
+    "residuals",
 ]

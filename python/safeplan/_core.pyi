@@ -39,8 +39,11 @@ __all__ = [
     "UniformField",
     "VortexField",
     "GridField",
+    "DisturbanceBoxes",
+    "Lssvm",
     "_dynamics_from_bytes",
     "_field_from_bytes",
+    "_lssvm_from_bytes",
     "_planner_from_bytes",
 ]
 
@@ -921,7 +924,13 @@ class Planner:
         The bound ``r`` on the Euclidean norm of the disturbance ``d``, finite and
         ``>= 0`` (length/s for the velocity disturbances of SingleIntegrator and
         Unicycle, length/s² for DoubleIntegrator). It must be below the control
-        authority (``max_speed``, ``speed`` or ``max_accel``).
+        authority (``max_speed``, ``speed`` or ``max_accel``). ``None`` means 0 unless
+        ``disturbance`` is given.
+    disturbance : DisturbanceBoxes, optional, keyword-only
+        A state-dependent disturbance set ``D(x)`` (boxes on a grid of positions, e.g.
+        from :meth:`Estimator.disturbance_field`) in place of the ball
+        ``|d| <= disturbance_bound``; give one or the other. The robust maximum is taken
+        over the corners of the box at each sample's position.
     seed : int, default 0, keyword-only
         Seed of every random choice (sampler shift or draws): a seed reproduces a run
         exactly. ``0 <= seed < 2**64``.
@@ -1050,7 +1059,8 @@ class Planner:
         dynamics: _Dynamics,
         goal: _Shape,
         *,
-        disturbance_bound: float = 0.0,
+        disturbance_bound: float | None = None,
+        disturbance: DisturbanceBoxes | None = None,
         seed: int = 0,
         **options: Unpack[_PlannerOptions],
     ) -> Self: ...
@@ -1291,7 +1301,7 @@ class Planner:
         """The seed."""
     @property
     def disturbance_bound(self) -> float:
-        """The disturbance bound ``r``."""
+        """The disturbance bound ``r`` (for a :class:`DisturbanceBoxes` set, its ``sup_norm``)."""
     @property
     def state_dim(self) -> int:
         """Dimension of the state."""
@@ -1459,6 +1469,111 @@ class GridField:
     def __reduce__(self) -> tuple[Callable[[bytes], _Field], tuple[bytes]]: ...
 
 @final
+class DisturbanceBoxes:
+    """A state-dependent disturbance set ``D(x) = [low(x), high(x)]`` (a box per position).
+
+    Boxes are given at the nodes of a regular grid over ``[lower, upper]`` (the position
+    coordinates), interpolated multilinearly in between and clamped outside the grid. Pass
+    it to :class:`Planner` as ``disturbance=``; :meth:`Estimator.disturbance_field` builds
+    one from learned confidence boxes.
+
+    Parameters
+    ----------
+    lower, upper : array_like, shape (k,)
+        Corners of the grid, ``k`` the world's dimension.
+    low, high : array_like, shape (n_1, ..., n_k, p)
+        The box at each grid node, ``low <= high``; ``n_i >= 2``; ``p`` the dynamics'
+        ``disturbance_dim``.
+
+    Raises
+    ------
+    DimensionError
+        Shapes that do not match or fewer than two nodes along an axis.
+    InvalidParameterError
+        Non-finite values, ``low > high`` or ``lower >= upper`` on an axis.
+    """
+
+    def __new__(
+        cls, lower: ArrayLike, upper: ArrayLike, low: ArrayLike, high: ArrayLike
+    ) -> Self: ...
+    def bounds(self, position: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The box ``(low, high)`` at one position, each of shape ``(p,)``."""
+    @property
+    def sup_norm(self) -> float:
+        """``sup_x max_{d in D(x)} |d|``: the largest corner norm over the grid nodes."""
+    @property
+    def shape(self) -> list[int]:
+        """Grid nodes per axis."""
+    @property
+    def dim(self) -> int:
+        """Dimension ``p`` of the disturbance."""
+    def __reduce__(self) -> tuple[type[DisturbanceBoxes], tuple[Any, ...]]: ...
+
+@final
+class Lssvm:
+    """The native LS-SVM fit behind :class:`safeplan.Estimator` (use that instead).
+
+    All arrays are 2-D: points ``(m, p)`` in, values ``(m, q)`` out. The work runs with
+    the GIL released and answers Ctrl-C between chunks of 2048 points.
+    """
+
+    @staticmethod
+    def fit(
+        x: ArrayLike,
+        y: ArrayLike,
+        *,
+        regularization: float | None = None,
+        bandwidth: float | None = None,
+        heteroscedastic: bool = True,
+        share_hyperparameters: bool = True,
+        interval_variance: str = "corrected",
+        pilot: str = "tuned",
+        regularization_range: tuple[float, float] = ...,
+        bandwidth_range: tuple[float, float] | None = None,
+    ) -> Lssvm:
+        """Fit; see :meth:`safeplan.Estimator.fit` for the parameters and errors."""
+    def predict(self, x: ArrayLike) -> NDArray[np.float64]:
+        """``d̂(x)``, shape ``(m, q)``."""
+    def bias_correction(self, x: ArrayLike) -> NDArray[np.float64]:
+        """The estimated smoothing bias, shape ``(m, q)``."""
+    def noise_variance(self, x: ArrayLike) -> NDArray[np.float64]:
+        """The noise variance ``σ̂²(x)``, shape ``(m, q)``."""
+    def standard_error(self, x: ArrayLike) -> NDArray[np.float64]:
+        """The standard error of the interval centre, shape ``(m, q)``."""
+    def nearest_data_distance(self, x: ArrayLike) -> NDArray[np.float64]:
+        """Distance to the nearest training input, shape ``(m, 1)``."""
+    def confidence_interval(
+        self, x: ArrayLike, alpha: float, simultaneous: bool
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Bias-corrected confidence band ``(lower, upper)``, each ``(m, q)``."""
+    def prediction_interval(
+        self, x: ArrayLike, alpha: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Prediction band ``(lower, upper)``, each ``(m, q)``."""
+    def smoother_rows(self, x: ArrayLike, output: int) -> NDArray[np.float64]:
+        """Smoother rows ``l(x)`` of one output, shape ``(m, n)``."""
+    def loo_residuals(self) -> NDArray[np.float64]:
+        """Closed-form leave-one-out residuals, shape ``(n, q)``."""
+    def fitted_values(self) -> NDArray[np.float64]:
+        """The fit at the training inputs, shape ``(n, q)``."""
+    def dual_coef(self) -> NDArray[np.float64]:
+        """Support values ``α``, shape ``(n, q)``."""
+    def intercept(self) -> list[float]:
+        """Intercept ``b`` of each output."""
+    def regularization(self) -> list[float]:
+        """``γ`` of each output."""
+    def bandwidth(self) -> list[float]:
+        """``σ`` of each output."""
+    def hyperparameters(self) -> list[dict[str, Any]]:
+        """Per output: ``main``, ``pilot``, ``variance`` (``(γ, σ)`` or None), ``loo_score``."""
+    def training_inputs(self) -> NDArray[np.float64]:
+        """Training inputs, shape ``(n, p)``."""
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """``(n, p, q)``."""
+    def __reduce__(self) -> tuple[Callable[[bytes], Lssvm], tuple[bytes]]: ...
+
+@final
 class Rollout:
     """One closed-loop run, from :meth:`Planner.rollout`."""
 
@@ -1507,6 +1622,15 @@ def _planner_from_bytes(data: bytes) -> Planner:
     ------
     InvalidParameterError
         ``data`` is not a saved planner.
+    """
+
+def _lssvm_from_bytes(bytes: bytes) -> Lssvm:
+    """Rebuild an LS-SVM from the bytes of its ``__reduce__`` (unpickling).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``bytes`` is not a saved estimator.
     """
 
 def _field_from_bytes(data: bytes) -> _Field:

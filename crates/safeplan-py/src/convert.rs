@@ -76,3 +76,9 @@ pub fn to_matrix<'py>(py: Python<'py>, data: Vec<f64>, cols: usize) -> PyResult<
 
 /// What `__reduce__` returns: a callable and its arguments.
 pub type Reduced<'py> = (Bound<'py, PyAny>, Bound<'py, PyTuple>);
+
+/// A pair of `(rows, cols)` arrays, e.g. the lower and upper ends of a band.
+pub type MatrixPair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// A pair of vectors.
+pub type VectorPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);

@@ -1,8 +1,10 @@
 //! Python bindings of safeplan: conversion and glue only; the algorithms live in safeplan-core.
 
 mod convert;
+mod disturbance;
 mod dynamics;
 mod errors;
+mod estimator;
 mod geometry;
 mod planner;
 mod sim;
@@ -28,6 +30,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyVortexField>()?;
     m.add_class::<sim::PyGridField>()?;
     m.add_class::<sim::PyRollout>()?;
+    m.add_class::<disturbance::PyDisturbanceBoxes>()?;
+    m.add_class::<estimator::PyLssvm>()?;
+    m.add_function(wrap_pyfunction!(estimator::_lssvm_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_field_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(dynamics::_dynamics_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(planner::_planner_from_bytes, m)?)?;

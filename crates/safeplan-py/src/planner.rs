@@ -12,6 +12,7 @@ use safeplan_core::sets::DisturbanceSet;
 use safeplan_core::sim::SimSettings;
 
 use crate::convert::{states, to_matrix};
+use crate::disturbance::PyDisturbanceBoxes;
 use crate::dynamics::{dynamics_object, dynamics_of};
 use crate::errors::{IntoPy, InvalidParameterError};
 use crate::geometry::{region_of, shape_object, PyWorld};
@@ -173,19 +174,26 @@ fn scalar_or_array<'py>(py: Python<'py>, v: Vec<f64>, single: bool) -> PyResult<
 #[pymethods]
 impl PyPlanner {
     #[new]
-    #[pyo3(signature = (world, dynamics, goal, *, disturbance_bound = 0.0, seed = 0, **options))]
+    #[pyo3(signature = (world, dynamics, goal, *, disturbance_bound = None, disturbance = None, seed = 0, **options))]
     fn new(
         world: PyRef<'_, PyWorld>,
         dynamics: &Bound<'_, PyAny>,
         goal: &Bound<'_, PyAny>,
-        disturbance_bound: f64,
+        disturbance_bound: Option<f64>,
+        disturbance: Option<PyRef<'_, PyDisturbanceBoxes>>,
         seed: u64,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let settings = settings_from(options)?;
         let dynamics = dynamics_of(dynamics)?;
         let goal = region_of(goal, "goal")?;
-        let disturbance = DisturbanceSet::Ball { radius: disturbance_bound, directions: settings.disturbance_directions };
+        let disturbance = match (disturbance_bound, disturbance) {
+            (Some(_), Some(_)) => {
+                return Err(InvalidParameterError::new_err("give disturbance_bound or disturbance, not both"));
+            }
+            (None, Some(boxes)) => DisturbanceSet::Grid(boxes.field.clone()),
+            (r, None) => DisturbanceSet::Ball { radius: r.unwrap_or(0.0), directions: settings.disturbance_directions },
+        };
         Ok(PyPlanner { inner: Planner::new(world.world.clone(), dynamics, goal, disturbance, settings, seed).py()? })
     }
 

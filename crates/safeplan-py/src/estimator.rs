@@ -1,0 +1,265 @@
+//! `Lssvm`: the fitted LS-SVM disturbance model of the core, behind `safeplan.Estimator`
+//! (which adds scikit-learn's conventions in Python). Work runs with the GIL released.
+
+use numpy::PyArray2;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use safeplan_core::estimator::{Estimator, EstimatorSettings, FittedEstimator, IntervalVariance, PilotBandwidth};
+
+use crate::convert::{matrix, to_matrix, MatrixPair, Reduced};
+use crate::errors::{IntoPy, InvalidParameterError};
+
+/// Query points per piece of work between checks for Ctrl-C.
+const QUERY_CHUNK: usize = 2048;
+
+/// A fitted LS-SVM with bias-corrected intervals. Arrays in and out are 2-D: `(m, p)` points,
+/// `(m, q)` results.
+#[pyclass(module = "safeplan._core", name = "Lssvm", frozen)]
+pub struct PyLssvm {
+    inner: FittedEstimator,
+}
+
+fn interval_variance(name: &str) -> PyResult<IntervalVariance> {
+    match name {
+        "corrected" => Ok(IntervalVariance::CorrectedCentre),
+        "smoother" => Ok(IntervalVariance::Smoother),
+        other => Err(InvalidParameterError::new_err(format!("interval_variance must be 'corrected' or 'smoother', got {other:?}"))),
+    }
+}
+
+fn pilot_bandwidth(name: &str) -> PyResult<PilotBandwidth> {
+    match name {
+        "tuned" => Ok(PilotBandwidth::Tuned),
+        "match" => Ok(PilotBandwidth::MatchMain),
+        other => Err(InvalidParameterError::new_err(format!("pilot must be 'tuned' or 'match', got {other:?}"))),
+    }
+}
+
+fn range(value: Option<(f64, f64)>) -> Option<[f64; 2]> {
+    value.map(|(a, b)| [a, b])
+}
+
+impl PyLssvm {
+    /// Evaluates `f` on the points in chunks, releasing the GIL and answering Ctrl-C between them.
+    fn chunked<'py, T: Send>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        f: impl Fn(&FittedEstimator, &[f64]) -> safeplan_core::Result<T> + Sync,
+        mut gather: impl FnMut(T),
+    ) -> PyResult<usize> {
+        let p = self.inner.input_dim();
+        let (data, m, _) = matrix(x, "X", Some(p))?;
+        if m == 0 {
+            gather(f(&self.inner, &[]).py()?);
+        }
+        for chunk in data.chunks(QUERY_CHUNK * p) {
+            let inner = &self.inner;
+            gather(py.detach(|| f(inner, chunk)).py()?);
+            py.check_signals()?;
+        }
+        Ok(m)
+    }
+
+    fn values<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        f: impl Fn(&FittedEstimator, &[f64]) -> safeplan_core::Result<Vec<f64>> + Sync,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mut out = Vec::new();
+        self.chunked(py, x, f, |v| out.extend(v))?;
+        to_matrix(py, out, self.inner.output_dim())
+    }
+
+    fn band<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        f: impl Fn(&FittedEstimator, &[f64]) -> safeplan_core::Result<(Vec<f64>, Vec<f64>)> + Sync,
+    ) -> PyResult<MatrixPair<'py>> {
+        let (mut lo, mut hi) = (Vec::new(), Vec::new());
+        self.chunked(py, x, f, |(l, h)| {
+            lo.extend(l);
+            hi.extend(h);
+        })?;
+        let q = self.inner.output_dim();
+        Ok((to_matrix(py, lo, q)?, to_matrix(py, hi, q)?))
+    }
+}
+
+#[pymethods]
+impl PyLssvm {
+    /// Fits the LS-SVM(s), the bias pilot(s) and the noise model(s); see `safeplan.Estimator`.
+    #[staticmethod]
+    #[pyo3(signature = (x, y, *, regularization = None, bandwidth = None, heteroscedastic = true,
+        share_hyperparameters = true, interval_variance = "corrected", pilot = "tuned",
+        regularization_range = (1e-3, 1e10), bandwidth_range = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn fit(
+        py: Python<'_>,
+        x: &Bound<'_, PyAny>,
+        y: &Bound<'_, PyAny>,
+        regularization: Option<f64>,
+        bandwidth: Option<f64>,
+        heteroscedastic: bool,
+        share_hyperparameters: bool,
+        interval_variance: &str,
+        pilot: &str,
+        regularization_range: (f64, f64),
+        bandwidth_range: Option<(f64, f64)>,
+    ) -> PyResult<Self> {
+        let settings = EstimatorSettings {
+            regularization,
+            bandwidth,
+            heteroscedastic,
+            share_hyperparameters,
+            interval_variance: self::interval_variance(interval_variance)?,
+            pilot_bandwidth: pilot_bandwidth(pilot)?,
+            regularization_range: [regularization_range.0, regularization_range.1],
+            bandwidth_range: range(bandwidth_range),
+        };
+        let (xd, n, p) = matrix(x, "X", None)?;
+        let (yd, ny, q) = matrix(y, "y", None)?;
+        if ny != n {
+            return Err(crate::errors::DimensionError::new_err(format!("X and y must have the same number of samples, got {n} and {ny}")));
+        }
+        let inner = py.detach(|| Estimator::fit(&xd, n, p, &yd, q, &settings)).py()?;
+        Ok(PyLssvm { inner })
+    }
+
+    /// `d̂(x)`, `(m, q)`.
+    fn predict<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.values(py, x, |e, c| e.predict(c))
+    }
+
+    /// The smoothing bias estimate; the interval centre is `predict − bias_correction`.
+    fn bias_correction<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.values(py, x, |e, c| e.bias_correction(c))
+    }
+
+    /// Noise variance `σ̂²(x)`.
+    fn noise_variance<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.values(py, x, |e, c| e.noise_variance(c))
+    }
+
+    /// Standard error of the interval centre.
+    fn standard_error<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.values(py, x, |e, c| e.standard_error(c))
+    }
+
+    /// Euclidean distance to the nearest training input, `(m, 1)`.
+    fn nearest_data_distance<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mut out = Vec::new();
+        self.chunked(py, x, |e, c| e.nearest_data_distance(c), |v| out.extend(v))?;
+        to_matrix(py, out, 1)
+    }
+
+    /// Bias-corrected confidence band; Šidák over all `m·q` values when `simultaneous`.
+    #[pyo3(signature = (x, alpha, simultaneous))]
+    fn confidence_interval<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        alpha: f64,
+        simultaneous: bool,
+    ) -> PyResult<MatrixPair<'py>> {
+        if simultaneous {
+            // The Šidák level counts every point, so the whole batch is one piece of work.
+            let p = self.inner.input_dim();
+            let (data, _, _) = matrix(x, "X", Some(p))?;
+            let inner = &self.inner;
+            let (lo, hi) = py.detach(|| inner.confidence_interval(&data, alpha, true)).py()?;
+            let q = self.inner.output_dim();
+            return Ok((to_matrix(py, lo, q)?, to_matrix(py, hi, q)?));
+        }
+        self.band(py, x, |e, c| e.confidence_interval(c, alpha, false))
+    }
+
+    /// Pointwise prediction band for new observations.
+    fn prediction_interval<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, alpha: f64) -> PyResult<MatrixPair<'py>> {
+        self.band(py, x, |e, c| e.prediction_interval(c, alpha))
+    }
+
+    /// Smoother rows `l(x)` of one output, `(m, n)`.
+    fn smoother_rows<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, output: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let p = self.inner.input_dim();
+        let (data, _, _) = matrix(x, "X", Some(p))?;
+        let inner = &self.inner;
+        let rows = py.detach(|| inner.smoother_rows(&data, output)).py()?;
+        to_matrix(py, rows, self.inner.n_samples())
+    }
+
+    /// Closed-form leave-one-out residuals, `(n, q)`.
+    fn loo_residuals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_matrix(py, self.inner.loo_residuals(), self.inner.output_dim())
+    }
+
+    /// The main fit at the training inputs, `(n, q)`.
+    fn fitted_values<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_matrix(py, self.inner.fitted_values(), self.inner.output_dim())
+    }
+
+    /// Support values α, `(n, q)`.
+    fn dual_coef<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_matrix(py, self.inner.alpha(), self.inner.output_dim())
+    }
+
+    /// Intercepts b, one per output.
+    fn intercept(&self) -> Vec<f64> {
+        self.inner.bias()
+    }
+
+    /// γ per output.
+    fn regularization(&self) -> Vec<f64> {
+        self.inner.regularization()
+    }
+
+    /// σ per output.
+    fn bandwidth(&self) -> Vec<f64> {
+        self.inner.bandwidth()
+    }
+
+    /// Hyper-parameters of every output's three models, as dicts.
+    fn hyperparameters<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        self.inner
+            .hyperparameters()
+            .into_iter()
+            .map(|h| {
+                let d = PyDict::new(py);
+                d.set_item("main", h.main)?;
+                d.set_item("pilot", h.pilot)?;
+                d.set_item("variance", h.variance)?;
+                d.set_item("loo_score", h.loo_score)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// Training inputs, `(n, p)`.
+    fn training_inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_matrix(py, self.inner.training_inputs().to_vec(), self.inner.input_dim())
+    }
+
+    /// `(n, p, q)`.
+    #[getter]
+    fn shape(&self) -> (usize, usize, usize) {
+        (self.inner.n_samples(), self.inner.input_dim(), self.inner.output_dim())
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        let f = py.import("safeplan._core")?.getattr("_lssvm_from_bytes")?;
+        let args = PyTuple::new(py, [self.inner.to_bytes()])?;
+        Ok((f, args))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Lssvm(n={}, p={}, q={})", self.inner.n_samples(), self.inner.input_dim(), self.inner.output_dim())
+    }
+}
+
+/// Restores a pickled `Lssvm`.
+#[pyfunction]
+pub fn _lssvm_from_bytes(bytes: Vec<u8>) -> PyResult<PyLssvm> {
+    Ok(PyLssvm { inner: FittedEstimator::from_bytes(&bytes).py()? })
+}

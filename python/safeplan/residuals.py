@@ -1,0 +1,126 @@
+"""Disturbance samples from measured trajectories: ``ẋ_numerical − g(x, u)``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .exceptions import DimensionError, InvalidParameterError
+
+__all__ = ["residuals"]
+
+
+def _disturbance_matrix(dynamics: Any, x: NDArray[np.float64], u: NDArray[np.float64]) -> Any:
+    """The matrix E of ``ẋ = g(x, u) + E d``, read off the dynamics' own rate."""
+    p = int(dynamics.disturbance_dim)
+    base = dynamics.rate(x[:1], u[:1])
+    cols = [dynamics.rate(x[:1], u[:1], np.eye(p)[j : j + 1])[0] - base[0] for j in range(p)]
+    return np.stack(cols, axis=1)
+
+
+def residuals(
+    times: ArrayLike,
+    states: ArrayLike,
+    controls: ArrayLike,
+    dynamics: Any,
+    *,
+    ends: str = "drop",
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Samples of the unknown disturbance along a trajectory.
+
+    At each interior sample ``i`` the derivative is the second-order central
+    difference for uneven steps (``h₋ = t_i − t_{i−1}``, ``h₊ = t_{i+1} − t_i``)::
+
+        ẋ_i ≈ (h₋² x_{i+1} − h₊² x_{i−1} + (h₊² − h₋²) x_i) / (h₋ h₊ (h₋ + h₊)),
+
+    and the known part is ``g(x_i, ·)`` averaged over the two control intervals
+    with the same weights the difference gives them, ``(h₊ g(x_i, u_{i−1}) +
+    h₋ g(x_i, u_i)) / (h₋ + h₊)`` (``controls[i]`` is held from ``times[i]``
+    on, as :class:`safeplan.Rollout` records it). For the single integrator with
+    a constant disturbance this is exact. The residual is mapped to disturbance
+    coordinates by least squares through the dynamics' ``E`` (the identity for
+    the single integrator).
+
+    Where ``g`` depends on the state and the control changes at ``t_i`` (the
+    unicycle's heading turns at a new rate), the state has a kink there and the
+    difference is only first order: error about ``speed · Δω · Δt / 4``.
+
+    Measurement noise of size ``s`` in the states becomes noise of size about
+    ``s / Δt`` in the residuals: sample more coarsely, or smooth the states,
+    before differencing noisy measurements.
+
+    Parameters
+    ----------
+    times : array_like, shape (k,)
+        Strictly increasing sample times, seconds (steps may be uneven).
+    states : array_like, shape (k, state_dim)
+        Measured states.
+    controls : array_like, shape (k, control_dim)
+        The control applied from each sample time on (the last row is unused).
+    dynamics : SingleIntegrator, LinearDynamics, Unicycle or DoubleIntegrator
+        The known dynamics ``g``.
+    ends : {"drop", "one_sided"}, default "drop"
+        ``"drop"``: the first and last samples, which have no central difference,
+        are left out (``k − 2`` rows). ``"one_sided"``: they get first-order
+        one-sided differences with the control of their interval (``k`` rows, less
+        accurate at the two ends).
+
+    Returns
+    -------
+    X : ndarray of shape (k − 2, state_dim) or (k, state_dim)
+        The states at which the disturbance was sampled.
+    Y : ndarray of shape (k − 2, disturbance_dim) or (k, disturbance_dim)
+        The disturbance samples.
+
+    Raises
+    ------
+    DimensionError
+        Mismatched lengths or widths, or fewer than 3 samples.
+    InvalidParameterError
+        NaN or infinite values, times that are not strictly increasing (repeated
+        times included: drop duplicated sensor readings first), or an unknown
+        ``ends``.
+    """
+    if ends not in ("drop", "one_sided"):
+        raise InvalidParameterError(f"ends must be 'drop' or 'one_sided', got {ends!r}")
+    t = np.asarray(times, dtype=np.float64)
+    x = np.asarray(states, dtype=np.float64)
+    u = np.asarray(controls, dtype=np.float64)
+    n_state, n_control = int(dynamics.state_dim), int(dynamics.control_dim)
+    if t.ndim != 1:
+        raise DimensionError(f"times must have shape (k,), got {t.shape}")
+    k = t.shape[0]
+    if x.shape != (k, n_state):
+        raise DimensionError(f"states must have shape ({k}, {n_state}), got {x.shape}")
+    if u.shape != (k, n_control):
+        raise DimensionError(f"controls must have shape ({k}, {n_control}), got {u.shape}")
+    if k < 3:
+        raise DimensionError(f"at least 3 samples are needed for central differences, got {k}")
+    for name, a in (("times", t), ("states", x), ("controls", u)):
+        if not np.isfinite(a).all():
+            raise InvalidParameterError(f"{name} must be finite")
+    if type(dynamics).__name__ == "Unicycle":
+        x = x.copy()
+        x[:, 2] = np.unwrap(x[:, 2])  # the heading is periodic: difference it unwrapped
+    steps = np.diff(t)
+    if (steps <= 0).any():
+        i = int(np.argmax(steps <= 0))
+        raise InvalidParameterError(
+            f"times must be strictly increasing; times[{i + 1}] = {t[i + 1]} follows "
+            f"times[{i}] = {t[i]} (drop repeated sensor readings first)"
+        )
+    hm, hp = steps[:-1, None], steps[1:, None]
+    xdot = (hm**2 * x[2:] - hp**2 * x[:-2] + (hp**2 - hm**2) * x[1:-1]) / (hm * hp * (hm + hp))
+    xi = x[1:-1]
+    g = (hp * dynamics.rate(xi, u[:-2]) + hm * dynamics.rate(xi, u[1:-1])) / (hm + hp)
+    r = xdot - g
+    if ends == "one_sided":
+        first = (x[1] - x[0]) / steps[0] - dynamics.rate(x[:1], u[:1])[0]
+        last = (x[-1] - x[-2]) / steps[-1] - dynamics.rate(x[-1:], u[-2:-1])[0]
+        r = np.vstack([first, r, last])
+        xi = x
+    e = _disturbance_matrix(dynamics, x, u)
+    d, *_ = np.linalg.lstsq(e, r.T, rcond=None)
+    return xi.copy(), np.ascontiguousarray(d.T)
