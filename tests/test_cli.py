@@ -1,4 +1,4 @@
-"""The command line, run in-process as ``safeplan.cli.main``."""
+"""The command line, run in-process as ``safeplan.cli.main``: the main job end to end."""
 
 import json
 
@@ -7,35 +7,105 @@ import pytest
 from matplotlib.image import imread
 
 from safeplan.cli import main
+from safeplan.scenario import DEFAULT_SCENARIO
 
-SUMMARY_KEYS = {
-    "status", "samples", "sweeps", "epochs", "residual", "solve_secs", "value_at_start",
-    "time_to_goal_at_start", "true_time_to_goal_at_start", "episodes", "bank", "collisions",
-    "true_bound",
-}
 EPISODE_KEYS = {"disturbance_bound", "reached", "collided", "time_to_goal", "min_clearance"}
+FIGURES = ("value.png", "disturbance.png", "episodes.png")
 
 
-def test_demo_writes_figure_and_summary(tmp_path, capsys):
-    out = tmp_path / "demo"
-    code = main(["demo", "--out", str(out), "--max-samples", "4000", "--time-limit", "60"])
+def check_figure(path):
+    """A real PNG of a readable size that is not a blank canvas."""
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert path.stat().st_size > 20_000
+    image = imread(path)
+    assert image.shape[0] > 400 and image.shape[1] > 600
+    assert float(np.std(image[..., :3])) > 0.05
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo")
+    code = main(["demo", "--out", str(out)])
     assert code == 0
+    return out, json.loads((out / "summary.json").read_text())
 
-    png = out / "value.png"
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert png.stat().st_size > 20_000
-    image = imread(png)
-    assert image.shape[0] > 300 and image.shape[1] > 300
-    assert float(np.std(image[..., :3])) > 0.05  # not a blank canvas
 
+def test_demo_learns_gets_faster_and_stays_safe(demo):
+    _, summary = demo
+    episodes = summary["episodes"]
+    assert len(episodes) == 8 and all(EPISODE_KEYS <= e.keys() for e in episodes)
+    assert {"bank", "collisions", "true_bound"} <= summary.keys()
+    assert summary["collisions"] == 0 and not any(e["collided"] for e in episodes)
+    assert all(e["reached"] for e in episodes)
+    # The bank holds at least two distinct bounds and the one in use decreases ...
+    assert len(set(summary["bank"])) >= 2
+    used = [b for e in episodes for b in e["bounds_used"]]
+    assert used[0] == 0.5 and used[-1] < 0.5
+    assert all(later <= earlier for earlier, later in zip(used, used[1:]))
+    # ... but never below the true sup |d| of the vortex.
+    assert summary["true_bound"] == pytest.approx(0.2, abs=1e-3)
+    assert min(used) >= summary["true_bound"]
+    # The last episode is at least 5 % faster than the first (measured: 7.1 %).
+    assert episodes[-1]["time_to_goal"] <= 0.95 * episodes[0]["time_to_goal"]
+
+
+def test_demo_monte_carlo_of_the_final_controller(demo):
+    _, summary = demo
+    mc = summary["monte_carlo"]
+    assert mc["final"]["runs"] == 200
+    assert mc["final"]["collisions"] == 0 and mc["final"]["reached"] == 200
+    # Within 10 % of a game planned with the true bound (measured: 1.000).
+    assert abs(mc["mean_time_ratio"] - 1.0) <= 0.10
+
+
+def test_demo_figures_and_report(demo, capsys):
+    out, summary = demo
+    for name in FIGURES:
+        check_figure(out / name)
+    report = (out / "report.md").read_text()
+    for name in FIGURES:
+        assert f"]({name})" in report
+    assert "| episode | bound in use |" in report
+    assert summary["figures"] == [*FIGURES, "report.md"]
+
+
+def test_run_a_scenario_file(tmp_path, capsys):
+    text = DEFAULT_SCENARIO.replace("episodes = 8", "episodes = 2")
+    path = tmp_path / "short.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--monte-carlo", "0"]) == 0
     summary = json.loads((out / "summary.json").read_text())
-    assert SUMMARY_KEYS <= summary.keys()
-    assert summary["samples"] > 0
-    assert len(summary["episodes"]) == 1 and EPISODE_KEYS <= summary["episodes"][0].keys()
-    assert summary["true_time_to_goal_at_start"] == pytest.approx(1.40447)
-
+    assert len(summary["episodes"]) == 2 and summary["scenario"] == str(path)
     printed = capsys.readouterr().out
-    assert "time to goal at start" in printed and "closed loop" in printed
+    assert "episode" in printed and "bound" in printed
+
+
+@pytest.mark.parametrize(
+    ("edit", "fragment"),
+    [
+        (lambda t: t.replace("strength = 0.2", ""), "strength"),
+        (lambda t: t.replace("strength = 0.2", 'strength = "strong"'), "strength"),
+        (lambda t: t.replace('type = "vortex"', 'type = "tornado"'), "tornado"),
+        (lambda t: t.replace("state = [0.1, 0.1]", "state = [0.5, 0.3]"), "collision"),
+        (lambda t: t.replace("[goal]", "[gaol]"), "gaol"),
+        (lambda t: t + "\n[run\n", "TOML"),
+    ],
+)
+def test_run_rejects_malformed_scenarios_with_one_line(tmp_path, capsys, edit, fragment):
+    path = tmp_path / "bad.toml"
+    bad = edit(DEFAULT_SCENARIO)
+    assert bad != DEFAULT_SCENARIO
+    path.write_text(bad)
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and fragment in err and "bad.toml" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_run_missing_file(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "nowhere.toml")]) == 1
+    assert "nowhere.toml" in capsys.readouterr().err
 
 
 def test_no_command_is_a_usage_error(capsys):

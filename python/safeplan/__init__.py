@@ -33,6 +33,7 @@ from ._core import (
     World,
     __version__,
 )
+from .controller import AnytimeController, Game
 from .estimator import Estimator
 from .exceptions import (
     DimensionError,
@@ -44,24 +45,30 @@ from .exceptions import (
     SingularDataError,
 )
 from .residuals import residuals
+from .scenario import Scenario, default_scenario, load_scenario, parse_scenario
+from .simulation import MonteCarloResult, monte_carlo, sample_starts, simulate
 
 __all__ = [
+    "AnytimeController",
     "Ball",
     "Box",
     "DimensionError",
     "DisturbanceBoxes",
     "DoubleIntegrator",
     "Estimator",
+    "Game",
     "GridField",
     "InvalidParameterError",
     "InvalidProblemError",
     "LinearDynamics",
+    "MonteCarloResult",
     "NotFittedError",
     "Planner",
     "Polygon",
     "Polyhedron",
     "Rollout",
     "SafeplanError",
+    "Scenario",
     "ScenarioError",
     "SingleIntegrator",
     "SingularDataError",
@@ -71,5 +78,11 @@ __all__ = [
     "VortexField",
     "World",
     "__version__",
+    "default_scenario",
+    "load_scenario",
+    "monte_carlo",
+    "parse_scenario",
     "residuals",
+    "sample_starts",
+    "simulate",
 ]

@@ -41,6 +41,8 @@ __all__ = [
     "GridField",
     "DisturbanceBoxes",
     "Lssvm",
+    "rollouts",
+    "simulate",
     "_dynamics_from_bytes",
     "_field_from_bytes",
     "_lssvm_from_bytes",
@@ -1325,6 +1327,38 @@ class Planner:
         is in progress, ``"time_limit"`` otherwise; :meth:`solve`'s own report tells the
         outcome of a call.
         """
+    def derive(
+        self,
+        *,
+        disturbance_bound: float | None = None,
+        disturbance: DisturbanceBoxes | None = None,
+    ) -> Planner:
+        """A planner for the same problem and samples against another disturbance set.
+
+        Same world, dynamics, goal, options and seed; the new planner takes over every
+        sample drawn so far (no re-sampling, no repeated collision checks), so the two
+        games are solved on the same states. With a nested set (a smaller ball, or boxes
+        inside this planner's set) its time to goal is at most this one's at every shared
+        sample once both are solved at the same size. The new planner starts unsolved.
+
+        Parameters
+        ----------
+        disturbance_bound : float, optional
+            A ball ``|d| <= disturbance_bound``.
+        disturbance : DisturbanceBoxes, optional
+            A state-dependent set. Give exactly one of the two.
+
+        Returns
+        -------
+        Planner
+
+        Raises
+        ------
+        InvalidParameterError
+            Neither or both given, or an invalid bound.
+        InvalidProblemError
+            A bound at least the control authority.
+        """
     def rollout(
         self,
         start: ArrayLike,
@@ -1601,6 +1635,54 @@ class Rollout:
     @property
     def min_clearance(self) -> float:
         """Least clearance to the obstacles along the run (every RK4 step)."""
+
+def simulate(
+    planner: Planner,
+    start: ArrayLike,
+    disturbance: Any = None,
+    *,
+    controller: Callable[[float, NDArray[np.float64]], ArrayLike] | None = None,
+    dt_secs: float | None = None,
+    control_period_secs: float | None = None,
+    sensor_period_secs: float | None = None,
+    max_time_secs: float = 20.0,
+) -> Rollout:
+    """One closed-loop run in ``planner``'s problem; see :func:`safeplan.simulate`.
+
+    ``controller(t, state)`` replaces the planner's feedback when given; ``disturbance``
+    is None, ``"adversarial"`` (planner's feedback only), a native field, or a callable
+    ``d(t, position)``. Native runs release the GIL; Python callbacks hold it, and the
+    first exception one raises ends the run and propagates.
+
+    Raises
+    ------
+    InvalidProblemError
+        The start is in collision or outside the state box.
+    InvalidParameterError
+        Invalid periods or an unknown kind of disturbance or controller.
+    DimensionError
+        A start, control or disturbance of the wrong length.
+    NotFittedError
+        The planner has not been solved.
+    """
+
+def rollouts(
+    planner: Planner,
+    starts: ArrayLike,
+    disturbance: Any = None,
+    *,
+    dt_secs: float | None = None,
+    control_period_secs: float | None = None,
+    sensor_period_secs: float | None = None,
+    max_time_secs: float = 20.0,
+) -> list[Rollout]:
+    """Runs of the planner's feedback from every row of ``starts`` ``(m, state_dim)``, in
+    parallel on all cores (GIL released, Ctrl-C answered every 32 starts), in order.
+
+    Raises
+    ------
+    As :func:`simulate`; ``disturbance`` must be native (None, ``"adversarial"`` or a field).
+    """
 
 # ---------------------------------------------------------------------------------------
 # Unpickling helpers (private)

@@ -1,13 +1,14 @@
 """The ``safeplan`` command line.
 
 ``safeplan demo`` runs the embedded default scenario end to end;
-``safeplan run SCENARIO.toml`` will run a scenario file.
+``safeplan run SCENARIO.toml`` runs a scenario file (DESIGN.md §6 format).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 DEFAULT_OUT = "safeplan-demo"
 
@@ -20,23 +21,29 @@ def _parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     demo = commands.add_parser(
-        "demo", help="plan in the default world and fly one episode",
-        description="Solve the default problem (a wall between start and goal, disturbance "
-                    "bound 0.3), fly one closed-loop episode, and write value.png and "
-                    "summary.json.")
+        "demo", help="run the embedded default scenario end to end",
+        description="The default world with a vortex current of strength 0.2 and the prior "
+                    "bound R = 0.5: plan, drive, learn the current, re-plan, for 8 episodes; "
+                    "then a Monte Carlo evaluation. Writes summary.json, value.png, "
+                    "disturbance.png, episodes.png and report.md.")
     demo.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                       help=f"output folder (default: ./{DEFAULT_OUT})")
     demo.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default: 0)")
-    demo.add_argument("--max-samples", type=int, default=20000, metavar="N",
-                      help="sample budget of the solve (default: 20000)")
-    demo.add_argument("--time-limit", type=float, default=60.0, metavar="SECS",
-                      help="time budget of the solve in seconds (default: 60)")
-    demo.add_argument("--scheme", default=None,
-                      help="successor scheme of the planner (default: the planner's default)")
+    demo.add_argument("--episodes", type=int, default=None, metavar="K",
+                      help="number of episodes (default: the scenario's, 8)")
+    demo.add_argument("--max-samples", type=int, default=None, metavar="N",
+                      help="sample budget of every game (default: the scenario's, 16000)")
+    demo.add_argument("--monte-carlo", type=int, default=None, metavar="M",
+                      help="random starts of the final evaluation (default: 200; 0 skips it)")
 
-    run = commands.add_parser("run", help="run a scenario file (not implemented yet)")
+    run = commands.add_parser("run", help="run a scenario file",
+                              description="Run the episodes of a scenario file (TOML, the "
+                                          "format of DESIGN.md section 6).")
     run.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file")
-    run.add_argument("--out", default=None, metavar="DIR", help="output folder")
+    run.add_argument("--out", default=None, metavar="DIR",
+                     help="output folder (default: ./<scenario name>-out)")
+    run.add_argument("--monte-carlo", type=int, default=None, metavar="M",
+                     help="random starts of the final evaluation (default: 200; 0 skips it)")
     return parser
 
 
@@ -51,26 +58,35 @@ def main(argv=None) -> int:
     Returns
     -------
     int
-        Exit code: 0 on success, 1 when safeplan rejects the input, 2 for a
-        usage error or a command that is not available yet.
+        Exit code: 0 on success, 1 when safeplan rejects the input (a
+        malformed scenario, an unreadable file), 2 for a usage error.
     """
     parser = _parser()
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
-    if args.command == "run":
-        print("safeplan run: not implemented yet", file=sys.stderr)
-        return 2
-
-    from .demo import run_demo
     from .exceptions import SafeplanError
 
     try:
-        run_demo(args.out, seed=args.seed, max_samples=args.max_samples,
-                 time_limit_secs=args.time_limit, scheme=args.scheme)
+        if args.command == "run":
+            from .episodes import MONTE_CARLO_STARTS, run_scenario
+            from .scenario import load_scenario
+
+            scenario = load_scenario(args.scenario)
+            out = args.out or f"{Path(args.scenario).stem}-out"
+            starts = MONTE_CARLO_STARTS if args.monte_carlo is None else args.monte_carlo
+            run_scenario(scenario, out, monte_carlo_starts=starts)
+        else:
+            from .demo import run_demo
+
+            run_demo(args.out, seed=args.seed, episodes=args.episodes,
+                     max_samples=args.max_samples, monte_carlo_starts=args.monte_carlo)
     except SafeplanError as err:
-        print(f"safeplan demo: error: {err}", file=sys.stderr)
+        print(f"safeplan {args.command}: error: {err}", file=sys.stderr)
+        return 1
+    except OSError as err:
+        print(f"safeplan {args.command}: error: {err}", file=sys.stderr)
         return 1
     return 0
 

@@ -7,13 +7,26 @@ run with the GIL released.
 
 The data-coverage rule
 ----------------------
-The intervals are only meaningful near data: far from every training input the
-LS-SVM reverts to its intercept with a deceptively narrow band. A point ``x`` is
-*covered* when its distance to the nearest training input is at most
-``coverage_radius``, by default half the fitted bandwidth ``σ`` (there the
-nearest sample still carries kernel weight ``exp(-1/4) ≈ 0.78``). The
-disturbance sets handed to the planner use the confidence box where covered
-and the prior ``|d| ≤ R`` elsewhere.
+The intervals are only meaningful at the data: they bound the error of the
+estimate where it was fitted, not the change of the disturbance between data
+points (with the nearly noise-free residuals of a simulation they are a few
+1e-4 wide, while the field a few centimetres off a driven path may differ by
+0.05). So the disturbance sets handed to the planner are built as follows.
+
+* A point ``x`` is *covered* when its distance ``δ(x)`` to the nearest
+  training input is at most ``coverage_radius``, by default a quarter of the
+  fitted bandwidth ``σ`` (kernel weight ``exp(-1/16) ≈ 0.94`` of the nearest
+  sample).
+* At a covered point the box is the simultaneous confidence box widened by
+  ``L_j δ(x)`` per component, ``L_j`` a Lipschitz constant of the disturbance
+  (by default twice the largest gradient norm of the fit at the training
+  inputs), then clipped to the prior ``[-R, R]``.
+* Elsewhere the box is the prior ``[-R, R]``.
+
+The rule is a modelling assumption (the disturbance varies no faster than
+``L``), not a theorem; :class:`safeplan.AnytimeController` therefore also
+watches the residuals of every run and falls back to the prior when one leaves
+the set.
 """
 
 from __future__ import annotations
@@ -41,7 +54,9 @@ _PARAMS = (
 )
 
 #: Fraction of the fitted bandwidth within which a point counts as covered by data.
-COVERAGE_FRACTION = 0.5
+COVERAGE_FRACTION = 0.25
+#: Safety factor on the fit's largest gradient, the default Lipschitz constant of the sets.
+LIPSCHITZ_FACTOR = 2.0
 
 
 def _as_float_array(value: Any, name: str) -> NDArray[np.float64]:
@@ -447,7 +462,7 @@ class Estimator:
     # -- disturbance sets for the planner ------------------------------------------
 
     def coverage_radius(self) -> float:
-        """The default data-coverage radius: half the (smallest) fitted bandwidth."""
+        """The default data-coverage radius: a quarter of the (smallest) fitted bandwidth."""
         self._fitted_model()
         return COVERAGE_FRACTION * float(np.min(self.bandwidth_))
 
@@ -458,7 +473,7 @@ class Estimator:
         ----------
         X : array_like, shape (m, n_features)
         coverage_radius : float, optional
-            Default :meth:`coverage_radius` (half the fitted bandwidth).
+            Default :meth:`coverage_radius` (a quarter of the fitted bandwidth).
 
         Returns
         -------
@@ -476,19 +491,37 @@ class Estimator:
             raise InvalidParameterError(f"coverage_radius must be finite and ≥ 0, got {r}")
         return r
 
+    def lipschitz(self) -> NDArray[np.float64]:
+        """The default Lipschitz constants ``L_j`` of the sets, shape (n_outputs,).
+
+        Twice the largest gradient norm of each output's fit over the training inputs
+        (central differences).
+        """
+        model = self._fitted_model()
+        x = model.training_inputs()
+        step = 1e-4 * max(1.0, float(np.ptp(x)))
+        grad2 = np.zeros((len(x), self.n_outputs_))
+        for k in range(x.shape[1]):
+            e = np.zeros(x.shape[1])
+            e[k] = step
+            g = (model.predict(x + e) - model.predict(x - e)) / (2 * step)
+            grad2 += g**2
+        return LIPSCHITZ_FACTOR * np.sqrt(grad2.max(axis=0))
+
     def disturbance_boxes(
         self,
         X: ArrayLike,
         prior_bound: float,
         alpha: float = 0.05,
         coverage_radius: float | None = None,
+        lipschitz: ArrayLike | None = None,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
-        """Per-point disturbance boxes for the planner.
+        """Per-point disturbance boxes for the planner, by the module's coverage rule.
 
-        Where ``x`` is covered by data (see the module's coverage rule) the box is
-        the simultaneous confidence box of the outputs over all given points,
-        clipped to the prior ``[-R, R]`` per component; elsewhere it is the prior
-        box ``[-R, R]``.
+        Where ``x`` is covered the box is the simultaneous confidence box over all
+        covered points among ``X``, widened by ``L_j δ(x)`` (``δ`` the distance to the
+        nearest training input) and clipped to the prior ``[-R, R]`` per component;
+        elsewhere it is the prior box ``[-R, R]``.
 
         Parameters
         ----------
@@ -498,7 +531,9 @@ class Estimator:
         alpha : float, default 0.05
             Significance level of the simultaneous band.
         coverage_radius : float, optional
-            Default half the fitted bandwidth.
+            Default a quarter of the fitted bandwidth.
+        lipschitz : float or array_like of shape (n_outputs,), optional
+            ``L_j``; default :meth:`lipschitz`.
 
         Returns
         -------
@@ -510,13 +545,22 @@ class Estimator:
             raise InvalidParameterError(f"prior_bound must be finite and ≥ 0, got {prior_bound}")
         alpha = _check_alpha(alpha)
         x = self._points(X)
-        covered = self.covered(x, coverage_radius)
+        radius = self._radius(coverage_radius)
+        if lipschitz is None:
+            slope = self.lipschitz()
+        else:
+            slope = np.broadcast_to(np.asarray(lipschitz, dtype=np.float64), (self.n_outputs_,))
+            if not (np.isfinite(slope).all() and (slope >= 0).all()):
+                raise InvalidParameterError(f"lipschitz must be finite and ≥ 0, got {lipschitz}")
+        dist = self._model.nearest_data_distance(x)[:, 0]
+        covered = dist <= radius
         lo = np.full((x.shape[0], self.n_outputs_), -r)
         hi = np.full((x.shape[0], self.n_outputs_), r)
         if covered.any():
             clo, chi = self._model.confidence_interval(x[covered], alpha, True)
-            lo[covered] = np.clip(clo, -r, r)
-            hi[covered] = np.clip(chi, -r, r)
+            widen = dist[covered, None] * slope[None, :]
+            lo[covered] = np.clip(clo - widen, -r, r)
+            hi[covered] = np.clip(chi + widen, -r, r)
         return lo, hi, covered
 
     def disturbance_bound(
@@ -525,6 +569,7 @@ class Estimator:
         prior_bound: float,
         alpha: float = 0.05,
         coverage_radius: float | None = None,
+        lipschitz: ArrayLike | None = None,
     ) -> float:
         """The scalar bound ``r = sup max |d|`` over the covered points among ``X``.
 
@@ -534,7 +579,7 @@ class Estimator:
         planned with it must fall back to the prior when the robot meets a larger
         disturbance (as :class:`safeplan.AnytimeController` does).
         """
-        lo, hi, covered = self.disturbance_boxes(X, prior_bound, alpha, coverage_radius)
+        lo, hi, covered = self.disturbance_boxes(X, prior_bound, alpha, coverage_radius, lipschitz)
         if not covered.any():
             return float(prior_bound)
         corner = np.maximum(np.abs(lo[covered]), np.abs(hi[covered]))
@@ -548,6 +593,7 @@ class Estimator:
         prior_bound: float,
         alpha: float = 0.05,
         coverage_radius: float | None = None,
+        lipschitz: ArrayLike | None = None,
     ) -> _core.DisturbanceBoxes:
         """A state-dependent disturbance set for :class:`safeplan.Planner`.
 
@@ -563,7 +609,7 @@ class Estimator:
         lower, upper : array_like, shape (n_features,)
         shape : tuple of int
             Grid points per axis (at least 2 each).
-        prior_bound, alpha, coverage_radius
+        prior_bound, alpha, coverage_radius, lipschitz
             As in :meth:`disturbance_boxes`.
 
         Returns
@@ -585,7 +631,7 @@ class Estimator:
             raise InvalidParameterError(f"shape needs at least 2 points per axis, got {shape}")
         axes = [np.linspace(a, b, s) for a, b, s in zip(lo_c, hi_c, shape)]
         nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, k)
-        lo, hi, _ = self.disturbance_boxes(nodes, prior_bound, alpha, coverage_radius)
+        lo, hi, _ = self.disturbance_boxes(nodes, prior_bound, alpha, coverage_radius, lipschitz)
         q = self.n_outputs_
         lo = lo.reshape(*shape, q)
         hi = hi.reshape(*shape, q)

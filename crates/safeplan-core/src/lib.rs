@@ -7,6 +7,7 @@
 pub mod dynamics;
 pub mod error;
 pub mod estimator;
+pub mod evaluation;
 pub mod fields;
 pub mod interpolation;
 pub mod planner;

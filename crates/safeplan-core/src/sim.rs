@@ -32,11 +32,12 @@ impl SimSettings {
     /// # Errors
     /// A non-positive or non-finite period, or a step larger than the periods.
     pub fn validate(&self) -> Result<()> {
+        // The periods first: the step defaults to a fraction of the control period.
         for (name, v) in [
-            ("dt_secs", self.dt_secs),
             ("control_period_secs", self.control_period_secs),
             ("sensor_period_secs", self.sensor_period_secs),
             ("max_time_secs", self.max_time_secs),
+            ("dt_secs", self.dt_secs),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::invalid(name, format!("must be finite and positive, got {v}")));
@@ -76,8 +77,11 @@ pub struct Rollout {
 /// The true disturbance of a rollout: `(t, position, d)` writes `d`.
 pub type DisturbanceFn<'a> = dyn FnMut(f64, &[f64], &mut [f64]) + 'a;
 
-/// Simulates from `start`: `controller(x)` gives the control (held for the control period),
-/// `disturbance(t, x, d)` the true disturbance at the RK4 stages.
+/// The controller of a rollout: `(t, state)` gives the control.
+pub type ControllerFn<'a> = dyn FnMut(f64, &[f64]) -> Result<Vec<f64>> + 'a;
+
+/// Simulates from `start`: `controller(t, x)` gives the control (held for the control
+/// period), `disturbance(t, x, d)` the true disturbance at the RK4 stages.
 ///
 /// # Errors
 /// A start in collision or outside the state box, invalid settings, or a controller error.
@@ -85,7 +89,7 @@ pub fn simulate(
     problem: &Problem,
     start: &[f64],
     settings: &SimSettings,
-    controller: &mut dyn FnMut(&[f64]) -> Result<Vec<f64>>,
+    controller: &mut ControllerFn,
     disturbance: &mut DisturbanceFn,
 ) -> Result<Rollout> {
     settings.validate()?;
@@ -107,7 +111,7 @@ pub fn simulate(
         out.time_to_goal = 0.0;
         out.times.push(0.0);
         out.states.extend_from_slice(&x);
-        out.controls.extend(controller(&x)?);
+        out.controls.extend(controller(0.0, &x)?);
         return Ok(out);
     }
     let steps_per_control = (settings.control_period_secs / settings.dt_secs).round().max(1.0) as usize;
@@ -126,7 +130,7 @@ pub fn simulate(
     for step in 0..total {
         let t = step as f64 * dt;
         if step % steps_per_control == 0 {
-            u = controller(&x)?;
+            u = controller(t, &x)?;
         }
         if step % steps_per_sensor == 0 {
             out.times.push(t);

@@ -8,6 +8,7 @@ mod estimator;
 mod geometry;
 mod planner;
 mod sim;
+mod simulate;
 
 use pyo3::prelude::*;
 
@@ -33,6 +34,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<disturbance::PyDisturbanceBoxes>()?;
     m.add_class::<estimator::PyLssvm>()?;
     m.add_function(wrap_pyfunction!(estimator::_lssvm_from_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::rollouts, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_field_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(dynamics::_dynamics_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(planner::_planner_from_bytes, m)?)?;

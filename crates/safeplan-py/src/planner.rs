@@ -6,17 +6,17 @@ use std::time::{Duration, Instant};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use safeplan_core::planner::{Planner, PlannerSettings, RolloutDisturbance, Scheme, SolveReport, SolverKind, Status};
+use safeplan_core::planner::{Planner, PlannerSettings, Scheme, SolveReport, SolverKind, Status};
 use safeplan_core::sampling::SamplerKind;
 use safeplan_core::sets::DisturbanceSet;
-use safeplan_core::sim::SimSettings;
 
 use crate::convert::{states, to_matrix};
 use crate::disturbance::PyDisturbanceBoxes;
 use crate::dynamics::{dynamics_object, dynamics_of};
 use crate::errors::{IntoPy, InvalidParameterError};
 use crate::geometry::{region_of, shape_object, PyWorld};
-use crate::sim::{field_of, PyRollout};
+use crate::sim::PyRollout;
+use crate::simulate::{native_disturbance, sim_settings};
 
 /// Length of one piece of work between checks for Ctrl-C.
 const SLICE: Duration = Duration::from_millis(50);
@@ -134,7 +134,7 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 /// The anytime solver of the time-optimal approach–evasion game.
 #[pyclass(module = "safeplan._core", name = "Planner")]
 pub struct PyPlanner {
-    inner: Planner,
+    pub(crate) inner: Planner,
 }
 
 impl PyPlanner {
@@ -289,31 +289,25 @@ impl PyPlanner {
     ) -> PyResult<PyRollout> {
         let dim = self.inner.problem().state_dim();
         let start = crate::convert::vector(start, "start", Some(dim))?;
-        let h = self.params().map(|p| p.step).ok_or_else(|| crate::errors::to_py(safeplan_core::Error::NotSolved))?;
-        let disturbance = match disturbance {
-            None => RolloutDisturbance::Zero,
-            Some(obj) => {
-                if let Some(field) = field_of(obj) {
-                    RolloutDisturbance::Field(field)
-                } else if obj.extract::<String>().is_ok_and(|s| s == "adversarial") {
-                    RolloutDisturbance::Adversarial { radius: self.disturbance_bound() }
-                } else {
-                    return Err(InvalidParameterError::new_err(
-                        "disturbance must be None, 'adversarial', or a UniformField, VortexField or GridField",
-                    ));
-                }
-            }
-        };
-        let control = control_period_secs.unwrap_or(0.5 * h);
-        let settings = SimSettings {
-            dt_secs: dt_secs.unwrap_or(control / 10.0),
-            control_period_secs: control,
-            sensor_period_secs: sensor_period_secs.unwrap_or(control),
-            max_time_secs,
-        };
+        let settings = sim_settings(&self.inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;
+        let disturbance = native_disturbance(disturbance, self.disturbance_bound()).ok_or_else(|| {
+            InvalidParameterError::new_err("disturbance must be None, 'adversarial', or a UniformField, VortexField or GridField")
+        })?;
         let inner = &self.inner;
         let rollout = py.detach(|| inner.rollout(&start, &disturbance, &settings)).py()?;
         Ok(PyRollout { rollout, state_dim: dim, control_dim: self.inner.problem().dynamics.control_dim() })
+    }
+
+    /// A planner for the same problem and samples against a smaller disturbance set.
+    #[pyo3(signature = (*, disturbance_bound = None, disturbance = None))]
+    fn derive(&self, disturbance_bound: Option<f64>, disturbance: Option<PyRef<'_, PyDisturbanceBoxes>>) -> PyResult<Self> {
+        let directions = self.inner.problem().settings.disturbance_directions;
+        let set = match (disturbance_bound, disturbance) {
+            (Some(r), None) => DisturbanceSet::Ball { radius: r, directions },
+            (None, Some(boxes)) => DisturbanceSet::Grid(boxes.field.clone()),
+            _ => return Err(InvalidParameterError::new_err("give exactly one of disturbance_bound and disturbance")),
+        };
+        Ok(PyPlanner { inner: self.inner.derive(set).py()? })
     }
 
     /// Samples of the current solution, `(n, state_dim)`.
@@ -372,7 +366,7 @@ impl PyPlanner {
 
     /// The disturbance bound r.
     #[getter]
-    fn disturbance_bound(&self) -> f64 {
+    pub(crate) fn disturbance_bound(&self) -> f64 {
         match &self.inner.problem().disturbance {
             DisturbanceSet::Ball { radius, .. } => *radius,
             DisturbanceSet::Grid(g) => g.sup_norm(),

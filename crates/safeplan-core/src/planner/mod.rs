@@ -5,6 +5,7 @@
 //! `solve` may be called again and continues; running out of time is a status, not an error.
 //! Queries read the last *completed* epoch, so they are consistent at any moment.
 
+mod derive;
 mod graph;
 mod params;
 mod problem;
@@ -599,7 +600,7 @@ impl Planner {
             }
         }
         let held = std::cell::RefCell::new(vec![0.0; p]);
-        let mut controller = |x: &[f64]| -> Result<Vec<f64>> {
+        let mut controller = |_t: f64, x: &[f64]| -> Result<Vec<f64>> {
             if let RolloutDisturbance::Adversarial { radius } = disturbance {
                 *held.borrow_mut() = self.adversarial(sol, x, *radius);
             }

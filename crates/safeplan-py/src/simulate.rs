@@ -1,0 +1,164 @@
+//! `simulate` and `rollouts`: closed-loop runs of a planner's feedback or of any Python
+//! controller, against native or Python disturbance fields.
+
+use std::cell::RefCell;
+
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use safeplan_core::planner::{Planner, RolloutDisturbance};
+use safeplan_core::sim::{simulate as core_simulate, SimSettings};
+use safeplan_core::Error;
+
+use crate::convert::{matrix, vector};
+use crate::errors::{IntoPy, InvalidParameterError};
+use crate::planner::PyPlanner;
+use crate::sim::{field_of, PyRollout};
+
+/// Starts simulated between checks for Ctrl-C in `rollouts`.
+const ROLLOUT_CHUNK: usize = 32;
+
+/// The timing of a run; the control period defaults to half the planner's step `h`.
+pub fn sim_settings(
+    planner: &Planner,
+    dt_secs: Option<f64>,
+    control_period_secs: Option<f64>,
+    sensor_period_secs: Option<f64>,
+    max_time_secs: f64,
+) -> PyResult<SimSettings> {
+    let h = planner.params().map(|p| p.step).ok_or_else(|| crate::errors::to_py(Error::NotSolved))?;
+    let control = control_period_secs.unwrap_or(0.5 * h);
+    let settings = SimSettings {
+        dt_secs: dt_secs.unwrap_or(control / 10.0),
+        control_period_secs: control,
+        sensor_period_secs: sensor_period_secs.unwrap_or(control),
+        max_time_secs,
+    };
+    settings.validate().py()?;
+    Ok(settings)
+}
+
+/// A native disturbance: `None`, `"adversarial"` (of norm `radius`) or a field object.
+pub fn native_disturbance(obj: Option<&Bound<'_, PyAny>>, radius: f64) -> Option<RolloutDisturbance> {
+    match obj {
+        None => Some(RolloutDisturbance::Zero),
+        Some(o) if o.extract::<String>().is_ok_and(|s| s == "adversarial") => Some(RolloutDisturbance::Adversarial { radius }),
+        Some(o) => field_of(o).map(RolloutDisturbance::Field),
+    }
+}
+
+fn rollout_object(planner: &Planner, rollout: safeplan_core::sim::Rollout) -> PyRollout {
+    let p = planner.problem();
+    PyRollout { rollout, state_dim: p.state_dim(), control_dim: p.dynamics.control_dim() }
+}
+
+/// One closed-loop run; see the stub for the contract.
+#[pyfunction]
+#[pyo3(signature = (planner, start, disturbance = None, *, controller = None, dt_secs = None,
+    control_period_secs = None, sensor_period_secs = None, max_time_secs = 20.0))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate(
+    py: Python<'_>,
+    planner: PyRef<'_, PyPlanner>,
+    start: &Bound<'_, PyAny>,
+    disturbance: Option<&Bound<'_, PyAny>>,
+    controller: Option<&Bound<'_, PyAny>>,
+    dt_secs: Option<f64>,
+    control_period_secs: Option<f64>,
+    sensor_period_secs: Option<f64>,
+    max_time_secs: f64,
+) -> PyResult<PyRollout> {
+    let inner = &planner.inner;
+    let problem = inner.problem();
+    let start = vector(start, "start", Some(problem.state_dim()))?;
+    let settings = sim_settings(inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;
+    let native = native_disturbance(disturbance, planner.disturbance_bound());
+    if let (None, Some(d)) = (controller, &native) {
+        let rollout = py.detach(|| inner.rollout(&start, d, &settings)).py()?;
+        return Ok(rollout_object(inner, rollout));
+    }
+    if matches!(native, Some(RolloutDisturbance::Adversarial { .. })) {
+        return Err(InvalidParameterError::new_err("the 'adversarial' disturbance needs the planner's own feedback (controller=None)"));
+    }
+    if let Some(c) = controller {
+        if !c.is_callable() {
+            return Err(InvalidParameterError::new_err("controller must be callable as controller(t, state) -> control"));
+        }
+    }
+    if native.is_none() && !disturbance.is_some_and(|d| d.is_callable()) {
+        return Err(InvalidParameterError::new_err(
+            "disturbance must be None, 'adversarial', a UniformField, VortexField or GridField, or a callable d(t, position)",
+        ));
+    }
+    // Python callbacks: run with the GIL held; the first exception they raise ends the run.
+    let failure: RefCell<Option<PyErr>> = RefCell::new(None);
+    let keep = |e: PyErr| {
+        failure.borrow_mut().get_or_insert(e);
+        Error::invalid("callback", "raised an exception")
+    };
+    let m = problem.dynamics.control_dim();
+    let p = problem.dynamics.disturbance_dim();
+    let mut control = |t: f64, x: &[f64]| -> safeplan_core::Result<Vec<f64>> {
+        match controller {
+            None => inner.control(x),
+            Some(c) => {
+                let u = c.call1((t, PyArray1::from_slice(py, x))).map_err(keep)?;
+                let u = vector(&u, "controller(t, state)", Some(m)).map_err(keep)?;
+                Ok(u)
+            }
+        }
+    };
+    let mut field = |t: f64, pos: &[f64], d: &mut [f64]| match (&native, disturbance) {
+        (Some(RolloutDisturbance::Field(f)), _) => f.eval(pos, d),
+        (Some(_), _) => d.iter_mut().for_each(|v| *v = 0.0),
+        (None, Some(f)) => {
+            if failure.borrow().is_some() {
+                return d.iter_mut().for_each(|v| *v = 0.0);
+            }
+            let value = f.call1((t, PyArray1::from_slice(py, pos))).and_then(|v| vector(&v, "disturbance(t, position)", Some(p)));
+            match value {
+                Ok(v) => d.copy_from_slice(&v),
+                Err(e) => {
+                    failure.borrow_mut().get_or_insert(e);
+                    d.iter_mut().for_each(|v| *v = 0.0);
+                }
+            }
+        }
+        (None, None) => unreachable!("checked above"),
+    };
+    let result = core_simulate(problem, &start, &settings, &mut control, &mut field);
+    if let Some(e) = failure.into_inner() {
+        return Err(e);
+    }
+    Ok(rollout_object(inner, result.py()?))
+}
+
+/// Many runs of the planner's own feedback, in parallel; see the stub.
+#[pyfunction]
+#[pyo3(signature = (planner, starts, disturbance = None, *, dt_secs = None, control_period_secs = None,
+    sensor_period_secs = None, max_time_secs = 20.0))]
+#[allow(clippy::too_many_arguments)]
+pub fn rollouts(
+    py: Python<'_>,
+    planner: PyRef<'_, PyPlanner>,
+    starts: &Bound<'_, PyAny>,
+    disturbance: Option<&Bound<'_, PyAny>>,
+    dt_secs: Option<f64>,
+    control_period_secs: Option<f64>,
+    sensor_period_secs: Option<f64>,
+    max_time_secs: f64,
+) -> PyResult<Vec<PyRollout>> {
+    let inner = &planner.inner;
+    let n = inner.problem().state_dim();
+    let (data, _, _) = matrix(starts, "starts", Some(n))?;
+    let settings = sim_settings(inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;
+    let d = native_disturbance(disturbance, planner.disturbance_bound()).ok_or_else(|| {
+        InvalidParameterError::new_err("disturbance must be None, 'adversarial', or a UniformField, VortexField or GridField")
+    })?;
+    let mut out = Vec::with_capacity(data.len() / n);
+    for chunk in data.chunks(ROLLOUT_CHUNK * n) {
+        let runs = py.detach(|| safeplan_core::evaluation::rollouts(inner, chunk, &d, &settings)).py()?;
+        out.extend(runs.into_iter().map(|r| rollout_object(inner, r)));
+        py.check_signals()?;
+    }
+    Ok(out)
+}

@@ -1,0 +1,519 @@
+"""The data-driven anytime controller (the paper's Algorithm 1, DESIGN.md §4).
+
+The robot starts with the game against the conservative prior ``|d| ≤ R``. It
+learns the disturbance from the residuals of its own runs; whenever the
+estimator certifies a tighter set, a new game is added to the *bank*, derived
+from the nearest more conservative game on the same samples, and solved while
+the robot keeps using the games it has. The controller switches to a tighter
+game only once that game has converged and covers the current state, and falls
+back to a more conservative game (ultimately the prior's) as soon as a residual
+observed during a run exceeds the active game's set.
+
+Planner and estimator run concurrently: the estimator refits in its own thread
+(its work releases the GIL) while :meth:`AnytimeController.advance` solves games,
+and :meth:`AnytimeController.control` reads converged games only, so it is never
+blocked by either.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .estimator import Estimator
+from .exceptions import InvalidParameterError, NotFittedError
+from .residuals import residuals
+
+__all__ = ["AnytimeController", "Game"]
+
+#: Grid nodes per axis of the positions at which learned sets are evaluated.
+SET_GRID = 41
+
+
+@dataclass
+class Game:
+    """One game of the bank.
+
+    Attributes
+    ----------
+    bound : float
+        Its disturbance bound: the radius of a ball game; for a game on learned
+        boxes, the largest corner norm over the data-covered grid nodes (the prior
+        box applies elsewhere).
+    kind : {"prior", "ball", "boxes"}
+    planner : Planner
+    boxes : DisturbanceBoxes or None
+        The set of a "boxes" game.
+    status : str
+        The last ``solve`` status (``"pending"`` before the first).
+    samples : int
+        Samples of its last completed epoch (kept here so that inspecting the bank
+        never touches a planner while another thread solves it).
+    falsified : bool
+        An observed residual left this game's set: it is never used again.
+    retired : bool
+        A coarse plan superseded by a refined copy: used until the copy converges,
+        never solved further.
+    created : float
+        ``time.monotonic()`` at insertion.
+    """
+
+    bound: float
+    kind: str
+    planner: _core.Planner
+    boxes: _core.DisturbanceBoxes | None = None
+    status: str = "pending"
+    samples: int = 0
+    falsified: bool = False
+    retired: bool = False
+    created: float = field(default_factory=time.monotonic)
+
+    def converged(self, max_samples: int) -> bool:
+        """Whether the game is solved at the full sample budget."""
+        return self.status in ("converged", "unreachable") and self.samples >= max_samples
+
+    def admits(self, position: NDArray[np.float64], d: NDArray[np.float64], tol: float) -> bool:
+        """Whether the observed disturbance ``d`` at ``position`` lies in the game's set."""
+        if self.boxes is None:
+            return float(np.linalg.norm(d)) <= self.bound + tol
+        lo, hi = self.boxes.bounds(position)
+        return bool(((lo - tol <= d) & (d <= hi + tol)).all())
+
+
+class AnytimeController:
+    """A bank of games that gets faster as it learns the disturbance, staying safe.
+
+    Parameters
+    ----------
+    world : World
+    dynamics : SingleIntegrator, LinearDynamics, Unicycle or DoubleIntegrator
+    goal : Box, Ball, Polygon or Polyhedron
+    conservative_bound : float
+        The prior ``R`` with ``|d(x)| ≤ R`` everywhere, trusted unconditionally.
+    max_samples : int, default 16000
+        Sample budget of every game; a game has converged when solved at it.
+    alpha : float, default 0.05
+        Significance level of the estimator's simultaneous confidence bands.
+    sets : {"ball", "boxes"}, default "ball"
+        The games added from data: balls ``|d| ≤ r`` with ``r`` the estimator's
+        bound over the data-covered states (the paper's), or state-dependent boxes
+        (the confidence box where there is data, the prior box elsewhere).
+    min_improvement : float, default 0.1
+        A new ball game is added only if its bound is below ``1 − min_improvement``
+        times the tightest valid one.
+    violation_tolerance : float, default 0.01
+        Slack on observed residuals before a game counts as falsified (numerical
+        differentiation error).
+    max_fit_samples : int, default 1500
+        Most residuals given to one fit (evenly thinned beyond), bounding its cost.
+    estimator : Estimator, optional
+        The estimator to clone for each fit (default ``Estimator()``).
+    seed : int, default 0
+        Seed of the games' samplers (all games share their samples).
+    **planner_options
+        Options of :class:`Planner` for every game.
+
+    Raises
+    ------
+    InvalidParameterError, InvalidProblemError, DimensionError
+        As :class:`Planner` for the prior game, or for invalid parameters here.
+    """
+
+    def __init__(
+        self,
+        world: _core.World,
+        dynamics: Any,
+        goal: Any,
+        *,
+        conservative_bound: float,
+        max_samples: int = 16000,
+        alpha: float = 0.05,
+        sets: str = "ball",
+        min_improvement: float = 0.1,
+        violation_tolerance: float = 0.01,
+        max_fit_samples: int = 1500,
+        estimator: Estimator | None = None,
+        seed: int = 0,
+        **planner_options: Any,
+    ) -> None:
+        if sets not in ("ball", "boxes"):
+            raise InvalidParameterError(f"sets must be 'ball' or 'boxes', got {sets!r}")
+        for name, value, lo, hi in (
+            ("alpha", alpha, 0.0, 1.0),
+            ("min_improvement", min_improvement, 0.0, 1.0),
+        ):
+            if not (lo < float(value) < hi):
+                raise InvalidParameterError(f"{name} must lie in ({lo}, {hi}), got {value}")
+        if not (math.isfinite(violation_tolerance) and violation_tolerance >= 0):
+            raise InvalidParameterError(
+                f"violation_tolerance must be finite and ≥ 0, got {violation_tolerance}"
+            )
+        if int(max_samples) < 10 or int(max_fit_samples) < 10:
+            raise InvalidParameterError("max_samples and max_fit_samples must be at least 10")
+        self.world = world
+        self.dynamics = dynamics
+        self.goal = goal
+        self.conservative_bound = float(conservative_bound)
+        self.max_samples = int(max_samples)
+        self.alpha = float(alpha)
+        self.sets = sets
+        self.min_improvement = float(min_improvement)
+        self.violation_tolerance = float(violation_tolerance)
+        self.max_fit_samples = int(max_fit_samples)
+        self._template = estimator if estimator is not None else Estimator()
+        prior = _core.Planner(
+            world, dynamics, goal, disturbance_bound=self.conservative_bound, seed=seed,
+            **planner_options,
+        )
+        self._games: list[Game] = [Game(self.conservative_bound, "prior", prior)]
+        self._active = self._games[0]
+        self._position_dim = len(world.lower)
+        self._x: list[NDArray[np.float64]] = []
+        self._y: list[NDArray[np.float64]] = []
+        self._fitted_on = 0
+        self._estimator: Estimator | None = None
+        self._unused: Estimator | None = None
+        self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="safeplan-fit")
+        self._fit: Future[Estimator] | None = None
+        self._fit_error: BaseException | None = None
+        self.events: list[dict[str, Any]] = []
+
+    # -- inspection -------------------------------------------------------------------------
+
+    @property
+    def bank(self) -> list[dict[str, Any]]:
+        """The games, most conservative first: bound, kind, samples, converged, ... ."""
+        games = sorted(self._games, key=lambda g: (g.kind != "prior", -g.bound))
+        return [
+            {
+                "bound": g.bound,
+                "kind": g.kind,
+                "samples": g.samples,
+                "status": g.status,
+                "converged": g.converged(self.max_samples),
+                "falsified": g.falsified,
+                "retired": g.retired,
+                "active": g is self._active,
+            }
+            for g in games
+        ]
+
+    @property
+    def active_bound(self) -> float:
+        """The bound of the game in use."""
+        return self._active.bound
+
+    @property
+    def active_planner(self) -> _core.Planner:
+        """The planner of the game in use."""
+        return self._active.planner
+
+    @property
+    def estimator(self) -> Estimator | None:
+        """The latest fitted estimator (``None`` before the first fit)."""
+        return self._estimator
+
+    @property
+    def n_observations(self) -> int:
+        """Disturbance samples collected so far."""
+        return sum(len(y) for y in self._y)
+
+    def data(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The collected samples ``(positions, disturbances)``."""
+        if not self._x:
+            return np.zeros((0, self._position_dim)), np.zeros((0, self.dynamics.disturbance_dim))
+        return np.vstack(self._x), np.vstack(self._y)
+
+    # -- observations -----------------------------------------------------------------------
+
+    def observe(self, times: ArrayLike, states: ArrayLike, controls: ArrayLike) -> int:
+        """Adds the residuals of a trajectory to the data; checks them against the bank.
+
+        Every game whose set an observed residual leaves (by more than
+        ``violation_tolerance``) is falsified; if it is the active one, the controller
+        falls back at once to the tightest valid converged game (or the prior's).
+
+        Returns
+        -------
+        int
+            The number of disturbance samples added.
+        """
+        if len(np.asarray(times)) < 3:
+            return 0
+        x, d = residuals(times, states, controls, self.dynamics)
+        positions = x[:, : self._position_dim]
+        self._x.append(positions)
+        self._y.append(d)
+        for state, p, v in zip(x, positions, d):
+            self._check(p, v, state)
+        return len(d)
+
+    def observe_rollout(self, rollout: _core.Rollout) -> int:
+        """:meth:`observe` on a :class:`Rollout`."""
+        return self.observe(rollout.times, rollout.states, rollout.controls)
+
+    def _check(self, position: NDArray[np.float64], d: NDArray[np.float64], state: Any) -> None:
+        """Falsifies the games the observation ``d`` at ``position`` contradicts."""
+        tol = self.violation_tolerance
+        changed = False
+        for g in self._games:
+            if g.kind != "prior" and not g.falsified and not g.admits(position, d, tol):
+                g.falsified = True
+                changed = True
+                self.events.append({"event": "falsified", "bound": g.bound,
+                                    "observed": float(np.linalg.norm(d)),
+                                    "position": position.tolist()})
+        if float(np.linalg.norm(d)) > self.conservative_bound + tol:
+            self.events.append({"event": "prior_violated", "observed": float(np.linalg.norm(d)),
+                                "position": position.tolist()})
+        if changed and self._active.falsified:
+            self._fall_back(state)
+
+    def _fall_back(self, state: NDArray[np.float64]) -> None:
+        valid = [g for g in self._games if not g.falsified and g.converged(self.max_samples)]
+        covering = [g for g in valid if g.kind == "prior" or bool(g.planner.in_kernel(state))]
+        target = min(covering, key=lambda g: g.bound) if covering else self._games[0]
+        self.events.append({"event": "fallback", "from": self._active.bound, "to": target.bound})
+        self._active = target
+
+    # -- control ------------------------------------------------------------------------------
+
+    def _select(self, state: NDArray[np.float64]) -> Game:
+        """Switches down to the tightest converged valid game that covers the state."""
+        active = self._active
+        coarse = not active.converged(self.max_samples)
+        tighter = [
+            g
+            for g in self._games
+            if (g.bound < active.bound or (coarse and g is not active and g.bound == active.bound))
+            and not g.falsified
+            and g.converged(self.max_samples)
+            and bool(g.planner.in_kernel(state))
+        ]
+        if tighter:
+            best = min(tighter, key=lambda g: g.bound)
+            self.events.append({"event": "switch", "from": active.bound, "to": best.bound,
+                                "samples": best.samples})
+            self._active = best
+        return self._active
+
+    def select(self, state: ArrayLike) -> float:
+        """Applies the switching rule at ``state``; returns the bound of the game in use."""
+        return self._select(np.asarray(state, dtype=np.float64)).bound
+
+    def control(self, state: ArrayLike) -> NDArray[np.float64]:
+        """The robust control of the game in use at one state, after the switching rule.
+
+        Raises
+        ------
+        NotFittedError
+            Before the prior game has completed its first epoch.
+        """
+        x = np.asarray(state, dtype=np.float64)
+        game = self._select(x)
+        if game.samples == 0:
+            raise NotFittedError("no game is solved yet: call advance() first")
+        return game.planner.control(x)
+
+    def drive(self, start: ArrayLike, disturbance: Any = None, **timing: Any) -> _core.Rollout:
+        """One closed-loop run with the switching and fallback rules applied online.
+
+        The residual of each sensor sample is checked as soon as the next one
+        arrives; the run's residuals are added to the data at the end.
+        """
+        history: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = []
+
+        def policy(t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
+            if len(history) >= 2:
+                (t0, x0, u0), (t1, x1, u1) = history[-2], history[-1]
+                _, d = residuals([t0, t1, t], [x0, x1, x], [u0, u1, u1], self.dynamics)
+                p = x1[: self._position_dim]
+                self._check(p, d[0], x)
+            u = self.control(x)
+            history.append((t, x.copy(), np.asarray(u, dtype=np.float64)))
+            return u
+
+        planner = self._active.planner
+        run = _core.simulate(planner, start, disturbance, controller=policy, **timing)
+        self.observe_rollout(run)
+        return run
+
+    # -- work ---------------------------------------------------------------------------------
+
+    def advance(
+        self, time_budget_secs: float | None = None, *, samples: int | None = None
+    ) -> dict[str, Any]:
+        """Works on the bank, within a time budget, while the estimator refits.
+
+        Starts a refit in the background when new data arrived since the last one,
+        adds the game it certifies when it finishes, and solves the games (the newest
+        unconverged first) until the budget is spent, or until every game has reached
+        its target and no refit is running.
+
+        Parameters
+        ----------
+        time_budget_secs : float, optional
+            Wall-clock budget; ``None``: until there is nothing left to do.
+        samples : int, optional
+            Only plan the prior game to this many samples (at most ``max_samples``)
+            and return: an early, coarse plan to act on at once. It is then used
+            until a refined copy on the same samples, solved to ``max_samples`` by
+            later calls, has converged; games added from data are always solved to
+            ``max_samples`` (only converged games are switched to).
+
+        Returns
+        -------
+        dict
+            ``bank`` (as :attr:`bank`), ``active_bound`` and ``fitting`` (whether a
+            refit is still running).
+        """
+        if time_budget_secs is None:
+            deadline = math.inf
+        else:
+            budget = float(time_budget_secs)
+            if not (math.isfinite(budget) and budget >= 0):
+                raise InvalidParameterError(
+                    f"time_budget_secs must be finite and ≥ 0, got {time_budget_secs}"
+                )
+            deadline = time.monotonic() + budget
+        prior_target = self.max_samples if samples is None else min(int(samples), self.max_samples)
+        if prior_target < 1:
+            raise InvalidParameterError(f"samples must be positive, got {samples}")
+        self._harvest()
+        self._try_add()
+        if self._fit is None and self.n_observations > self._fitted_on:
+            self._start_fit()
+        prior = self._games[0]
+        if samples is not None:
+            # Only the first plan, coarse, to act on at once.
+            if prior.samples < prior_target and not prior.retired:
+                self._solve(prior, prior_target, deadline)
+            return {"bank": self.bank, "active_bound": self.active_bound,
+                    "fitting": self._fit is not None}
+        if prior.samples == 0:
+            self._solve(prior, self.max_samples, deadline)
+        if prior is self._active and not prior.converged(self.max_samples) and not any(
+            g.kind == "prior" and g is not prior for g in self._games
+        ):
+            # The coarse plan in use is never solved further (control reads it meanwhile):
+            # a refined copy on the same samples takes over once converged.
+            prior.retired = True
+            self._games.append(Game(prior.bound, "prior", prior.planner.derive(
+                disturbance_bound=prior.bound)))
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                break
+            todo = [
+                g for g in self._games
+                if g is not self._active and not g.falsified and not g.retired
+                and not g.converged(self.max_samples)
+            ]
+            if todo:
+                game = min(todo, key=lambda g: (g.bound, -g.samples))
+                self._solve(game, self.max_samples, min(deadline, time.monotonic() + 0.5))
+                self._try_add()
+            elif self._fit is not None:
+                try:
+                    self._fit.result(timeout=None if math.isinf(remaining) else remaining)
+                except Exception:  # noqa: BLE001, S110 - recorded by _harvest
+                    pass
+            else:
+                break
+            self._harvest()
+        return {"bank": self.bank, "active_bound": self.active_bound,
+                "fitting": self._fit is not None}
+
+    @staticmethod
+    def _solve(game: Game, target: int, deadline: float) -> None:
+        """Solves ``game`` towards ``target`` samples until ``deadline`` (monotonic)."""
+        budget = None if math.isinf(deadline) else max(0.0, deadline - time.monotonic())
+        report = game.planner.solve(max_samples=target, time_limit_secs=budget)
+        game.status = report.status
+        game.samples = report.samples
+
+    def _start_fit(self) -> None:
+        x, y = self.data()
+        if len(x) > self.max_fit_samples:
+            keep = np.linspace(0, len(x) - 1, self.max_fit_samples).round().astype(int)
+            x, y = x[keep], y[keep]
+        self._fitted_on = self.n_observations
+        params = self._template.get_params()
+        self._fit = self._executor.submit(lambda: Estimator(**params).fit(x, y))
+
+    def _harvest(self) -> None:
+        """Takes a finished fit and adds the game it certifies."""
+        if self._fit is None or not self._fit.done():
+            return
+        future, self._fit = self._fit, None
+        try:
+            est = future.result()
+        except Exception as err:  # a failed fit leaves the bank as it is
+            self._fit_error = err
+            self.events.append({"event": "fit_failed", "error": str(err)})
+            return
+        self._estimator = est
+        self._unused = est
+        self._try_add()
+
+    def _try_add(self) -> None:
+        """Adds the game of the latest unused fit, unless a learned game is still solving."""
+        if self._unused is None:
+            return
+        if any(g.kind != "prior" and not g.falsified and not g.converged(self.max_samples)
+               for g in self._games):
+            return  # one learned game in progress at a time; it will use the latest fit
+        est, self._unused = self._unused, None
+        self._add_game(est)
+
+    def _add_game(self, est: Estimator) -> None:
+        valid = [g for g in self._games if not g.falsified]
+        lo = np.asarray(self.world.lower)
+        hi = np.asarray(self.world.upper)
+        axes = [np.linspace(a, b, SET_GRID) for a, b in zip(lo, hi)]
+        nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(lo))
+        x, _ = self.data()
+        R = self.conservative_bound
+        if self.sets == "ball":
+            # The paper's bound: the sup over the visited states, where the band holds.
+            r = est.disturbance_bound(x[:: max(1, len(x) // 2000)], R, self.alpha)
+            tightest = min(g.bound for g in valid)
+            if r >= tightest * (1 - self.min_improvement):
+                return
+            parent = min((g for g in valid if g.bound >= r and g.boxes is None),
+                         key=lambda g: (g.bound, -g.samples))
+            planner = parent.planner.derive(disturbance_bound=r)
+            self._games.append(Game(r, "ball", planner))
+        else:
+            boxes = est.disturbance_field(lo, hi, (SET_GRID,) * len(lo), R, self.alpha)
+            low, high, covered = est.disturbance_boxes(nodes, R, self.alpha)
+            if not covered.any():
+                return
+            corner = np.maximum(np.abs(low[covered]), np.abs(high[covered]))
+            bound = float(np.sqrt((corner**2).sum(axis=1)).max())
+            base = max((g for g in valid if g.kind == "prior"), key=lambda g: g.samples)
+            self._games.append(Game(bound, "boxes", base.planner.derive(disturbance=boxes),
+                                    boxes=boxes))
+        self.events.append({"event": "added", "bound": self._games[-1].bound,
+                            "kind": self._games[-1].kind})
+
+    def close(self) -> None:
+        """Stops the estimator's thread (after a running fit)."""
+        self._executor.shutdown(wait=True)
+
+    def __enter__(self) -> AnytimeController:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        bounds = ", ".join(f"{g['bound']:.3g}" + ("*" if g["active"] else "") for g in self.bank)
+        return f"AnytimeController(bank=[{bounds}], observations={self.n_observations})"

@@ -1,0 +1,148 @@
+"""The anytime controller: the bank, the switching and fallback rules, and concurrency."""
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import safeplan as sp
+from checks import raises_documented
+
+START = [0.1, 0.1]
+
+
+def problem():
+    world = sp.World(lower=[0, 0], upper=[1, 1],
+                     obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])])
+    return world, sp.SingleIntegrator(dim=2, max_speed=1.0), sp.Ball(center=[0.8, 0.8], radius=0.1)
+
+
+def weak_with_strong_corner():
+    """0.1 to the right everywhere except x ≥ 0.7, y ≤ 0.5: 0.45 towards the wall."""
+    g = np.linspace(0, 1, 11)
+    x, y = np.meshgrid(g, g, indexing="ij")
+    values = np.zeros((11, 11, 2))
+    values[..., 0] = 0.1
+    values[(x >= 0.7) & (y <= 0.5), 0] = -0.45
+    return sp.GridField([0, 0], [1, 1], values)
+
+
+@pytest.fixture(scope="module")
+def learned():
+    """A controller that has learned the weak field along the path from START."""
+    field = weak_with_strong_corner()
+    c = sp.AnytimeController(*problem(), conservative_bound=0.5, max_samples=8000)
+    for k in range(3):
+        c.advance(samples=2000 if k == 0 else None)
+        c.select(START)
+        run = c.drive(START, field)
+        assert run.reached and not run.collided
+    c.advance()
+    yield c, field
+    c.close()
+
+
+def test_bank_learns_a_tighter_bound_that_holds(learned):
+    c, _ = learned
+    bounds = [g["bound"] for g in c.bank]
+    assert bounds[:2] == [0.5, 0.5] and len(bounds) == 3  # coarse prior, refined prior
+    # The learned bound certifies the field along the path (|d| = 0.1 there), tightly.
+    assert 0.1 <= bounds[2] < 0.12
+    assert [g["converged"] for g in c.bank] == [False, True, True]
+    # Games share their samples (the warm start).
+    prior, tight = c._games[1].planner, c._games[2].planner
+    assert np.array_equal(prior.samples, tight.samples)
+    # Nested sets: the tighter game is faster at every shared sample.
+    assert (tight.sample_times <= prior.sample_times + 1e-12).all()
+    assert c.select(START) == bounds[2]
+
+
+def test_fallback_keeps_the_robot_safe_where_the_learned_bound_is_wrong(learned):
+    """From the strong corner, never seen, the residuals exceed the learned bound at once."""
+    c, field = learned
+    start = [0.9, 0.1]
+    assert c.select(start) < 0.12  # the learned game is in use at the start
+    before = len(c.events)
+    run = c.drive(start, field)
+    events = [e["event"] for e in c.events[before:]]
+    assert "falsified" in events and "fallback" in events
+    assert not run.collided and not run.exited and run.reached
+    assert c.active_bound == 0.5
+    assert c.bank[2]["falsified"]
+    # The falsifying observation was inside the strong corner, above the learned bound.
+    seen = next(e for e in c.events[before:] if e["event"] == "falsified")
+    assert seen["observed"] > 0.3 and seen["position"][0] > 0.6
+
+
+def test_switch_only_to_converged_games_and_control_is_not_blocked():
+    world, dyn, goal = problem()
+    field = sp.UniformField([0.15, 0.0])
+    with sp.AnytimeController(world, dyn, goal, conservative_bound=0.5, max_samples=6000) as c:
+        with pytest.raises(sp.NotFittedError):
+            c.control(START)
+        c.advance(samples=1500)
+        c.drive(START, field)
+        # The refit and the next game run while control(x) keeps answering from the prior.
+        worker = threading.Thread(target=c.advance, kwargs={"time_budget_secs": 30.0})
+        worker.start()
+        answers = 0
+        while worker.is_alive():
+            u = c.control(START)  # from the coarse prior: never the game being solved
+            assert np.linalg.norm(u) == pytest.approx(1.0)
+            answers += 1
+            time.sleep(0.01)
+        worker.join()
+        assert answers > 5
+        games = c.bank
+        # The coarse prior, its refined copy and the learned game, all but the first converged.
+        assert [g["kind"] for g in games] == ["prior", "prior", "ball"]
+        assert [g["converged"] for g in games] == [False, True, True]
+        assert c.select(START) == games[2]["bound"] < 0.2
+        # Until converged, the tighter game is never selected.
+        c2 = sp.AnytimeController(world, dyn, goal, conservative_bound=0.5, max_samples=6000)
+        c2.advance(samples=1500)
+        c2.drive(START, field)
+        c2.advance(time_budget_secs=0.0)  # starts the refit only
+        assert c2.select(START) == 0.5
+        c2.close()
+
+
+def test_state_dependent_boxes_games():
+    world, dyn, goal = problem()
+    field = sp.VortexField(center=[0.5, 0.5], strength=0.2, core_radius=0.1)
+    with sp.AnytimeController(world, dyn, goal, conservative_bound=0.5, max_samples=4000,
+                              sets="boxes") as c:
+        c.advance(samples=2000)
+        c.drive(START, field)
+        c.advance()
+        kinds = [g["kind"] for g in c.bank]
+        assert kinds == ["prior", "prior", "boxes"]
+        c.select(START)
+        run = c.drive(START, field)
+        assert run.reached and not run.collided
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "fragment"),
+    [
+        ({"sets": "spheres"}, "sets"),
+        ({"alpha": 1.0}, "alpha"),
+        ({"min_improvement": 0.0}, "min_improvement"),
+        ({"violation_tolerance": -1.0}, "violation_tolerance"),
+        ({"max_samples": 0}, "max_samples"),
+        ({"conservative_bound": 1.5}, "control authority"),
+    ],
+)
+def test_bad_controller_parameters(kwargs, fragment):
+    world, dyn, goal = problem()
+    args = {"conservative_bound": 0.5, **kwargs}
+    cls = sp.InvalidProblemError if "conservative_bound" in kwargs else sp.InvalidParameterError
+    raises_documented(lambda: sp.AnytimeController(world, dyn, goal, **args), cls, fragment)
+
+
+def test_bad_advance_budget():
+    world, dyn, goal = problem()
+    with sp.AnytimeController(world, dyn, goal, conservative_bound=0.5) as c:
+        raises_documented(lambda: c.advance(-1.0), sp.InvalidParameterError, "time_budget_secs")
+        raises_documented(lambda: c.advance(samples=0), sp.InvalidParameterError, "samples")

@@ -1,0 +1,101 @@
+"""Closed-loop simulation (``sp.simulate``) and Monte Carlo evaluation (``sp.monte_carlo``)."""
+
+import numpy as np
+import pytest
+
+import safeplan as sp
+from checks import raises_documented
+
+FIELD = sp.VortexField(center=[0.5, 0.5], strength=0.2, core_radius=0.1)
+
+
+@pytest.fixture(scope="module")
+def planner():
+    world = sp.World(lower=[0, 0], upper=[1, 1],
+                     obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])])
+    p = sp.Planner(world, sp.SingleIntegrator(dim=2, max_speed=1.0),
+                   sp.Ball(center=[0.8, 0.8], radius=0.1), disturbance_bound=0.3, seed=0)
+    p.solve(max_samples=4000)
+    return p
+
+
+def test_python_controller_and_field_match_the_native_path(planner):
+    native = sp.simulate(planner, [0.1, 0.1], FIELD)
+    calls = []
+
+    def controller(t, x):
+        calls.append(t)
+        return planner.control(x)
+
+    def field(t, position):
+        return FIELD(position[None])[0]
+
+    slow = sp.simulate(controller, [0.1, 0.1], field, planner=planner)
+    assert native.reached and slow.reached and not slow.collided
+    assert slow.time_to_goal == pytest.approx(native.time_to_goal, abs=1e-12)
+    assert np.allclose(slow.states, native.states, atol=1e-12)
+    # One call per control period, at the control times.
+    h = planner.step_secs / 2
+    assert np.allclose(np.diff(calls), h)
+
+
+def test_rollout_reports_trajectory_and_outcome(planner):
+    run = sp.simulate(planner, [0.1, 0.1], FIELD, control_period_secs=0.02,
+                      sensor_period_secs=0.04, dt_secs=0.002)
+    assert run.reached and not run.collided and not run.exited
+    assert np.allclose(np.diff(run.times[:-1]), 0.04)
+    assert run.states.shape == (len(run.times), 2)
+    assert 0 < run.min_clearance < 0.1
+    assert np.isclose(np.linalg.norm(run.states[-1] - [0.8, 0.8]), 0.1, atol=1e-9)
+
+
+def test_callback_errors_propagate(planner):
+    def broken(t, x):
+        raise RuntimeError("controller exploded")
+
+    with pytest.raises(RuntimeError, match="exploded"):
+        sp.simulate(broken, [0.1, 0.1], planner=planner)
+
+    def bad_field(t, p):
+        return [1.0, 2.0, 3.0]
+
+    with pytest.raises(sp.DimensionError, match="disturbance"):
+        sp.simulate(planner, [0.1, 0.1], bad_field)
+
+
+@pytest.mark.parametrize(
+    ("call", "cls", "fragment"),
+    [
+        (lambda p: sp.simulate(p, [0.5, 0.3]), sp.InvalidProblemError, "collision"),
+        (lambda p: sp.simulate(p, [0.1, 0.1], "gale"), sp.InvalidParameterError, "disturbance"),
+        (lambda p: sp.simulate(lambda t, x: x, [0.1, 0.1], "adversarial", planner=p),
+         sp.InvalidParameterError, "adversarial"),
+        (lambda p: sp.simulate(p, [0.1, 0.1], control_period_secs=-1.0),
+         sp.InvalidParameterError, "control_period_secs"),
+        (lambda p: sp.simulate(42, [0.1, 0.1]), sp.InvalidParameterError, "callable"),
+        (lambda p: sp.simulate(lambda t, x: x, [0.1, 0.1]), sp.InvalidParameterError, "planner="),
+    ],
+)
+def test_bad_simulation_input(planner, call, cls, fragment):
+    raises_documented(lambda: call(planner), cls, fragment)
+
+
+def test_monte_carlo_is_parallel_ordered_and_summarised(planner):
+    starts = sp.sample_starts(planner, 60, seed=3)
+    assert starts.shape == (60, 2)
+    assert planner.in_kernel(starts).all()
+    assert planner.world.is_free(starts).all()
+    result = sp.monte_carlo(planner, starts, FIELD)
+    assert result.runs == 60 and result.reached.all() and not result.collided.any()
+    # Each run equals the single-run simulation from the same start.
+    one = sp.simulate(planner, starts[17], FIELD)
+    assert result.time_to_goal[17] == one.time_to_goal
+    rate, lo, hi = result.success_rate
+    assert rate == 1.0 and 0.93 < lo < 1.0 and hi == pytest.approx(1.0)
+    mean, mlo, mhi = result.mean_time
+    assert mlo < mean < mhi
+    summary = result.summary()
+    assert summary["collisions"] == 0 and summary["runs"] == 60
+    # Against the adversary of the planner's own bound nothing collides either.
+    adversarial = sp.monte_carlo(planner, starts[:20], "adversarial")
+    assert not adversarial.collided.any() and adversarial.reached.all()
