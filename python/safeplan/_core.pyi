@@ -843,6 +843,7 @@ class _PlannerOptions(TypedDict, total=False):
     theta: float
     initial_samples: int
     epoch_growth: float
+    rebuild_growth: float
     min_inputs: int
     max_inputs: int
     disturbance_directions: int
@@ -896,6 +897,18 @@ class SolveReport:
     @property
     def graph_bytes(self) -> int:
         """Bytes of the last completed epoch's successor graph (0 before the first)."""
+    @property
+    def bytes_per_sample(self) -> float:
+        """``graph_bytes / samples``, the graph's memory per sample (0.0 before the first epoch).
+
+        Bounded by the shape of the game: with ``B = |U_n| * |D_n|`` branches per sample
+        (inputs times disturbance extreme points), a ``"nearest"`` graph holds at most
+        ``17 B + 5`` bytes per sample (``B + 1`` 4-byte offsets, at most one 4-byte
+        candidate and one 8-byte goal-hit cost per branch, a bit per branch and the goal
+        flag): 4.9 kB with the defaults' 32 inputs and 9 disturbance points, measured
+        2.9 kB on the default world. ``"igame"`` keeps every visible ball member, about 15
+        times more; ``"barycentric"`` up to three weighted vertices per branch.
+        """
 
 @final
 class Planner:
@@ -980,6 +993,13 @@ class Planner:
             Samples of the first epoch, ``>= 10``.
         epoch_growth : float, default 1.5
             Factor by which each epoch grows the sample set, finite and ``> 1``.
+        rebuild_growth : float, default 1.0
+            With ``"nearest"``, rebuild the successor graph (new dispersion bound, time
+            step and inputs) only when the samples have grown by this factor since the last
+            rebuild, and patch the previous graph in the epochs between (only the branches
+            a new sample may have become the nearest of are re-targeted). ``1.0`` rebuilds
+            every epoch: patched epochs are 2–3 times cheaper but keep the time step, and at
+            equal solve time rebuilding was measured more accurate (BENCHMARKS.md).
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
         max_inputs : int, default 32

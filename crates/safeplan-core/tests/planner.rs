@@ -179,3 +179,98 @@ fn state_dependent_boxes_drive_the_game() {
     }
     assert!(finite > 300);
 }
+
+/// The default settings with patching between rebuilds at a growth of 2.
+fn patching() -> PlannerSettings {
+    PlannerSettings { rebuild_growth: 2.0, ..Default::default() }
+}
+
+/// Solves to `n` with the default epochs (patching between full builds if asked) and checks that the
+/// patched graph equals a graph built from scratch on the same samples and parameters, bit for
+/// bit, and that the values equal a from-scratch solve of it.
+fn check_patched_graph(mut p: Planner, n: usize) {
+    p.solve(n, None, &|| false).unwrap();
+    let stats = p.epoch_stats();
+    assert!(stats.last().unwrap().patched, "the last epoch should patch: {stats:?}");
+    assert!(stats.iter().filter(|s| s.patched).all(|s| s.retargeted_branches > 0));
+    let patched = p.cached_graph().expect("the nearest rule keeps its graph");
+    let fresh = p.graph().unwrap();
+    assert_eq!(patched.offsets, fresh.offsets);
+    assert_eq!(patched.candidates, fresh.candidates);
+    assert_eq!(patched.hits.iter().map(|h| h.to_bits()).collect::<Vec<_>>(), fresh.hits.iter().map(|h| h.to_bits()).collect::<Vec<_>>());
+    assert_eq!(patched.hidden, fresh.hidden);
+    assert_eq!(patched.goal, fresh.goal);
+    assert!(patched == &fresh);
+    let mut knuth = Solver::Knuth(Box::new(Knuth::new(&fresh)));
+    assert!(knuth.work(&fresh, far().unwrap()));
+    assert_eq!(knuth.values(), p.sample_times());
+    assert_eq!(safeplan_core::planner::residual(&fresh, p.sample_times()), 0.0);
+}
+
+#[test]
+fn patched_graphs_equal_fresh_builds_at_the_same_parameters() {
+    // B2: walls hide nearest samples; 1000 and 2250 are full builds, 1500, 3375 and 4000 patches.
+    check_patched_graph(planner(b2_world(), Scheme::Nearest, patching(), 11), 4000);
+    // Small increments between full builds.
+    let fine = PlannerSettings { epoch_growth: 1.1, rebuild_growth: 3.0, ..Default::default() };
+    check_patched_graph(planner(b2_world(), Scheme::Nearest, fine, 12), 2800);
+    // A periodic heading and several pieces per step (the unicycle), and a 4-D state.
+    for dynamics in [Dynamics::unicycle(1.0, 2.0).unwrap(), Dynamics::double_integrator(2, 1.0, 1.0).unwrap()] {
+        let p = Planner::new(b2_world(), dynamics, goal(), DisturbanceSet::Ball { radius: 0.1, directions: 8 }, patching(), 13).unwrap();
+        check_patched_graph(p, 3000);
+    }
+}
+
+#[test]
+fn patching_keeps_the_parameters_until_the_rebuild_factor() {
+    let mut p = planner(b2_world(), Scheme::Nearest, patching(), 14);
+    p.solve(5063, None, &|| false).unwrap();
+    let kinds: Vec<(usize, bool, usize)> = p.epoch_stats().iter().map(|s| (s.samples, s.patched, s.params_at)).collect();
+    assert_eq!(kinds, vec![(1000, false, 1000), (1500, true, 1000), (2250, false, 2250), (3375, true, 2250), (5063, false, 5063)]);
+    // The default rebuild_growth = 1 rebuilds every epoch, as the other rules always do.
+    let settings = PlannerSettings::default();
+    let mut q = planner(b2_world(), Scheme::Nearest, settings, 14);
+    q.solve(3375, None, &|| false).unwrap();
+    assert!(q.epoch_stats().iter().all(|s| !s.patched && s.params_at == s.samples));
+    let mut r = planner(b2_world(), Scheme::Igame, patching(), 14);
+    r.solve(1500, None, &|| false).unwrap();
+    assert!(r.epoch_stats().iter().all(|s| !s.patched) && r.cached_graph().is_none());
+    // The report's memory per sample is the graph's bytes over the samples, within the bound.
+    let report = p.report(safeplan_core::planner::Status::Converged);
+    assert_eq!(report.bytes_per_sample, report.graph_bytes as f64 / 5063.0);
+    assert!(report.bytes_per_sample < (17 * 32 * 9 + 5) as f64, "{}", report.bytes_per_sample);
+}
+
+#[test]
+fn a_saved_planner_continues_a_patch_epoch_to_the_same_result() {
+    let mut whole = planner(b2_world(), Scheme::Nearest, patching(), 15);
+    whole.solve(3375, None, &|| false).unwrap();
+    let mut first = planner(b2_world(), Scheme::Nearest, patching(), 15);
+    first.solve(2250, None, &|| false).unwrap();
+    // The loaded planner has no graph to patch: it builds 3375 from scratch at the kept parameters.
+    let mut back = Planner::from_bytes(&first.to_bytes()).unwrap();
+    back.solve(3375, None, &|| false).unwrap();
+    assert!(!back.epoch_stats()[0].patched && back.epoch_stats()[0].params_at == 2250);
+    assert_eq!(whole.params(), back.params());
+    assert_eq!(whole.sample_times(), back.sample_times());
+    let pts = grid_points(15);
+    assert_eq!(whole.time_to_goal(&pts).unwrap(), back.time_to_goal(&pts).unwrap());
+    // A split solve whose first part ends between rebuild sizes (2000: parameters of 1000) gets
+    // the parameters of 2250 at 3375 all the same; an epoch of 3000 samples has the parameters
+    // a single epoch on the first 2250 samples computes.
+    let mut split = planner(b2_world(), Scheme::Nearest, patching(), 15);
+    split.solve(2000, None, &|| false).unwrap();
+    assert_eq!(split.epoch_stats().last().unwrap().params_at, 1000);
+    split.solve(3375, None, &|| false).unwrap();
+    assert_eq!(whole.sample_times(), split.sample_times());
+    let mut short = planner(b2_world(), Scheme::Nearest, PlannerSettings { initial_samples: 2250, epoch_growth: 3.0, ..patching() }, 15);
+    short.solve(2250, None, &|| false).unwrap();
+    let at_2250 = *short.params().unwrap();
+    let mut skip = planner(b2_world(), Scheme::Nearest, PlannerSettings { initial_samples: 1000, epoch_growth: 2.25, ..patching() }, 15);
+    skip.solve(3000, None, &|| false).unwrap();
+    assert_eq!(
+        skip.epoch_stats().iter().map(|s| (s.samples, s.params_at)).collect::<Vec<_>>(),
+        vec![(1000, 1000), (2250, 2250), (3000, 2250)]
+    );
+    assert_eq!(skip.params().unwrap().step, at_2250.step);
+}

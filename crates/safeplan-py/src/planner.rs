@@ -76,6 +76,12 @@ impl PySolveReport {
         self.report.graph_bytes
     }
 
+    /// `graph_bytes / samples` (0 before the first epoch).
+    #[getter]
+    fn bytes_per_sample(&self) -> f64 {
+        self.report.bytes_per_sample
+    }
+
     fn __repr__(&self) -> String {
         let r = &self.report;
         format!(
@@ -114,6 +120,7 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
             "theta" => s.theta = value.extract().map_err(bad)?,
             "initial_samples" => s.initial_samples = value.extract().map_err(bad)?,
             "epoch_growth" => s.epoch_growth = value.extract().map_err(bad)?,
+            "rebuild_growth" => s.rebuild_growth = value.extract().map_err(bad)?,
             "min_inputs" => s.min_inputs = value.extract().map_err(bad)?,
             "max_inputs" => s.max_inputs = value.extract().map_err(bad)?,
             "disturbance_directions" => s.disturbance_directions = value.extract().map_err(bad)?,
@@ -123,7 +130,7 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
             other => {
                 return Err(InvalidParameterError::new_err(format!(
                     "unknown option {other:?}; known options: scheme, solver, sampler, theta, initial_samples, \
-                     epoch_growth, min_inputs, max_inputs, disturbance_directions, probes_per_sample, max_probes, max_sweeps"
+                     epoch_growth, rebuild_growth, min_inputs, max_inputs, disturbance_directions, probes_per_sample, max_probes, max_sweeps"
                 )))
             }
         }

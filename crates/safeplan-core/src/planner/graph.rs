@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use crate::dynamics::Stepper;
 use crate::error::{Error, Result};
 
-use super::params::EpochParams;
+use super::params::{EpochParams, Scheme};
 use super::problem::Problem;
 use super::successor::{branch, swept_free, Outcome, SampleSet, Scratch};
 
@@ -16,7 +16,7 @@ use super::successor::{branch, swept_free, Outcome, SampleSet, Scratch};
 pub const HIT: u32 = 1 << 31;
 
 /// The branches of every sample, in compressed rows.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct Graph {
     /// Groups per node.
     pub groups: usize,
@@ -38,14 +38,21 @@ pub struct Graph {
     pub interpolating: bool,
     /// Weights parallel to `candidates` when interpolating (0 for hits).
     pub weights: Vec<f64>,
+    /// For the nearest rule, one bit per branch (64 to a word): the branch's nearest sample is
+    /// hidden by a wall (its candidate is a farther visible sample, or it has none). What
+    /// patching needs to tell such branches from the ones dead by collision; empty otherwise.
+    pub hidden: Vec<u64>,
 }
 
 /// One node's rows, built in parallel and appended in order.
+#[derive(Default)]
 struct NodeRows {
     lens: Vec<u32>,
     candidates: Vec<u32>,
     hits: Vec<f64>,
     weights: Vec<f64>,
+    /// Branches (within the node) whose nearest sample is hidden.
+    hidden: Vec<u32>,
 }
 
 /// Everything the successor rule needs in one epoch.
@@ -68,14 +75,15 @@ impl EpochContext<'_> {
         self.inputs.len() / self.problem.dynamics.control_dim()
     }
 
-    /// All branch outcomes from `x`: calls `f(u, d, outcome, candidates)` for every input and
-    /// disturbance extreme point, inputs outermost.
+    /// All branch outcomes from `x`: calls `f(u, d, outcome, candidates, weights, hidden)` for
+    /// every input and disturbance extreme point, inputs outermost (`hidden`: see
+    /// [`Scratch::hidden`]).
     pub fn for_each_branch(
         &self,
         x: &[f64],
         scratch: &mut Scratch,
         disturbances: &mut Vec<f64>,
-        mut f: impl FnMut(usize, usize, Outcome, &[u32], &[f64]),
+        mut f: impl FnMut(usize, usize, Outcome, &[u32], &[f64], bool),
     ) {
         let p = self.problem.dynamics.disturbance_dim();
         let m = self.problem.dynamics.control_dim();
@@ -93,7 +101,7 @@ impl EpochContext<'_> {
                 self.stepper.step(x, input, &disturbances[d * p..(d + 1) * p], &mut paths);
             }
             if nd > 1 && !swept_free(self.problem, x, &paths, nd, pieces, free_radius, scratch) {
-                (0..nd).for_each(|d| f(u, d, Outcome::Dead, &[], &[]));
+                (0..nd).for_each(|d| f(u, d, Outcome::Dead, &[], &[], false));
             } else {
                 for d in 0..nd {
                     let o = branch(
@@ -106,7 +114,7 @@ impl EpochContext<'_> {
                         free_radius,
                         scratch,
                     );
-                    f(u, d, o, &scratch.candidates, &scratch.weights);
+                    f(u, d, o, &scratch.candidates, &scratch.weights, scratch.hidden);
                 }
             }
             scratch.paths = paths;
@@ -124,11 +132,15 @@ impl EpochContext<'_> {
     ) -> NodeRows {
         let branches = groups * per_group;
         let interpolating = self.problem.settings.scheme.interpolates();
-        let mut rows = NodeRows { lens: Vec::with_capacity(branches), candidates: Vec::new(), hits: Vec::new(), weights: Vec::new() };
+        let mut rows = NodeRows { lens: Vec::with_capacity(branches), ..Default::default() };
+        let track_hidden = self.problem.settings.scheme == Scheme::Nearest;
         if !disturbance_first {
             // One branch per (u, d), visited in branch order: append directly.
-            self.for_each_branch(x, scratch, dist, |_, _, o, cands, w| {
+            self.for_each_branch(x, scratch, dist, |_, _, o, cands, w, hidden| {
                 let before = rows.candidates.len();
+                if hidden && track_hidden {
+                    rows.hidden.push(rows.lens.len() as u32);
+                }
                 match o {
                     Outcome::Dead => {}
                     Outcome::Hit(c) => {
@@ -152,7 +164,7 @@ impl EpochContext<'_> {
         // The paper's order: one branch per d, the union over inputs of their candidates.
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); branches];
         let mut hit_cost: Vec<f64> = vec![f64::INFINITY; branches];
-        self.for_each_branch(x, scratch, dist, |_, d, o, cands, _| match o {
+        self.for_each_branch(x, scratch, dist, |_, d, o, cands, _, _| match o {
             Outcome::Dead => {}
             Outcome::Hit(c) => hit_cost[d] = hit_cost[d].min(c),
             Outcome::Candidates => lists[d].extend_from_slice(cands),
@@ -189,6 +201,7 @@ impl Graph {
             hits: Vec::new(),
             interpolating: ctx.problem.settings.scheme.interpolates(),
             weights: Vec::new(),
+            hidden: Vec::new(),
         }
     }
 
@@ -228,15 +241,23 @@ impl Graph {
                 || (Scratch::default(), Vec::new()),
                 |(scratch, dist), i| {
                     if goal[i] {
-                        NodeRows { lens: vec![0; groups * per_group], candidates: Vec::new(), hits: Vec::new(), weights: Vec::new() }
+                        NodeRows { lens: vec![0; groups * per_group], ..Default::default() }
                     } else {
                         ctx.node_rows(&ctx.samples.states[i * n..(i + 1) * n], groups, per_group, df, scratch, dist)
                     }
                 },
             )
             .collect();
+        let track_hidden = ctx.problem.settings.scheme == Scheme::Nearest;
         for r in rows {
             let base = self.hits.len() as u32;
+            let first = self.offsets.len() - 1;
+            if track_hidden {
+                self.hidden.resize((first + r.lens.len()).div_ceil(64), 0);
+                for &b in &r.hidden {
+                    set_bit(&mut self.hidden, first + b as usize, true);
+                }
+            }
             for &len in &r.lens {
                 let last = *self.offsets.last().expect("offsets start with 0") as u64;
                 let next = last + len as u64;
@@ -350,6 +371,46 @@ impl Graph {
 
     /// Bytes held by the graph.
     pub fn memory_bytes(&self) -> usize {
-        self.offsets.capacity() * 4 + self.candidates.capacity() * 4 + self.hits.capacity() * 8 + self.goal.capacity()
+        self.offsets.capacity() * 4
+            + self.candidates.capacity() * 4
+            + self.hits.capacity() * 8
+            + self.weights.capacity() * 8
+            + self.goal.capacity()
+            + self.hidden.capacity() * 8
+    }
+
+    /// Bytes of the graph's contents (its vectors' lengths; [`Graph::memory_bytes`] counts
+    /// their capacities).
+    pub fn len_bytes(&self) -> usize {
+        self.offsets.len() * 4
+            + self.candidates.len() * 4
+            + self.hits.len() * 8
+            + self.weights.len() * 8
+            + self.goal.len()
+            + self.hidden.len() * 8
+    }
+
+    /// Releases spare capacity (a kept graph then holds [`Graph::len_bytes`]).
+    pub fn shrink_to_fit(&mut self) {
+        self.offsets.shrink_to_fit();
+        self.candidates.shrink_to_fit();
+        self.hits.shrink_to_fit();
+        self.weights.shrink_to_fit();
+        self.goal.shrink_to_fit();
+        self.hidden.shrink_to_fit();
+    }
+
+    /// Whether branch `b`'s nearest sample is hidden (see [`Graph::hidden`]).
+    #[inline]
+    pub fn is_hidden(&self, b: usize) -> bool {
+        self.hidden.get(b / 64).is_some_and(|w| w >> (b % 64) & 1 == 1)
+    }
+}
+
+pub(crate) fn set_bit(words: &mut [u64], b: usize, on: bool) {
+    if on {
+        words[b / 64] |= 1 << (b % 64);
+    } else {
+        words[b / 64] &= !(1 << (b % 64));
     }
 }

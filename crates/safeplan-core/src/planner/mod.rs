@@ -8,6 +8,7 @@
 mod derive;
 mod graph;
 mod params;
+mod patch;
 mod problem;
 mod solve;
 mod successor;
@@ -19,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 pub use graph::Graph;
 pub use params::{EpochParams, PlannerSettings, Scheme, SolverKind};
+use patch::Patcher;
 pub use problem::Problem;
 pub use solve::{residual, residual_range, Knuth, Solver, Sweeps};
 pub use successor::{Outcome, SampleSet, Scratch};
@@ -38,6 +40,8 @@ use graph::EpochContext;
 const SAMPLE_CHUNK: usize = 8192;
 /// Most nodes whose rows are built between deadline checks.
 const BUILD_CHUNK: usize = 8192;
+/// Most old nodes whose rows are patched between deadline checks.
+const PATCH_CHUNK: usize = 65_536;
 /// Nodes whose residual is checked between deadline checks.
 const VERIFY_CHUNK: usize = 16_384;
 /// Candidate draws per accepted sample before the free space is declared too small.
@@ -83,8 +87,51 @@ pub struct SolveReport {
     pub residual: f64,
     /// Seconds spent in `solve` so far, over all calls.
     pub seconds: f64,
-    /// Bytes of the last epoch's graph.
+    /// Bytes of the last epoch's successor graph (its contents; the graph is kept between
+    /// epochs only when they patch, see [`PlannerSettings::rebuild_growth`]).
     pub graph_bytes: usize,
+    /// `graph_bytes / samples` (0 before the first epoch). Bounded by the shape of the game:
+    /// with `B = |U_n| · |D_n|` branches per sample, a nearest-rule graph holds at most
+    /// `4 (B + 1) + 4 B + B / 8 + 1` bytes per sample (offsets, at most one candidate per
+    /// branch, the hidden-nearest bits, the goal flag) plus 8 bytes per goal hit, so at most
+    /// `17 B + 5`: 4.9 kB for the defaults' 32 inputs × 9 disturbance points.
+    pub bytes_per_sample: f64,
+}
+
+/// Where the time of one epoch went (for benchmarks and profiling; not saved by
+/// [`Planner::to_bytes`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct EpochStats {
+    /// Samples of the epoch.
+    pub samples: usize,
+    /// Whether the epoch patched the previous epoch's graph rather than building one from
+    /// scratch (see [`PlannerSettings::rebuild_growth`]).
+    pub patched: bool,
+    /// Samples at which the epoch's parameters (dispersion bound, h, inputs) were computed.
+    pub params_at: usize,
+    /// Old branches whose target a patch recomputed (0 for a full build).
+    pub retargeted_branches: usize,
+    /// Seconds drawing samples.
+    pub sampling_secs: f64,
+    /// Seconds building the spatial index and the clearances (and stencils).
+    pub index_secs: f64,
+    /// Seconds computing the dispersion bound.
+    pub dispersion_secs: f64,
+    /// Seconds building (or patching) the successor graph.
+    pub build_secs: f64,
+    /// Of `build_secs`, seconds re-targeting the old rows of a patched graph.
+    pub patch_secs: f64,
+    /// Seconds solving its fixed point.
+    pub solve_secs: f64,
+    /// Seconds checking the Bellman residual.
+    pub verify_secs: f64,
+}
+
+impl EpochStats {
+    /// Total seconds.
+    pub fn total_secs(&self) -> f64 {
+        self.sampling_secs + self.index_secs + self.dispersion_secs + self.build_secs + self.solve_secs + self.verify_secs
+    }
 }
 
 /// The true disturbance of a rollout.
@@ -113,10 +160,24 @@ struct Solution {
     stepper: Stepper,
     residual: f64,
     graph_bytes: usize,
+    /// The epoch's graph, kept for the next epoch to patch (nearest rule only).
+    graph: Option<Box<Graph>>,
+    /// Samples at which `params` were computed (the last full build).
+    rebuilt_at: usize,
+}
+
+/// What an epoch that keeps the previous parameters takes over from the published solution.
+struct Base {
+    params: EpochParams,
+    inputs: Vec<f64>,
+    stepper: Stepper,
+    clearance: Vec<f64>,
+    graph: Option<Box<Graph>>,
 }
 
 enum Stage {
     Sampling,
+    Patching(Box<Graph>, Box<Patcher>),
     Building(Box<Graph>),
     Solving(Box<Graph>, Solver),
     Verifying(Box<Graph>, Solver),
@@ -133,7 +194,11 @@ struct Work {
     inputs: Vec<f64>,
     stepper: Option<Stepper>,
     build_chunk: usize,
+    patch_chunk: usize,
     residual: Option<(usize, f64)>,
+    stats: EpochStats,
+    base: Option<Base>,
+    rebuilt_at: usize,
 }
 
 /// The anytime game planner.
@@ -158,6 +223,7 @@ pub struct Planner {
     epochs: usize,
     sweeps: usize,
     seconds: f64,
+    stats: Vec<EpochStats>,
 }
 
 impl Planner {
@@ -184,7 +250,18 @@ impl Planner {
             return Err(Error::invalid("dynamics", format!("state dimension {} exceeds the supported {MAX_DIM}", problem.state_dim())));
         }
         let sampler = Sampler::new(problem.settings.sampler, problem.lower.clone(), problem.upper.clone(), seed);
-        Ok(Planner { problem, seed, sampler, store: Vec::new(), solution: None, work: None, epochs: 0, sweeps: 0, seconds: 0.0 })
+        Ok(Planner {
+            problem,
+            seed,
+            sampler,
+            store: Vec::new(),
+            solution: None,
+            work: None,
+            epochs: 0,
+            sweeps: 0,
+            seconds: 0.0,
+            stats: Vec::new(),
+        })
     }
 
     /// The problem.
@@ -223,6 +300,11 @@ impl Planner {
         self.solution.as_ref().map_or(&[], |s| &s.inputs)
     }
 
+    /// Where the time of each epoch completed by this object went, oldest first (not saved).
+    pub fn epoch_stats(&self) -> &[EpochStats] {
+        &self.stats
+    }
+
     /// The report of the state as it is.
     pub fn report(&self, status: Status) -> SolveReport {
         SolveReport {
@@ -233,6 +315,7 @@ impl Planner {
             residual: self.solution.as_ref().map_or(f64::INFINITY, |s| s.residual),
             seconds: self.seconds,
             graph_bytes: self.solution.as_ref().map_or(0, |s| s.graph_bytes),
+            bytes_per_sample: self.solution.as_ref().map_or(0.0, |s| s.graph_bytes as f64 / s.params.samples.max(1) as f64),
         }
     }
 
@@ -261,6 +344,24 @@ impl Planner {
                     return Ok(self.final_status());
                 }
                 let target = self.problem.settings.next_epoch_size(current).min(max_samples);
+                // The parameters are computed at a sample count that depends on the target
+                // only (so resumed and split solves agree); the graph of a solution with the
+                // same parameters is patched.
+                let rebuilt_at = self.problem.settings.params_samples(target);
+                let base = match self.solution.as_mut() {
+                    Some(sol) if rebuilt_at < target && sol.rebuilt_at == rebuilt_at => Some(Base {
+                        params: sol.params,
+                        inputs: sol.inputs.clone(),
+                        stepper: sol.stepper.clone(),
+                        clearance: sol.clearance.clone(),
+                        graph: sol.graph.take(),
+                    }),
+                    Some(sol) => {
+                        sol.graph = None;
+                        None
+                    }
+                    None => None,
+                };
                 self.work = Some(Work {
                     target,
                     stage: Stage::Sampling,
@@ -271,7 +372,11 @@ impl Planner {
                     stencils: None,
                     stepper: None,
                     build_chunk: 256,
+                    patch_chunk: 1024,
                     residual: None,
+                    stats: EpochStats { samples: target, params_at: rebuilt_at, ..Default::default() },
+                    base,
+                    rebuilt_at,
                 });
             }
             if stop() || deadline.is_some_and(|d| Instant::now() >= d) {
@@ -310,19 +415,96 @@ impl Planner {
     fn advance_work(&mut self, work: &mut Work, slice: Instant) -> Result<bool> {
         let dim = self.problem.state_dim();
         loop {
+            let started = Instant::now();
+            let before = work.stats;
+            let bucket = match &work.stage {
+                Stage::Sampling => 0,
+                Stage::Patching(..) | Stage::Building(_) => 1,
+                Stage::Solving(..) => 2,
+                Stage::Verifying(..) => 3,
+            };
+            let done = self.advance_stage(work, dim, slice)?;
+            let secs = started.elapsed().as_secs_f64();
+            let stats = &mut work.stats;
+            match bucket {
+                // Preparing the epoch times its own parts.
+                0 => {
+                    stats.sampling_secs += secs - (stats.index_secs - before.index_secs) - (stats.dispersion_secs - before.dispersion_secs)
+                }
+                1 => stats.build_secs += secs,
+                2 => stats.solve_secs += secs,
+                _ => stats.verify_secs += secs,
+            }
+            if done {
+                return Ok(true);
+            }
+            if Instant::now() >= slice {
+                return Ok(false);
+            }
+        }
+    }
+
+    /// One step of the epoch's current stage; returns true when the fixed point is verified.
+    fn advance_stage(&mut self, work: &mut Work, dim: usize, slice: Instant) -> Result<bool> {
+        {
             match &mut work.stage {
                 Stage::Sampling => {
                     let have = self.store.len() / dim;
                     if have < work.target {
                         self.draw_samples((work.target - have).min(SAMPLE_CHUNK))?;
                     } else {
-                        self.prepare_epoch(work);
+                        let cached = match work.base.take() {
+                            Some(base) => self.prepare_patch(work, base),
+                            None => {
+                                self.prepare_epoch(work);
+                                None
+                            }
+                        };
                         let params = work.params.as_ref().expect("params");
                         let ctx = context(&self.problem, params, work, &self.store);
                         let goal = (0..work.target)
                             .map(|i| self.problem.is_goal_state(&self.store[i * dim..(i + 1) * dim], params.goal_dilation))
                             .collect();
-                        work.stage = Stage::Building(Box::new(Graph::new(&ctx, goal)));
+                        let patched = cached.is_some();
+                        work.stage = match cached {
+                            Some(mut graph) => {
+                                let patcher = Patcher::new(&ctx, &mut graph, goal);
+                                Stage::Patching(graph, Box::new(patcher))
+                            }
+                            None => Stage::Building(Box::new(Graph::new(&ctx, goal))),
+                        };
+                        work.stats.patched = patched;
+                    }
+                }
+                Stage::Patching(graph, patcher) => {
+                    let params = work.params.as_ref().expect("params");
+                    let ctx = EpochContext {
+                        problem: &self.problem,
+                        params,
+                        stepper: work.stepper.as_ref().expect("stepper"),
+                        samples: SampleSet {
+                            states: &self.store[..work.target * dim],
+                            clearance: &work.clearance,
+                            index: work.index.as_ref().expect("index"),
+                            stencils: work.stencils.as_ref(),
+                        },
+                        inputs: &work.inputs,
+                    };
+                    if !patcher.rows_done() {
+                        let started = Instant::now();
+                        patcher.patch_more(&ctx, graph, work.patch_chunk);
+                        let secs = started.elapsed().as_secs_f64().max(1e-6);
+                        work.stats.patch_secs += secs;
+                        work.patch_chunk = ((work.patch_chunk as f64 * 0.004 / secs) as usize).clamp(16, PATCH_CHUNK);
+                    } else {
+                        patcher.finish(graph)?;
+                        work.stats.retargeted_branches = patcher.retargeted;
+                        let graph = match std::mem::replace(&mut work.stage, Stage::Sampling) {
+                            Stage::Patching(g, _) => g,
+                            _ => unreachable!("stage is Patching"),
+                        };
+                        // The rows of the added samples are built as in a full build.
+                        work.stage = Stage::Building(graph);
                     }
                 }
                 Stage::Building(graph) => {
@@ -381,10 +563,8 @@ impl Planner {
                     }
                 }
             }
-            if Instant::now() >= slice {
-                return Ok(false);
-            }
         }
+        Ok(false)
     }
 
     fn draw_samples(&mut self, count: usize) -> Result<()> {
@@ -407,18 +587,51 @@ impl Planner {
         Ok(())
     }
 
-    /// Index, clearances, dispersion bound and the epoch's parameters.
+    /// Index and clearances of an epoch that keeps the parameters of `base` (no dispersion
+    /// bound: the old one still bounds the larger set's dispersion). Returns the graph to patch,
+    /// if `base` kept one (after loading a saved planner it did not: the graph is built from
+    /// scratch with the same parameters, which gives the same graph).
+    fn prepare_patch(&self, work: &mut Work, base: Base) -> Option<Box<Graph>> {
+        let dim = self.problem.state_dim();
+        let pd = self.problem.position_dim();
+        let n = work.target;
+        let states = &self.store[..n * dim];
+        let started = Instant::now();
+        let old = base.clearance.len();
+        let mut clearance = base.clearance;
+        clearance.par_extend(states[old * dim..].par_chunks(dim).map(|x| self.problem.world.clearance(&x[..pd])));
+        work.clearance = clearance;
+        work.index = Some(SpatialIndex::new(states, dim, &self.problem.lower, &self.problem.periodic));
+        work.stencils = self.problem.stencils(states);
+        work.stats.index_secs += started.elapsed().as_secs_f64();
+        work.params = Some(EpochParams { samples: n, ..base.params });
+        work.inputs = base.inputs;
+        work.stepper = Some(base.stepper);
+        base.graph
+    }
+
+    /// Index, clearances, dispersion bound and the epoch's parameters (computed on the first
+    /// `work.rebuilt_at` samples: all of them, unless the epoch keeps the parameters of an
+    /// earlier sample count whose solution is not at hand).
     fn prepare_epoch(&self, work: &mut Work) {
         let dim = self.problem.state_dim();
         let pd = self.problem.position_dim();
         let n = work.target;
         let states = &self.store[..n * dim];
+        let started = Instant::now();
         let index = SpatialIndex::new(states, dim, &self.problem.lower, &self.problem.periodic);
         work.clearance = states.par_chunks(dim).map(|x| self.problem.world.clearance(&x[..pd])).collect();
         let s = &self.problem.settings;
-        let probes = ((s.probes_per_sample * n as f64) as usize).clamp(100, s.max_probes);
-        let zeta = dispersion_bound(&index, &self.problem.lower, &self.problem.upper, probes, |p| self.problem.world.clearance(&p[..pd]));
-        let params = EpochParams::new(s, n, zeta, self.problem.speed_bound, self.problem.lipschitz);
+        let at = work.rebuilt_at;
+        let prefix = (at < n).then(|| SpatialIndex::new(&states[..at * dim], dim, &self.problem.lower, &self.problem.periodic));
+        let probes = ((s.probes_per_sample * at as f64) as usize).clamp(100, s.max_probes);
+        let mid = Instant::now();
+        let zeta = dispersion_bound(prefix.as_ref().unwrap_or(&index), &self.problem.lower, &self.problem.upper, probes, |p| {
+            self.problem.world.clearance(&p[..pd])
+        });
+        work.stats.dispersion_secs += mid.elapsed().as_secs_f64();
+        work.stats.index_secs += (mid - started).as_secs_f64();
+        let params = EpochParams { samples: n, ..EpochParams::new(s, at, zeta, self.problem.speed_bound, self.problem.lipschitz) };
         let m = self.problem.dynamics.control_dim();
         let control_set = self.problem.dynamics.control_set();
         let mut inputs = vec![0.0; params.inputs * m];
@@ -427,13 +640,16 @@ impl Planner {
         }
         work.inputs = inputs;
         work.stepper = Some(self.problem.dynamics.stepper(params.step));
+        let mid = Instant::now();
         work.stencils = self.problem.stencils(states);
+        work.stats.index_secs += mid.elapsed().as_secs_f64();
         work.index = Some(index);
         work.params = Some(params);
     }
 
     fn publish(&mut self, work: Work) {
-        let Work { stage, params, index, stencils, clearance, inputs, stepper, residual, .. } = work;
+        let Work { stage, params, index, stencils, clearance, inputs, stepper, residual, stats, rebuilt_at, .. } = work;
+        self.stats.push(stats);
         let (graph, solver) = match stage {
             Stage::Verifying(g, s) => (g, s),
             _ => unreachable!("publish after verifying"),
@@ -451,7 +667,13 @@ impl Planner {
             stencils,
             stepper: stepper.expect("stepper"),
             residual,
-            graph_bytes: graph.memory_bytes(),
+            graph_bytes: graph.len_bytes(),
+            graph: self.problem.settings.patches().then(|| {
+                let mut graph = graph;
+                graph.shrink_to_fit();
+                graph
+            }),
+            rebuilt_at,
         });
     }
 
@@ -478,7 +700,7 @@ impl Planner {
         let nd = self.problem.disturbance.count(self.problem.dynamics.disturbance_dim());
         let mut q = vec![f64::INFINITY; nu * nd];
         let kappa = sol.params.kappa;
-        ctx.for_each_branch(x, scratch, dist, |u, d, o, cands, weights| {
+        ctx.for_each_branch(x, scratch, dist, |u, d, o, cands, weights, _| {
             q[u * nd + d] = match o {
                 Outcome::Dead => f64::INFINITY,
                 Outcome::Hit(c) => c,
@@ -560,8 +782,15 @@ impl Planner {
         Ok(rows.concat())
     }
 
-    /// The successor graph of the current solution, rebuilt (for benchmarks, tests and
-    /// inspection: solving it reproduces [`Planner::sample_times`]).
+    /// The successor graph kept from the last epoch for the next one to patch (nearest rule;
+    /// `None` for the other rules, before the first epoch, while an epoch is in progress, and
+    /// after loading). It equals [`Planner::graph`].
+    pub fn cached_graph(&self) -> Option<&Graph> {
+        self.solution.as_ref().and_then(|s| s.graph.as_deref())
+    }
+
+    /// The successor graph of the current solution, rebuilt from scratch with its parameters
+    /// (for benchmarks, tests and inspection: solving it reproduces [`Planner::sample_times`]).
     ///
     /// # Errors
     /// No solution yet, or a graph too large.
@@ -719,6 +948,7 @@ impl Planner {
             epochs: saved.epochs,
             sweeps: saved.sweeps,
             seconds: saved.seconds,
+            stats: Vec::new(),
         };
         if let Some((params, values, residual, graph_bytes)) = saved.solution {
             let dim = p.problem.state_dim();
@@ -737,8 +967,21 @@ impl Planner {
                 control_set.input(k, u);
             }
             let stepper = p.problem.dynamics.stepper(params.step);
+            let rebuilt_at = p.problem.settings.params_samples(n);
             let stencils = p.problem.stencils(states);
-            p.solution = Some(Solution { params, values, clearance, inputs, index, stencils, stepper, residual, graph_bytes });
+            p.solution = Some(Solution {
+                params,
+                values,
+                clearance,
+                inputs,
+                index,
+                stencils,
+                stepper,
+                residual,
+                graph_bytes,
+                graph: None,
+                rebuilt_at,
+            });
         }
         Ok(p)
     }

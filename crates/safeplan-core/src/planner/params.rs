@@ -113,6 +113,17 @@ pub struct PlannerSettings {
     pub initial_samples: usize,
     /// Factor by which each epoch grows the sample set (default 1.5; > 1).
     pub epoch_growth: f64,
+    /// Nearest rule: factor of growth after which an epoch recomputes its parameters
+    /// (dispersion bound, h, inputs) and builds its successor graph from scratch (default 1:
+    /// every epoch does; ≥ 1). With a factor > 1, epochs in between keep the parameters of the last such epoch and patch its graph:
+    /// rows for the new samples, and new targets for the old branches a new sample may have
+    /// become the nearest of (the same graph a build from scratch at those parameters gives).
+    /// The rebuilds fall on the epoch sizes `initial_samples · epoch_growth^k` that have grown
+    /// by this factor since the last one (see [`PlannerSettings::params_samples`]). The other
+    /// rules always build from scratch. Patching makes epochs 1.5–3× cheaper but keeps h, and
+    /// on B1 the error follows h, not n: at equal solve time rebuilding every epoch was more
+    /// accurate (BENCHMARKS.md, "Incremental growth"), hence the default.
+    pub rebuild_growth: f64,
     /// Fewest inputs in `U_n` (default 8).
     pub min_inputs: usize,
     /// Most inputs in `U_n` (default 32); `U_n` grows as `4 ln n`, in powers of two, between.
@@ -136,6 +147,7 @@ impl Default for PlannerSettings {
             theta: 0.5,
             initial_samples: 1000,
             epoch_growth: 1.5,
+            rebuild_growth: 1.0,
             min_inputs: 8,
             max_inputs: 32,
             disturbance_directions: 8,
@@ -160,6 +172,9 @@ impl PlannerSettings {
         }
         if !(self.epoch_growth.is_finite() && self.epoch_growth > 1.0) {
             return Err(Error::invalid("epoch_growth", format!("must be finite and > 1, got {}", self.epoch_growth)));
+        }
+        if !(self.rebuild_growth.is_finite() && self.rebuild_growth >= 1.0) {
+            return Err(Error::invalid("rebuild_growth", format!("must be finite and ≥ 1, got {}", self.rebuild_growth)));
         }
         if self.min_inputs < 2 || self.max_inputs < self.min_inputs || self.max_inputs > 4096 {
             return Err(Error::invalid(
@@ -199,6 +214,35 @@ impl PlannerSettings {
             (SolverKind::Auto, true) => SolverKind::Sweeps,
             (SolverKind::Auto, false) => SolverKind::Knuth,
             (s, _) => s,
+        }
+    }
+
+    /// Whether epochs between rebuilds patch the previous graph (nearest rule, `rebuild_growth > 1`).
+    pub fn patches(&self) -> bool {
+        self.scheme == Scheme::Nearest && self.rebuild_growth > 1.0
+    }
+
+    /// The sample count at which the parameters of an epoch of `n` samples are computed: `n`
+    /// unless the nearest rule patches (`rebuild_growth > 1`), else the last rebuild size at
+    /// most `n` (`n` itself below `initial_samples`). Rebuild sizes are `initial_samples`, then
+    /// each first epoch size ([`PlannerSettings::next_epoch_size`]) at least `rebuild_growth`
+    /// times the previous one. A function of `n` alone, so that solving in several calls, or
+    /// after loading, gives the same parameters as one call.
+    pub fn params_samples(&self, n: usize) -> usize {
+        if !self.patches() || n <= self.initial_samples {
+            return n;
+        }
+        let mut size = self.initial_samples as f64;
+        let mut rebuilt = self.initial_samples;
+        loop {
+            size *= self.epoch_growth;
+            let s = size.round() as usize;
+            if s > n {
+                return rebuilt;
+            }
+            if s as f64 >= self.rebuild_growth * rebuilt as f64 {
+                rebuilt = s;
+            }
         }
     }
 

@@ -43,7 +43,11 @@ pub struct Scratch {
     /// Their weights, for interpolating schemes (empty otherwise).
     pub weights: Vec<f64>,
     stencil: Vec<(u32, f64)>,
-    end: Vec<f64>,
+    /// Whether the nearest sample of the last [`Outcome::Candidates`] (or of a branch dead for
+    /// want of a visible sample) was hidden by a wall, so that its candidate is a farther
+    /// visible sample or none: such branches are recomputed whenever samples are added.
+    pub hidden: bool,
+    pub(crate) end: Vec<f64>,
     fan: Vec<f64>,
     hull: Vec<f64>,
     /// The motions of one input under every disturbance: `nd × substeps` states.
@@ -105,6 +109,7 @@ pub fn branch(
     let pd = problem.position_dim();
     let exact_hitting = problem.settings.scheme.exact_hitting();
     let pieces = stepper.substeps;
+    s.hidden = false;
     // Clearance of x: a ball of this radius around it is free, and clearance is 1-Lipschitz,
     // so points inside need no collision query.
     let origin = &x[..pd];
@@ -145,10 +150,52 @@ pub fn branch(
     s.end.clear();
     s.end.extend_from_slice(&path[(pieces - 1) * n..pieces * n]);
     problem.wrap(&mut s.end);
+    let end_clear = prev_clear.unwrap_or_else(|| problem.world.clearance(&s.end[..pd]));
+    targets(problem, params, samples, end_clear, None, s)
+}
+
+/// Writes the end state of a motion `path` (the states after each piece of the step), wrapped,
+/// to the scratch's end state, as [`branch`] does.
+pub fn free_end(problem: &Problem, path: &[f64], pieces: usize, s: &mut Scratch) {
+    let n = problem.state_dim();
+    s.end.clear();
+    s.end.extend_from_slice(&path[(pieces - 1) * n..pieces * n]);
+    problem.wrap(&mut s.end);
+}
+
+/// The position clearance at the end of a motion from `x` (clearance `free_radius`) that is
+/// known to be free and to miss the goal (a branch whose outcome was [`Outcome::Candidates`], or
+/// dead for want of a visible sample), computed exactly as [`branch`] computes it, so that
+/// [`targets`] gives the same candidates, without the collision checks.
+pub fn end_clearance(problem: &Problem, x: &[f64], path: &[f64], pieces: usize, free_radius: f64) -> f64 {
+    let n = problem.state_dim();
+    let pd = problem.position_dim();
+    let to = &path[(pieces - 1) * n..(pieces - 1) * n + pd];
+    let inner = free_radius - crate::sets::dist(to, &x[..pd]);
+    if inner > 0.0 {
+        inner
+    } else {
+        problem.world.clearance(to)
+    }
+}
+
+/// The candidates standing for the successor state in `s`'s end state (position clearance
+/// `end_clear`) under the scheme's rule: written to the scratch, with [`Scratch::hidden`].
+/// `nearest`, if given, is the end state's nearest sample (as the index would find it).
+pub fn targets(
+    problem: &Problem,
+    params: &EpochParams,
+    samples: &SampleSet,
+    end_clear: f64,
+    nearest: Option<u32>,
+    s: &mut Scratch,
+) -> Outcome {
+    let n = problem.state_dim();
+    let pd = problem.position_dim();
     let mut end_buf = [0.0; 3];
     end_buf[..pd].copy_from_slice(&s.end[..pd]);
     let end_pos = &end_buf[..pd];
-    let end_clear = prev_clear.unwrap_or_else(|| problem.world.clearance(end_pos));
+    s.hidden = false;
     // Ball or stencil members must be visible from the successor point.
     let visible = |y: u32| {
         let yi = y as usize;
@@ -159,10 +206,11 @@ pub fn branch(
     s.weights.clear();
     let nearest_visible = |s: &mut Scratch| {
         // The nearest sample, or if a wall hides it the nearest visible of the next few.
-        let (y, _) = samples.index.nearest(&s.end);
+        let y = nearest.unwrap_or_else(|| samples.index.nearest(&s.end).0);
         if visible(y) {
             s.candidates.push(y);
         } else {
+            s.hidden = true;
             samples.index.nearest_k(&s.end, 4, &mut s.neighbours);
             if let Some(&(y, _)) = s.neighbours.iter().find(|(y, _)| visible(*y)) {
                 s.candidates.push(y);
