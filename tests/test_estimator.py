@@ -180,8 +180,8 @@ def field_fit():
 
 def test_disturbance_boxes_use_the_prior_away_from_data(field_fit):
     est = field_fit
-    assert est.coverage_radius() == pytest.approx(0.1)
-    pts = np.array([[0.5, 0.5], [0.5, 0.55], [0.5, 0.9], [0.05, 0.05]])
+    assert est.coverage_radius() == pytest.approx(0.05)  # a quarter of the bandwidth
+    pts = np.array([[0.5, 0.5], [0.5, 0.53], [0.5, 0.9], [0.05, 0.05]])
     lo, hi, covered = est.disturbance_boxes(pts, prior_bound=0.5)
     assert covered.tolist() == [True, True, False, False]
     assert (lo[2:] == -0.5).all() and (hi[2:] == 0.5).all()
@@ -189,6 +189,16 @@ def test_disturbance_boxes_use_the_prior_away_from_data(field_fit):
     truth = np.array([0.1, -0.05])
     assert ((lo[:2] <= truth) & (truth <= hi[:2])).all()
     assert (hi[:2] - lo[:2]).max() < 0.1
+    # Off the data the box widens by L·δ (the Lipschitz margin), L from the fit's slope.
+    slope = est.lipschitz()
+    assert slope.shape == (2,) and (slope >= 0).all()
+    wide_lo, wide_hi, _ = est.disturbance_boxes(pts[:2], prior_bound=0.5, lipschitz=1.0)
+    band_lo, band_hi, _ = est.disturbance_boxes(pts[:2], prior_bound=0.5, lipschitz=0.0)
+    data = np.column_stack([np.linspace(0.05, 0.95, 200), np.full(200, 0.5)])
+    delta = np.linalg.norm(pts[:2, None, :] - data[None], axis=2).min(axis=1)
+    assert delta[1] == pytest.approx(0.03, abs=1e-3)
+    assert np.allclose(band_lo - wide_lo, delta[:, None]) and np.allclose(wide_hi - band_hi,
+                                                                          delta[:, None])
     r = est.disturbance_bound(pts, prior_bound=0.5)
     assert np.hypot(0.1, 0.05) < r < 0.2
     assert est.disturbance_bound(pts[2:], prior_bound=0.5) == 0.5  # nothing covered
