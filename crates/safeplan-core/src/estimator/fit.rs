@@ -6,6 +6,7 @@
 //! bordered KKT matrix) is formed once from the factor.
 
 use faer::linalg::solvers::DenseSolveCore;
+use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::prelude::Solve;
 use faer::{Mat, MatRef, Side};
 use serde::{Deserialize, Serialize};
@@ -18,19 +19,68 @@ use crate::error::{Error, Result};
 /// pivots of `Ω + I/γ` are at least `1/γ` and at most `1 + 1/γ`, so every `γ ≤ 1e12` passes.
 const MIN_PIVOT_RATIO: f64 = 1e-12;
 
+/// How a [`Smoother`] holds `P`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub(crate) enum Form {
+    /// `P` itself (one triangular inversion more than the factorisation, `≈ n³` flops in all):
+    /// the main fit, whose `P` enters the leave-one-out residuals and the noise model.
+    Inverse,
+    /// The Cholesky factor `L` of `Z`, `P v = Z⁻¹v − (η/c) 1ᵀZ⁻¹v` by two triangular solves
+    /// (`n³/3` flops): the bias pilot, whose `P̃` is only ever applied to query batches.
+    Factor,
+}
+
 /// The smoother data of a fit: everything `l(x)` and `L` need.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Smoother {
-    /// `P = Z⁻¹ − Z⁻¹11ᵀZ⁻¹/c`, lower triangle packed column by column (symmetric).
-    pub p_packed: Vec<f64>,
+    /// What `packed` holds.
+    pub form: Form,
+    /// `P = Z⁻¹ − Z⁻¹11ᵀZ⁻¹/c` ([`Form::Inverse`], symmetric) or the Cholesky factor `L` of `Z`
+    /// ([`Form::Factor`]): lower triangle packed column by column.
+    pub packed: Vec<f64>,
     /// `Z⁻¹1 / c`: the smoother weights of the bias term.
     pub eta_over_c: Vec<f64>,
 }
 
 impl Smoother {
-    /// `P` as a dense `n × n` matrix.
+    /// `P` as a dense `n × n` matrix (`O(n³)` for [`Form::Factor`]).
     pub fn p_matrix(&self, n: usize) -> Mat<f64> {
-        Mat::from_fn(n, n, |i, j| self.p_packed[Self::packed_offset(n, i, j)])
+        match self.form {
+            Form::Inverse => Mat::from_fn(n, n, |i, j| self.packed[Self::packed_offset(n, i, j)]),
+            Form::Factor => self.apply(n, Mat::<f64>::identity(n, n).as_ref()),
+        }
+    }
+
+    /// `P v` for the columns of `v` (`n × m`).
+    pub fn apply(&self, n: usize, v: MatRef<'_, f64>) -> Mat<f64> {
+        match self.form {
+            Form::Inverse => self.p_matrix(n) * v,
+            Form::Factor => {
+                let par = faer::get_global_parallelism();
+                let l = Mat::from_fn(n, n, |i, j| if i >= j { self.packed[Self::packed_offset(n, i, j)] } else { 0.0 });
+                let mut u = v.to_owned();
+                solve_lower_triangular_in_place(l.as_ref(), u.as_mut(), par);
+                solve_upper_triangular_in_place(l.transpose(), u.as_mut(), par);
+                for j in 0..u.ncols() {
+                    let s: f64 = (0..n).map(|i| u[(i, j)]).sum();
+                    for (i, e) in self.eta_over_c.iter().enumerate() {
+                        u[(i, j)] -= e * s;
+                    }
+                }
+                u
+            }
+        }
+    }
+
+    /// `P_ii`.
+    pub fn p_diagonal(&self, n: usize) -> Vec<f64> {
+        match self.form {
+            Form::Inverse => (0..n).map(|i| self.packed[Self::packed_offset(n, i, i)]).collect(),
+            Form::Factor => {
+                let p = self.p_matrix(n);
+                (0..n).map(|i| p[(i, i)]).collect()
+            }
+        }
     }
 
     /// Offset of `P_ij` in the packed lower triangle (column-major, column `j` holds rows
@@ -79,7 +129,7 @@ impl Lssvm {
     /// Fits the LS-SVM to `y` (column-major `n × k`) at fixed `(γ, σ²)`.
     ///
     /// `d2` are the squared distances of the `n` training inputs (of dimension `dim`);
-    /// `with_smoother` also forms `P` (one extra triangular inversion, `O(n³)`).
+    /// `smoother` also keeps the smoother data in that form.
     ///
     /// # Errors
     /// [`Error::Singular`] when `Ω + I/γ` is not numerically positive definite.
@@ -92,7 +142,7 @@ impl Lssvm {
         sigma2: f64,
         y: &[f64],
         k: usize,
-        with_smoother: bool,
+        smoother: Option<Form>,
     ) -> Result<Lssvm> {
         debug_assert_eq!(y.len(), n * k);
         let z = kernel::gram(d2, n, kernel, sigma2, dim, 1.0 / gamma);
@@ -141,16 +191,19 @@ impl Lssvm {
                 alpha[j * n + i] = rhs[(i, j)] - rhs[(i, k)] * bj;
             }
         }
-        let smoother = if with_smoother {
-            let mut p = llt.inverse();
-            for j in 0..n {
-                for i in 0..n {
-                    p[(i, j)] -= rhs[(i, k)] * rhs[(j, k)] / c;
+        let eta_over_c = || (0..n).map(|i| rhs[(i, k)] / c).collect();
+        let smoother = match smoother {
+            Some(Form::Inverse) => {
+                let mut p = llt.inverse();
+                for j in 0..n {
+                    for i in 0..n {
+                        p[(i, j)] -= rhs[(i, k)] * rhs[(j, k)] / c;
+                    }
                 }
+                Some(Smoother { form: Form::Inverse, packed: Smoother::pack(p.as_ref()), eta_over_c: eta_over_c() })
             }
-            Some(Smoother { p_packed: Smoother::pack(p.as_ref()), eta_over_c: (0..n).map(|i| rhs[(i, k)] / c).collect() })
-        } else {
-            None
+            Some(Form::Factor) => Some(Smoother { form: Form::Factor, packed: Smoother::pack(llt.L()), eta_over_c: eta_over_c() }),
+            None => None,
         };
         Ok(Lssvm { kernel, gamma, sigma2, n, k, alpha, b, smoother })
     }
@@ -180,14 +233,8 @@ impl Lssvm {
     pub fn loo_residuals(&self) -> Option<Vec<f64>> {
         let s = self.smoother.as_ref()?;
         let n = self.n;
-        Some(
-            (0..self.k * n)
-                .map(|t| {
-                    let i = t % n;
-                    self.alpha[t] / s.p_packed[Smoother::packed_offset(n, i, i)]
-                })
-                .collect(),
-        )
+        let d = s.p_diagonal(n);
+        Some((0..self.k * n).map(|t| self.alpha[t] / d[t % n]).collect())
     }
 }
 
@@ -207,7 +254,7 @@ mod tests {
         let (x, y, n) = data();
         let d2 = kernel::pairwise_sq_dists(&x, n, 1);
         let (gamma, sigma2) = (50.0, 0.8);
-        let m = Lssvm::fit(&d2, n, 1, KernelKind::Rbf, gamma, sigma2, &y, 1, true).unwrap();
+        let m = Lssvm::fit(&d2, n, 1, KernelKind::Rbf, gamma, sigma2, &y, 1, Some(Form::Inverse)).unwrap();
         let sum: f64 = m.alpha.iter().sum();
         assert!(sum.abs() < 1e-10, "1ᵀα = {sum}");
         let omega = kernel::gram(&d2, n, KernelKind::Rbf, sigma2, 1, 0.0);
@@ -238,7 +285,7 @@ mod tests {
         let x = [0.0, 0.0, 1.0, 1.0, 2.0, 2.0];
         let y = [0.0, 0.1, 1.0, 0.9, 0.0, 0.1];
         let d2 = kernel::pairwise_sq_dists(&x, 6, 1);
-        let r = Lssvm::fit(&d2, 6, 1, KernelKind::Rbf, 1e300, 1.0, &y, 1, false);
+        let r = Lssvm::fit(&d2, 6, 1, KernelKind::Rbf, 1e300, 1.0, &y, 1, None);
         assert!(matches!(r, Err(Error::Singular(_))), "{r:?}");
     }
 }

@@ -16,8 +16,9 @@
 use faer::{Mat, MatRef};
 use serde::{Deserialize, Serialize};
 
-use super::fit::Lssvm;
+use super::fit::{Form, Lssvm};
 use super::kernel::{self, KernelKind};
+use super::lowrank::LowRank;
 use super::settings::IntervalVariance;
 use super::smoother;
 use super::tuning::{self, Axis, Choice, Cost, Target};
@@ -101,13 +102,33 @@ fn at_b(a: MatRef<'_, f64>, b: &[f64], k: usize) -> Vec<f64> {
 pub(crate) enum NoiseSpec {
     /// One `σ̂²` per output.
     Homoscedastic,
-    /// A variance LS-SVM tuned (LOO, mean absolute error as in LS-SVMlab) on these `log10` axes.
+    /// A variance LS-SVM tuned (LOO, mean absolute error as in LS-SVMlab) on these `log10` axes,
+    /// on at most [`NOISE_TUNING_SAMPLES`] evenly spaced samples.
     Heteroscedastic {
         /// Axis of `log10 γ`.
         gamma: Axis,
-        /// Axis of `log10 σ²`.
-        sigma2: Axis,
+        /// Axis of `log10 σ²`; `None`: from the median nearest-neighbour distance of the tuning
+        /// samples to `√10` times their diameter.
+        sigma2: Option<Axis>,
     },
+}
+
+/// The variance model's `(γ, σ)` are tuned on at most this many samples (every `n/N`-th one).
+///
+/// Its targets, squared residuals, are so noisy that leave-one-out prefers heavy smoothing
+/// (measured at `n = 1000`: `γ_v ≈ 0.02`), which a subsample resolves as well as the full set;
+/// tuning on all `n` would cost twenty `n × n` eigendecompositions, more than the rest of a
+/// fixed-hyper-parameter fit. The model is then fitted to all `n` samples with
+/// `γ_v = γ_sub · N/n`: the LS-SVM objective `‖w‖² + γ Σ e_i²` weighs the data by `γ n`, so this
+/// keeps the subsample's amount of smoothing. Below `N` samples nothing changes.
+pub(crate) const NOISE_TUNING_SAMPLES: usize = 300;
+
+/// `count` indices spread evenly over `0..n` (all of them when `count ≥ n`).
+fn even_subsample(n: usize, count: usize) -> Vec<usize> {
+    if count >= n {
+        return (0..n).collect();
+    }
+    (0..count).map(|j| j * n / count).collect()
 }
 
 /// Sample variance (divisor `n − 1`).
@@ -137,11 +158,11 @@ impl Group {
         noise: NoiseSpec,
     ) -> Result<Group> {
         let k = outputs.len();
-        let pilot = Lssvm::fit(d2, n, p, KernelKind::Rbf4, pilot_choice.gamma, pilot_choice.sigma2, &yg, k, true)?;
+        let pilot = Lssvm::fit(d2, n, p, KernelKind::Rbf4, pilot_choice.gamma, pilot_choice.sigma2, &yg, k, Some(Form::Factor))?;
         let pilot_train = pilot.fitted(&yg);
         let mut rhs = yg.clone();
         rhs.extend_from_slice(&pilot_train);
-        let both = Lssvm::fit(d2, n, p, KernelKind::Rbf, main_choice.gamma, main_choice.sigma2, &rhs, 2 * k, true)?;
+        let both = Lssvm::fit(d2, n, p, KernelKind::Rbf, main_choice.gamma, main_choice.sigma2, &rhs, 2 * k, Some(Form::Inverse))?;
         let smoothed_pilot_alpha = both.alpha[n * k..].to_vec();
         let smoothed_pilot_b = both.b[k..].to_vec();
         let main_fit = Lssvm { alpha: both.alpha[..n * k].to_vec(), b: both.b[..k].to_vec(), k, ..both };
@@ -157,9 +178,25 @@ impl Group {
                 let mut weights: Vec<f64> =
                     (0..k).map(|c| 1.0 / (targets[c * n..(c + 1) * n].iter().sum::<f64>() / n as f64).max(floor[c])).collect();
                 weights.push(0.0);
-                let t = Target { y: &targets, k: k + 1, weights, cost: Cost::Mae };
-                let c = tuning::tune(d2, n, p, KernelKind::Rbf, &t, gamma, sigma2)?;
-                let model = Lssvm::fit(d2, n, p, KernelKind::Rbf, c.gamma, c.sigma2, &targets, k + 1, false)?;
+                let idx = even_subsample(n, NOISE_TUNING_SAMPLES);
+                let ns = idx.len();
+                let (d2s, ts) = if ns == n {
+                    (d2.to_vec(), targets.clone())
+                } else {
+                    (
+                        idx.iter().flat_map(|&j| idx.iter().map(move |&i| d2[j * n + i])).collect(),
+                        (0..=k).flat_map(|c| idx.iter().map(move |&i| (c, i))).map(|(c, i)| targets[c * n + i]).collect(),
+                    )
+                };
+                let sigma2 = sigma2.unwrap_or_else(|| {
+                    let (nn2, diam2) = kernel::distance_scales(&d2s, ns);
+                    Axis::Range(nn2.log10(), (10.0 * diam2).log10().max(nn2.log10()))
+                });
+                let t = Target { y: &ts, k: k + 1, weights, cost: Cost::Mae };
+                let mut c = tuning::tune(&d2s, ns, p, KernelKind::Rbf, &t, gamma, sigma2)?;
+                drop(d2s);
+                c.gamma *= ns as f64 / n as f64;
+                let model = Lssvm::fit(d2, n, p, KernelKind::Rbf, c.gamma, c.sigma2, &targets, k + 1, None)?;
                 (Noise::Heteroscedastic { model }, c.score)
             }
         };
@@ -200,23 +237,46 @@ impl Group {
     }
 
     /// The interval ingredients at the row-major `m × p` queries `xq`.
-    pub fn parts(&self, x: &[f64], p: usize, xq: &[f64], kind: IntervalVariance, want_noise: bool) -> Result<Parts> {
+    /// `fast`: the Nyström weights of this group for `kind` (see [`LowRank`]), if prepared.
+    pub fn parts(
+        &self,
+        x: &[f64],
+        p: usize,
+        xq: &[f64],
+        kind: IntervalVariance,
+        want_noise: bool,
+        fast: Option<&LowRank>,
+    ) -> Result<Parts> {
         let n = self.main.n;
         let k = self.main.k;
         let m = xq.len() / p.max(1);
         let kq = kernel::cross_gram(x, n, xq, m, p, self.main.kernel, self.main.sigma2);
         let fit = self.main.predict_from(kq.as_ref());
-        let l = smoother::rows_from(&self.main, kq.as_ref())?;
-        let kp = kernel::cross_gram(x, n, xq, m, p, KernelKind::Rbf4, self.pilot.sigma2);
+        let kp = if self.pilot.sigma2 == self.main.sigma2 {
+            // Same bandwidth (the pilot matches the main fit): reuse the exponentials.
+            let c = 2.0 / ((p as f64 + 2.0) * self.main.sigma2);
+            Mat::from_fn(n, m, |i, j| {
+                let r2 = kernel::sq_dist(&x[i * p..(i + 1) * p], &xq[j * p..(j + 1) * p]);
+                (1.0 - c * r2) * kq[(i, j)]
+            })
+        } else {
+            kernel::cross_gram(x, n, xq, m, p, KernelKind::Rbf4, self.pilot.sigma2)
+        };
         let pilot_x = self.pilot.predict_from(kp.as_ref());
         let lm = at_b(kq.as_ref(), &self.smoothed_pilot_alpha, k);
         let bias: Vec<f64> = (0..m * k).map(|t| lm[t] + self.smoothed_pilot_b[t / m] - pilot_x[t]).collect();
-        let w = match kind {
-            IntervalVariance::Smoother => l,
-            IntervalVariance::CorrectedCentre => {
-                // w = l − L̃ᵀl + m̃(x) = P̃ (k̃(x) + l/γ̃) + Z̃⁻¹1/c̃.
-                let arg = Mat::from_fn(n, m, |i, j| kp[(i, j)] + l[(i, j)] / self.pilot.gamma);
-                smoother::rows_from(&self.pilot, arg.as_ref())?
+        let w = match fast.and_then(|f| f.weights(x, p, xq, kq.as_ref(), kp.as_ref())) {
+            Some(w) => w,
+            None => {
+                let l = smoother::rows_from(&self.main, kq.as_ref())?;
+                match kind {
+                    IntervalVariance::Smoother => l,
+                    IntervalVariance::CorrectedCentre => {
+                        // w = l − L̃ᵀl + m̃(x) = P̃ (k̃(x) + l/γ̃) + Z̃⁻¹1/c̃.
+                        let arg = Mat::from_fn(n, m, |i, j| kp[(i, j)] + l[(i, j)] / self.pilot.gamma);
+                        smoother::rows_from(&self.pilot, arg.as_ref())?
+                    }
+                }
             }
         };
         let w2 = Mat::from_fn(n, m, |i, j| w[(i, j)] * w[(i, j)]);

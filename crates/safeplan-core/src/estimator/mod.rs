@@ -14,8 +14,8 @@
 //! one variance model `(γ_v, σ_v)`. Otherwise each component is tuned and factorised alone.
 //!
 //! Files: `kernel` (kernels, [`KernelKind`]), `fit` (the solve), `tuning` (LOO search),
-//! `smoother` (`l(x)`, `L`), `intervals` (bias, variance, bands), `normal` (quantiles),
-//! `settings`.
+//! `smoother` (`l(x)`, `L`), `intervals` (bias, variance, bands), `lowrank` (fast interval
+//! variance for wide kernels), `normal` (quantiles), `settings`.
 //!
 //! # Measured coverage
 //!
@@ -32,6 +32,11 @@
 //! | HetSinc, `MatchMain`, same data | 0.923 | 0.940 | 0.975 | 0.949 |
 //! | Sinc, `Tuned`, independent data | 0.922 | 0.949 | 0.975 | 0.948 |
 //! | Sinc, `MatchMain`, independent data | 0.939 | 0.954 | 0.98 | 0.947 |
+//!
+//! Since the pilot follows the main fit when `(γ, σ)` are both given, the "`Tuned`, independent
+//! data" configuration now fits the "`MatchMain`, independent data" row. The variance model
+//! was tuned on all 301 samples for this table (now on 300 of them; 20 replications: CI 0.921,
+//! prediction 0.947, as before within the Monte Carlo error).
 //!
 //! The paper's variance (`Σ l_i² σ̂²`) ignores the variance the bias estimate adds to the
 //! centre: that is the main cause of its under-coverage, and
@@ -54,6 +59,7 @@
 mod fit;
 mod intervals;
 mod kernel;
+mod lowrank;
 mod normal;
 mod settings;
 mod smoother;
@@ -71,6 +77,7 @@ pub use settings::{EstimatorSettings, IntervalVariance, PilotBandwidth};
 use crate::error::{ensure_finite, Error, Result};
 use fit::Lssvm;
 use intervals::{Group, Noise, NoiseSpec};
+use lowrank::LowRank;
 use tuning::{Axis, Cost, Target};
 
 /// Largest training set accepted. Fitting costs `O(n³)` time and about `5 n²` doubles per
@@ -106,7 +113,9 @@ impl Estimator {
     /// * `x` — inputs, row-major `n × p`.
     /// * `y` — outputs (disturbance samples), row-major `n × q`.
     /// * `settings` — see [`EstimatorSettings`]; `regularization` and `bandwidth` fix the main
-    ///   fit only (the pilot and the variance model are always tuned).
+    ///   fit. With both given the pilot uses them too (as [`PilotBandwidth::MatchMain`]) and the
+    ///   fit costs three Cholesky factorisations (no eigendecomposition of `n × n` matrices); the
+    ///   variance model is always tuned, on at most 300 samples.
     ///
     /// # Errors
     /// * [`Error::DimensionMismatch`] for `n < 3`, `p = 0`, `q = 0` or wrong lengths.
@@ -145,6 +154,7 @@ impl Estimator {
         let gamma_range = Axis::Range(lg(settings.regularization_range[0]), lg(settings.regularization_range[1]));
         let main_gamma = settings.regularization.map_or(gamma_range, |g| Axis::Fixed(lg(g)));
         let main_sigma2 = settings.bandwidth.map_or(range, |s| Axis::Fixed(lg(s * s)));
+        let main_fixed = settings.regularization.is_some() && settings.bandwidth.is_some();
 
         let partition: Vec<Vec<usize>> =
             if settings.share_hyperparameters { vec![(0..q).collect()] } else { (0..q).map(|j| vec![j]).collect() };
@@ -157,12 +167,14 @@ impl Estimator {
             let weights: Vec<f64> = var.iter().map(|&v| if v > 0.0 { 1.0 / v } else { 1.0 }).collect();
             let target = Target { y: &yg, k, weights, cost: Cost::Mse };
             let main_choice = tuning::tune(&d2, n, p, KernelKind::Rbf, &target, main_gamma, main_sigma2)?;
+            // With the main fit's (γ, σ) both given, the pilot matches them: tuning it would cost
+            // twenty eigendecompositions, far more than the fixed fit itself.
             let pilot_choice = match settings.pilot_bandwidth {
-                PilotBandwidth::Tuned => tuning::tune(&d2, n, p, KernelKind::Rbf4, &target, gamma_range, range)?,
-                PilotBandwidth::MatchMain => tuning::Choice { score: f64::NAN, ..main_choice },
+                PilotBandwidth::Tuned if !main_fixed => tuning::tune(&d2, n, p, KernelKind::Rbf4, &target, gamma_range, range)?,
+                PilotBandwidth::Tuned | PilotBandwidth::MatchMain => tuning::Choice { score: f64::NAN, ..main_choice },
             };
             let noise = if settings.heteroscedastic {
-                NoiseSpec::Heteroscedastic { gamma: gamma_range, sigma2: range }
+                NoiseSpec::Heteroscedastic { gamma: gamma_range, sigma2: settings.bandwidth_range.map(|_| range) }
             } else {
                 NoiseSpec::Homoscedastic
             };
@@ -281,12 +293,18 @@ impl FittedEstimator {
             variance: vec![0.0; m * self.q],
             noise: vec![0.0; if want.noise { m * self.q } else { 0 }],
         };
+        let kind = self.settings.interval_variance;
+        let fast = self
+            .groups
+            .iter()
+            .map(|g| LowRank::new(&g.main, (kind == IntervalVariance::CorrectedCentre).then_some(&g.pilot), &self.x, self.p, m))
+            .collect::<Result<Vec<_>>>()?;
         for start in (0..m).step_by(QUERY_CHUNK) {
             let end = (start + QUERY_CHUNK).min(m);
             let xq = &x[start * self.p..end * self.p];
             let rows = end - start;
             for (g, group) in self.groups.iter().enumerate() {
-                let parts = group.parts(&self.x, self.p, xq, self.settings.interval_variance, want.noise)?;
+                let parts = group.parts(&self.x, self.p, xq, kind, want.noise, fast[g].as_ref())?;
                 self.scatter(g, &parts.fit, rows, &mut e.fit, start);
                 self.scatter(g, &parts.bias, rows, &mut e.bias, start);
                 self.scatter(g, &parts.variance, rows, &mut e.variance, start);
@@ -554,7 +572,7 @@ impl FittedEstimator {
                 && m.gamma > 0.0
                 && m.sigma2 > 0.0
                 && match &m.smoother {
-                    Some(s) => s.p_packed.len() == n * (n + 1) / 2 && s.eta_over_c.len() == n,
+                    Some(s) => s.packed.len() == n * (n + 1) / 2 && s.eta_over_c.len() == n,
                     None => !smoother,
                 }
         };

@@ -31,7 +31,10 @@ pub enum PilotBandwidth {
     /// By the pilot's own leave-one-out error on the data, independently of the main fit (as
     /// LS-SVMlab's `cilssvm.m`, which uses 10-fold cross-validation). Measured: the pilot then
     /// picks `σ̃ ≈ 1.1 σ`, `γ̃ ≈ 0.6 γ`, i.e. it smooths about as much as the main fit, so the
-    /// bias estimate misses what the main fit smooths away (DESIGN.md's "collapse").
+    /// bias estimate misses what the main fit smooths away (DESIGN.md's "collapse"). When the
+    /// main fit's `regularization` and `bandwidth` are both given, the pilot matches them as
+    /// with [`PilotBandwidth::MatchMain`]: its tuning (about twenty `n × n`
+    /// eigendecompositions) would cost twenty times the fixed fit.
     Tuned,
     /// The pilot uses the main fit's `(γ, σ)` with the fourth-order kernel: the choice `ρ = 1`
     /// of Calonico, Cattaneo & Farrell (2018), for which the corrected centre is a higher-order
@@ -61,7 +64,10 @@ pub struct EstimatorSettings {
     /// leave-one-out.
     pub bandwidth: Option<f64>,
     /// Estimate a state-dependent noise variance `σ̂²(x)` with a second LS-SVM fitted to the
-    /// squared residuals (default `true`); `false` uses one homoscedastic `σ̂²` per output.
+    /// squared residuals (default `true`); `false` uses one homoscedastic `σ̂²` per output. Its
+    /// `(γ_v, σ_v)` are tuned by leave-one-out on at most 300 evenly spaced samples (every
+    /// `n/300`-th), and the model is fitted to all samples with `γ_v` scaled by `300/n` (the
+    /// same amount of smoothing).
     pub heteroscedastic: bool,
     /// Outputs (disturbance components) share one `(γ, σ)` for the main fit, the pilot and the
     /// variance model, chosen by the summed normalised leave-one-out error, so that one Cholesky
@@ -76,7 +82,8 @@ pub struct EstimatorSettings {
     /// smooth low-noise data often sits at large `γ`.
     pub regularization_range: [f64; 2],
     /// Search range `[lo, hi]` of `σ` when it is tuned (all three models). `None` (default): from
-    /// the data, from the median nearest-neighbour distance of the inputs (narrower kernels
+    /// the data, from the median nearest-neighbour distance of the inputs (of the variance
+    /// model's tuning samples for that model; narrower kernels
     /// cannot interpolate between samples, and leave-one-out cannot see it) to `√10` times their
     /// diameter.
     pub bandwidth_range: Option<[f64; 2]>,

@@ -29,8 +29,7 @@ pub(crate) fn rows(model: &Lssvm, x: &[f64], p: usize, xq: &[f64]) -> Result<Mat
 /// [`Error::NotFitted`] if the model was fitted without smoother data.
 pub(crate) fn rows_from(model: &Lssvm, kq: MatRef<'_, f64>) -> Result<Mat<f64>> {
     let s = model.smoother.as_ref().ok_or(Error::NotFitted)?;
-    let pm = s.p_matrix(model.n);
-    let mut l = &pm * kq;
+    let mut l = s.apply(model.n, kq);
     add_columnwise(&mut l, &s.eta_over_c);
     Ok(l)
 }
@@ -83,7 +82,7 @@ mod tests {
         // Two outputs, column-major.
         let ycm: Vec<f64> = (0..2).flat_map(|j| (0..n).map(move |i| (i, j))).map(|(i, j)| y[2 * i + j]).collect();
         let d2 = kernel::pairwise_sq_dists(&x, n, 2);
-        let m = Lssvm::fit(&d2, n, 2, KernelKind::Rbf, 30.0, 0.7, &ycm, 2, true).unwrap();
+        let m = Lssvm::fit(&d2, n, 2, KernelKind::Rbf, 30.0, 0.7, &ycm, 2, Some(super::super::fit::Form::Inverse)).unwrap();
         (m, x, ycm, n)
     }
 

@@ -244,7 +244,7 @@ fn estimator_corrected_centre_variance_uses_the_centre_weights() {
         let pilot = tuning::Choice { gamma: 300.0, sigma2: 0.8, score: f64::NAN };
         let mut g = Group::build(&d2, n, 1, vec![0], y.to_vec(), main, pilot, NoiseSpec::Homoscedastic).unwrap();
         g.noise_train = vec![1.0; n];
-        let p = g.parts(&x, 1, &xq, kind, false).unwrap();
+        let p = g.parts(&x, 1, &xq, kind, false, None).unwrap();
         let centre: Vec<f64> = p.fit.iter().zip(&p.bias).map(|(f, b)| f - b).collect();
         (centre, p.variance)
     };
@@ -376,4 +376,38 @@ fn estimator_sinc_coverage_measurement() {
             );
         }
     }
+}
+
+#[test]
+fn estimator_nystrom_variance_equals_the_exact_products() {
+    // A wide kernel and many queries: the Nyström weights (lowrank.rs) must give the centre
+    // variance of the exact n × n products, for both variance kinds. Measured: relative
+    // difference below 1e-10; the module's error bound is 1e-6.
+    let n = 600;
+    let (x, y) = planar(n, 9);
+    let settings = EstimatorSettings { regularization: Some(100.0), bandwidth: Some(1.5), ..Default::default() };
+    let est = Estimator::fit(&x, n, 2, &y, 2, &settings).unwrap();
+    let (xq, _) = planar(512, 10);
+    let g = &est.groups[0];
+    for kind in [IntervalVariance::Smoother, IntervalVariance::CorrectedCentre] {
+        let pilot = (kind == IntervalVariance::CorrectedCentre).then_some(&g.pilot);
+        let fast = LowRank::new(&g.main, pilot, &est.x, 2, 512).unwrap().expect("the fast path applies");
+        let exact = g.parts(&est.x, 2, &xq, kind, false, None).unwrap();
+        let kq = kernel::cross_gram(&est.x, n, &xq, 512, 2, KernelKind::Rbf, g.main.sigma2);
+        let kp = kernel::cross_gram(&est.x, n, &xq, 512, 2, KernelKind::Rbf4, g.pilot.sigma2);
+        assert!(fast.weights(&est.x, 2, &xq, kq.as_ref(), kp.as_ref()).is_some(), "the queries pass the error check");
+        let approx = g.parts(&est.x, 2, &xq, kind, false, Some(&fast)).unwrap();
+        let worst = exact.variance.iter().zip(&approx.variance).map(|(a, b)| ((a - b) / a).abs()).fold(0.0, f64::max);
+        println!("{kind:?}: largest relative difference {worst:e}");
+        assert!(worst < 1e-8, "{kind:?}: relative difference {worst}");
+        assert_eq!(exact.fit, approx.fit);
+        assert_eq!(exact.bias, approx.bias);
+    }
+    // Outside the data (here a bandwidth beyond a corner) the remainder is too large: the
+    // exact product is used.
+    let far = [2.5, 2.5];
+    let fast = LowRank::new(&g.main, Some(&g.pilot), &est.x, 2, 512).unwrap().unwrap();
+    let kq = kernel::cross_gram(&est.x, n, &far, 1, 2, KernelKind::Rbf, g.main.sigma2);
+    let kp = kernel::cross_gram(&est.x, n, &far, 1, 2, KernelKind::Rbf4, g.pilot.sigma2);
+    assert!(fast.weights(&est.x, 2, &far, kq.as_ref(), kp.as_ref()).is_none());
 }

@@ -338,7 +338,7 @@ mod tests {
             for &(gamma, sigma2) in &[(10.0, 0.5), (1e4, 2.0), (0.1, 0.05)] {
                 let sp = Spectral::new(&d2, n, 1, kind, sigma2, MatRef::from_column_major_slice(&y, n, 1)).unwrap();
                 let r = sp.loo(gamma);
-                let m = Lssvm::fit(&d2, n, 1, kind, gamma, sigma2, &y, 1, true).unwrap();
+                let m = Lssvm::fit(&d2, n, 1, kind, gamma, sigma2, &y, 1, Some(super::super::fit::Form::Inverse)).unwrap();
                 let r2 = m.loo_residuals().unwrap();
                 for i in 0..n {
                     assert!(
