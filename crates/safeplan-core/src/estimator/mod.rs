@@ -80,8 +80,9 @@ use intervals::{Group, Noise, NoiseSpec};
 use lowrank::LowRank;
 use tuning::{Axis, Cost, Target};
 
-/// Largest training set accepted. Fitting costs `O(n³)` time and about `5 n²` doubles per
-/// tuning thread (≈ 4 GB at the limit); a fitted estimator stores two packed `n × n` matrices
+/// Largest training set accepted. Fitting costs `O(n³)` time; measured peak memory is about
+/// `5 n²` doubles with `(γ, σ)` given (≈ 4 GB at the limit) and `23 n²` when they are tuned (two
+/// tuning threads; ≈ 18 GB at the limit). A fitted estimator stores two packed `n × n` matrices
 /// per group of outputs.
 pub const MAX_SAMPLES: usize = 10_000;
 
