@@ -13,7 +13,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-from .episodes import run_scenario
+from .episodes import MONTE_CARLO_STARTS, run_scenario
 from .scenario import default_scenario
 
 __all__ = ["run_demo"]
@@ -50,5 +50,5 @@ def run_demo(
         scenario = dataclasses.replace(scenario, episodes=int(episodes))
     if max_samples is not None:
         scenario = dataclasses.replace(scenario, max_samples=int(max_samples))
-    kwargs = {} if monte_carlo_starts is None else {"monte_carlo_starts": monte_carlo_starts}
-    return run_scenario(scenario, out_dir, progress=progress, **kwargs)
+    starts = MONTE_CARLO_STARTS if monte_carlo_starts is None else int(monte_carlo_starts)
+    return run_scenario(scenario, out_dir, progress=progress, monte_carlo_starts=starts)

@@ -96,7 +96,7 @@ def run_scenario(
         ``monte_carlo``, ``seconds`` and the scenario's description. Non-finite
         numbers are ``None``.
     """
-    from tqdm.auto import tqdm
+    from tqdm.auto import tqdm  # type: ignore[import-untyped]
 
     started = time.monotonic()
     out = Path(out_dir)

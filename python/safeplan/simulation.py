@@ -80,7 +80,7 @@ def simulate(
     """
     from .controller import AnytimeController
 
-    timing = dict(
+    timing: dict[str, Any] = dict(
         dt_secs=dt_secs,
         control_period_secs=control_period_secs,
         sensor_period_secs=sensor_period_secs,
