@@ -271,8 +271,8 @@ HIGHER = {
     # 198 of 200: 2 leave the workspace)
     "unicycle": (lambda: sp.Unicycle(speed=1.0, max_turn_rate=2.0),
                  [0, 0, -np.pi], [1, 1, np.pi], 16_000),
-    # state (p, v), |v_i| <= max_speed; n = 8000, the best measured: more samples fail more
-    # often (reached, of 200: 194 at n = 8000, 176 at n = 16000)
+    # state (p, v), |v_i| <= max_speed; n = 8000 (reached, of 200: 196 at n = 8000, 194 at
+    # n = 16000; the cause is the nearest rule's optimism at speed near walls, see below)
     "double-integrator": (lambda: sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0),
                           [0, 0, -1, -1], [1, 1, 1, 1], 8000),
 }
@@ -317,7 +317,8 @@ def test_unicycle_closed_loop():
 
 @pytest.mark.xfail(reason=(
     "double integrator at n = 8000 (dispersion 0.30 in 4-D): 1 of the 20 kernel starts leaves "
-    "the workspace without disturbance, 2 with the adversary; see the two tests below"))
+    "the workspace, with and without the adversary: kernel false positives of the nearest rule "
+    "(see the next test)"))
 def test_double_integrator_closed_loop_reaches_from_every_kernel_start():
     _, _, runs = higher_runs("double-integrator")
     _assert_all_reach(runs[None])
@@ -327,8 +328,13 @@ def test_double_integrator_closed_loop_reaches_from_every_kernel_start():
 def test_double_integrator_closed_loop_mostly_reaches():
     _, _, runs = higher_runs("double-integrator")
     for mode in (None, "adversarial"):
-        # Measured 19 (no disturbance) and 18 (adversary) of 20 reach; the others exit, none
-        # collides. Over 200 starts: 194 reach, 1 collides, 5 exit, both ways. The failures:
+        # Measured 19 of 20 reach both ways; the other exits, none collides. Over 200 starts:
+        # 196 reach, 1 collides, 3 exit. Cause (measured): the nearest-sample rule maps a
+        # successor that truly cannot stop to a sample 0.05 further from the wall and 0.05
+        # slower, and the min over 32 inputs picks the most favourable such error; 1.5-1.9 % of
+        # kernel states fail a per-axis braking test at every n from 2k to 32k. Taking the max
+        # over the 5 nearest visible samples gave 199/200 and 20/20 (solve 2x slower, kernel
+        # 0.51 -> 0.44 of the free states); not in yet. The failures:
         # - start (0.2301, 0.7872, -0.1566, 0.6491), both ways: T = 1.80 s at the start, inf
         #   after the first control period, then out through the top wall. Braking at 1 - r
         #   the run stops only at y = 0.787 + 0.649**2 / 1.8 = 1.021 (at 1, with d = 0, at
