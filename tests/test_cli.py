@@ -45,7 +45,7 @@ def test_demo_learns_gets_faster_and_stays_safe(demo):
     # ... but never below the true sup |d| of the vortex.
     assert summary["true_bound"] == pytest.approx(0.2, abs=1e-3)
     assert min(used) >= summary["true_bound"]
-    # The last episode is at least 5 % faster than the first (measured: 7.1 %).
+    # The last episode is at least 5 % faster than the first (measured: 7.3 %).
     assert episodes[-1]["time_to_goal"] <= 0.95 * episodes[0]["time_to_goal"]
 
 

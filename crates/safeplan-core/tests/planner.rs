@@ -274,3 +274,29 @@ fn a_saved_planner_continues_a_patch_epoch_to_the_same_result() {
     );
     assert_eq!(skip.params().unwrap().step, at_2250.step);
 }
+
+#[test]
+fn a_derived_game_solves_the_shared_samples_in_one_epoch_and_is_faster() {
+    let settings = PlannerSettings::default();
+    let mut parent = planner(b2_world(), Scheme::Nearest, settings.clone(), 3);
+    parent.solve(6000, far(), &|| false).unwrap();
+    let mut child = parent.derive(DisturbanceSet::Ball { radius: 0.1, directions: settings.disturbance_directions }).unwrap();
+    let report = child.solve(6000, far(), &|| false).unwrap();
+    assert_eq!((report.samples, report.epochs), (6000, 1));
+    assert_eq!(child.samples(), parent.samples());
+    // The same game as a planner that starts at 6000 samples with the same seed.
+    let fresh_settings = PlannerSettings { initial_samples: 6000, ..settings.clone() };
+    let mut fresh = Planner::new(
+        b2_world(),
+        Dynamics::single_integrator(2, 1.0).unwrap(),
+        goal(),
+        DisturbanceSet::Ball { radius: 0.1, directions: settings.disturbance_directions },
+        fresh_settings,
+        3,
+    )
+    .unwrap();
+    fresh.solve(6000, far(), &|| false).unwrap();
+    assert_eq!(fresh.sample_times(), child.sample_times());
+    // Nested sets: the smaller disturbance is faster at every shared sample.
+    assert!(child.sample_times().iter().zip(parent.sample_times()).all(|(c, p)| c <= p));
+}

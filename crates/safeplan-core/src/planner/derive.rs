@@ -13,8 +13,10 @@ impl Planner {
     /// With nested disturbance sets (`disturbance ⊆` this planner's set at every state, e.g.
     /// balls of a smaller radius with the same directions) the derived game's time to goal is
     /// at most this one's at every shared sample once both are solved at the same size: the
-    /// Bellman operator is monotone in the set. The derived planner starts unsolved; an exact
-    /// one-pass solve (Knuth) leaves nothing for a value warm start to save.
+    /// Bellman operator is monotone in the set. The derived planner starts unsolved, and its
+    /// first epoch solves all the samples taken over (up to the `solve` call's budget) rather
+    /// than growing to them again; an exact one-pass solve (Knuth) leaves nothing for a value
+    /// warm start to save.
     ///
     /// # Errors
     /// As [`Planner::new`]; [`Error::InvalidParameter`] if a ball set's directions differ from

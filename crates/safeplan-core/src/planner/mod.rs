@@ -343,7 +343,13 @@ impl Planner {
                 if current >= max_samples {
                     return Ok(self.final_status());
                 }
-                let target = self.problem.settings.next_epoch_size(current).min(max_samples);
+                let mut target = self.problem.settings.next_epoch_size(current);
+                if self.solution.is_none() {
+                    // Samples taken over from another game (`derive`) are used at once: the
+                    // first epoch solves them all instead of repeating the small epochs.
+                    target = target.max(self.store.len() / self.problem.state_dim());
+                }
+                let target = target.min(max_samples);
                 // The parameters are computed at a sample count that depends on the target
                 // only (so resumed and split solves agree); the graph of a solution with the
                 // same parameters is patched.
