@@ -36,6 +36,25 @@ use crate::spatial::{SpatialIndex, MAX_DIM};
 use crate::world::{check_points, World};
 use graph::EpochContext;
 
+/// The context of the epoch in progress. A macro rather than a function so that it borrows
+/// only the fields of `work` it reads, while a stage of `work.stage` is borrowed mutably.
+macro_rules! epoch_context {
+    ($problem:expr, $params:expr, $work:expr, $store:expr) => {
+        EpochContext {
+            problem: $problem,
+            params: $params,
+            stepper: $work.stepper.as_ref().expect("stepper"),
+            samples: SampleSet {
+                states: &$store[..$work.target * $problem.state_dim()],
+                clearance: &$work.clearance,
+                index: $work.index.as_ref().expect("index"),
+                stencils: $work.stencils.as_ref(),
+            },
+            inputs: &$work.inputs,
+        }
+    };
+}
+
 /// Samples drawn between deadline checks.
 const SAMPLE_CHUNK: usize = 8192;
 /// Most nodes whose rows are built between deadline checks.
@@ -467,7 +486,7 @@ impl Planner {
                             }
                         };
                         let params = work.params.as_ref().expect("params");
-                        let ctx = context(&self.problem, params, work, &self.store);
+                        let ctx = epoch_context!(&self.problem, params, work, &self.store);
                         let goal = (0..work.target)
                             .map(|i| self.problem.is_goal_state(&self.store[i * dim..(i + 1) * dim], params.goal_dilation))
                             .collect();
@@ -484,18 +503,7 @@ impl Planner {
                 }
                 Stage::Patching(graph, patcher) => {
                     let params = work.params.as_ref().expect("params");
-                    let ctx = EpochContext {
-                        problem: &self.problem,
-                        params,
-                        stepper: work.stepper.as_ref().expect("stepper"),
-                        samples: SampleSet {
-                            states: &self.store[..work.target * dim],
-                            clearance: &work.clearance,
-                            index: work.index.as_ref().expect("index"),
-                            stencils: work.stencils.as_ref(),
-                        },
-                        inputs: &work.inputs,
-                    };
+                    let ctx = epoch_context!(&self.problem, params, work, &self.store);
                     if !patcher.rows_done() {
                         let started = Instant::now();
                         patcher.patch_more(&ctx, graph, work.patch_chunk);
@@ -515,18 +523,7 @@ impl Planner {
                 }
                 Stage::Building(graph) => {
                     let params = work.params.as_ref().expect("params");
-                    let ctx = EpochContext {
-                        problem: &self.problem,
-                        params,
-                        stepper: work.stepper.as_ref().expect("stepper"),
-                        samples: SampleSet {
-                            states: &self.store[..work.target * dim],
-                            clearance: &work.clearance,
-                            index: work.index.as_ref().expect("index"),
-                            stencils: work.stencils.as_ref(),
-                        },
-                        inputs: &work.inputs,
-                    };
+                    let ctx = epoch_context!(&self.problem, params, work, &self.store);
                     if graph.built() < graph.len() {
                         // Chunks sized to take about a slice's tenth, so stops are answered promptly.
                         let started = Instant::now();
@@ -890,21 +887,6 @@ impl Planner {
             .as_ref()
             .map_or(0, |s| (s.values.capacity() + s.clearance.capacity()) * 8 + s.params.samples * (self.problem.state_dim() * 8 + 8));
         self.store.capacity() * 8 + sol
-    }
-}
-
-fn context<'a>(problem: &'a Problem, params: &'a EpochParams, work: &'a Work, store: &'a [f64]) -> EpochContext<'a> {
-    EpochContext {
-        problem,
-        params,
-        stepper: work.stepper.as_ref().expect("stepper"),
-        samples: SampleSet {
-            states: &store[..work.target * problem.state_dim()],
-            clearance: &work.clearance,
-            index: work.index.as_ref().expect("index"),
-            stencils: work.stencils.as_ref(),
-        },
-        inputs: &work.inputs,
     }
 }
 
