@@ -241,12 +241,17 @@ def test_closed_loop_against_the_adversary(bench):
     ("nearest", ("knuth", "sweeps")),
     ("igame", ("knuth", "sweeps")),
     ("barycentric", ("auto", "sweeps")),
+    # Knuth's pass on the max rule, then sweeps down, against sweeps from T = inf.
+    ("guarded", ("auto", "sweeps")),
 ])
 def test_solvers_agree(bench, scheme, solvers):
     # Five epochs (500 growing to 2000 samples), so the later epochs' solves are compared too;
     # B3 has unreachable samples (measured finite fraction 0.63 nearest, 0.99 igame, 0.51
-    # barycentric).
-    first, second = (solved(bench, 2000, seed=1, initial=500, scheme=scheme, solver=s)
+    # barycentric, 0.54 nearest guarded by 3).
+    options = {}
+    if scheme == "guarded":
+        scheme, options = "nearest", {"nearest_candidates": 3}
+    first, second = (solved(bench, 2000, seed=1, initial=500, scheme=scheme, solver=s, **options)
                      for s in solvers)
     a, b = first.sample_times, second.sample_times
     np.testing.assert_array_equal(first.samples, second.samples)
@@ -258,7 +263,7 @@ def test_solvers_agree(bench, scheme, solvers):
     assert ra.epochs == rb.epochs == 5
     assert ra.residual == rb.residual == 0.0
     # The solver option is in effect: Knuth counts one pass per epoch, sweeps many (measured
-    # 63-80 nearest, 24-36 igame); barycentric's "auto" is sweeps (measured 96 B2, 54 B3).
+    # 63-80 nearest, 24-36 igame); barycentric's and the guarded rule's "auto" are sweeps.
     if solvers[0] == "knuth":
         assert ra.sweeps == ra.epochs
     assert rb.sweeps > 2 * rb.epochs
@@ -271,8 +276,8 @@ HIGHER = {
     # 198 of 200: 2 leave the workspace)
     "unicycle": (lambda: sp.Unicycle(speed=1.0, max_turn_rate=2.0),
                  [0, 0, -np.pi], [1, 1, np.pi], 16_000),
-    # state (p, v), |v_i| <= max_speed; n = 8000 (reached, of 200: 196 at n = 8000, 194 at
-    # n = 16000; the cause is the nearest rule's optimism at speed near walls, see below)
+    # state (p, v), |v_i| <= max_speed; n = 8000, the default guard of 5 nearest samples
+    # (reached, of 200: 199; unguarded 196, see below)
     "double-integrator": (lambda: sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0),
                           [0, 0, -1, -1], [1, 1, 1, 1], 8000),
 }
@@ -315,35 +320,36 @@ def test_unicycle_closed_loop():
     _assert_all_reach(runs["adversarial"])
 
 
-@pytest.mark.xfail(reason=(
-    "double integrator at n = 8000 (dispersion 0.30 in 4-D): 1 of the 20 kernel starts leaves "
-    "the workspace, with and without the adversary: kernel false positives of the nearest rule "
-    "(see the next test)"))
-def test_double_integrator_closed_loop_reaches_from_every_kernel_start():
-    _, _, runs = higher_runs("double-integrator")
+def test_double_integrator_closed_loop():
+    planner, _, runs = higher_runs("double-integrator")
+    # The default guard for a 4-D state: a successor is unreachable if any of its 5 nearest
+    # visible samples is.
+    assert planner.nearest_candidates == 5
+    # Measured 20 of 20 reach, no collision or exit, with and without the adversary. Over 200
+    # starts 199 reach both ways; the other starts at y = 0.9998, 0.0002 from the top wall,
+    # moving up at 0.021: it cannot brake in time (the true kernel boundary).
     _assert_all_reach(runs[None])
     _assert_all_reach(runs["adversarial"])
 
 
-def test_double_integrator_closed_loop_mostly_reaches():
-    _, _, runs = higher_runs("double-integrator")
-    for mode in (None, "adversarial"):
-        # Measured 19 of 20 reach both ways; the other exits, none collides. Over 200 starts:
-        # 196 reach, 1 collides, 3 exit. Cause (measured): the nearest-sample rule maps a
-        # successor that truly cannot stop to a sample 0.05 further from the wall and 0.05
-        # slower, and the min over 32 inputs picks the most favourable such error; 1.5-1.9 % of
-        # kernel states fail a per-axis braking test at every n from 2k to 32k. Taking the max
-        # over the 5 nearest visible samples gave 199/200 and 20/20 (solve 2x slower, kernel
-        # 0.51 -> 0.44 of the free states); not in yet. The failures:
-        # - start (0.2301, 0.7872, -0.1566, 0.6491), both ways: T = 1.80 s at the start, inf
-        #   after the first control period, then out through the top wall. Braking at 1 - r
-        #   the run stops only at y = 0.787 + 0.649**2 / 1.8 = 1.021 (at 1, with d = 0, at
-        #   0.998): almost certainly a false positive of the coarse sampled kernel.
-        # - start (0.1051, 0.7226, -0.4198, -0.2135), adversary: |v_x| exceeds max_speed in a
-        #   step that the planner counts as entering the goal (see the next test).
-        reached = [run.reached for run in runs[mode]]
-        assert np.mean(reached) >= 0.85
-        assert not any(run.collided for run in runs[mode])
+def test_double_integrator_unguarded_nearest_rule_claims_unsafe_states():
+    # Why the 4-D default is guarded: with the nearest sample alone the same planner reaches
+    # from 19 of the 20 starts (196 of 200; 1 collision, 3 exits). The failing start
+    # (0.2301, 0.7872, -0.1566, 0.6491) braking at 1 - r = 0.9 stops only at
+    # y = 0.787 + 0.649**2 / 1.8 = 1.021 > 1: truly outside the kernel, claimed inside. The
+    # nearest-sample rule maps a successor that cannot stop to a sample a little farther from
+    # the wall and slower, and the min over 32 inputs picks the most favourable such error.
+    dynamics, lower, upper, n = HIGHER["double-integrator"]
+    planner = sp.Planner(b2_world(), dynamics(), goal(), disturbance_bound=0.1, seed=0,
+                         initial_samples=n, nearest_candidates=1)
+    planner.solve(max_samples=n)
+    assert planner.nearest_candidates == 1
+    bad = np.array([0.2301, 0.7872, -0.1566, 0.6491])
+    assert planner.in_kernel(bad[None])[0]
+    run = planner.rollout(bad, None)
+    assert run.exited and not run.reached
+    guarded, _, _ = higher_runs("double-integrator")
+    assert not guarded.in_kernel(bad[None])[0]
 
 
 def _double_integrator_steps(planner, x, u, d):

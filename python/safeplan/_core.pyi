@@ -844,6 +844,7 @@ class _PlannerOptions(TypedDict, total=False):
     initial_samples: int
     epoch_growth: float
     rebuild_growth: float
+    nearest_candidates: int | None
     min_inputs: int
     max_inputs: int
     disturbance_directions: int
@@ -1000,6 +1001,17 @@ class Planner:
             a new sample may have become the nearest of are re-targeted). ``1.0`` rebuilds
             every epoch: patched epochs are 2–3 times cheaper but keep the time step, and at
             equal solve time rebuilding was measured more accurate (BENCHMARKS.md).
+        nearest_candidates : int or None, default None
+            With ``"nearest"``, how many nearest samples visible from a successor point
+            guard its value: the successor is worth its nearest visible sample's value,
+            and is unreachable if any of these samples is. ``None`` picks by the state's
+            dimension: 1 (the nearest alone) up to 3-D, 5 above. In 4-D the samples are
+            sparse and the nearest sample of a successor that cannot stop before a wall is
+            often a slower one, so the unguarded kernel claims a few states that are not
+            safe (the planar double integrator reached the goal from 196 of 200 kernel
+            starts unguarded, 199 guarded by 5); in 2-D a guard only adds false negatives at
+            the kernel boundary (BENCHMARKS.md). In ``[1, 64]``; above 1 it is solved by
+            sweeps (not ``solver="knuth"``) and needs ``rebuild_growth = 1``.
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
         max_inputs : int, default 32
@@ -1318,6 +1330,10 @@ class Planner:
     @property
     def scheme(self) -> Literal["igame", "nearest", "barycentric"]:
         """The successor scheme, ``"nearest"``, ``"igame"`` or ``"barycentric"``."""
+    @property
+    def nearest_candidates(self) -> int:
+        """The nearest rule's guard in use: the option, or the default for this state's
+        dimension (1 up to 3-D, 5 above); 1 for the other schemes."""
     @property
     def seed(self) -> int:
         """The seed."""

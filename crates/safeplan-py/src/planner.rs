@@ -121,6 +121,7 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
             "initial_samples" => s.initial_samples = value.extract().map_err(bad)?,
             "epoch_growth" => s.epoch_growth = value.extract().map_err(bad)?,
             "rebuild_growth" => s.rebuild_growth = value.extract().map_err(bad)?,
+            "nearest_candidates" => s.nearest_candidates = value.extract().map_err(bad)?,
             "min_inputs" => s.min_inputs = value.extract().map_err(bad)?,
             "max_inputs" => s.max_inputs = value.extract().map_err(bad)?,
             "disturbance_directions" => s.disturbance_directions = value.extract().map_err(bad)?,
@@ -130,7 +131,7 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
             other => {
                 return Err(InvalidParameterError::new_err(format!(
                     "unknown option {other:?}; known options: scheme, solver, sampler, theta, initial_samples, \
-                     epoch_growth, rebuild_growth, min_inputs, max_inputs, disturbance_directions, probes_per_sample, max_probes, max_sweeps"
+                     epoch_growth, rebuild_growth, nearest_candidates, min_inputs, max_inputs, disturbance_directions, probes_per_sample, max_probes, max_sweeps"
                 )))
             }
         }
@@ -359,10 +360,16 @@ impl PyPlanner {
         self.params().map(|p| p.kappa)
     }
 
-    /// The successor scheme, `"igame"` or `"nearest"`.
+    /// The successor scheme, `"igame"`, `"nearest"` or `"barycentric"`.
     #[getter]
     fn scheme(&self) -> &'static str {
         self.inner.problem().settings.scheme.name()
+    }
+
+    /// The nearest rule's guard in use (1 for the other schemes).
+    #[getter]
+    fn nearest_candidates(&self) -> usize {
+        self.inner.problem().settings.guard()
     }
 
     /// The seed.

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use crate::dynamics::Stepper;
 use crate::error::{Error, Result};
 
-use super::params::{EpochParams, Scheme};
+use super::params::EpochParams;
 use super::problem::Problem;
 use super::successor::{branch, swept_free, Outcome, SampleSet, Scratch};
 
@@ -36,6 +36,9 @@ pub struct Graph {
     pub hits: Vec<f64>,
     /// Whether branches are weighted stencils (`κ + Σ w T(y)`) rather than minima.
     pub interpolating: bool,
+    /// Whether a branch is the guarded nearest rule: `κ + T(y₁)` for its first candidate (the
+    /// nearest visible sample) if every candidate is reachable, else ∞.
+    pub guarded: bool,
     /// Weights parallel to `candidates` when interpolating (0 for hits).
     pub weights: Vec<f64>,
     /// For the nearest rule, one bit per branch (64 to a word): the branch's nearest sample is
@@ -133,7 +136,7 @@ impl EpochContext<'_> {
         let branches = groups * per_group;
         let interpolating = self.problem.settings.scheme.interpolates();
         let mut rows = NodeRows { lens: Vec::with_capacity(branches), ..Default::default() };
-        let track_hidden = self.problem.settings.scheme == Scheme::Nearest;
+        let track_hidden = self.problem.settings.patches();
         if !disturbance_first {
             // One branch per (u, d), visited in branch order: append directly.
             self.for_each_branch(x, scratch, dist, |_, _, o, cands, w, hidden| {
@@ -200,6 +203,7 @@ impl Graph {
             candidates: Vec::new(),
             hits: Vec::new(),
             interpolating: ctx.problem.settings.scheme.interpolates(),
+            guarded: ctx.problem.settings.guarded(),
             weights: Vec::new(),
             hidden: Vec::new(),
         }
@@ -248,7 +252,7 @@ impl Graph {
                 },
             )
             .collect();
-        let track_hidden = ctx.problem.settings.scheme == Scheme::Nearest;
+        let track_hidden = ctx.problem.settings.patches();
         for r in rows {
             let base = self.hits.len() as u32;
             let first = self.offsets.len() - 1;
@@ -280,6 +284,14 @@ impl Graph {
         if self.interpolating {
             return self.stencil_value(s, e, t);
         }
+        if self.guarded {
+            return match self.candidates[s..e].first() {
+                None => f64::INFINITY,
+                // A branch is one motion: a hit, or sampled candidates only.
+                Some(&c) if c & HIT != 0 => self.hits[(c & !HIT) as usize],
+                Some(&c) => guarded_value(self.kappa, t[c as usize], self.candidates[s..e].iter().map(|&y| t[y as usize])),
+            };
+        }
         let mut best_t = f64::INFINITY;
         let mut best_hit = f64::INFINITY;
         for &c in &self.candidates[s..e] {
@@ -290,6 +302,12 @@ impl Graph {
             }
         }
         best_hit.min(self.kappa + best_t)
+    }
+
+    /// Whether Knuth's pass gives only an upper bound (the max over a branch's candidates),
+    /// from which sweeps descend to the fixed point.
+    pub fn needs_descent(&self) -> bool {
+        self.interpolating || self.guarded
     }
 
     /// `κ + Σ w T(y)` over candidates `s..e` (a lone hit is its cost; ∞ if a vertex is ∞).
@@ -404,6 +422,16 @@ impl Graph {
     #[inline]
     pub fn is_hidden(&self, b: usize) -> bool {
         self.hidden.get(b / 64).is_some_and(|w| w >> (b % 64) & 1 == 1)
+    }
+}
+
+/// The guarded nearest rule: `κ + nearest` if every guard value is finite, else ∞.
+#[inline]
+pub fn guarded_value(kappa: f64, nearest: f64, mut guards: impl Iterator<Item = f64>) -> f64 {
+    if guards.all(f64::is_finite) {
+        kappa + nearest
+    } else {
+        f64::INFINITY
     }
 }
 

@@ -34,7 +34,7 @@ use crate::sets::{DisturbanceSet, Region};
 use crate::sim::{simulate, Rollout, SimSettings};
 use crate::spatial::{SpatialIndex, MAX_DIM};
 use crate::world::{check_points, World};
-use graph::EpochContext;
+use graph::{guarded_value, EpochContext};
 
 /// The context of the epoch in progress. A macro rather than a function so that it borrows
 /// only the fields of `work` it reads, while a stage of `work.stage` is borrowed mutably.
@@ -537,7 +537,7 @@ impl Planner {
                         };
                         let solver = match self.problem.settings.solver_used() {
                             SolverKind::Knuth => Solver::Knuth(Box::new(Knuth::new(&graph))),
-                            _ if graph.interpolating => {
+                            _ if graph.needs_descent() => {
                                 Solver::Bounded(Box::new(Knuth::new(&graph)), None, self.problem.settings.max_sweeps)
                             }
                             _ => Solver::Sweeps(Sweeps::new(&graph, self.problem.settings.max_sweeps)),
@@ -703,10 +703,14 @@ impl Planner {
         let nd = self.problem.disturbance.count(self.problem.dynamics.disturbance_dim());
         let mut q = vec![f64::INFINITY; nu * nd];
         let kappa = sol.params.kappa;
+        let guarded = self.problem.settings.guarded();
         ctx.for_each_branch(x, scratch, dist, |u, d, o, cands, weights, _| {
             q[u * nd + d] = match o {
                 Outcome::Dead => f64::INFINITY,
                 Outcome::Hit(c) => c,
+                Outcome::Candidates if weights.is_empty() && guarded => {
+                    guarded_value(kappa, sol.values[cands[0] as usize], cands.iter().map(|&y| sol.values[y as usize]))
+                }
                 Outcome::Candidates if weights.is_empty() => {
                     kappa + cands.iter().map(|&y| sol.values[y as usize]).fold(f64::INFINITY, f64::min)
                 }

@@ -104,7 +104,8 @@ pub struct PlannerSettings {
     pub scheme: Scheme,
     /// State sampler (default Halton: low dispersion).
     pub sampler: SamplerKind,
-    /// Fixed-point solver (default auto: Knuth for the min rules, sweeps for interpolation).
+    /// Fixed-point solver (default auto: Knuth for the min rules, sweeps for interpolation and
+    /// the guarded nearest rule).
     pub solver: SolverKind,
     /// Time-step exponent θ > 0 in `h = ζ^{1/(1+θ)}` (default 0.5: `h = ζ^{2/3}`, measured
     /// more accurate than the paper's θ = 1 on B2 and B3; see BENCHMARKS.md).
@@ -124,6 +125,18 @@ pub struct PlannerSettings {
     /// on B1 the error follows h, not n: at equal solve time rebuilding every epoch was more
     /// accurate (BENCHMARKS.md, "Incremental growth"), hence the default.
     pub rebuild_growth: f64,
+    /// Nearest rule: how many nearest samples visible from a successor point guard its value.
+    /// The successor is worth its nearest visible sample's value, and is unreachable if any of
+    /// the `k` nearest visible samples is. `None` (the default) picks by the state's dimension
+    /// when the problem is built ([`PlannerSettings::default_nearest_candidates`]).
+    /// Why: in 4-D the samples are sparse (dispersion 0.30 at 8000 samples) and the nearest
+    /// sample of a successor that cannot stop before a wall is often a slower one a little
+    /// farther away, so the min over the inputs picks such errors and the kernel claims states
+    /// that are not safe; in 2-D the guard costs false negatives near the kernel boundary
+    /// without curing anything (BENCHMARKS.md, "Higher dimensions"). With `k > 1` the value
+    /// is no longer a min over settled values, so Knuth's pass gives an upper bound (the max
+    /// over the `k`) from which sweeps descend; not with patching (`rebuild_growth > 1`).
+    pub nearest_candidates: Option<usize>,
     /// Fewest inputs in `U_n` (default 8).
     pub min_inputs: usize,
     /// Most inputs in `U_n` (default 32); `U_n` grows as `4 ln n`, in powers of two, between.
@@ -148,6 +161,7 @@ impl Default for PlannerSettings {
             initial_samples: 1000,
             epoch_growth: 1.5,
             rebuild_growth: 1.0,
+            nearest_candidates: None,
             min_inputs: 8,
             max_inputs: 32,
             disturbance_directions: 8,
@@ -175,6 +189,29 @@ impl PlannerSettings {
         }
         if !(self.rebuild_growth.is_finite() && self.rebuild_growth >= 1.0) {
             return Err(Error::invalid("rebuild_growth", format!("must be finite and ≥ 1, got {}", self.rebuild_growth)));
+        }
+        if let Some(k) = self.nearest_candidates {
+            if !(1..=64).contains(&k) {
+                return Err(Error::invalid("nearest_candidates", format!("must be in [1, 64], got {k}")));
+            }
+            if k > 1 && self.scheme != Scheme::Nearest {
+                return Err(Error::invalid(
+                    "nearest_candidates",
+                    format!("guards the 'nearest' scheme only, got {k} with {:?}", self.scheme.name()),
+                ));
+            }
+            if k > 1 && self.rebuild_growth > 1.0 {
+                return Err(Error::invalid(
+                    "nearest_candidates",
+                    "patching (rebuild_growth > 1) re-targets the nearest sample only: use nearest_candidates = 1 with it",
+                ));
+            }
+            if k > 1 && self.solver == SolverKind::Knuth {
+                return Err(Error::invalid(
+                    "solver",
+                    "Knuth's algorithm needs a min rule; nearest_candidates > 1 is solved by sweeps ('auto' or 'sweeps')",
+                ));
+            }
         }
         if self.min_inputs < 2 || self.max_inputs < self.min_inputs || self.max_inputs > 4096 {
             return Err(Error::invalid(
@@ -210,11 +247,39 @@ impl PlannerSettings {
 
     /// The solver actually used.
     pub fn solver_used(&self) -> SolverKind {
-        match (self.solver, self.scheme.interpolates()) {
+        match (self.solver, self.scheme.interpolates() || self.guarded()) {
             (SolverKind::Auto, true) => SolverKind::Sweeps,
             (SolverKind::Auto, false) => SolverKind::Knuth,
             (s, _) => s,
         }
+    }
+
+    /// The guard of the nearest rule when `nearest_candidates` is not given: 1 (the nearest
+    /// sample alone) for states of up to 3 dimensions, 5 above. Measured: on B3 (2-D) a guard
+    /// of 2 already claims 6.4 % of the truly reachable states unreachable (1: 0 %) at the
+    /// same accuracy; the unicycle (3-D) reaches from 200 of 200 kernel starts unguarded; the
+    /// planar double integrator (4-D) from 196 of 200 unguarded, 199 guarded by 5.
+    pub fn default_nearest_candidates(state_dim: usize) -> usize {
+        if state_dim <= 3 {
+            1
+        } else {
+            5
+        }
+    }
+
+    /// The nearest rule's guard (1 before the problem resolves the default).
+    pub fn guard(&self) -> usize {
+        if self.scheme == Scheme::Nearest {
+            self.nearest_candidates.unwrap_or(1)
+        } else {
+            1
+        }
+    }
+
+    /// Whether the nearest rule is guarded by more than one sample (see
+    /// [`PlannerSettings::nearest_candidates`]).
+    pub fn guarded(&self) -> bool {
+        self.guard() > 1
     }
 
     /// Whether epochs between rebuilds patch the previous graph (nearest rule, `rebuild_growth > 1`).

@@ -43,6 +43,10 @@ impl Problem {
     /// outside the workspace or inside obstacles; a disturbance set of the wrong dimension, or so
     /// large that the controls can nowhere overcome it.
     pub fn new(world: World, dynamics: Dynamics, goal: Region, disturbance: DisturbanceSet, settings: PlannerSettings) -> Result<Self> {
+        let mut settings = settings;
+        if settings.nearest_candidates.is_none() && settings.scheme == Scheme::Nearest && settings.rebuild_growth == 1.0 {
+            settings.nearest_candidates = Some(PlannerSettings::default_nearest_candidates(dynamics.state_dim()));
+        }
         settings.validate()?;
         dynamics.check_world(&world)?;
         if goal.dim() != world.dim() {

@@ -42,8 +42,8 @@ pub enum Solver {
     Knuth(Box<Knuth>),
     /// Jacobi sweeps.
     Sweeps(Sweeps),
-    /// Interpolation: Knuth's pass on the max-vertex rule for an upper bound with the right
-    /// capture basin, then sweeps descending from it.
+    /// Interpolation and the guarded nearest rule: Knuth's pass on the max-vertex rule for an
+    /// upper bound with the right capture basin, then sweeps descending from it.
     Bounded(Box<Knuth>, Option<Sweeps>, usize),
 }
 
@@ -185,8 +185,9 @@ impl Sweeps {
 
 /// Knuth's algorithm on the AND/OR graph.
 ///
-/// On an interpolating graph it solves the *max-vertex* rule (`κ + max_j T(y_j)`, a superior
-/// function), an upper bound of the interpolation from which sweeps then descend.
+/// On an interpolating or guarded graph it solves the *max-vertex* rule (`κ + max_j T(y_j)`, a
+/// superior function), an upper bound of the rule with the same unreachable set, from which
+/// sweeps then descend.
 ///
 /// Nodes are settled in increasing `T`. A branch's value is `min(hit cost, κ + T(y))` for the
 /// first settled candidate y (later ones are larger). A node's tentative value combines its
@@ -252,10 +253,10 @@ impl Knuth {
                                 self.branch_pending[b] += 1;
                             }
                         }
-                        // A min rule resolves on its first settled candidate; a stencil, read
-                        // as the max over its vertices (an upper bound of the interpolation),
+                        // A min rule resolves on its first settled candidate; a stencil or a
+                        // guarded branch, read as the max over its candidates (an upper bound),
                         // on its last.
-                        if !graph.interpolating {
+                        if !graph.needs_descent() {
                             self.branch_pending[b] = self.branch_pending[b].min(1);
                         }
                     }

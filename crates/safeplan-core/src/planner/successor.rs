@@ -28,8 +28,8 @@ pub enum Outcome {
     Dead,
     /// The motion enters the goal after this time (exact hitting).
     Hit(f64),
-    /// `κ + min T(y)` over the candidates written to the scratch list, or with weights
-    /// `κ + Σ w T(y)`.
+    /// `κ + min T(y)` over the candidates written to the scratch list (for the guarded
+    /// nearest rule `κ + T(y₁)` if all are finite), or with weights `κ + Σ w T(y)`.
     Candidates,
 }
 
@@ -222,6 +222,19 @@ pub fn targets(
             s.within.clear();
             samples.index.within(&s.end, params.ball_radius, &mut s.within);
             s.candidates.extend(s.within.iter().copied().filter(|&y| visible(y)));
+        }
+        Scheme::Nearest if problem.settings.guarded() => {
+            // The k nearest samples, nearest first; those visible from the successor point
+            // guard it, the first of them giving its value.
+            samples.index.nearest_k(&s.end, problem.settings.guard(), &mut s.neighbours);
+            for k in 0..s.neighbours.len() {
+                let y = s.neighbours[k].0;
+                if visible(y) {
+                    s.candidates.push(y);
+                } else {
+                    s.hidden = true;
+                }
+            }
         }
         Scheme::Nearest => nearest_visible(s),
         Scheme::Barycentric => {
