@@ -410,17 +410,28 @@ def test_double_integrator_steps_into_the_goal_keep_the_speed_bound():
     assert not too_fast.any(), f"{too_fast.sum()} of {len(x)}: x = {x[too_fast][:3].tolist()}"
 
 
-# --- what "barycentric" rejects -------------------------------------------------------------
+# --- "barycentric" beyond 2-D: the simplex of the nearest samples --------------------------
 
 
-@pytest.mark.parametrize(("dynamics", "dim"), [
-    (lambda: sp.Unicycle(speed=1.0, max_turn_rate=2.0), 3),
-    (lambda: sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0), 4),
-], ids=["unicycle", "double-integrator"])
-def test_barycentric_needs_a_2d_state(dynamics, dim):
-    with pytest.raises(sp.InvalidParameterError,
-                       match=f"'barycentric' interpolates on a 2-D .* this state is {dim}-D"):
-        sp.Planner(b2_world(), dynamics(), goal(), disturbance_bound=0.1, scheme="barycentric")
+@pytest.mark.parametrize("name", ["unicycle", "double-integrator"])
+def test_barycentric_in_higher_dimensions_reaches_from_its_kernel(name):
+    # The stencil is the Delaunay simplex of the successor's 8 d nearest samples (a linear
+    # program; the Rust tests check it against a 2-D Delaunay triangulation). Measured: the
+    # unicycle at n = 8000 solves in 5.3 s (kernel 0.118 of the free states; nearest at
+    # 16000: 0.158), the double integrator at n = 4000 in 4.1 s (kernel 0.186; nearest at
+    # 8000: 0.442, any unreachable vertex making a successor unreachable is conservative);
+    # 20 of 20 kernel starts reach both ways in each.
+    dynamics, lower, upper, _ = HIGHER[name]
+    n = 8000 if name == "unicycle" else 4000
+    planner = sp.Planner(b2_world(), dynamics(), goal(), disturbance_bound=0.1, seed=0,
+                         initial_samples=n, scheme="barycentric")
+    report = planner.solve(max_samples=n)
+    assert report.status == "converged"
+    assert report.residual <= 1e-9
+    assert report.sweeps > 1  # Knuth's upper bound, then sweeps down
+    starts = kernel_starts(planner, 20, 41, lower, upper)
+    _assert_all_reach([planner.rollout(s, None) for s in starts])
+    _assert_all_reach([planner.rollout(s, "adversarial") for s in starts])
 
 
 def test_barycentric_is_not_solved_by_knuth():

@@ -903,12 +903,14 @@ class SolveReport:
         """``graph_bytes / samples``, the graph's memory per sample (0.0 before the first epoch).
 
         Bounded by the shape of the game: with ``B = |U_n| * |D_n|`` branches per sample
-        (inputs times disturbance extreme points), a ``"nearest"`` graph holds at most
-        ``17 B + 5`` bytes per sample (``B + 1`` 4-byte offsets, at most one 4-byte
-        candidate and one 8-byte goal-hit cost per branch, a bit per branch and the goal
-        flag): 4.9 kB with the defaults' 32 inputs and 9 disturbance points, measured
-        2.9 kB on the default world. ``"igame"`` keeps every visible ball member, about 15
-        times more; ``"barycentric"`` up to three weighted vertices per branch.
+        (inputs times disturbance extreme points), an unguarded ``"nearest"`` graph holds at
+        most ``17 B + 5`` bytes per sample (``B + 1`` 4-byte offsets, at most one 4-byte
+        candidate and one 8-byte goal-hit cost per branch, a bit per branch when patching,
+        and the goal flag): 4.9 kB with the defaults' 32 inputs and 9 disturbance points,
+        measured 2.9 kB on the default world; a guard of ``k`` (``nearest_candidates``)
+        stores up to ``k`` candidates per branch. ``"igame"`` keeps every visible ball
+        member, about 15 times more; ``"barycentric"`` up to ``d + 1`` weighted vertices
+        per branch for a ``d``-dimensional state.
         """
 
 @final
@@ -970,16 +972,20 @@ class Planner:
             it is the default, chosen by measurement (BENCHMARKS.md). With every scheme
             an input whose motion could collide under *any* disturbance of the bound
             (the convex hull the vertex motions sweep, not only the vertices) is
-            excluded. ``"barycentric"`` (2-D states only) interpolates linearly on the
-            Delaunay triangulation of the samples, a successor being unreachable if any
-            stencil vertex is (a sound but conservative rule: its capture basin can be
-            smaller than ``"nearest"``'s); otherwise as ``"nearest"``.
+            excluded. ``"barycentric"`` interpolates linearly on a simplex of samples
+            containing the successor (for 2-D states a triangle of the samples' Delaunay
+            triangulation; in other dimensions the Delaunay simplex of the successor's
+            ``8 d`` nearest samples, found by a small linear program), a successor being
+            unreachable if any stencil vertex is (a sound but conservative rule: its
+            capture basin can be much smaller than ``"nearest"``'s); where no simplex
+            contains the successor, or a vertex is out of sight, as ``"nearest"``.
         solver : {"auto", "knuth", "sweeps"}, default "auto"
             How each epoch's fixed point is computed: ``"knuth"``, Knuth's
             generalisation of Dijkstra's algorithm (exact, one pass; not for
-            ``"barycentric"``); ``"sweeps"``, parallel Jacobi value-iteration sweeps
+            ``"barycentric"`` or a guarded ``"nearest"``); ``"sweeps"``, parallel Jacobi value-iteration sweeps
             from ``T = inf`` until nothing changes or ``max_sweeps`` is reached (for
-            interpolation: from the max-vertex rule's exact solution, down to round-off);
+            interpolation and the guard: from the max-vertex rule's exact solution, down
+            to the fixed point);
             ``"auto"``, Knuth where it applies, else sweeps. They reach the same fixed
             point.
         sampler : {"halton", "uniform"}, default "halton"

@@ -14,6 +14,7 @@ pub mod planner;
 pub mod sampling;
 pub mod sets;
 pub mod sim;
+pub mod simplex_stencil;
 pub mod spatial;
 pub mod world;
 

@@ -110,10 +110,11 @@ pub struct SolveReport {
     /// epochs only when they patch, see [`PlannerSettings::rebuild_growth`]).
     pub graph_bytes: usize,
     /// `graph_bytes / samples` (0 before the first epoch). Bounded by the shape of the game:
-    /// with `B = |U_n| · |D_n|` branches per sample, a nearest-rule graph holds at most
-    /// `4 (B + 1) + 4 B + B / 8 + 1` bytes per sample (offsets, at most one candidate per
-    /// branch, the hidden-nearest bits, the goal flag) plus 8 bytes per goal hit, so at most
-    /// `17 B + 5`: 4.9 kB for the defaults' 32 inputs × 9 disturbance points.
+    /// with `B = |U_n| · |D_n|` branches per sample, an unguarded nearest-rule graph holds at
+    /// most `4 (B + 1) + 4 B + B / 8 + 1` bytes per sample (offsets, at most one candidate per
+    /// branch, the hidden-nearest bits when patching, the goal flag) plus 8 bytes per goal hit,
+    /// so at most `17 B + 5`: 4.9 kB for the defaults' 32 inputs × 9 disturbance points. A
+    /// guard of `k` holds up to `k` candidates per branch.
     pub bytes_per_sample: f64,
 }
 

@@ -16,9 +16,11 @@ pub enum Scheme {
     /// goal at fraction `s`), `κ = h`, and the controller's value `min_u max_d`, which the
     /// feedback actually guarantees.
     Nearest,
-    /// Barycentric interpolation on the Delaunay triangulation of the samples (2-D states),
-    /// any unreachable stencil vertex making the successor unreachable; otherwise as
-    /// [`Scheme::Nearest`] (whose rule it falls back to outside the samples' hull).
+    /// Barycentric interpolation on a simplex of samples containing the successor: the
+    /// Delaunay triangulation of the samples for 2-D states, the Delaunay simplex of the
+    /// successor's nearest samples in other dimensions; any unreachable stencil vertex makes
+    /// the successor unreachable; otherwise as [`Scheme::Nearest`] (whose rule it falls back to
+    /// outside the samples' hull or with a stencil vertex out of sight).
     Barycentric,
 }
 

@@ -91,12 +91,6 @@ impl Problem {
             }
         }
         let (lower, upper, periodic) = dynamics.state_bounds(&world);
-        if settings.scheme == Scheme::Barycentric && lower.len() != 2 {
-            return Err(Error::invalid(
-                "scheme",
-                format!("'barycentric' interpolates on a 2-D Delaunay triangulation; this state is {}-D: use 'nearest'", lower.len()),
-            ));
-        }
         let speed_bound = dynamics.speed_bound(&world, sup);
         let lipschitz = dynamics.lipschitz();
         Ok(Problem { world, dynamics, goal, disturbance, settings, lower, upper, periodic, speed_bound, lipschitz })
@@ -131,9 +125,10 @@ impl Problem {
         }
     }
 
-    /// The Delaunay stencils of an interpolating scheme over these states.
+    /// The Delaunay stencils of an interpolating scheme over these states (2-D states; other
+    /// dimensions find a simplex among each point's nearest samples when it is queried).
     pub fn stencils(&self, states: &[f64]) -> Option<crate::interpolation::Stencils> {
-        if self.settings.scheme.interpolates() {
+        if self.settings.scheme.interpolates() && self.state_dim() == 2 {
             crate::interpolation::Stencils::new(states)
         } else {
             None

@@ -4,6 +4,7 @@
 
 use crate::dynamics::Stepper;
 use crate::interpolation::Stencils;
+use crate::simplex_stencil::SimplexStencil;
 use crate::spatial::SpatialIndex;
 
 use super::params::{EpochParams, Scheme};
@@ -17,7 +18,8 @@ pub struct SampleSet<'a> {
     pub clearance: &'a [f64],
     /// Index over the states.
     pub index: &'a SpatialIndex,
-    /// Delaunay stencils (interpolating schemes).
+    /// Delaunay stencils (interpolating schemes, 2-D states; other dimensions use the simplex
+    /// of the nearest samples, [`SimplexStencil`]).
     pub stencils: Option<&'a Stencils>,
 }
 
@@ -43,6 +45,9 @@ pub struct Scratch {
     /// Their weights, for interpolating schemes (empty otherwise).
     pub weights: Vec<f64>,
     stencil: Vec<(u32, f64)>,
+    simplex: SimplexStencil,
+    relative: Vec<f64>,
+    simplex_out: Vec<(usize, f64)>,
     /// Whether the nearest sample of the last [`Outcome::Candidates`] (or of a branch dead for
     /// want of a visible sample) was hidden by a wall, so that its candidate is a farther
     /// visible sample or none: such branches are recomputed whenever samples are added.
@@ -179,6 +184,32 @@ pub fn end_clearance(problem: &Problem, x: &[f64], path: &[f64], pieces: usize, 
     }
 }
 
+/// Candidates of the simplex stencil in other dimensions than 2: the nearest samples per
+/// dimension of the state (`8 d`: measured enough for interior points of a dense set to lie in
+/// their hull, in 2-D to 4-D).
+const SIMPLEX_CANDIDATES_PER_DIM: usize = 8;
+
+/// The stencil of `s.end` on the simplex of its nearest samples that contains it (periodic
+/// coordinates taken as the nearest image), written to `s.stencil`; false if there is none.
+fn knn_simplex(problem: &Problem, samples: &SampleSet, s: &mut Scratch) -> bool {
+    let n = problem.state_dim();
+    samples.index.nearest_k(&s.end, SIMPLEX_CANDIDATES_PER_DIM * n, &mut s.neighbours);
+    s.relative.clear();
+    for &(y, _) in &s.neighbours {
+        let state = &samples.states[y as usize * n..(y as usize + 1) * n];
+        for i in 0..n {
+            let diff = state[i] - s.end[i];
+            s.relative.push(if problem.periodic[i].is_some() { crate::dynamics::wrap_angle(diff) } else { diff });
+        }
+    }
+    s.stencil.clear();
+    if !s.simplex.solve(&s.relative, n, &mut s.simplex_out) {
+        return false;
+    }
+    s.stencil.extend(s.simplex_out.iter().map(|&(j, w)| (s.neighbours[j].0, w)));
+    true
+}
+
 /// The candidates standing for the successor state in `s`'s end state (position clearance
 /// `end_clear`) under the scheme's rule: written to the scratch, with [`Scratch::hidden`].
 /// `nearest`, if given, is the end state's nearest sample (as the index would find it).
@@ -238,8 +269,10 @@ pub fn targets(
         }
         Scheme::Nearest => nearest_visible(s),
         Scheme::Barycentric => {
-            let stencils = samples.stencils.expect("stencils for an interpolating scheme");
-            let inside = stencils.stencil(&s.end, &mut s.stencil);
+            let inside = match samples.stencils {
+                Some(stencils) => stencils.stencil(&s.end, &mut s.stencil),
+                None => knn_simplex(problem, samples, s),
+            };
             if inside && s.stencil.iter().all(|&(y, _)| visible(y)) {
                 for &(y, w) in &s.stencil {
                     s.candidates.push(y);
