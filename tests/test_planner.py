@@ -791,8 +791,10 @@ def test_single_state_and_empty_queries():
 
 @pytest.mark.parametrize(("dynamics", "in_goal", "start", "speed_limit", "control_norm"), [
     (sp.Unicycle(speed=1.0, max_turn_rate=2.0), [0.8, 0.8, 0.0], [0.3, 0.9, 0.0], 1.0 + 0.1, 2.0),
+    # (The double integrator's default guard of 5 makes its kernel at 3000 samples small:
+    # 0.19 of the samples against 0.51 unguarded; (0.1, 0.1) at rest is outside it.)
     (sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0), [0.8, 0.8, 0.0, 0.0],
-     [0.1, 0.1, 0.5, 0.5], math.sqrt(2), 1.0),
+     [0.2, 0.8, 0.3, 0.0], math.sqrt(2), 1.0),
 ], ids=["unicycle", "double-integrator"])
 def test_higher_dimensional_dynamics(dynamics, in_goal, start, speed_limit, control_norm):
     planner = sp.Planner(b2_world(), dynamics, goal(), disturbance_bound=0.1, seed=0)
@@ -801,7 +803,7 @@ def test_higher_dimensional_dynamics(dynamics, in_goal, start, speed_limit, cont
     assert (report.status, report.samples) == ("converged", 3000)
     assert planner.samples.shape == (3000, n)
     assert planner.time_to_goal(in_goal) == 0.0
-    assert math.isfinite(planner.time_to_goal(start))  # measured 0.46 s and 2.85 s
+    assert math.isfinite(planner.time_to_goal(start))  # measured 0.46 s and 0.82 s
     states = planner.samples[:200]
     u = planner.control(states)
     assert u.shape == (200, dynamics.control_dim)
@@ -809,10 +811,10 @@ def test_higher_dimensional_dynamics(dynamics, in_goal, start, speed_limit, cont
     assert (np.linalg.norm(u, axis=1) <= control_norm + 1e-12).all()
     # Finite times respect the speed limit of the position: |p'| <= 1 + r for the unicycle,
     # |v| <= sqrt(2) in the double integrator's state box. Measured min T * limit / distance:
-    # 1.08 (unicycle) and 1.06 (double integrator).
+    # 1.08 (unicycle) and 1.20 (double integrator).
     t = planner.sample_times
     finite = np.isfinite(t) & (t > 0)
-    assert finite.mean() > 0.1  # measured 0.17 (unicycle) and 0.51 (double integrator)
+    assert finite.mean() > 0.1  # measured 0.17 (unicycle) and 0.19 (double integrator)
     dist = np.linalg.norm(planner.samples[finite, :2] - CENTER, axis=1) - RADIUS
     assert (t[finite] * speed_limit >= dist).all()
     if isinstance(dynamics, sp.Unicycle):

@@ -332,6 +332,23 @@ def test_double_integrator_closed_loop():
     _assert_all_reach(runs["adversarial"])
 
 
+@pytest.mark.parametrize("start", [[0.4435, 0.8748, 0.9602, 0.0919],
+                                   [0.2736, 0.924, 0.5159, -0.6654]])
+def test_rollout_holds_the_certified_input_between_certified_states(start):
+    # The feedback runs every 0.05 s, the certificate covers a step h = 0.45 s from the state
+    # where an input was chosen; a state in between can find no input certified (T = inf)
+    # although the step's end is. The rollout then holds the last certified input for the
+    # rest of its step. Measured over 1500 kernel states (seed 44): 2 fail held, 4 with the
+    # stateless feedback; these two fail only stateless (an exit and a collision).
+    planner, _, _ = higher_runs("double-integrator")
+    assert planner.in_kernel(start)
+    held = planner.rollout(start, None)
+    assert held.reached and not held.collided and not held.exited
+    stateless = sp.simulate(lambda t, x: planner.control(x), start, None, planner=planner)
+    assert not stateless.reached
+    assert stateless.collided or stateless.exited
+
+
 def test_double_integrator_unguarded_nearest_rule_claims_unsafe_states():
     # Why the 4-D default is guarded: with the nearest sample alone the same planner reaches
     # from 19 of the 20 starts (196 of 200; 1 collision, 3 exits). The failing start

@@ -1414,8 +1414,12 @@ class Planner:
         """Drive the robust feedback from ``start`` in closed loop.
 
         The dynamics ``g(x, u) + E d_true(x)`` are integrated with RK4 at ``dt_secs``;
-        :meth:`control` is evaluated every ``control_period_secs`` and held in between;
-        the state is recorded every ``sensor_period_secs``. Every RK4 step is checked
+        :meth:`control` is evaluated every ``control_period_secs`` and held in between,
+        except where it certifies no input (``time_to_goal`` is ``inf`` at the state,
+        which can happen between certified states: a finite value certifies its input for
+        a whole step ``h`` from where it was chosen); there the last certified input is
+        held until its step has elapsed. The state is recorded every
+        ``sensor_period_secs``. Every RK4 step is checked
         for collision (exact swept test) and for leaving the state box; the run stops at
         goal entry, collision, exit or ``max_time_secs``.
 

@@ -186,6 +186,34 @@ struct Solution {
     rebuilt_at: usize,
 }
 
+/// The robust feedback applied more often than its time step `h`. A finite value at the state
+/// where an input was chosen certifies that input for a whole step against every disturbance of
+/// the set; the states in between need not be certified themselves (their lookahead can find
+/// every input unreachable, when the step's end state is certified through its samples but
+/// the intermediate state's own successors are not). Where no input is certified, the last
+/// certified input is held until its step has elapsed, as the certificate prescribes, instead
+/// of an arbitrary one.
+#[derive(Default)]
+struct HeldFeedback {
+    certified: Option<(f64, Vec<f64>)>,
+    scratch: Scratch,
+    dist: Vec<f64>,
+}
+
+impl HeldFeedback {
+    fn control(&mut self, planner: &Planner, sol: &Solution, t: f64, x: &[f64]) -> Vec<f64> {
+        let (value, u) = planner.certified_input(sol, x, &mut self.scratch, &mut self.dist);
+        if value.is_finite() {
+            self.certified = Some((t, u.clone()));
+            return u;
+        }
+        match &self.certified {
+            Some((since, held)) if t - since < sol.params.step - 1e-12 => held.clone(),
+            _ => u,
+        }
+    }
+}
+
 /// What an epoch that keeps the previous parameters takes over from the published solution.
 struct Base {
     params: EpochParams,
@@ -824,7 +852,8 @@ impl Planner {
         Ok(graph)
     }
 
-    /// Drives the robust feedback from `start` in closed loop (see [`crate::sim::simulate`]).
+    /// Drives the robust feedback from `start` in closed loop (see [`crate::sim::simulate`]),
+    /// holding the last certified input where the state certifies none (see `HeldFeedback`).
     ///
     /// # Errors
     /// No solution yet, a start in collision, a field of the wrong dimension, bad settings.
@@ -837,11 +866,12 @@ impl Planner {
             }
         }
         let held = std::cell::RefCell::new(vec![0.0; p]);
-        let mut controller = |_t: f64, x: &[f64]| -> Result<Vec<f64>> {
+        let mut feedback = HeldFeedback::default();
+        let mut controller = |t: f64, x: &[f64]| -> Result<Vec<f64>> {
             if let RolloutDisturbance::Adversarial { radius } = disturbance {
                 *held.borrow_mut() = self.adversarial(sol, x, *radius);
             }
-            self.control(x)
+            Ok(feedback.control(self, sol, t, x))
         };
         let mut field = |_t: f64, pos: &[f64], d: &mut [f64]| match disturbance {
             RolloutDisturbance::Zero => d.iter_mut().for_each(|v| *v = 0.0),
@@ -849,6 +879,15 @@ impl Planner {
             RolloutDisturbance::Adversarial { .. } => d.copy_from_slice(&held.borrow()),
         };
         simulate(&self.problem, start, settings, &mut controller, &mut field)
+    }
+
+    /// The robust input at `x` with its value (∞ where no input is certified).
+    fn certified_input(&self, sol: &Solution, x: &[f64], scratch: &mut Scratch, dist: &mut Vec<f64>) -> (f64, Vec<f64>) {
+        let m = self.problem.dynamics.control_dim();
+        let mut y = x.to_vec();
+        self.problem.wrap(&mut y);
+        let (value, u) = self.lookahead(sol, &y, scratch, dist);
+        (value, sol.inputs[u * m..(u + 1) * m].to_vec())
     }
 
     /// The disturbance of norm `radius` pushing against the steepest descent of T at `x`
