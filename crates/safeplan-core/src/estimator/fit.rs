@@ -46,30 +46,34 @@ impl Smoother {
     /// `P` as a dense `n × n` matrix (`O(n³)` for [`Form::Factor`]).
     pub fn p_matrix(&self, n: usize) -> Mat<f64> {
         match self.form {
-            Form::Inverse => Mat::from_fn(n, n, |i, j| self.packed[Self::packed_offset(n, i, j)]),
+            Form::Inverse => self.unpack(n).into_dense(),
             Form::Factor => self.apply(n, Mat::<f64>::identity(n, n).as_ref()),
         }
     }
 
     /// `P v` for the columns of `v` (`n × m`).
     pub fn apply(&self, n: usize, v: MatRef<'_, f64>) -> Mat<f64> {
-        match self.form {
-            Form::Inverse => self.p_matrix(n) * v,
-            Form::Factor => {
-                let par = faer::get_global_parallelism();
-                let l = Mat::from_fn(n, n, |i, j| if i >= j { self.packed[Self::packed_offset(n, i, j)] } else { 0.0 });
-                let mut u = v.to_owned();
-                solve_lower_triangular_in_place(l.as_ref(), u.as_mut(), par);
-                solve_upper_triangular_in_place(l.transpose(), u.as_mut(), par);
-                for j in 0..u.ncols() {
-                    let s: f64 = (0..n).map(|i| u[(i, j)]).sum();
-                    for (i, e) in self.eta_over_c.iter().enumerate() {
-                        u[(i, j)] -= e * s;
-                    }
+        self.unpack(n).apply(v)
+    }
+
+    /// The packed matrix as a dense one, for repeated products: [`Form::Inverse`] gives `P`
+    /// (both triangles), [`Form::Factor`] `L` (zero above the diagonal).
+    pub fn unpack(&self, n: usize) -> Unpacked<'_> {
+        let mut dense = Mat::<f64>::zeros(n, n);
+        let mut at = 0;
+        for j in 0..n {
+            let col = &self.packed[at..at + n - j];
+            at += n - j;
+            for (t, &v) in col.iter().enumerate() {
+                dense[(j + t, j)] = v;
+            }
+            if self.form == Form::Inverse {
+                for (t, &v) in col.iter().enumerate().skip(1) {
+                    dense[(j, j + t)] = v;
                 }
-                u
             }
         }
+        Unpacked { smoother: self, dense }
     }
 
     /// `P_ii`.
@@ -101,6 +105,46 @@ impl Smoother {
             }
         }
         out
+    }
+}
+
+/// A [`Smoother`] unpacked once for many products (unpacking costs `n²` copies).
+pub(crate) struct Unpacked<'a> {
+    smoother: &'a Smoother,
+    /// `P` or `L`, see [`Smoother::unpack`].
+    dense: Mat<f64>,
+}
+
+impl Unpacked<'_> {
+    /// `P v` for the columns of `v` (`n × m`).
+    pub fn apply(&self, v: MatRef<'_, f64>) -> Mat<f64> {
+        match self.smoother.form {
+            Form::Inverse => &self.dense * v,
+            Form::Factor => {
+                let par = faer::get_global_parallelism();
+                let n = self.dense.nrows();
+                let mut u = v.to_owned();
+                solve_lower_triangular_in_place(self.dense.as_ref(), u.as_mut(), par);
+                solve_upper_triangular_in_place(self.dense.transpose(), u.as_mut(), par);
+                for j in 0..u.ncols() {
+                    let s: f64 = (0..n).map(|i| u[(i, j)]).sum();
+                    for (i, e) in self.smoother.eta_over_c.iter().enumerate() {
+                        u[(i, j)] -= e * s;
+                    }
+                }
+                u
+            }
+        }
+    }
+
+    /// The dense matrix (`P` or `L`).
+    pub fn into_dense(self) -> Mat<f64> {
+        self.dense
+    }
+
+    /// The smoother this came from.
+    pub fn smoother(&self) -> &Smoother {
+        self.smoother
     }
 }
 
@@ -145,8 +189,28 @@ impl Lssvm {
         smoother: Option<Form>,
     ) -> Result<Lssvm> {
         debug_assert_eq!(y.len(), n * k);
-        let z = kernel::gram(d2, n, kernel, sigma2, dim, 1.0 / gamma);
-        let llt = z.llt(Side::Lower).map_err(|e| {
+        let z = kernel::gram_lower(d2, n, kernel, sigma2, dim, 1.0 / gamma);
+        Lssvm::solve(z, n, kernel, gamma, sigma2, y, k, smoother)
+    }
+
+    /// [`Lssvm::fit`] from the system `Z = Ω + I/γ` itself (only its lower triangle is read).
+    ///
+    /// # Errors
+    /// As [`Lssvm::fit`].
+    pub fn solve(
+        z: Mat<f64>,
+        n: usize,
+        kernel: KernelKind,
+        gamma: f64,
+        sigma2: f64,
+        y: &[f64],
+        k: usize,
+        smoother: Option<Form>,
+    ) -> Result<Lssvm> {
+        debug_assert_eq!(y.len(), n * k);
+        let llt = z.llt(Side::Lower);
+        drop(z);
+        let llt = llt.map_err(|e| {
             let at = match e {
                 faer::linalg::solvers::LltError::NonPositivePivot { index } => index,
             };
@@ -194,13 +258,14 @@ impl Lssvm {
         let eta_over_c = || (0..n).map(|i| rhs[(i, k)] / c).collect();
         let smoother = match smoother {
             Some(Form::Inverse) => {
-                let mut p = llt.inverse();
+                // P = Z⁻¹ − ηηᵀ/c, packed straight from the lower triangle of the inverse.
+                let zinv = llt.inverse();
+                let mut packed = Vec::with_capacity(n * (n + 1) / 2);
                 for j in 0..n {
-                    for i in 0..n {
-                        p[(i, j)] -= rhs[(i, k)] * rhs[(j, k)] / c;
-                    }
+                    let ej = rhs[(j, k)];
+                    packed.extend((j..n).map(|i| zinv[(i, j)] - rhs[(i, k)] * ej / c));
                 }
-                Some(Smoother { form: Form::Inverse, packed: Smoother::pack(p.as_ref()), eta_over_c: eta_over_c() })
+                Some(Smoother { form: Form::Inverse, packed, eta_over_c: eta_over_c() })
             }
             Some(Form::Factor) => Some(Smoother { form: Form::Factor, packed: Smoother::pack(llt.L()), eta_over_c: eta_over_c() }),
             None => None,

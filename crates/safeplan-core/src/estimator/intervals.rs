@@ -16,7 +16,7 @@
 use faer::{Mat, MatRef};
 use serde::{Deserialize, Serialize};
 
-use super::fit::{Form, Lssvm};
+use super::fit::{Form, Lssvm, Unpacked};
 use super::kernel::{self, KernelKind};
 use super::lowrank::LowRank;
 use super::settings::IntervalVariance;
@@ -158,21 +158,33 @@ impl Group {
         noise: NoiseSpec,
     ) -> Result<Group> {
         let k = outputs.len();
-        let pilot = Lssvm::fit(d2, n, p, KernelKind::Rbf4, pilot_choice.gamma, pilot_choice.sigma2, &yg, k, Some(Form::Factor))?;
+        let (main_g, main_s2) = (main_choice.gamma, main_choice.sigma2);
+        let (pilot_g, pilot_s2) = (pilot_choice.gamma, pilot_choice.sigma2);
+        // At one bandwidth (the pilot matching the main fit) both systems share their exponentials.
+        let (main_z, pilot_z) = if pilot_s2 == main_s2 {
+            let (z, zp) = kernel::gram_lower_pair(d2, n, main_s2, p, 1.0 / main_g, 1.0 / pilot_g);
+            (Some(z), zp)
+        } else {
+            (None, kernel::gram_lower(d2, n, KernelKind::Rbf4, pilot_s2, p, 1.0 / pilot_g))
+        };
+        let pilot = Lssvm::solve(pilot_z, n, KernelKind::Rbf4, pilot_g, pilot_s2, &yg, k, Some(Form::Factor))?;
         let pilot_train = pilot.fitted(&yg);
         let mut rhs = yg.clone();
         rhs.extend_from_slice(&pilot_train);
-        let both = Lssvm::fit(d2, n, p, KernelKind::Rbf, main_choice.gamma, main_choice.sigma2, &rhs, 2 * k, Some(Form::Inverse))?;
+        let main_z = main_z.unwrap_or_else(|| kernel::gram_lower(d2, n, KernelKind::Rbf, main_s2, p, 1.0 / main_g));
+        let both = Lssvm::solve(main_z, n, KernelKind::Rbf, main_g, main_s2, &rhs, 2 * k, Some(Form::Inverse))?;
         let smoothed_pilot_alpha = both.alpha[n * k..].to_vec();
         let smoothed_pilot_b = both.b[k..].to_vec();
         let main_fit = Lssvm { alpha: both.alpha[..n * k].to_vec(), b: both.b[..k].to_vec(), k, ..both };
         let floor: Vec<f64> = (0..k)
             .map(|c| VARIANCE_FLOOR_REL * sample_variance(&yg[c * n..(c + 1) * n]).max(f64::MIN_POSITIVE) + f64::MIN_POSITIVE)
             .collect();
+        // diag(LLᵀ − L − Lᵀ): one pass over P, shared by the noise model and its training values.
+        let gain = smoother::residual_gain(&main_fit)?;
+        let targets = noise_targets(&main_fit, &gain);
         let (noise, noise_score) = match noise {
-            NoiseSpec::Homoscedastic => (Noise::Homoscedastic { variance: homoscedastic_variance(&main_fit)? }, f64::NAN),
+            NoiseSpec::Homoscedastic => (Noise::Homoscedastic { variance: homoscedastic_variance(&main_fit, &gain) }, f64::NAN),
             NoiseSpec::Heteroscedastic { gamma, sigma2 } => {
-                let targets = noise_targets(&main_fit)?;
                 // Each output's mean absolute LOO error relative to its mean squared residual;
                 // the last column (the denominator's g) is carried along, not scored.
                 let mut weights: Vec<f64> =
@@ -200,7 +212,7 @@ impl Group {
                 (Noise::Heteroscedastic { model }, c.score)
             }
         };
-        let noise_train = Group::noise_at_training(&noise, &main_fit, &floor)?;
+        let noise_train = Group::noise_at_training(&noise, &targets, n, k, &floor);
         Ok(Group {
             fitted: main_fit.fitted(&yg),
             outputs,
@@ -215,16 +227,14 @@ impl Group {
         })
     }
 
-    /// The noise variance at the training points and the floor, from the residuals of `main`.
-    pub fn noise_at_training(noise: &Noise, main: &Lssvm, floor: &[f64]) -> Result<Vec<f64>> {
-        let n = main.n;
-        let k = main.k;
-        Ok(match noise {
+    /// The noise variance at the training points and the floor, from the variance model's
+    /// `targets` ([`noise_targets`] of the main fit, `n × (k + 1)`).
+    pub fn noise_at_training(noise: &Noise, targets: &[f64], n: usize, k: usize, floor: &[f64]) -> Vec<f64> {
+        match noise {
             Noise::Homoscedastic { variance } => (0..n * k).map(|t| variance[t / n].max(floor[t / n])).collect(),
             Noise::Heteroscedastic { model } => {
                 // Fitted values of the variance model: targets − α/γ.
-                let targets = noise_targets(main)?;
-                let f = model.fitted(&targets);
+                let f = model.fitted(targets);
                 (0..n * k)
                     .map(|t| {
                         let (i, j) = (t % n, t / n);
@@ -233,20 +243,27 @@ impl Group {
                     })
                     .collect()
             }
-        })
+        }
     }
 
-    /// The interval ingredients at the row-major `m × p` queries `xq`.
-    /// `fast`: the Nyström weights of this group for `kind` (see [`LowRank`]), if prepared.
-    pub fn parts(
-        &self,
-        x: &[f64],
-        p: usize,
-        xq: &[f64],
-        kind: IntervalVariance,
-        want_noise: bool,
-        fast: Option<&LowRank>,
-    ) -> Result<Parts> {
+    /// Unpacks the smoothers (the pilot's only for the corrected centre) and prepares the
+    /// Nyström weights for `m` queries: once per call, not per chunk of queries.
+    ///
+    /// # Errors
+    /// [`crate::Error::NotFitted`] without smoother data.
+    pub fn prepare(&self, x: &[f64], p: usize, kind: IntervalVariance, m: usize) -> Result<Prepared<'_>> {
+        fn unpack(model: &Lssvm) -> Result<Unpacked<'_>> {
+            model.smoother.as_ref().map(|s| s.unpack(model.n)).ok_or(crate::Error::NotFitted)
+        }
+        let main = unpack(&self.main)?;
+        let pilot = if kind == IntervalVariance::CorrectedCentre { Some(unpack(&self.pilot)?) } else { None };
+        let fast = LowRank::new(&self.main, &main, pilot.as_ref().map(|u| (&self.pilot, u)), x, p, m);
+        Ok(Prepared { main, pilot, fast })
+    }
+
+    /// The interval ingredients at the row-major `m × p` queries `xq`, with `prep` from
+    /// [`Group::prepare`] for the same interval variance.
+    pub fn parts(&self, x: &[f64], p: usize, xq: &[f64], want_noise: bool, prep: &Prepared<'_>) -> Parts {
         let n = self.main.n;
         let k = self.main.k;
         let m = xq.len() / p.max(1);
@@ -265,16 +282,16 @@ impl Group {
         let pilot_x = self.pilot.predict_from(kp.as_ref());
         let lm = at_b(kq.as_ref(), &self.smoothed_pilot_alpha, k);
         let bias: Vec<f64> = (0..m * k).map(|t| lm[t] + self.smoothed_pilot_b[t / m] - pilot_x[t]).collect();
-        let w = match fast.and_then(|f| f.weights(x, p, xq, kq.as_ref(), kp.as_ref())) {
+        let w = match prep.fast.as_ref().and_then(|f| f.weights(x, p, xq, kq.as_ref(), kp.as_ref())) {
             Some(w) => w,
             None => {
-                let l = smoother::rows_from(&self.main, kq.as_ref())?;
-                match kind {
-                    IntervalVariance::Smoother => l,
-                    IntervalVariance::CorrectedCentre => {
+                let l = smoother::rows_from(&prep.main, kq.as_ref());
+                match &prep.pilot {
+                    None => l,
+                    Some(pilot) => {
                         // w = l − L̃ᵀl + m̃(x) = P̃ (k̃(x) + l/γ̃) + Z̃⁻¹1/c̃.
                         let arg = Mat::from_fn(n, m, |i, j| kp[(i, j)] + l[(i, j)] / self.pilot.gamma);
-                        smoother::rows_from(&self.pilot, arg.as_ref())?
+                        smoother::rows_from(pilot, arg.as_ref())
                     }
                 }
             }
@@ -299,24 +316,46 @@ impl Group {
         } else {
             None
         };
-        Ok(Parts { fit, bias, variance, noise })
+        Parts { fit, bias, variance, noise }
+    }
+}
+
+/// A group's smoothers unpacked for one call's queries, and its Nyström weights.
+pub(crate) struct Prepared<'a> {
+    /// The main fit's `P`.
+    main: Unpacked<'a>,
+    /// The pilot's factor (corrected centre only).
+    pilot: Option<Unpacked<'a>>,
+    /// The fast weights, when they pay (see [`LowRank`]).
+    fast: Option<LowRank>,
+}
+
+#[cfg(test)]
+impl Prepared<'_> {
+    /// The fast weights, if prepared.
+    pub fn fast(&self) -> Option<&LowRank> {
+        self.fast.as_ref()
+    }
+
+    /// The same without the fast weights (exact products only).
+    pub fn exact(self) -> Self {
+        Prepared { fast: None, ..self }
     }
 }
 
 /// The targets of the heteroscedastic variance model, column-major `n × (k + 1)`: the squared
-/// residuals `e² = (α/γ)²` of each output, then `g = diag(LLᵀ − L − Lᵀ)`.
-pub(crate) fn noise_targets(main: &Lssvm) -> Result<Vec<f64>> {
+/// residuals `e² = (α/γ)²` of each output, then `g = diag(LLᵀ − L − Lᵀ)` (`gain`, from
+/// [`smoother::residual_gain`]).
+pub(crate) fn noise_targets(main: &Lssvm, gain: &[f64]) -> Vec<f64> {
     let mut t: Vec<f64> = main.alpha.iter().map(|a| (a / main.gamma) * (a / main.gamma)).collect();
-    t.extend(smoother::residual_gain(main)?);
-    Ok(t)
+    t.extend_from_slice(gain);
+    t
 }
 
-/// The homoscedastic `σ̂²_j = ‖e_j‖² / tr[(I − L)ᵀ(I − L)]` of every output of `main`.
-pub(crate) fn homoscedastic_variance(main: &Lssvm) -> Result<Vec<f64>> {
+/// The homoscedastic `σ̂²_j = ‖e_j‖² / tr[(I − L)ᵀ(I − L)]` of every output of `main`, with
+/// `gain` from [`smoother::residual_gain`].
+pub(crate) fn homoscedastic_variance(main: &Lssvm, gain: &[f64]) -> Vec<f64> {
     let n = main.n;
-    let g = smoother::residual_gain(main)?;
-    let trace: f64 = g.iter().map(|gi| 1.0 + gi).sum::<f64>().max(DENOMINATOR_FLOOR);
-    Ok((0..main.k)
-        .map(|j| main.alpha[j * n..(j + 1) * n].iter().map(|a| (a / main.gamma) * (a / main.gamma)).sum::<f64>() / trace)
-        .collect())
+    let trace: f64 = gain.iter().map(|gi| 1.0 + gi).sum::<f64>().max(DENOMINATOR_FLOOR);
+    (0..main.k).map(|j| main.alpha[j * n..(j + 1) * n].iter().map(|a| (a / main.gamma) * (a / main.gamma)).sum::<f64>() / trace).collect()
 }

@@ -63,7 +63,10 @@ pub(crate) fn exp_neg(t: f64) -> f64 {
     const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
     const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
     // −t = k ln 2 + r, |r| ≤ ln 2 / 2; exp(r) by its Taylor series to r¹³ (remainder < 1e-17).
-    let k = (-t * std::f64::consts::LOG2_E).round();
+    // Round to nearest by the 1.5·2⁵² trick (|x| < 2⁵¹): `f64::round` is a libm call on the
+    // baseline x86-64 target. It differs from `round` only at exact ties (half-way points).
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    let k = (-t * std::f64::consts::LOG2_E + ROUND) - ROUND;
     let r = (-t - k * LN2_HI) - k * LN2_LO;
     let mut p = 1.0 / 6_227_020_800.0;
     for c in [479_001_600.0, 39_916_800.0, 3_628_800.0, 362_880.0, 40_320.0, 5_040.0, 720.0, 120.0, 24.0, 6.0, 2.0, 1.0, 1.0] {
@@ -105,6 +108,41 @@ pub(crate) fn gram(d2: &[f64], n: usize, kind: KernelKind, sigma2: f64, dim: usi
     out
 }
 
+/// The lower triangle (diagonal included) of [`gram`]: all a Cholesky factorisation reads, at
+/// half the kernel evaluations. The strict upper triangle is zero.
+pub(crate) fn gram_lower(d2: &[f64], n: usize, kind: KernelKind, sigma2: f64, dim: usize, shift: f64) -> Mat<f64> {
+    debug_assert_eq!(d2.len(), n * n);
+    let mut out = Mat::<f64>::zeros(n, n);
+    fill_lower(&mut out, n * n >= PARALLEL_ENTRIES, |i, j| kind.eval_sq(d2[j * n + i], sigma2, dim) + if i == j { shift } else { 0.0 });
+    out
+}
+
+/// The lower triangles of the [`KernelKind::Rbf`] and [`KernelKind::Rbf4`] systems at one
+/// bandwidth, `(Ω + I·shift, Ω̃ + I·shift4)`, from one exponential per entry (the two kernels
+/// share their Gaussian factor). Equal, entry for entry, to two calls of [`gram_lower`].
+pub(crate) fn gram_lower_pair(d2: &[f64], n: usize, sigma2: f64, dim: usize, shift: f64, shift4: f64) -> (Mat<f64>, Mat<f64>) {
+    debug_assert_eq!(d2.len(), n * n);
+    let mut rbf = Mat::<f64>::zeros(n, n);
+    let mut rbf4 = Mat::<f64>::zeros(n, n);
+    let d = dim as f64 + 2.0;
+    let each = |(j, (mut a, mut b)): (usize, (faer::ColMut<'_, f64>, faer::ColMut<'_, f64>))| {
+        for i in j..n {
+            // As `KernelKind::eval_sq`, term by term.
+            let t = d2[j * n + i] / sigma2;
+            let e = exp_neg(t);
+            let (s, s4) = if i == j { (shift, shift4) } else { (0.0, 0.0) };
+            a[i] = e + s;
+            b[i] = (1.0 - 2.0 * t / d) * e + s4;
+        }
+    };
+    if n * n >= PARALLEL_ENTRIES {
+        rbf.par_col_iter_mut().zip(rbf4.par_col_iter_mut()).enumerate().for_each(each);
+    } else {
+        rbf.col_iter_mut().zip(rbf4.col_iter_mut()).enumerate().for_each(each);
+    }
+    (rbf, rbf4)
+}
+
 /// The cross kernel matrix `K_ij = K(X_i, Xq_j)` (`n × m`): column `j` is `k(Xq_j)`.
 ///
 /// `x` is row-major `n × p`, `xq` row-major `m × p`.
@@ -120,6 +158,20 @@ pub(crate) fn cross_gram(x: &[f64], n: usize, xq: &[f64], m: usize, p: usize, ki
 fn fill_columns(out: &mut Mat<f64>, parallel: bool, value: impl Fn(usize, usize) -> f64 + Sync) {
     let each = |(j, mut col): (usize, faer::ColMut<'_, f64>)| {
         for i in 0..col.nrows() {
+            col[i] = value(i, j);
+        }
+    };
+    if parallel {
+        out.par_col_iter_mut().enumerate().for_each(each);
+    } else {
+        out.col_iter_mut().enumerate().for_each(each);
+    }
+}
+
+/// Sets `out[(i, j)] = value(i, j)` for `i ≥ j`, column by column, in parallel if asked.
+fn fill_lower(out: &mut Mat<f64>, parallel: bool, value: impl Fn(usize, usize) -> f64 + Sync) {
+    let each = |(j, mut col): (usize, faer::ColMut<'_, f64>)| {
+        for i in j..col.nrows() {
             col[i] = value(i, j);
         }
     };

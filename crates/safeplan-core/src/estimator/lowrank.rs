@@ -19,9 +19,8 @@
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Mat, MatRef};
 
-use super::fit::Lssvm;
+use super::fit::{Lssvm, Unpacked};
 use super::kernel::{self, KernelKind};
-use crate::error::Result;
 
 /// Residual diagonal at which the pivoted Cholesky factorisation stops (the kernels are 1 on
 /// the diagonal; round-off in the residual is about `r · 1e-16`).
@@ -120,26 +119,31 @@ pub(crate) struct LowRank {
 }
 
 impl LowRank {
-    /// Prepares the fast weights of `main` (and of the corrected centre with `pilot`) for `m`
-    /// queries; `None` when the fast path would not pay or could not meet
-    /// [`MAX_RELATIVE_ERROR`].
-    pub fn new(main: &Lssvm, pilot: Option<&Lssvm>, x: &[f64], p: usize, m: usize) -> Result<Option<LowRank>> {
+    /// Prepares the fast weights of `main` (its smoother unpacked in `pm`; and of the corrected
+    /// centre with `pilot` and its unpacked factor) for `m` queries; `None` when the fast path
+    /// would not pay or could not meet [`MAX_RELATIVE_ERROR`].
+    pub fn new(main: &Lssvm, pm: &Unpacked<'_>, pilot: Option<(&Lssvm, &Unpacked<'_>)>, x: &[f64], p: usize, m: usize) -> Option<LowRank> {
         let n = main.n;
         // The set-up costs 2n²r per kernel, the exact products 2n²m.
         let max_rank = (n / 4).min(m / 4);
         // Even a remainder at the pivot tolerance would fail the check of `weights`.
-        let gamma = pilot.map_or(main.gamma, |q| q.gamma.max(main.gamma));
+        let gamma = pilot.map_or(main.gamma, |(q, _)| q.gamma.max(main.gamma));
         if max_rank < 8 || gamma * n as f64 * PIVOT_TOL > MAX_RELATIVE_ERROR {
-            return Ok(None);
+            return None;
         }
-        let Some(nm) = Nystrom::new(x, n, p, main.kernel, main.sigma2, max_rank) else { return Ok(None) };
-        let Some(s) = main.smoother.as_ref() else { return Err(crate::error::Error::NotFitted) };
-        let a = s.apply(n, nm.f.as_ref());
-        let Some(pilot) = pilot else {
-            return Ok(Some(LowRank { main: nm, pilot: None, coef: a, offset: s.eta_over_c.clone(), gammas: (main.gamma, 0.0) }));
+        // The pilot's fourth-order kernel has the larger rank: when it fails, the main kernel's
+        // factorisation and its n²r product are not spent.
+        let np = match pilot {
+            Some((q, _)) => Some(Nystrom::new(x, n, p, q.kernel, q.sigma2, max_rank)?),
+            None => None,
         };
-        let Some(np) = Nystrom::new(x, n, p, pilot.kernel, pilot.sigma2, max_rank) else { return Ok(None) };
-        let Some(sp) = pilot.smoother.as_ref() else { return Err(crate::error::Error::NotFitted) };
+        let nm = Nystrom::new(x, n, p, main.kernel, main.sigma2, max_rank)?;
+        let s = pm.smoother();
+        let a = pm.apply(nm.f.as_ref());
+        let (Some((pilot, pu)), Some(np)) = (pilot, np) else {
+            return Some(LowRank { main: nm, pilot: None, coef: a, offset: s.eta_over_c.clone(), gammas: (main.gamma, 0.0) });
+        };
+        let sp = pu.smoother();
         let (rp, r) = (np.rank(), nm.rank());
         // P̃ [F̃ | PF/γ̃ | η/(cγ̃)], then w₀ = P̃η/(cγ̃) + η̃/c̃.
         let ig = 1.0 / pilot.gamma;
@@ -153,10 +157,10 @@ impl LowRank {
             }
         });
         drop(a);
-        let prod = sp.apply(n, rhs.as_ref());
+        let prod = pu.apply(rhs.as_ref());
         let coef = prod.subcols(0, rp + r).to_owned();
         let offset = (0..n).map(|i| prod[(i, rp + r)] + sp.eta_over_c[i]).collect();
-        Ok(Some(LowRank { main: nm, pilot: Some(np), coef, offset, gammas: (main.gamma, pilot.gamma) }))
+        Some(LowRank { main: nm, pilot: Some(np), coef, offset, gammas: (main.gamma, pilot.gamma) })
     }
 
     /// The weights at the queries (`n × m`, column `j` is `w(xq_j)`) from the exact kernel

@@ -77,7 +77,6 @@ pub use settings::{EstimatorSettings, IntervalVariance, PilotBandwidth};
 use crate::error::{ensure_finite, Error, Result};
 use fit::Lssvm;
 use intervals::{Group, Noise, NoiseSpec};
-use lowrank::LowRank;
 use tuning::{Axis, Cost, Target};
 
 /// Largest training set accepted. Fitting costs `O(n³)` time; measured peak memory is about
@@ -295,17 +294,13 @@ impl FittedEstimator {
             noise: vec![0.0; if want.noise { m * self.q } else { 0 }],
         };
         let kind = self.settings.interval_variance;
-        let fast = self
-            .groups
-            .iter()
-            .map(|g| LowRank::new(&g.main, (kind == IntervalVariance::CorrectedCentre).then_some(&g.pilot), &self.x, self.p, m))
-            .collect::<Result<Vec<_>>>()?;
+        let prep = self.groups.iter().map(|g| g.prepare(&self.x, self.p, kind, m)).collect::<Result<Vec<_>>>()?;
         for start in (0..m).step_by(QUERY_CHUNK) {
             let end = (start + QUERY_CHUNK).min(m);
             let xq = &x[start * self.p..end * self.p];
             let rows = end - start;
             for (g, group) in self.groups.iter().enumerate() {
-                let parts = group.parts(&self.x, self.p, xq, kind, want.noise, fast[g].as_ref())?;
+                let parts = group.parts(&self.x, self.p, xq, want.noise, &prep[g]);
                 self.scatter(g, &parts.fit, rows, &mut e.fit, start);
                 self.scatter(g, &parts.bias, rows, &mut e.bias, start);
                 self.scatter(g, &parts.variance, rows, &mut e.variance, start);

@@ -6,7 +6,7 @@
 
 use faer::{Mat, MatRef};
 
-use super::fit::Lssvm;
+use super::fit::{Form, Lssvm, Unpacked};
 use super::kernel;
 use crate::error::{Error, Result};
 
@@ -20,18 +20,16 @@ pub(crate) fn rows(model: &Lssvm, x: &[f64], p: usize, xq: &[f64]) -> Result<Mat
     let n = model.n;
     let m = xq.len() / p.max(1);
     let kq = kernel::cross_gram(x, n, xq, m, p, model.kernel, model.sigma2);
-    rows_from(model, kq.as_ref())
+    let s = model.smoother.as_ref().ok_or(Error::NotFitted)?;
+    Ok(rows_from(&s.unpack(n), kq.as_ref()))
 }
 
-/// Smoother rows from a precomputed cross kernel matrix `kq` (`n × m`).
-///
-/// # Errors
-/// [`Error::NotFitted`] if the model was fitted without smoother data.
-pub(crate) fn rows_from(model: &Lssvm, kq: MatRef<'_, f64>) -> Result<Mat<f64>> {
-    let s = model.smoother.as_ref().ok_or(Error::NotFitted)?;
-    let mut l = s.apply(model.n, kq);
-    add_columnwise(&mut l, &s.eta_over_c);
-    Ok(l)
+/// Smoother rows from a precomputed cross kernel matrix `kq` (`n × m`) and the model's
+/// unpacked smoother data.
+pub(crate) fn rows_from(s: &Unpacked<'_>, kq: MatRef<'_, f64>) -> Mat<f64> {
+    let mut l = s.apply(kq);
+    add_columnwise(&mut l, &s.smoother().eta_over_c);
+    l
 }
 
 /// Adds the vector `v` to every column of `a`.
@@ -60,9 +58,17 @@ pub(crate) fn training_matrix(model: &Lssvm) -> Result<Mat<f64>> {
 /// [`Error::NotFitted`] if the model was fitted without smoother data.
 pub(crate) fn residual_gain(model: &Lssvm) -> Result<Vec<f64>> {
     let s = model.smoother.as_ref().ok_or(Error::NotFitted)?;
-    let pm = s.p_matrix(model.n);
+    let n = model.n;
+    let pm = if s.form == Form::Inverse { s.unpack(n).into_dense() } else { s.p_matrix(n) };
+    // Column by column (contiguous): every row's sum still runs over j = 0, 1, … in order.
+    let mut sq = vec![0.0; n];
+    for j in 0..n {
+        for (acc, v) in sq.iter_mut().zip(pm.col(j).iter()) {
+            *acc += v * v;
+        }
+    }
     let g2 = model.gamma * model.gamma;
-    Ok((0..model.n).map(|i| (0..model.n).map(|j| pm[(i, j)] * pm[(i, j)]).sum::<f64>() / g2 - 1.0).collect())
+    Ok(sq.into_iter().map(|v| v / g2 - 1.0).collect())
 }
 
 #[cfg(test)]

@@ -244,7 +244,7 @@ fn estimator_corrected_centre_variance_uses_the_centre_weights() {
         let pilot = tuning::Choice { gamma: 300.0, sigma2: 0.8, score: f64::NAN };
         let mut g = Group::build(&d2, n, 1, vec![0], y.to_vec(), main, pilot, NoiseSpec::Homoscedastic).unwrap();
         g.noise_train = vec![1.0; n];
-        let p = g.parts(&x, 1, &xq, kind, false, None).unwrap();
+        let p = g.parts(&x, 1, &xq, false, &g.prepare(&x, 1, kind, xq.len()).unwrap().exact());
         let centre: Vec<f64> = p.fit.iter().zip(&p.bias).map(|(f, b)| f - b).collect();
         (centre, p.variance)
     };
@@ -390,13 +390,13 @@ fn estimator_nystrom_variance_equals_the_exact_products() {
     let (xq, _) = planar(512, 10);
     let g = &est.groups[0];
     for kind in [IntervalVariance::Smoother, IntervalVariance::CorrectedCentre] {
-        let pilot = (kind == IntervalVariance::CorrectedCentre).then_some(&g.pilot);
-        let fast = LowRank::new(&g.main, pilot, &est.x, 2, 512).unwrap().expect("the fast path applies");
-        let exact = g.parts(&est.x, 2, &xq, kind, false, None).unwrap();
+        let prep = g.prepare(&est.x, 2, kind, 512).unwrap();
+        let fast = prep.fast().expect("the fast path applies");
         let kq = kernel::cross_gram(&est.x, n, &xq, 512, 2, KernelKind::Rbf, g.main.sigma2);
         let kp = kernel::cross_gram(&est.x, n, &xq, 512, 2, KernelKind::Rbf4, g.pilot.sigma2);
         assert!(fast.weights(&est.x, 2, &xq, kq.as_ref(), kp.as_ref()).is_some(), "the queries pass the error check");
-        let approx = g.parts(&est.x, 2, &xq, kind, false, Some(&fast)).unwrap();
+        let approx = g.parts(&est.x, 2, &xq, false, &prep);
+        let exact = g.parts(&est.x, 2, &xq, false, &prep.exact());
         let worst = exact.variance.iter().zip(&approx.variance).map(|(a, b)| ((a - b) / a).abs()).fold(0.0, f64::max);
         println!("{kind:?}: largest relative difference {worst:e}");
         assert!(worst < 1e-8, "{kind:?}: relative difference {worst}");
@@ -406,7 +406,8 @@ fn estimator_nystrom_variance_equals_the_exact_products() {
     // Outside the data (here a bandwidth beyond a corner) the remainder is too large: the
     // exact product is used.
     let far = [2.5, 2.5];
-    let fast = LowRank::new(&g.main, Some(&g.pilot), &est.x, 2, 512).unwrap().unwrap();
+    let prep = g.prepare(&est.x, 2, IntervalVariance::CorrectedCentre, 512).unwrap();
+    let fast = prep.fast().unwrap();
     let kq = kernel::cross_gram(&est.x, n, &far, 1, 2, KernelKind::Rbf, g.main.sigma2);
     let kp = kernel::cross_gram(&est.x, n, &far, 1, 2, KernelKind::Rbf4, g.pilot.sigma2);
     assert!(fast.weights(&est.x, 2, &far, kq.as_ref(), kp.as_ref()).is_none());
