@@ -144,17 +144,23 @@ impl Estimator {
         ensure_finite("y", y)?;
 
         let d2 = kernel::pairwise_sq_dists(x, n, p);
-        let (nn2, diam2) = kernel::distance_scales(&d2, n);
         let lg = |v: f64| v.log10();
+        let main_fixed = settings.regularization.is_some() && settings.bandwidth.is_some();
+        // The default bandwidth range (an O(n²) pass over the distances) only serves a search:
+        // the main fit's σ, or a tuned pilot.
+        let searched = settings.bandwidth.is_none() || (matches!(settings.pilot_bandwidth, PilotBandwidth::Tuned) && !main_fixed);
         let sigma2_range = match settings.bandwidth_range {
             Some([lo, hi]) => (lg(lo * lo), lg(hi * hi)),
-            None => (lg(nn2), lg(10.0 * diam2)),
+            None if searched => {
+                let (nn2, diam2) = kernel::distance_scales(&d2, n);
+                (lg(nn2), lg(10.0 * diam2))
+            }
+            None => (f64::NAN, f64::NAN),
         };
         let range = Axis::Range(sigma2_range.0, sigma2_range.1.max(sigma2_range.0));
         let gamma_range = Axis::Range(lg(settings.regularization_range[0]), lg(settings.regularization_range[1]));
         let main_gamma = settings.regularization.map_or(gamma_range, |g| Axis::Fixed(lg(g)));
         let main_sigma2 = settings.bandwidth.map_or(range, |s| Axis::Fixed(lg(s * s)));
-        let main_fixed = settings.regularization.is_some() && settings.bandwidth.is_some();
 
         let partition: Vec<Vec<usize>> =
             if settings.share_hyperparameters { vec![(0..q).collect()] } else { (0..q).map(|j| vec![j]).collect() };
