@@ -77,7 +77,6 @@ pub use settings::{EstimatorSettings, IntervalVariance, PilotBandwidth};
 use crate::error::{ensure_finite, Error, Result};
 use fit::Lssvm;
 use intervals::{Group, Noise, NoiseSpec};
-use lowrank::LowRank;
 use tuning::{Axis, Cost, Target};
 
 /// Largest training set accepted. Fitting costs `O(n³)` time; measured peak memory is about
@@ -145,17 +144,23 @@ impl Estimator {
         ensure_finite("y", y)?;
 
         let d2 = kernel::pairwise_sq_dists(x, n, p);
-        let (nn2, diam2) = kernel::distance_scales(&d2, n);
         let lg = |v: f64| v.log10();
+        let main_fixed = settings.regularization.is_some() && settings.bandwidth.is_some();
+        // The default bandwidth range (an O(n²) pass over the distances) only serves a search:
+        // the main fit's σ, or a tuned pilot.
+        let searched = settings.bandwidth.is_none() || (matches!(settings.pilot_bandwidth, PilotBandwidth::Tuned) && !main_fixed);
         let sigma2_range = match settings.bandwidth_range {
             Some([lo, hi]) => (lg(lo * lo), lg(hi * hi)),
-            None => (lg(nn2), lg(10.0 * diam2)),
+            None if searched => {
+                let (nn2, diam2) = kernel::distance_scales(&d2, n);
+                (lg(nn2), lg(10.0 * diam2))
+            }
+            None => (f64::NAN, f64::NAN),
         };
         let range = Axis::Range(sigma2_range.0, sigma2_range.1.max(sigma2_range.0));
         let gamma_range = Axis::Range(lg(settings.regularization_range[0]), lg(settings.regularization_range[1]));
         let main_gamma = settings.regularization.map_or(gamma_range, |g| Axis::Fixed(lg(g)));
         let main_sigma2 = settings.bandwidth.map_or(range, |s| Axis::Fixed(lg(s * s)));
-        let main_fixed = settings.regularization.is_some() && settings.bandwidth.is_some();
 
         let partition: Vec<Vec<usize>> =
             if settings.share_hyperparameters { vec![(0..q).collect()] } else { (0..q).map(|j| vec![j]).collect() };
@@ -295,17 +300,13 @@ impl FittedEstimator {
             noise: vec![0.0; if want.noise { m * self.q } else { 0 }],
         };
         let kind = self.settings.interval_variance;
-        let fast = self
-            .groups
-            .iter()
-            .map(|g| LowRank::new(&g.main, (kind == IntervalVariance::CorrectedCentre).then_some(&g.pilot), &self.x, self.p, m))
-            .collect::<Result<Vec<_>>>()?;
+        let prep = self.groups.iter().map(|g| g.prepare(&self.x, self.p, kind, m)).collect::<Result<Vec<_>>>()?;
         for start in (0..m).step_by(QUERY_CHUNK) {
             let end = (start + QUERY_CHUNK).min(m);
             let xq = &x[start * self.p..end * self.p];
             let rows = end - start;
             for (g, group) in self.groups.iter().enumerate() {
-                let parts = group.parts(&self.x, self.p, xq, kind, want.noise, fast[g].as_ref())?;
+                let parts = group.parts(&self.x, self.p, xq, want.noise, &prep[g]);
                 self.scatter(g, &parts.fit, rows, &mut e.fit, start);
                 self.scatter(g, &parts.bias, rows, &mut e.bias, start);
                 self.scatter(g, &parts.variance, rows, &mut e.variance, start);
