@@ -982,8 +982,9 @@ class Planner:
         solver : {"auto", "knuth", "sweeps"}, default "auto"
             How each epoch's fixed point is computed: ``"knuth"``, Knuth's
             generalisation of Dijkstra's algorithm (exact, one pass; not for
-            ``"barycentric"`` or a guarded ``"nearest"``); ``"sweeps"``, parallel Jacobi value-iteration sweeps
-            from ``T = inf`` until nothing changes or ``max_sweeps`` is reached (for
+            ``"barycentric"`` or a guarded ``"nearest"``); ``"sweeps"``, parallel Jacobi
+            value-iteration sweeps from ``T = inf`` until nothing changes or
+            ``max_sweeps`` is reached (for
             interpolation and the guard: from the max-vertex rule's exact solution, down
             to the fixed point);
             ``"auto"``, Knuth where it applies, else sweeps. They reach the same fixed
@@ -1008,16 +1009,17 @@ class Planner:
             every epoch: patched epochs are 2–3 times cheaper but keep the time step, and at
             equal solve time rebuilding was measured more accurate (BENCHMARKS.md).
         nearest_candidates : int or None, default None
-            With ``"nearest"``, how many nearest samples visible from a successor point
-            guard its value: the successor is worth its nearest visible sample's value,
-            and is unreachable if any of these samples is. ``None`` picks by the state's
-            dimension: 1 (the nearest alone) up to 3-D, 5 above. In 4-D the samples are
-            sparse and the nearest sample of a successor that cannot stop before a wall is
-            often a slower one, so the unguarded kernel claims a few states that are not
-            safe (the planar double integrator reached the goal from 196 of 200 kernel
-            starts unguarded, 199 guarded by 5); in 2-D a guard only adds false negatives at
-            the kernel boundary (BENCHMARKS.md). In ``[1, 64]``; above 1 it is solved by
-            sweeps (not ``solver="knuth"``) and needs ``rebuild_growth = 1``.
+            With ``"nearest"``, how many nearest samples visible from a successor point guard
+            its value: the successor is worth its nearest visible sample's value, and is
+            unreachable if any of these samples is. ``None`` picks by the state's dimension: 1
+            (the nearest alone) up to 3-D, 5 above (1 with ``rebuild_growth > 1``, which patches
+            the nearest sample alone). In 4-D the samples are sparse and the nearest sample of a
+            successor that cannot stop before a wall is often a slower one, so the unguarded
+            kernel claims a few states that are not safe (the planar double integrator reached
+            the goal from 196 of 200 kernel starts unguarded, 199 guarded by 5); in 2-D a guard
+            only adds false negatives at the kernel boundary (BENCHMARKS.md). In ``[1, 64]``;
+            above 1 it is solved by sweeps (not ``solver="knuth"``) and needs ``rebuild_growth =
+            1``.
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
         max_inputs : int, default 32

@@ -130,7 +130,8 @@ pub struct PlannerSettings {
     /// Nearest rule: how many nearest samples visible from a successor point guard its value.
     /// The successor is worth its nearest visible sample's value, and is unreachable if any of
     /// the `k` nearest visible samples is. `None` (the default) picks by the state's dimension
-    /// when the problem is built ([`PlannerSettings::default_nearest_candidates`]).
+    /// when the problem is built ([`PlannerSettings::default_nearest_candidates`]; 1 when
+    /// patching, which re-targets the nearest sample alone).
     /// Why: in 4-D the samples are sparse (dispersion 0.30 at 8000 samples) and the nearest
     /// sample of a successor that cannot stop before a wall is often a slower one a little
     /// farther away, so the min over the inputs picks such errors and the kernel claims states
