@@ -146,3 +146,23 @@ def test_bad_advance_budget():
     with sp.AnytimeController(world, dyn, goal, conservative_bound=0.5) as c:
         raises_documented(lambda: c.advance(-1.0), sp.InvalidParameterError, "time_budget_secs")
         raises_documented(lambda: c.advance(samples=0), sp.InvalidParameterError, "samples")
+
+
+def test_drive_holds_the_certified_input_between_certified_states():
+    # The double integrator's prior game at 8000 samples (as tests/test_schemes.py's
+    # higher_runs plans it): from these two kernel starts the stateless feedback leaves the
+    # workspace or collides, because a state between two certified ones certifies no input;
+    # drive holds the last certified input for the rest of its step, as Planner.rollout does.
+    world = sp.World([0, 0], [1, 1], [sp.Box([0.4, -0.1], [0.6, 0.7])])
+    goal = sp.Ball([0.8, 0.8], 0.1)
+    dyn = sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0)
+    with sp.AnytimeController(world, dyn, goal, conservative_bound=0.1, max_samples=8000,
+                              initial_samples=8000, seed=0) as c:
+        c.advance(samples=8000)
+        planner = c.active_planner
+        for start in ([0.4435, 0.8748, 0.9602, 0.0919], [0.2736, 0.924, 0.5159, -0.6654]):
+            assert planner.in_kernel(start)
+            stateless = sp.simulate(lambda t, x: planner.control(x), start, None, planner=planner)
+            assert stateless.collided or stateless.exited
+            run = c.drive(start)
+            assert run.reached and not run.collided and not run.exited

@@ -326,9 +326,13 @@ class AnytimeController:
         """One closed-loop run with the switching and fallback rules applied online.
 
         The residual of each sensor sample is checked as soon as the next one
-        arrives; the run's residuals are added to the data at the end.
+        arrives; the run's residuals are added to the data at the end. Where the
+        game in use certifies no input at a state (``time_to_goal`` is ``inf``, which
+        can happen between certified states), the last certified input is held until
+        the step it was certified for has elapsed, as :meth:`Planner.rollout` does.
         """
         history: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = []
+        certified: list[tuple[float, NDArray[np.float64], float]] = []
 
         def policy(t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
             if len(history) >= 2:
@@ -336,8 +340,13 @@ class AnytimeController:
                 _, d = residuals([t0, t1, t], [x0, x1, x], [u0, u1, u1], self.dynamics)
                 p = x1[: self._position_dim]
                 self._check(p, d[0], x)
-            u = self.control(x)
-            history.append((t, x.copy(), np.asarray(u, dtype=np.float64)))
+            u = np.asarray(self.control(x), dtype=np.float64)
+            planner = self._active.planner
+            if math.isfinite(planner.time_to_goal(x)):
+                certified[:] = [(t, u, planner.step_secs or 0.0)]
+            elif certified and t - certified[0][0] < certified[0][2] - 1e-12:
+                u = certified[0][1]
+            history.append((t, x.copy(), u))
             return u
 
         planner = self._active.planner
