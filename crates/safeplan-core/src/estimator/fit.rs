@@ -19,6 +19,12 @@ use crate::error::{Error, Result};
 /// pivots of `Ω + I/γ` are at least `1/γ` and at most `1 + 1/γ`, so every `γ ≤ 1e12` passes.
 const MIN_PIVOT_RATIO: f64 = 1e-12;
 
+#[cfg(test)]
+thread_local! {
+    /// Tests: every fit on this thread takes the exact path.
+    pub(crate) static EXACT_ONLY: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 /// How a [`Smoother`] holds `P`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub(crate) enum Form {
@@ -28,7 +34,24 @@ pub(crate) enum Form {
     /// The Cholesky factor `L` of `Z`, `P v = Z⁻¹v − (η/c) 1ᵀZ⁻¹v` by two triangular solves
     /// (`n³/3` flops): the bias pilot, whose `P̃` is only ever applied to query batches.
     Factor,
+    /// `P = γ (I − W Wᵀ)` with `W = [H | v]` (`n × (r + 1)`), from a pivoted Cholesky
+    /// factorisation `Ω ≈ F Fᵀ` of rank `r` (see [`Lssvm::solve_lowrank`]): any fit whose
+    /// kernel matrix has a small numerical rank. `packed` holds `W` column by column; the
+    /// training smoother is `L = W Wᵀ`.
+    LowRank,
 }
+
+/// Relative accuracy of the low-rank fit: the pivoted Cholesky factorisation stops once every
+/// residual diagonal entry of `Ω − F Fᵀ` is at most `LOWRANK_TOL / γ`. The residual `E` is
+/// positive semi-definite, so it moves every eigenvalue of `Z` by at most `‖E‖₂`, a fraction
+/// `γ ‖E‖₂` of the smallest eigenvalue `1/γ`; `‖E‖₂` is far below its bound `tr E ≤ n·tol` for a
+/// kernel matrix (its eigenvalues decay), so the solution, `diag P` and the smoother move by
+/// about `1e-10` relative (measured: below `1e-8` in the tests against the exact path).
+pub(crate) const LOWRANK_TOL: f64 = 1e-10;
+/// Smallest residual tolerance the pivoted Cholesky factorisation can meet reliably (round-off
+/// in the residual diagonal is about `r · 1e-16`): above `γ = LOWRANK_TOL / LOWRANK_MIN_TOL` the
+/// exact path is used.
+const LOWRANK_MIN_TOL: f64 = 1e-14;
 
 /// The smoother data of a fit: everything `l(x)` and `L` need.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,6 +63,9 @@ pub(crate) struct Smoother {
     pub packed: Vec<f64>,
     /// `Z⁻¹1 / c`: the smoother weights of the bias term.
     pub eta_over_c: Vec<f64>,
+    /// `γ` (the scale of `P` in [`Form::LowRank`]; absent, zero, in models saved before it).
+    #[serde(default)]
+    pub gamma: f64,
 }
 
 impl Smoother {
@@ -47,7 +73,7 @@ impl Smoother {
     pub fn p_matrix(&self, n: usize) -> Mat<f64> {
         match self.form {
             Form::Inverse => self.unpack(n).into_dense(),
-            Form::Factor => self.apply(n, Mat::<f64>::identity(n, n).as_ref()),
+            Form::Factor | Form::LowRank => self.apply(n, Mat::<f64>::identity(n, n).as_ref()),
         }
     }
 
@@ -59,6 +85,10 @@ impl Smoother {
     /// The packed matrix as a dense one, for repeated products: [`Form::Inverse`] gives `P`
     /// (both triangles), [`Form::Factor`] `L` (zero above the diagonal).
     pub fn unpack(&self, n: usize) -> Unpacked<'_> {
+        if self.form == Form::LowRank {
+            let dense = MatRef::from_column_major_slice(&self.packed, n, self.packed.len() / n).to_owned();
+            return Unpacked { smoother: self, dense, gamma: self.gamma };
+        }
         let mut dense = Mat::<f64>::zeros(n, n);
         let mut at = 0;
         for j in 0..n {
@@ -73,7 +103,7 @@ impl Smoother {
                 }
             }
         }
-        Unpacked { smoother: self, dense }
+        Unpacked { smoother: self, dense, gamma: self.gamma }
     }
 
     /// `P_ii`.
@@ -83,6 +113,16 @@ impl Smoother {
             Form::Factor => {
                 let p = self.p_matrix(n);
                 (0..n).map(|i| p[(i, i)]).collect()
+            }
+            Form::LowRank => {
+                let w = MatRef::from_column_major_slice(&self.packed, n, self.packed.len() / n);
+                let mut d = vec![0.0; n];
+                for j in 0..w.ncols() {
+                    for (acc, v) in d.iter_mut().zip(w.col(j).iter()) {
+                        *acc += v * v;
+                    }
+                }
+                d.into_iter().map(|l| self.gamma * (1.0 - l)).collect()
             }
         }
     }
@@ -111,8 +151,10 @@ impl Smoother {
 /// A [`Smoother`] unpacked once for many products (unpacking costs `n²` copies).
 pub(crate) struct Unpacked<'a> {
     smoother: &'a Smoother,
-    /// `P` or `L`, see [`Smoother::unpack`].
+    /// `P`, `L` or `W`, see [`Smoother::unpack`].
     dense: Mat<f64>,
+    /// `γ`.
+    gamma: f64,
 }
 
 impl Unpacked<'_> {
@@ -134,10 +176,24 @@ impl Unpacked<'_> {
                 }
                 u
             }
+            Form::LowRank => {
+                // γ (v − W (Wᵀ v)).
+                let wtv = self.dense.transpose() * v;
+                let mut u = v.to_owned();
+                faer::linalg::matmul::matmul(
+                    u.as_mut(),
+                    faer::Accum::Add,
+                    self.dense.as_ref(),
+                    wtv.as_ref(),
+                    -1.0,
+                    faer::get_global_parallelism(),
+                );
+                u * faer::Scale(self.gamma)
+            }
         }
     }
 
-    /// The dense matrix (`P` or `L`).
+    /// The dense matrix (`P`, `L` or `W`).
     pub fn into_dense(self) -> Mat<f64> {
         self.dense
     }
@@ -239,6 +295,130 @@ impl Lssvm {
         // Right-hand sides [Y | 1] → [ν | η].
         let mut rhs = Mat::from_fn(n, k + 1, |i, j| if j < k { y[j * n + i] } else { 1.0 });
         llt.solve_in_place(rhs.as_mut());
+        let (alpha, b, c) = Lssvm::bordered(&rhs, n, k, gamma, sigma2)?;
+        let eta_over_c = || (0..n).map(|i| rhs[(i, k)] / c).collect();
+        let smoother = match smoother {
+            // The low-rank form is not available from a dense factorisation.
+            Some(Form::Inverse | Form::LowRank) => {
+                // P = Z⁻¹ − ηηᵀ/c, packed straight from the lower triangle of the inverse.
+                let zinv = llt.inverse();
+                let mut packed = Vec::with_capacity(n * (n + 1) / 2);
+                for j in 0..n {
+                    let ej = rhs[(j, k)];
+                    packed.extend((j..n).map(|i| zinv[(i, j)] - rhs[(i, k)] * ej / c));
+                }
+                Some(Smoother { form: Form::Inverse, packed, eta_over_c: eta_over_c(), gamma })
+            }
+            Some(Form::Factor) => Some(Smoother { form: Form::Factor, packed: Smoother::pack(llt.L()), eta_over_c: eta_over_c(), gamma }),
+            None => None,
+        };
+        Ok(Lssvm { kernel, gamma, sigma2, n, k, alpha, b, smoother })
+    }
+
+    /// [`Lssvm::fit`] through a pivoted Cholesky factorisation `Ω ≈ F Fᵀ` when the kernel
+    /// matrix reaches the residual `LOWRANK_TOL / γ` at a rank `r ≤ n/2` ([`Lssvm::solve_lowrank`],
+    /// `O(n r²)`), else the exact solve; `smoother` then keeps [`Form::LowRank`] whatever is asked.
+    ///
+    /// # Errors
+    /// As [`Lssvm::fit`].
+    pub fn fit_auto(
+        d2: &[f64],
+        n: usize,
+        dim: usize,
+        kernel: KernelKind,
+        gamma: f64,
+        sigma2: f64,
+        y: &[f64],
+        k: usize,
+        smoother: Option<Form>,
+    ) -> Result<Lssvm> {
+        match Lssvm::lowrank_factor(d2, n, dim, kernel, gamma, sigma2) {
+            Some(f) => Lssvm::solve_lowrank(f.as_ref(), n, kernel, gamma, sigma2, y, k, smoother.is_some()),
+            None => Lssvm::fit(d2, n, dim, kernel, gamma, sigma2, y, k, smoother),
+        }
+    }
+
+    /// The factor `F` of [`Lssvm::fit_auto`], or `None` when the exact path is to be used.
+    pub fn lowrank_factor(d2: &[f64], n: usize, dim: usize, kernel: KernelKind, gamma: f64, sigma2: f64) -> Option<Mat<f64>> {
+        #[cfg(test)]
+        if EXACT_ONLY.with(std::cell::Cell::get) {
+            return None;
+        }
+        let tol = LOWRANK_TOL / gamma;
+        // Z's condition number is at most 1 + γ tr Ω: the exact path's limit applies.
+        if n < 16 || tol < LOWRANK_MIN_TOL || gamma * n as f64 * MIN_PIVOT_RATIO > 1.0 {
+            return None;
+        }
+        let column = |j: usize, col: &mut [f64]| {
+            for (c, &r2) in col.iter_mut().zip(&d2[j * n..(j + 1) * n]) {
+                *c = kernel.eval_sq(r2, sigma2, dim);
+            }
+        };
+        super::lowrank::pivoted_cholesky(n, kernel.eval_sq(0.0, sigma2, dim), column, tol, n / 2).map(|(_, f, _)| f)
+    }
+
+    /// The LS-SVM with `Ω` replaced by `F Fᵀ` (`F` `n × r`), by Woodbury:
+    /// `Z⁻¹ = (F Fᵀ + I/γ)⁻¹ = γ (I − H Hᵀ)`, `H = √γ F R⁻ᵀ`, `R Rᵀ = I + γ FᵀF` (`r × r`); the
+    /// bias bordering adds `v = Z⁻¹1/√(cγ)`: `P = γ (I − H Hᵀ − v vᵀ)`, `L = I − P/γ = W Wᵀ` with
+    /// `W = [H | v]`. `O(n r²)` flops and `n (r + 1)` numbers for the smoother ([`Form::LowRank`]).
+    ///
+    /// # Errors
+    /// [`Error::Singular`] when the bias equation is degenerate.
+    pub fn solve_lowrank(
+        f: MatRef<'_, f64>,
+        n: usize,
+        kernel: KernelKind,
+        gamma: f64,
+        sigma2: f64,
+        y: &[f64],
+        k: usize,
+        smoother: bool,
+    ) -> Result<Lssvm> {
+        debug_assert_eq!(y.len(), n * k);
+        let par = faer::get_global_parallelism();
+        let r = f.ncols();
+        let mut m = Mat::<f64>::identity(r, r);
+        faer::linalg::matmul::triangular::matmul(
+            m.as_mut(),
+            faer::linalg::matmul::triangular::BlockStructure::TriangularLower,
+            faer::Accum::Add,
+            f.transpose(),
+            faer::linalg::matmul::triangular::BlockStructure::Rectangular,
+            f,
+            faer::linalg::matmul::triangular::BlockStructure::Rectangular,
+            gamma,
+            par,
+        );
+        let llt = m.llt(Side::Lower).map_err(|_| {
+            Error::Singular(format!(
+                "the low-rank LS-SVM system I + γFᵀF is not positive definite at γ = {gamma:e}, σ = {:e}",
+                sigma2.sqrt()
+            ))
+        })?;
+        // Hᵀ = R⁻¹ √γ Fᵀ (r × n).
+        let mut ht = f.transpose() * faer::Scale(gamma.sqrt());
+        solve_lower_triangular_in_place(llt.L(), ht.as_mut(), par);
+        let h = ht.transpose();
+        // [ν | η] = Z⁻¹ [Y | 1] = γ (B − H (Hᵀ B)).
+        let mut rhs = Mat::from_fn(n, k + 1, |i, j| if j < k { y[j * n + i] } else { 1.0 });
+        let htb = &ht * &rhs;
+        faer::linalg::matmul::matmul(rhs.as_mut(), faer::Accum::Add, h, htb.as_ref(), -1.0, par);
+        let rhs = rhs * faer::Scale(gamma);
+        let (alpha, b, c) = Lssvm::bordered(&rhs, n, k, gamma, sigma2)?;
+        let smoother = smoother.then(|| {
+            let v = 1.0 / (c * gamma).sqrt();
+            let mut packed = Vec::with_capacity(n * (r + 1));
+            for j in 0..r {
+                packed.extend(h.col(j).iter().copied());
+            }
+            packed.extend((0..n).map(|i| rhs[(i, k)] * v));
+            Smoother { form: Form::LowRank, packed, eta_over_c: (0..n).map(|i| rhs[(i, k)] / c).collect(), gamma }
+        });
+        Ok(Lssvm { kernel, gamma, sigma2, n, k, alpha, b, smoother })
+    }
+
+    /// `α`, `b` and `c = 1ᵀη` from `[ν | η] = Z⁻¹ [Y | 1]` (`n × (k + 1)`).
+    fn bordered(rhs: &Mat<f64>, n: usize, k: usize, gamma: f64, sigma2: f64) -> Result<(Vec<f64>, Vec<f64>, f64)> {
         let c: f64 = (0..n).map(|i| rhs[(i, k)]).sum();
         if !(c.is_finite() && c > 0.0) {
             return Err(Error::Singular(format!(
@@ -255,22 +435,7 @@ impl Lssvm {
                 alpha[j * n + i] = rhs[(i, j)] - rhs[(i, k)] * bj;
             }
         }
-        let eta_over_c = || (0..n).map(|i| rhs[(i, k)] / c).collect();
-        let smoother = match smoother {
-            Some(Form::Inverse) => {
-                // P = Z⁻¹ − ηηᵀ/c, packed straight from the lower triangle of the inverse.
-                let zinv = llt.inverse();
-                let mut packed = Vec::with_capacity(n * (n + 1) / 2);
-                for j in 0..n {
-                    let ej = rhs[(j, k)];
-                    packed.extend((j..n).map(|i| zinv[(i, j)] - rhs[(i, k)] * ej / c));
-                }
-                Some(Smoother { form: Form::Inverse, packed, eta_over_c: eta_over_c() })
-            }
-            Some(Form::Factor) => Some(Smoother { form: Form::Factor, packed: Smoother::pack(llt.L()), eta_over_c: eta_over_c() }),
-            None => None,
-        };
-        Ok(Lssvm { kernel, gamma, sigma2, n, k, alpha, b, smoother })
+        Ok((alpha, b, c))
     }
 
     /// Values at the training points, `Y − α/γ` (column-major `n × k`): exact by the KKT

@@ -18,7 +18,6 @@ use serde::{Deserialize, Serialize};
 
 use super::fit::{Form, Lssvm, Unpacked};
 use super::kernel::{self, KernelKind};
-use super::lowrank::LowRank;
 use super::settings::IntervalVariance;
 use super::smoother;
 use super::tuning::{self, Axis, Choice, Cost, Target};
@@ -160,19 +159,36 @@ impl Group {
         let k = outputs.len();
         let (main_g, main_s2) = (main_choice.gamma, main_choice.sigma2);
         let (pilot_g, pilot_s2) = (pilot_choice.gamma, pilot_choice.sigma2);
-        // At one bandwidth (the pilot matching the main fit) both systems share their exponentials.
-        let (main_z, pilot_z) = if pilot_s2 == main_s2 {
-            let (z, zp) = kernel::gram_lower_pair(d2, n, main_s2, p, 1.0 / main_g, 1.0 / pilot_g);
-            (Some(z), zp)
-        } else {
-            (None, kernel::gram_lower(d2, n, KernelKind::Rbf4, pilot_s2, p, 1.0 / pilot_g))
+        // Kernel matrices of small numerical rank: the low-rank fits (Lssvm::fit_auto).
+        let pilot_f = Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf4, pilot_g, pilot_s2);
+        let main_f = Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf, main_g, main_s2);
+        // At one bandwidth (the pilot matching the main fit) both exact systems share their
+        // exponentials.
+        let (main_z, pilot_z) = match (&main_f, &pilot_f) {
+            (None, None) if pilot_s2 == main_s2 => {
+                let (z, zp) = kernel::gram_lower_pair(d2, n, main_s2, p, 1.0 / main_g, 1.0 / pilot_g);
+                (Some(z), Some(zp))
+            }
+            (_, None) => (None, Some(kernel::gram_lower(d2, n, KernelKind::Rbf4, pilot_s2, p, 1.0 / pilot_g))),
+            (_, Some(_)) => (None, None),
         };
-        let pilot = Lssvm::solve(pilot_z, n, KernelKind::Rbf4, pilot_g, pilot_s2, &yg, k, Some(Form::Factor))?;
+        let pilot = match (&pilot_f, pilot_z) {
+            (Some(f), _) => Lssvm::solve_lowrank(f.as_ref(), n, KernelKind::Rbf4, pilot_g, pilot_s2, &yg, k, true)?,
+            (None, Some(z)) => Lssvm::solve(z, n, KernelKind::Rbf4, pilot_g, pilot_s2, &yg, k, Some(Form::Factor))?,
+            (None, None) => unreachable!("the pilot system is built whenever it is not low-rank"),
+        };
+        drop(pilot_f);
         let pilot_train = pilot.fitted(&yg);
         let mut rhs = yg.clone();
         rhs.extend_from_slice(&pilot_train);
-        let main_z = main_z.unwrap_or_else(|| kernel::gram_lower(d2, n, KernelKind::Rbf, main_s2, p, 1.0 / main_g));
-        let both = Lssvm::solve(main_z, n, KernelKind::Rbf, main_g, main_s2, &rhs, 2 * k, Some(Form::Inverse))?;
+        let both = match &main_f {
+            Some(f) => Lssvm::solve_lowrank(f.as_ref(), n, KernelKind::Rbf, main_g, main_s2, &rhs, 2 * k, true)?,
+            None => {
+                let main_z = main_z.unwrap_or_else(|| kernel::gram_lower(d2, n, KernelKind::Rbf, main_s2, p, 1.0 / main_g));
+                Lssvm::solve(main_z, n, KernelKind::Rbf, main_g, main_s2, &rhs, 2 * k, Some(Form::Inverse))?
+            }
+        };
+        drop(main_f);
         let smoothed_pilot_alpha = both.alpha[n * k..].to_vec();
         let smoothed_pilot_b = both.b[k..].to_vec();
         let main_fit = Lssvm { alpha: both.alpha[..n * k].to_vec(), b: both.b[..k].to_vec(), k, ..both };
@@ -208,7 +224,7 @@ impl Group {
                 let mut c = tuning::tune(&d2s, ns, p, KernelKind::Rbf, &t, gamma, sigma2)?;
                 drop(d2s);
                 c.gamma *= ns as f64 / n as f64;
-                let model = Lssvm::fit(d2, n, p, KernelKind::Rbf, c.gamma, c.sigma2, &targets, k + 1, None)?;
+                let model = Lssvm::fit_auto(d2, n, p, KernelKind::Rbf, c.gamma, c.sigma2, &targets, k + 1, None)?;
                 (Noise::Heteroscedastic { model }, c.score)
             }
         };
@@ -246,19 +262,18 @@ impl Group {
         }
     }
 
-    /// Unpacks the smoothers (the pilot's only for the corrected centre) and prepares the
-    /// Nyström weights for `m` queries: once per call, not per chunk of queries.
+    /// Unpacks the smoothers (the pilot's only for the corrected centre): once per call, not per
+    /// chunk of queries.
     ///
     /// # Errors
     /// [`crate::Error::NotFitted`] without smoother data.
-    pub fn prepare(&self, x: &[f64], p: usize, kind: IntervalVariance, m: usize) -> Result<Prepared<'_>> {
+    pub fn prepare(&self, kind: IntervalVariance) -> Result<Prepared<'_>> {
         fn unpack(model: &Lssvm) -> Result<Unpacked<'_>> {
             model.smoother.as_ref().map(|s| s.unpack(model.n)).ok_or(crate::Error::NotFitted)
         }
         let main = unpack(&self.main)?;
         let pilot = if kind == IntervalVariance::CorrectedCentre { Some(unpack(&self.pilot)?) } else { None };
-        let fast = LowRank::new(&self.main, &main, pilot.as_ref().map(|u| (&self.pilot, u)), x, p, m);
-        Ok(Prepared { main, pilot, fast })
+        Ok(Prepared { main, pilot })
     }
 
     /// The interval ingredients at the row-major `m × p` queries `xq`, with `prep` from
@@ -282,18 +297,14 @@ impl Group {
         let pilot_x = self.pilot.predict_from(kp.as_ref());
         let lm = at_b(kq.as_ref(), &self.smoothed_pilot_alpha, k);
         let bias: Vec<f64> = (0..m * k).map(|t| lm[t] + self.smoothed_pilot_b[t / m] - pilot_x[t]).collect();
-        let w = match prep.fast.as_ref().and_then(|f| f.weights(x, p, xq, kq.as_ref(), kp.as_ref())) {
-            Some(w) => w,
-            None => {
-                let l = smoother::rows_from(&prep.main, kq.as_ref());
-                match &prep.pilot {
-                    None => l,
-                    Some(pilot) => {
-                        // w = l − L̃ᵀl + m̃(x) = P̃ (k̃(x) + l/γ̃) + Z̃⁻¹1/c̃.
-                        let arg = Mat::from_fn(n, m, |i, j| kp[(i, j)] + l[(i, j)] / self.pilot.gamma);
-                        smoother::rows_from(pilot, arg.as_ref())
-                    }
-                }
+        // Low-rank smoothers (Form::LowRank) apply in `4 n r` flops per query, dense ones in `2 n²`.
+        let l = smoother::rows_from(&prep.main, kq.as_ref());
+        let w = match &prep.pilot {
+            None => l,
+            Some(pilot) => {
+                // w = l − L̃ᵀl + m̃(x) = P̃ (k̃(x) + l/γ̃) + Z̃⁻¹1/c̃.
+                let arg = Mat::from_fn(n, m, |i, j| kp[(i, j)] + l[(i, j)] / self.pilot.gamma);
+                smoother::rows_from(pilot, arg.as_ref())
             }
         };
         let w2 = Mat::from_fn(n, m, |i, j| w[(i, j)] * w[(i, j)]);
@@ -320,27 +331,12 @@ impl Group {
     }
 }
 
-/// A group's smoothers unpacked for one call's queries, and its Nyström weights.
+/// A group's smoothers unpacked for one call's queries.
 pub(crate) struct Prepared<'a> {
     /// The main fit's `P`.
     main: Unpacked<'a>,
     /// The pilot's factor (corrected centre only).
     pilot: Option<Unpacked<'a>>,
-    /// The fast weights, when they pay (see [`LowRank`]).
-    fast: Option<LowRank>,
-}
-
-#[cfg(test)]
-impl Prepared<'_> {
-    /// The fast weights, if prepared.
-    pub fn fast(&self) -> Option<&LowRank> {
-        self.fast.as_ref()
-    }
-
-    /// The same without the fast weights (exact products only).
-    pub fn exact(self) -> Self {
-        Prepared { fast: None, ..self }
-    }
 }
 
 /// The targets of the heteroscedastic variance model, column-major `n × (k + 1)`: the squared

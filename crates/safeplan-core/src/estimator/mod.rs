@@ -14,8 +14,8 @@
 //! one variance model `(γ_v, σ_v)`. Otherwise each component is tuned and factorised alone.
 //!
 //! Files: `kernel` (kernels, [`KernelKind`]), `fit` (the solve), `tuning` (LOO search),
-//! `smoother` (`l(x)`, `L`), `intervals` (bias, variance, bands), `lowrank` (fast interval
-//! variance for wide kernels), `normal` (quantiles), `settings`.
+//! `smoother` (`l(x)`, `L`), `intervals` (bias, variance, bands), `lowrank` (pivoted Cholesky
+//! for the low-rank fits of wide kernels), `normal` (quantiles), `settings`.
 //!
 //! # Measured coverage
 //!
@@ -300,7 +300,7 @@ impl FittedEstimator {
             noise: vec![0.0; if want.noise { m * self.q } else { 0 }],
         };
         let kind = self.settings.interval_variance;
-        let prep = self.groups.iter().map(|g| g.prepare(&self.x, self.p, kind, m)).collect::<Result<Vec<_>>>()?;
+        let prep = self.groups.iter().map(|g| g.prepare(kind)).collect::<Result<Vec<_>>>()?;
         for start in (0..m).step_by(QUERY_CHUNK) {
             let end = (start + QUERY_CHUNK).min(m);
             let xq = &x[start * self.p..end * self.p];
@@ -574,7 +574,15 @@ impl FittedEstimator {
                 && m.gamma > 0.0
                 && m.sigma2 > 0.0
                 && match &m.smoother {
-                    Some(s) => s.packed.len() == n * (n + 1) / 2 && s.eta_over_c.len() == n,
+                    Some(s) => {
+                        s.eta_over_c.len() == n
+                            && match s.form {
+                                fit::Form::LowRank => {
+                                    s.gamma == m.gamma && s.packed.len() % n == 0 && (1..=n / 2 + 1).contains(&(s.packed.len() / n))
+                                }
+                                _ => s.packed.len() == n * (n + 1) / 2,
+                            }
+                    }
                     None => !smoother,
                 }
         };

@@ -59,6 +59,18 @@ pub(crate) fn training_matrix(model: &Lssvm) -> Result<Mat<f64>> {
 pub(crate) fn residual_gain(model: &Lssvm) -> Result<Vec<f64>> {
     let s = model.smoother.as_ref().ok_or(Error::NotFitted)?;
     let n = model.n;
+    if s.form == Form::LowRank {
+        // L = W Wᵀ: diag(L²) − 2 diag(L), row i of W times WᵀW times its transpose.
+        let w = MatRef::from_column_major_slice(&s.packed, n, s.packed.len() / n);
+        let wm = w * (w.transpose() * w);
+        let mut out = vec![0.0; n];
+        for j in 0..w.ncols() {
+            for (i, acc) in out.iter_mut().enumerate() {
+                *acc += w[(i, j)] * (wm[(i, j)] - 2.0 * w[(i, j)]);
+            }
+        }
+        return Ok(out);
+    }
     let pm = if s.form == Form::Inverse { s.unpack(n).into_dense() } else { s.p_matrix(n) };
     // Column by column (contiguous): every row's sum still runs over j = 0, 1, … in order.
     let mut sq = vec![0.0; n];

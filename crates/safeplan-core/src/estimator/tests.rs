@@ -244,7 +244,7 @@ fn estimator_corrected_centre_variance_uses_the_centre_weights() {
         let pilot = tuning::Choice { gamma: 300.0, sigma2: 0.8, score: f64::NAN };
         let mut g = Group::build(&d2, n, 1, vec![0], y.to_vec(), main, pilot, NoiseSpec::Homoscedastic).unwrap();
         g.noise_train = vec![1.0; n];
-        let p = g.parts(&x, 1, &xq, false, &g.prepare(&x, 1, kind, xq.len()).unwrap().exact());
+        let p = g.parts(&x, 1, &xq, false, &g.prepare(kind).unwrap());
         let centre: Vec<f64> = p.fit.iter().zip(&p.bias).map(|(f, b)| f - b).collect();
         (centre, p.variance)
     };
@@ -378,37 +378,57 @@ fn estimator_sinc_coverage_measurement() {
     }
 }
 
+/// The largest `|a − b| / max(|a|, |b|, floor)` over two equally long slices.
+fn worst_relative(a: &[f64], b: &[f64], floor: f64) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).map(|(u, v)| (u - v).abs() / u.abs().max(v.abs()).max(floor)).fold(0.0, f64::max)
+}
+
 #[test]
-fn estimator_nystrom_variance_equals_the_exact_products() {
-    // A wide kernel and many queries: the Nyström weights (lowrank.rs) must give the centre
-    // variance of the exact n × n products, for both variance kinds. Measured: relative
-    // difference below 1e-10; the module's error bound is 1e-6.
+fn estimator_lowrank_fit_equals_the_exact_path() {
+    // Wide kernels at fixed (γ, σ): the main fit, the pilot and the variance model all take the
+    // low-rank path (Lssvm::fit_auto); the same fit with the low-rank path switched off must give
+    // the same predictions, LOO residuals, interval endpoints and noise variances. Measured:
+    // relative differences below 7e-8 (3e-9 at γ = 100; LOWRANK_TOL = 1e-10 relative to 1/γ).
     let n = 600;
     let (x, y) = planar(n, 9);
-    let settings = EstimatorSettings { regularization: Some(100.0), bandwidth: Some(1.5), ..Default::default() };
-    let est = Estimator::fit(&x, n, 2, &y, 2, &settings).unwrap();
-    let (xq, _) = planar(512, 10);
-    let g = &est.groups[0];
-    for kind in [IntervalVariance::Smoother, IntervalVariance::CorrectedCentre] {
-        let prep = g.prepare(&est.x, 2, kind, 512).unwrap();
-        let fast = prep.fast().expect("the fast path applies");
-        let kq = kernel::cross_gram(&est.x, n, &xq, 512, 2, KernelKind::Rbf, g.main.sigma2);
-        let kp = kernel::cross_gram(&est.x, n, &xq, 512, 2, KernelKind::Rbf4, g.pilot.sigma2);
-        assert!(fast.weights(&est.x, 2, &xq, kq.as_ref(), kp.as_ref()).is_some(), "the queries pass the error check");
-        let approx = g.parts(&est.x, 2, &xq, false, &prep);
-        let exact = g.parts(&est.x, 2, &xq, false, &prep.exact());
-        let worst = exact.variance.iter().zip(&approx.variance).map(|(a, b)| ((a - b) / a).abs()).fold(0.0, f64::max);
-        println!("{kind:?}: largest relative difference {worst:e}");
-        assert!(worst < 1e-8, "{kind:?}: relative difference {worst}");
-        assert_eq!(exact.fit, approx.fit);
-        assert_eq!(exact.bias, approx.bias);
+    let (xq, _) = planar(300, 10);
+    for (gamma, sigma) in [(100.0, 1.5), (100.0, 0.6), (1000.0, 0.8)] {
+        for heteroscedastic in [true, false] {
+            let settings = EstimatorSettings { regularization: Some(gamma), bandwidth: Some(sigma), heteroscedastic, ..Default::default() };
+            let fast = Estimator::fit(&x, n, 2, &y, 2, &settings).unwrap();
+            let g = &fast.groups[0];
+            let form = |m: &Lssvm| m.smoother.as_ref().map(|s| s.form);
+            assert_eq!(form(&g.main), Some(fit::Form::LowRank), "γ = {gamma}, σ = {sigma}: main fit low-rank");
+            assert_eq!(form(&g.pilot), Some(fit::Form::LowRank), "γ = {gamma}, σ = {sigma}: pilot low-rank");
+            fit::EXACT_ONLY.with(|c| c.set(true));
+            let exact = Estimator::fit(&x, n, 2, &y, 2, &settings).unwrap();
+            fit::EXACT_ONLY.with(|c| c.set(false));
+            assert_eq!(form(&exact.groups[0].main), Some(fit::Form::Inverse));
+            let scale = 1e-3;
+            let checks = [
+                ("predict", worst_relative(&fast.predict(&xq).unwrap(), &exact.predict(&xq).unwrap(), scale)),
+                ("loo", worst_relative(&fast.loo_residuals(), &exact.loo_residuals(), scale)),
+                ("fitted", worst_relative(&fast.fitted_values(), &exact.fitted_values(), scale)),
+                ("noise", worst_relative(&fast.noise_variance(&xq).unwrap(), &exact.noise_variance(&xq).unwrap(), 1e-12)),
+                ("se", worst_relative(&fast.standard_error(&xq).unwrap(), &exact.standard_error(&xq).unwrap(), 1e-12)),
+            ];
+            let (cl, ch) = fast.confidence_interval(&xq, 0.05, false).unwrap();
+            let (el, eh) = exact.confidence_interval(&xq, 0.05, false).unwrap();
+            let (pl, ph) = fast.prediction_interval(&xq, 0.05).unwrap();
+            let (ql, qh) = exact.prediction_interval(&xq, 0.05).unwrap();
+            let ends = [
+                ("CI low", worst_relative(&cl, &el, scale)),
+                ("CI high", worst_relative(&ch, &eh, scale)),
+                ("PI low", worst_relative(&pl, &ql, scale)),
+                ("PI high", worst_relative(&ph, &qh, scale)),
+            ];
+            let rank = g.main.smoother.as_ref().unwrap().packed.len() / n - 1;
+            let rank_p = g.pilot.smoother.as_ref().unwrap().packed.len() / n - 1;
+            println!("γ = {gamma}, σ = {sigma}, heteroscedastic {heteroscedastic}, ranks {rank}/{rank_p}: {checks:?} {ends:?}");
+            for (what, worst) in checks.iter().chain(&ends) {
+                assert!(*worst < 1e-7, "γ = {gamma}, σ = {sigma}, {what}: relative difference {worst:e}");
+            }
+        }
     }
-    // Outside the data (here a bandwidth beyond a corner) the remainder is too large: the
-    // exact product is used.
-    let far = [2.5, 2.5];
-    let prep = g.prepare(&est.x, 2, IntervalVariance::CorrectedCentre, 512).unwrap();
-    let fast = prep.fast().unwrap();
-    let kq = kernel::cross_gram(&est.x, n, &far, 1, 2, KernelKind::Rbf, g.main.sigma2);
-    let kp = kernel::cross_gram(&est.x, n, &far, 1, 2, KernelKind::Rbf4, g.pilot.sigma2);
-    assert!(fast.weights(&est.x, 2, &far, kq.as_ref(), kp.as_ref()).is_none());
 }
