@@ -41,9 +41,10 @@ pub struct Graph {
     pub guarded: bool,
     /// Weights parallel to `candidates` when interpolating (0 for hits).
     pub weights: Vec<f64>,
-    /// For the nearest rule, one bit per branch (64 to a word): the branch's nearest sample is
-    /// hidden by a wall (its candidate is a farther visible sample, or it has none). What
-    /// patching needs to tell such branches from the ones dead by collision; empty otherwise.
+    /// When epochs patch (nearest rule, `rebuild_growth > 1`), one bit per branch (64 to a
+    /// word): the branch's nearest sample is hidden by a wall (its candidate is a farther
+    /// visible sample, or it has none). What patching needs to tell such branches from the ones
+    /// dead by collision; empty otherwise.
     pub hidden: Vec<u64>,
 }
 
