@@ -160,8 +160,15 @@ impl Group {
         let (main_g, main_s2) = (main_choice.gamma, main_choice.sigma2);
         let (pilot_g, pilot_s2) = (pilot_choice.gamma, pilot_choice.sigma2);
         // Kernel matrices of small numerical rank: the low-rank fits (Lssvm::fit_auto).
-        let pilot_f = Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf4, pilot_g, pilot_s2);
-        let main_f = Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf, main_g, main_s2);
+        // The two factorisations are sequential pivot by pivot: run them side by side (in the
+        // tests' exact mode, a thread-local switch, on this thread).
+        let pilot_factor = || Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf4, pilot_g, pilot_s2);
+        let main_factor = || Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf, main_g, main_s2);
+        #[cfg(test)]
+        let side_by_side = !super::fit::EXACT_ONLY.with(std::cell::Cell::get);
+        #[cfg(not(test))]
+        let side_by_side = true;
+        let (pilot_f, main_f) = if side_by_side { rayon::join(pilot_factor, main_factor) } else { (pilot_factor(), main_factor()) };
         // At one bandwidth (the pilot matching the main fit) both exact systems share their
         // exponentials.
         let (main_z, pilot_z) = match (&main_f, &pilot_f) {

@@ -38,10 +38,16 @@ pub(crate) fn pivoted_cholesky(
         column(best, &mut col);
         if j > 0 {
             let fb: Vec<f64> = (0..j).map(|t| f[(best, t)]).collect();
-            let upd = f.as_ref().subcols(0, j) * faer::ColRef::from_slice(&fb);
-            for (c, u) in col.iter_mut().zip(upd.iter()) {
-                *c -= u;
-            }
+            // Sequential: a matrix-vector product per pivot gains nothing from threads (it is
+            // bound by memory traffic) and would wake them `r` times.
+            faer::linalg::matmul::matmul(
+                faer::MatMut::from_column_major_slice_mut(&mut col, n, 1),
+                faer::Accum::Add,
+                f.as_ref().subcols(0, j),
+                faer::MatRef::from_column_major_slice(&fb, j, 1),
+                -1.0,
+                faer::Par::Seq,
+            );
         }
         let s = d.sqrt();
         for (i, c) in col.iter().enumerate() {

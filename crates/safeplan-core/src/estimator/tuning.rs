@@ -114,16 +114,34 @@ impl Spectral {
     }
 
     /// LOO residuals `α_i / P_ii` at regularisation `γ` (`n × k`).
+    #[cfg(test)]
     pub fn loo(&self, gamma: f64) -> Mat<f64> {
+        let cols: Vec<usize> = (0..self.wty.ncols()).collect();
+        self.loo_columns(gamma, &cols)
+    }
+
+    /// The columns `cols` of [`Spectral::loo`] (`n × cols.len()`). Sequential products: each
+    /// is `O(n²)`, far too small to gain from threads (the search runs bandwidths in parallel).
+    fn loo_columns(&self, gamma: f64, cols: &[usize]) -> Mat<f64> {
         let inv = 1.0 / gamma;
         let s: Vec<f64> = self.lambda.iter().map(|l| 1.0 / (l + inv)).collect();
-        let sm = faer::ColRef::from_slice(&s);
-        let pdiag = &self.w2 * sm;
-        let scaled = Mat::from_fn(self.wty.nrows(), self.wty.ncols(), |k, j| self.wty[(k, j)] * s[k]);
-        let mut alpha = &self.w * &scaled;
+        let n = self.w.nrows();
+        let mut pdiag = Mat::<f64>::zeros(n, 1);
+        let seq = faer::Par::Seq;
+        faer::linalg::matmul::matmul(
+            pdiag.as_mut(),
+            faer::Accum::Replace,
+            self.w2.as_ref(),
+            MatRef::from_column_major_slice(&s, s.len(), 1),
+            1.0,
+            seq,
+        );
+        let scaled = Mat::from_fn(self.wty.nrows(), cols.len(), |k, j| self.wty[(k, cols[j])] * s[k]);
+        let mut alpha = Mat::<f64>::zeros(n, cols.len());
+        faer::linalg::matmul::matmul(alpha.as_mut(), faer::Accum::Replace, self.w.as_ref(), scaled.as_ref(), 1.0, seq);
         for j in 0..alpha.ncols() {
-            for i in 0..alpha.nrows() {
-                alpha[(i, j)] /= pdiag[i];
+            for i in 0..n {
+                alpha[(i, j)] /= pdiag[(i, 0)];
             }
         }
         alpha
@@ -132,14 +150,16 @@ impl Spectral {
     /// Scores `(log10 γ, log10 σ²)` by the weighted mean LOO loss (non-finite scores become `+∞`).
     fn eval(&self, lg: f64, ls: f64, target: &Target<'_>) -> Eval {
         let gamma = 10f64.powf(lg);
-        let r = self.loo(gamma);
+        // Columns of weight zero are carried along, not scored: their residuals are not needed.
+        let cols: Vec<usize> = (0..target.k).filter(|&j| target.weights[j] != 0.0).collect();
+        let r = self.loo_columns(gamma, &cols);
         let n = r.nrows();
         let losses: Vec<f64> = (0..n)
             .map(|i| {
-                (0..target.k)
-                    .filter(|&j| target.weights[j] != 0.0)
-                    .map(|j| {
-                        let v = r[(i, j)];
+                cols.iter()
+                    .enumerate()
+                    .map(|(c, &j)| {
+                        let v = r[(i, c)];
                         target.weights[j]
                             * match target.cost {
                                 Cost::Mse => v * v,
