@@ -294,7 +294,7 @@ impl Group {
         let kp = if self.pilot.sigma2 == self.main.sigma2 {
             // Same bandwidth (the pilot matches the main fit): reuse the exponentials.
             let c = 2.0 / ((p as f64 + 2.0) * self.main.sigma2);
-            Mat::from_fn(n, m, |i, j| {
+            par_from_fn(n, m, |i, j| {
                 let r2 = kernel::sq_dist(&x[i * p..(i + 1) * p], &xq[j * p..(j + 1) * p]);
                 (1.0 - c * r2) * kq[(i, j)]
             })
@@ -310,11 +310,11 @@ impl Group {
             None => l,
             Some(pilot) => {
                 // w = l − L̃ᵀl + m̃(x) = P̃ (k̃(x) + l/γ̃) + Z̃⁻¹1/c̃.
-                let arg = Mat::from_fn(n, m, |i, j| kp[(i, j)] + l[(i, j)] / self.pilot.gamma);
+                let arg = par_from_fn(n, m, |i, j| kp[(i, j)] + l[(i, j)] / self.pilot.gamma);
                 smoother::rows_from(pilot, arg.as_ref())
             }
         };
-        let w2 = Mat::from_fn(n, m, |i, j| w[(i, j)] * w[(i, j)]);
+        let w2 = par_from_fn(n, m, |i, j| w[(i, j)] * w[(i, j)]);
         let variance = at_b(w2.as_ref(), &self.noise_train, k);
         let noise = if want_noise {
             Some(match &self.noise {
@@ -336,6 +336,13 @@ impl Group {
         };
         Parts { fit, bias, variance, noise }
     }
+}
+
+/// `Mat::from_fn` for the `n × m` query-side matrices, column by column in parallel when large.
+fn par_from_fn(n: usize, m: usize, value: impl Fn(usize, usize) -> f64 + Sync) -> Mat<f64> {
+    let mut out = Mat::<f64>::zeros(n, m);
+    kernel::fill_columns(&mut out, n * m >= kernel::PARALLEL_ENTRIES, value);
+    out
 }
 
 /// A group's smoothers unpacked for one call's queries.

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 /// Below this many kernel entries, matrices are built on one thread (rayon's overhead would
 /// dominate).
-const PARALLEL_ENTRIES: usize = 1 << 15;
+pub(crate) const PARALLEL_ENTRIES: usize = 1 << 15;
 
 /// Beyond this `‖x − z‖²/σ²` the kernels are below `1e-307` and taken as zero.
 const UNDERFLOW: f64 = 708.0;
@@ -155,7 +155,7 @@ pub(crate) fn cross_gram(x: &[f64], n: usize, xq: &[f64], m: usize, p: usize, ki
 }
 
 /// Sets `out[(i, j)] = value(i, j)` column by column, in parallel if asked.
-fn fill_columns(out: &mut Mat<f64>, parallel: bool, value: impl Fn(usize, usize) -> f64 + Sync) {
+pub(crate) fn fill_columns(out: &mut Mat<f64>, parallel: bool, value: impl Fn(usize, usize) -> f64 + Sync) {
     let each = |(j, mut col): (usize, faer::ColMut<'_, f64>)| {
         for i in 0..col.nrows() {
             col[i] = value(i, j);
