@@ -160,8 +160,15 @@ impl Group {
         let (main_g, main_s2) = (main_choice.gamma, main_choice.sigma2);
         let (pilot_g, pilot_s2) = (pilot_choice.gamma, pilot_choice.sigma2);
         // Kernel matrices of small numerical rank: the low-rank fits (Lssvm::fit_auto).
-        let pilot_f = Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf4, pilot_g, pilot_s2);
-        let main_f = Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf, main_g, main_s2);
+        // The two factorisations are sequential pivot by pivot: run them side by side (in the
+        // tests' exact mode, a thread-local switch, on this thread).
+        let pilot_factor = || Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf4, pilot_g, pilot_s2);
+        let main_factor = || Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf, main_g, main_s2);
+        #[cfg(test)]
+        let side_by_side = !super::fit::EXACT_ONLY.with(std::cell::Cell::get);
+        #[cfg(not(test))]
+        let side_by_side = true;
+        let (pilot_f, main_f) = if side_by_side { rayon::join(pilot_factor, main_factor) } else { (pilot_factor(), main_factor()) };
         // At one bandwidth (the pilot matching the main fit) both exact systems share their
         // exponentials.
         let (main_z, pilot_z) = match (&main_f, &pilot_f) {
@@ -287,7 +294,7 @@ impl Group {
         let kp = if self.pilot.sigma2 == self.main.sigma2 {
             // Same bandwidth (the pilot matches the main fit): reuse the exponentials.
             let c = 2.0 / ((p as f64 + 2.0) * self.main.sigma2);
-            Mat::from_fn(n, m, |i, j| {
+            par_from_fn(n, m, |i, j| {
                 let r2 = kernel::sq_dist(&x[i * p..(i + 1) * p], &xq[j * p..(j + 1) * p]);
                 (1.0 - c * r2) * kq[(i, j)]
             })
@@ -303,11 +310,11 @@ impl Group {
             None => l,
             Some(pilot) => {
                 // w = l − L̃ᵀl + m̃(x) = P̃ (k̃(x) + l/γ̃) + Z̃⁻¹1/c̃.
-                let arg = Mat::from_fn(n, m, |i, j| kp[(i, j)] + l[(i, j)] / self.pilot.gamma);
+                let arg = par_from_fn(n, m, |i, j| kp[(i, j)] + l[(i, j)] / self.pilot.gamma);
                 smoother::rows_from(pilot, arg.as_ref())
             }
         };
-        let w2 = Mat::from_fn(n, m, |i, j| w[(i, j)] * w[(i, j)]);
+        let w2 = par_from_fn(n, m, |i, j| w[(i, j)] * w[(i, j)]);
         let variance = at_b(w2.as_ref(), &self.noise_train, k);
         let noise = if want_noise {
             Some(match &self.noise {
@@ -329,6 +336,13 @@ impl Group {
         };
         Parts { fit, bias, variance, noise }
     }
+}
+
+/// `Mat::from_fn` for the `n × m` query-side matrices, column by column in parallel when large.
+fn par_from_fn(n: usize, m: usize, value: impl Fn(usize, usize) -> f64 + Sync) -> Mat<f64> {
+    let mut out = Mat::<f64>::zeros(n, m);
+    kernel::fill_columns(&mut out, n * m >= kernel::PARALLEL_ENTRIES, value);
+    out
 }
 
 /// A group's smoothers unpacked for one call's queries.
