@@ -16,6 +16,7 @@ given next to it. Solved planners are cached at module level, so each is solved 
 """
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -347,6 +348,15 @@ def test_rollout_holds_the_certified_input_between_certified_states(start):
     stateless = sp.simulate(lambda t, x: planner.control(x), start, None, planner=planner)
     assert not stateless.reached
     assert stateless.collided or stateless.exited
+
+
+def test_guarded_planner_pickles_with_its_guard():
+    planner, starts, _ = higher_runs("double-integrator")
+    copy = pickle.loads(pickle.dumps(planner))
+    assert copy.nearest_candidates == 5
+    np.testing.assert_array_equal(copy.sample_times, planner.sample_times)
+    np.testing.assert_array_equal(copy.time_to_goal(starts), planner.time_to_goal(starts))
+    np.testing.assert_array_equal(copy.control(starts), planner.control(starts))
 
 
 def test_double_integrator_unguarded_nearest_rule_claims_unsafe_states():
