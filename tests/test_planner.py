@@ -751,7 +751,16 @@ BAD_INPUT = [
      sp.InvalidParameterError, "callback must be callable"),
     ("unpickle-garbage", lambda: sp._core._planner_from_bytes(b"garbage"),
      sp.InvalidParameterError, "could not restore saved state"),
+    ("unpickle-other-format", lambda: sp._core._planner_from_bytes(_other_format_bytes()),
+     sp.InvalidParameterError, "saved by another version of safeplan"),
 ]
+
+
+def _other_format_bytes():
+    """A saved planner whose format version byte is changed (as an older release's would be)."""
+    _, (data,) = new_planner().__reduce__()
+    assert data[:7] == b"spplan\x00"
+    return data[:7] + bytes([data[7] ^ 0xFF]) + data[8:]
 
 
 @pytest.mark.parametrize(("call", "cls", "fragment"), [b[1:] for b in BAD_INPUT],

@@ -934,6 +934,11 @@ impl Planner {
     }
 }
 
+/// Prefix of a saved planner: a magic word and the format's version, bumped whenever [`Saved`]
+/// (or what it holds, such as [`PlannerSettings`]) changes shape, so that old bytes are refused
+/// with a clear error instead of being misread (postcard records no field names).
+const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x02";
+
 /// The saved form of a planner: enough to rebuild it exactly.
 #[derive(Serialize, Deserialize)]
 struct Saved {
@@ -961,7 +966,9 @@ impl Planner {
             sweeps: self.sweeps,
             seconds: self.seconds,
         };
-        postcard::to_allocvec(&saved).expect("serialisable")
+        let mut bytes = SAVED_FORMAT.to_vec();
+        bytes.extend(postcard::to_allocvec(&saved).expect("serialisable"));
+        bytes
     }
 
     /// Restores a planner saved by [`Planner::to_bytes`].
@@ -969,7 +976,10 @@ impl Planner {
     /// # Errors
     /// Bytes that are not a saved planner.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
-        let saved: Saved = postcard::from_bytes(bytes).map_err(|e| Error::Corrupt(e.to_string()))?;
+        let body = bytes.strip_prefix(SAVED_FORMAT.as_slice()).ok_or_else(|| {
+            Error::Corrupt("not a planner saved in this format (saved by another version of safeplan, or not a planner)".into())
+        })?;
+        let saved: Saved = postcard::from_bytes(body).map_err(|e| Error::Corrupt(e.to_string()))?;
         let mut p = Planner {
             problem: saved.problem,
             seed: saved.seed,
