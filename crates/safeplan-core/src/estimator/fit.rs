@@ -5,6 +5,7 @@
 //! When the smoother is needed, `P = Z⁻¹ − ηηᵀ/c` (the top-left block of the inverse of the
 //! bordered KKT matrix) is formed once from the factor.
 
+use faer::linalg::matmul::triangular::BlockStructure;
 use faer::linalg::solvers::DenseSolveCore;
 use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::prelude::Solve;
@@ -41,17 +42,31 @@ pub(crate) enum Form {
     LowRank,
 }
 
-/// Relative accuracy of the low-rank fit: the pivoted Cholesky factorisation stops once every
-/// residual diagonal entry of `Ω − F Fᵀ` is at most `LOWRANK_TOL / γ`. The residual `E` is
+/// Relative accuracy of the low-rank smoother: the pivoted Cholesky factorisation stops once
+/// every residual diagonal entry of `Ω − F Fᵀ` is at most `LOWRANK_TOL / γ`. The residual `E` is
 /// positive semi-definite, so it moves every eigenvalue of `Z` by at most `‖E‖₂`, a fraction
 /// `γ ‖E‖₂` of the smallest eigenvalue `1/γ`; `‖E‖₂` is far below its bound `tr E ≤ n·tol` for a
-/// kernel matrix (its eigenvalues decay), so the solution, `diag P` and the smoother move by
-/// about `1e-10` relative (measured: below `1e-8` in the tests against the exact path).
-pub(crate) const LOWRANK_TOL: f64 = 1e-10;
+/// kernel matrix (its eigenvalues decay), so `diag P` and the smoother rows move by about `1e-6`
+/// relative: interval half-widths, leave-one-out residuals and noise variances within `4e-5` of
+/// the exact path in the tests, far inside their statistical error (a few per cent). The
+/// coefficients are refined to the exact system ([`Lssvm::solve_lowrank`]). Each decade of
+/// tolerance costs about 10 % more rank (`r ≈ 280` at `σ = 0.2` on the unit square and
+/// `γ = 100` here, `430` at `1e-10`), and the queries pay `4 n r` flops each.
+pub(crate) const LOWRANK_TOL: f64 = 1e-6;
 /// Smallest residual tolerance the pivoted Cholesky factorisation can meet reliably (round-off
 /// in the residual diagonal is about `r · 1e-16`): above `γ = LOWRANK_TOL / LOWRANK_MIN_TOL` the
 /// exact path is used.
 const LOWRANK_MIN_TOL: f64 = 1e-14;
+
+/// Largest accepted `γ tr(Ω − F Fᵀ)` of a low-rank factor: it bounds the contraction factor of
+/// the refinement in [`Lssvm::solve_lowrank`] (in practice `‖Ω − F Fᵀ‖₂` is far below the trace).
+const MAX_CONTRACTION: f64 = 0.1;
+/// The refinement stops once no column's correction exceeds this, relative to the column.
+const REFINE_TOL: f64 = 1e-15;
+/// A refinement whose corrections stop shrinking (round-off) is accepted below this.
+const REFINE_ACCEPT: f64 = 1e-9;
+/// Steps of the refinement at most (at the largest contraction, 0.1, 15 reach round-off).
+const MAX_REFINE_STEPS: usize = 30;
 
 /// The smoother data of a fit: everything `l(x)` and `L` need.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -193,14 +208,42 @@ impl Unpacked<'_> {
         }
     }
 
+    /// Smoother rows `l(x) = P k(x) + Z⁻¹1/c` at the columns `k(x)` of `kq` (`n × m`), in
+    /// `kq`'s storage where the form allows.
+    pub fn rows(&self, mut kq: Mat<f64>) -> Mat<f64> {
+        let eta_over_c = &self.smoother.eta_over_c;
+        if self.smoother.form != Form::LowRank {
+            let mut l = self.apply(kq.as_ref());
+            super::smoother::add_columnwise(&mut l, eta_over_c);
+            return l;
+        }
+        // γ (k − W (Wᵀ k)) + η/c, the last step fused into one pass.
+        let wtk = self.dense.transpose() * &kq;
+        faer::linalg::matmul::matmul(
+            kq.as_mut(),
+            faer::Accum::Add,
+            self.dense.as_ref(),
+            wtk.as_ref(),
+            -1.0,
+            faer::get_global_parallelism(),
+        );
+        let gamma = self.gamma;
+        let each = |mut col: faer::ColMut<'_, f64>| {
+            for (i, e) in eta_over_c.iter().enumerate() {
+                col[i] = gamma * col[i] + e;
+            }
+        };
+        if kq.nrows() * kq.ncols() >= super::kernel::PARALLEL_ENTRIES {
+            rayon::iter::ParallelIterator::for_each(kq.par_col_iter_mut(), each);
+        } else {
+            kq.col_iter_mut().for_each(each);
+        }
+        kq
+    }
+
     /// The dense matrix (`P`, `L` or `W`).
     pub fn into_dense(self) -> Mat<f64> {
         self.dense
-    }
-
-    /// The smoother this came from.
-    pub fn smoother(&self) -> &Smoother {
-        self.smoother
     }
 }
 
@@ -225,44 +268,67 @@ pub(crate) struct Lssvm {
     pub smoother: Option<Smoother>,
 }
 
+/// One LS-SVM system `Z = Ω + I/γ` on the training inputs: everything a solve needs besides
+/// its right-hand sides.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct System<'a> {
+    /// Squared distances of the training inputs, `n × n`.
+    pub d2: &'a [f64],
+    /// Training size.
+    pub n: usize,
+    /// Input dimension.
+    pub dim: usize,
+    /// Kernel family.
+    pub kernel: KernelKind,
+    /// Regularisation `γ`.
+    pub gamma: f64,
+    /// Squared bandwidth `σ²`.
+    pub sigma2: f64,
+}
+
+impl System<'_> {
+    /// The lower triangle of `Z = Ω + I/γ` (the strict upper triangle is zero).
+    pub fn z_lower(&self) -> Mat<f64> {
+        kernel::gram_lower(self.d2, self.n, self.kernel, self.sigma2, self.dim, 1.0 / self.gamma)
+    }
+
+    /// `Ω ≈ F Fᵀ` for the low-rank fit ([`Lssvm::solve_lowrank`]): a pivoted Cholesky factor whose
+    /// residual diagonal is at most `LOWRANK_TOL / γ`, of rank at most `n/2`; `None` when the exact
+    /// path is to be used (no such factor, or a residual too large for the refinement).
+    pub fn lowrank_factor(&self) -> Option<Mat<f64>> {
+        #[cfg(test)]
+        if EXACT_ONLY.with(std::cell::Cell::get) {
+            return None;
+        }
+        let (n, gamma) = (self.n, self.gamma);
+        let tol = LOWRANK_TOL / gamma;
+        // Z's condition number is at most 1 + γ tr Ω: the exact path's limit applies.
+        if n < 16 || tol < LOWRANK_MIN_TOL || gamma * n as f64 * MIN_PIVOT_RATIO > 1.0 {
+            return None;
+        }
+        let column = |j: usize, col: &mut [f64]| kernel::kernel_values(col, self.kernel, self.sigma2, self.dim, |i| self.d2[j * n + i]);
+        let (_, f, trace) = super::lowrank::pivoted_cholesky(n, self.kernel.eval_sq(0.0, self.sigma2, self.dim), column, tol, n / 2)?;
+        // The refinement of Lssvm::solve_lowrank contracts by at most γ tr E per step.
+        (gamma * trace <= MAX_CONTRACTION).then_some(f)
+    }
+}
+
 impl Lssvm {
-    /// Fits the LS-SVM to `y` (column-major `n × k`) at fixed `(γ, σ²)`.
-    ///
-    /// `d2` are the squared distances of the `n` training inputs (of dimension `dim`);
-    /// `smoother` also keeps the smoother data in that form.
+    /// Fits the LS-SVM of `sys` to `y` (column-major `n × k`); `smoother` also keeps the smoother
+    /// data in that form.
     ///
     /// # Errors
     /// [`Error::Singular`] when `Ω + I/γ` is not numerically positive definite.
-    pub fn fit(
-        d2: &[f64],
-        n: usize,
-        dim: usize,
-        kernel: KernelKind,
-        gamma: f64,
-        sigma2: f64,
-        y: &[f64],
-        k: usize,
-        smoother: Option<Form>,
-    ) -> Result<Lssvm> {
-        debug_assert_eq!(y.len(), n * k);
-        let z = kernel::gram_lower(d2, n, kernel, sigma2, dim, 1.0 / gamma);
-        Lssvm::solve(z, n, kernel, gamma, sigma2, y, k, smoother)
+    pub fn fit(sys: &System<'_>, y: &[f64], k: usize, smoother: Option<Form>) -> Result<Lssvm> {
+        Lssvm::solve(sys, sys.z_lower(), y, k, smoother)
     }
 
     /// [`Lssvm::fit`] from the system `Z = Ω + I/γ` itself (only its lower triangle is read).
     ///
     /// # Errors
     /// As [`Lssvm::fit`].
-    pub fn solve(
-        z: Mat<f64>,
-        n: usize,
-        kernel: KernelKind,
-        gamma: f64,
-        sigma2: f64,
-        y: &[f64],
-        k: usize,
-        smoother: Option<Form>,
-    ) -> Result<Lssvm> {
+    pub fn solve(sys: &System<'_>, z: Mat<f64>, y: &[f64], k: usize, smoother: Option<Form>) -> Result<Lssvm> {
+        let System { n, kernel, gamma, sigma2, .. } = *sys;
         debug_assert_eq!(y.len(), n * k);
         let llt = z.llt(Side::Lower);
         drop(z);
@@ -293,7 +359,7 @@ impl Lssvm {
             )));
         }
         // Right-hand sides [Y | 1] → [ν | η].
-        let mut rhs = Mat::from_fn(n, k + 1, |i, j| if j < k { y[j * n + i] } else { 1.0 });
+        let mut rhs = right_hand_sides(y, n, k);
         llt.solve_in_place(rhs.as_mut());
         let (alpha, b, c) = Lssvm::bordered(&rhs, n, k, gamma, sigma2)?;
         let eta_over_c = || (0..n).map(|i| rhs[(i, k)] / c).collect();
@@ -315,77 +381,63 @@ impl Lssvm {
         Ok(Lssvm { kernel, gamma, sigma2, n, k, alpha, b, smoother })
     }
 
-    /// [`Lssvm::fit`] through a pivoted Cholesky factorisation `Ω ≈ F Fᵀ` when the kernel
-    /// matrix reaches the residual `LOWRANK_TOL / γ` at a rank `r ≤ n/2` ([`Lssvm::solve_lowrank`],
-    /// `O(n r²)`), else the exact solve; `smoother` then keeps [`Form::LowRank`] whatever is asked.
+    /// [`Lssvm::fit`] through the low-rank path when [`System::lowrank_factor`] finds a factor, else
+    /// the exact solve. The low-rank path keeps its coefficients at the Nyström system's accuracy
+    /// (no refinement, no `n × n` matrix): for the variance model, whose values enter only the
+    /// interval widths, like the smoothers; `smoother` keeps [`Form::LowRank`] whatever is asked.
     ///
     /// # Errors
     /// As [`Lssvm::fit`].
-    pub fn fit_auto(
-        d2: &[f64],
-        n: usize,
-        dim: usize,
-        kernel: KernelKind,
-        gamma: f64,
-        sigma2: f64,
-        y: &[f64],
-        k: usize,
-        smoother: Option<Form>,
-    ) -> Result<Lssvm> {
-        match Lssvm::lowrank_factor(d2, n, dim, kernel, gamma, sigma2) {
-            Some(f) => Lssvm::solve_lowrank(f.as_ref(), n, kernel, gamma, sigma2, y, k, smoother.is_some()),
-            None => Lssvm::fit(d2, n, dim, kernel, gamma, sigma2, y, k, smoother),
-        }
-    }
-
-    /// The factor `F` of [`Lssvm::fit_auto`], or `None` when the exact path is to be used.
-    pub fn lowrank_factor(d2: &[f64], n: usize, dim: usize, kernel: KernelKind, gamma: f64, sigma2: f64) -> Option<Mat<f64>> {
-        #[cfg(test)]
-        if EXACT_ONLY.with(std::cell::Cell::get) {
-            return None;
-        }
-        let tol = LOWRANK_TOL / gamma;
-        // Z's condition number is at most 1 + γ tr Ω: the exact path's limit applies.
-        if n < 16 || tol < LOWRANK_MIN_TOL || gamma * n as f64 * MIN_PIVOT_RATIO > 1.0 {
-            return None;
-        }
-        let column = |j: usize, col: &mut [f64]| {
-            for (c, &r2) in col.iter_mut().zip(&d2[j * n..(j + 1) * n]) {
-                *c = kernel.eval_sq(r2, sigma2, dim);
+    pub fn fit_auto(sys: &System<'_>, y: &[f64], k: usize, smoother: Option<Form>) -> Result<Lssvm> {
+        if let Some(f) = sys.lowrank_factor() {
+            if let Some(fit) = Lssvm::solve_lowrank(sys, f.as_ref(), None, y, k, smoother.is_some())? {
+                return Ok(fit);
             }
-        };
-        super::lowrank::pivoted_cholesky(n, kernel.eval_sq(0.0, sigma2, dim), column, tol, n / 2).map(|(_, f, _)| f)
+        }
+        Lssvm::fit(sys, y, k, smoother)
     }
 
-    /// The LS-SVM with `Ω` replaced by `F Fᵀ` (`F` `n × r`), by Woodbury:
-    /// `Z⁻¹ = (F Fᵀ + I/γ)⁻¹ = γ (I − H Hᵀ)`, `H = √γ F R⁻ᵀ`, `R Rᵀ = I + γ FᵀF` (`r × r`); the
-    /// bias bordering adds `v = Z⁻¹1/√(cγ)`: `P = γ (I − H Hᵀ − v vᵀ)`, `L = I − P/γ = W Wᵀ` with
-    /// `W = [H | v]`. `O(n r²)` flops and `n (r + 1)` numbers for the smoother ([`Form::LowRank`]).
+    /// The LS-SVM through a low-rank factor `Ω ≈ F Fᵀ` (`F` `n × r`).
+    ///
+    /// * Coefficients: with `z` (the lower triangle of the exact `Z = Ω + I/γ`), those of the exact
+    ///   system, by iterative refinement with the Nyström system `M = F Fᵀ + I/γ` as
+    ///   preconditioner (`X ← X + M⁻¹(B − Z X)`). With `E = Ω − F Fᵀ` positive semi-definite,
+    ///   each step contracts the error by at most `‖M⁻¹E‖ ≤ γ tr E` (required below
+    ///   [`MAX_CONTRACTION`]): a few steps reach round-off, so `α`, `b`, predictions and fitted
+    ///   values are those of the exact solve. Without `z`, those of `M`.
+    /// * Smoother: that of `M` itself, by Woodbury: `M⁻¹ = γ (I − H Hᵀ)`, `H = √γ F R⁻ᵀ`,
+    ///   `R Rᵀ = I + γ FᵀF` (`r × r`); the bias bordering adds `v = M⁻¹1/√(cγ)`:
+    ///   `P = γ (I − H Hᵀ − v vᵀ)`, `L = I − P/γ = W Wᵀ` with `W = [H | v]` ([`Form::LowRank`],
+    ///   `n (r + 1)` numbers; its rows sum to one exactly). It differs from the exact smoother by
+    ///   about `LOWRANK_TOL` relative: interval widths, leave-one-out residuals and the noise model
+    ///   carry that error, far below their statistical one.
+    ///
+    /// `O(n r²)` flops, and `O(n²)` per refinement step (one product with `Z`). `None` when the
+    /// refinement does not converge (the caller then takes the exact path).
     ///
     /// # Errors
     /// [`Error::Singular`] when the bias equation is degenerate.
     pub fn solve_lowrank(
+        sys: &System<'_>,
         f: MatRef<'_, f64>,
-        n: usize,
-        kernel: KernelKind,
-        gamma: f64,
-        sigma2: f64,
+        z: Option<MatRef<'_, f64>>,
         y: &[f64],
         k: usize,
         smoother: bool,
-    ) -> Result<Lssvm> {
+    ) -> Result<Option<Lssvm>> {
+        let System { n, kernel, gamma, sigma2, .. } = *sys;
         debug_assert_eq!(y.len(), n * k);
         let par = faer::get_global_parallelism();
         let r = f.ncols();
         let mut m = Mat::<f64>::identity(r, r);
         faer::linalg::matmul::triangular::matmul(
             m.as_mut(),
-            faer::linalg::matmul::triangular::BlockStructure::TriangularLower,
+            BlockStructure::TriangularLower,
             faer::Accum::Add,
             f.transpose(),
-            faer::linalg::matmul::triangular::BlockStructure::Rectangular,
+            BlockStructure::Rectangular,
             f,
-            faer::linalg::matmul::triangular::BlockStructure::Rectangular,
+            BlockStructure::Rectangular,
             gamma,
             par,
         );
@@ -399,22 +451,40 @@ impl Lssvm {
         let mut ht = f.transpose() * faer::Scale(gamma.sqrt());
         solve_lower_triangular_in_place(llt.L(), ht.as_mut(), par);
         let h = ht.transpose();
-        // [ν | η] = Z⁻¹ [Y | 1] = γ (B − H (Hᵀ B)).
-        let mut rhs = Mat::from_fn(n, k + 1, |i, j| if j < k { y[j * n + i] } else { 1.0 });
-        let htb = &ht * &rhs;
-        faer::linalg::matmul::matmul(rhs.as_mut(), faer::Accum::Add, h, htb.as_ref(), -1.0, par);
-        let rhs = rhs * faer::Scale(gamma);
-        let (alpha, b, c) = Lssvm::bordered(&rhs, n, k, gamma, sigma2)?;
-        let smoother = smoother.then(|| {
+        // M⁻¹ B = γ (B − H (Hᵀ B)).
+        let precondition = |b: MatRef<'_, f64>| {
+            let htb = &ht * b;
+            let mut out = b.to_owned();
+            faer::linalg::matmul::matmul(out.as_mut(), faer::Accum::Add, h, htb.as_ref(), -1.0, par);
+            out * faer::Scale(gamma)
+        };
+        let rhs = right_hand_sides(y, n, k);
+        let nystrom = precondition(rhs.as_ref());
+        let coefficients = match z {
+            Some(z) => match refine(z, &rhs, nystrom.clone(), precondition) {
+                Some(x) => x,
+                None => return Ok(None),
+            },
+            None => nystrom.clone(),
+        };
+        let (alpha, b, _) = Lssvm::bordered(&coefficients, n, k, gamma, sigma2)?;
+        let smoother = if smoother {
+            // The smoother of M: its own η = M⁻¹1 and c.
+            let c: f64 = (0..n).map(|i| nystrom[(i, k)]).sum();
+            if !(c.is_finite() && c > 0.0) {
+                return Ok(None);
+            }
             let v = 1.0 / (c * gamma).sqrt();
             let mut packed = Vec::with_capacity(n * (r + 1));
             for j in 0..r {
                 packed.extend(h.col(j).iter().copied());
             }
-            packed.extend((0..n).map(|i| rhs[(i, k)] * v));
-            Smoother { form: Form::LowRank, packed, eta_over_c: (0..n).map(|i| rhs[(i, k)] / c).collect(), gamma }
-        });
-        Ok(Lssvm { kernel, gamma, sigma2, n, k, alpha, b, smoother })
+            packed.extend((0..n).map(|i| nystrom[(i, k)] * v));
+            Some(Smoother { form: Form::LowRank, packed, eta_over_c: (0..n).map(|i| nystrom[(i, k)] / c).collect(), gamma })
+        } else {
+            None
+        };
+        Ok(Some(Lssvm { kernel, gamma, sigma2, n, k, alpha, b, smoother }))
     }
 
     /// `α`, `b` and `c = 1ᵀη` from `[ν | η] = Z⁻¹ [Y | 1]` (`n × (k + 1)`).
@@ -468,6 +538,69 @@ impl Lssvm {
     }
 }
 
+/// `[Y | 1]` from column-major `y` (`n × k`): the right-hand sides of `[ν | η] = Z⁻¹ [Y | 1]`.
+fn right_hand_sides(y: &[f64], n: usize, k: usize) -> Mat<f64> {
+    Mat::from_fn(n, k + 1, |i, j| if j < k { y[j * n + i] } else { 1.0 })
+}
+
+/// Iterative refinement of `Z X = B` from `x` by `X ← X + M⁻¹(B − Z X)` (`precondition` applies
+/// `M⁻¹`; `z` is the lower triangle of `Z`); `None` if it does not converge.
+fn refine(z: MatRef<'_, f64>, b: &Mat<f64>, mut x: Mat<f64>, precondition: impl Fn(MatRef<'_, f64>) -> Mat<f64>) -> Option<Mat<f64>> {
+    use faer::linalg::matmul::triangular::matmul;
+    let par = faer::get_global_parallelism();
+    let mut last = f64::INFINITY;
+    for _ in 0..MAX_REFINE_STEPS {
+        // B − Z X, with Z symmetric from its lower triangle.
+        let mut res = b.clone();
+        matmul(
+            res.as_mut(),
+            BlockStructure::Rectangular,
+            faer::Accum::Add,
+            z,
+            BlockStructure::TriangularLower,
+            x.as_ref(),
+            BlockStructure::Rectangular,
+            -1.0,
+            par,
+        );
+        matmul(
+            res.as_mut(),
+            BlockStructure::Rectangular,
+            faer::Accum::Add,
+            z.transpose(),
+            BlockStructure::StrictTriangularUpper,
+            x.as_ref(),
+            BlockStructure::Rectangular,
+            -1.0,
+            par,
+        );
+        let dx = precondition(res.as_ref());
+        x += &dx;
+        let step = (0..x.ncols())
+            .map(|j| {
+                let d = dx.col(j).norm_max();
+                if d == 0.0 {
+                    0.0
+                } else {
+                    d / x.col(j).norm_max()
+                }
+            })
+            .fold(0.0, f64::max);
+        if step.is_nan() {
+            return None;
+        }
+        if step <= REFINE_TOL {
+            return Some(x);
+        }
+        if step > 0.5 * last {
+            // The corrections stopped shrinking: round-off.
+            return (step <= REFINE_ACCEPT).then_some(x);
+        }
+        last = step;
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -484,7 +617,8 @@ mod tests {
         let (x, y, n) = data();
         let d2 = kernel::pairwise_sq_dists(&x, n, 1);
         let (gamma, sigma2) = (50.0, 0.8);
-        let m = Lssvm::fit(&d2, n, 1, KernelKind::Rbf, gamma, sigma2, &y, 1, Some(Form::Inverse)).unwrap();
+        let sys = System { d2: &d2, n, dim: 1, kernel: KernelKind::Rbf, gamma, sigma2 };
+        let m = Lssvm::fit(&sys, &y, 1, Some(Form::Inverse)).unwrap();
         let sum: f64 = m.alpha.iter().sum();
         assert!(sum.abs() < 1e-10, "1ᵀα = {sum}");
         let omega = kernel::gram(&d2, n, KernelKind::Rbf, sigma2, 1, 0.0);
@@ -515,7 +649,8 @@ mod tests {
         let x = [0.0, 0.0, 1.0, 1.0, 2.0, 2.0];
         let y = [0.0, 0.1, 1.0, 0.9, 0.0, 0.1];
         let d2 = kernel::pairwise_sq_dists(&x, 6, 1);
-        let r = Lssvm::fit(&d2, 6, 1, KernelKind::Rbf, 1e300, 1.0, &y, 1, None);
+        let sys = System { d2: &d2, n: 6, dim: 1, kernel: KernelKind::Rbf, gamma: 1e300, sigma2: 1.0 };
+        let r = Lssvm::fit(&sys, &y, 1, None);
         assert!(matches!(r, Err(Error::Singular(_))), "{r:?}");
     }
 }

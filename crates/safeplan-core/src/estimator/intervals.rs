@@ -14,9 +14,10 @@
 //! * Intervals: `d̂ − bias ± z √Var` (confidence), `d̂ − bias ± z √(σ̂²(x) + Var)` (prediction).
 
 use faer::{Mat, MatRef};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::fit::{Form, Lssvm, Unpacked};
+use super::fit::{Form, Lssvm, System, Unpacked};
 use super::kernel::{self, KernelKind};
 use super::settings::IntervalVariance;
 use super::smoother;
@@ -96,6 +97,19 @@ fn at_b(a: MatRef<'_, f64>, b: &[f64], k: usize) -> Vec<f64> {
     v
 }
 
+/// `Σ_i w_ij² d_ic` for the columns `j` of `w` (`n × m`) and `c` of column-major `d` (`n × k`):
+/// column-major `m × k`, one pass over `w`.
+fn weighted_squares(w: MatRef<'_, f64>, d: &[f64], k: usize) -> Vec<f64> {
+    let (n, m) = (w.nrows(), w.ncols());
+    let column = |j: usize| -> Vec<f64> {
+        let col = w.col(j);
+        (0..k).map(|c| (0..n).map(|i| col[i] * col[i] * d[c * n + i]).sum()).collect()
+    };
+    let per_query: Vec<Vec<f64>> =
+        if n * m >= kernel::PARALLEL_ENTRIES { (0..m).into_par_iter().map(column).collect() } else { (0..m).map(column).collect() };
+    (0..k).flat_map(|c| per_query.iter().map(move |q| q[c])).collect()
+}
+
 /// How the noise variance is estimated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum NoiseSpec {
@@ -116,11 +130,12 @@ pub(crate) enum NoiseSpec {
 ///
 /// Its targets, squared residuals, are so noisy that leave-one-out prefers heavy smoothing
 /// (measured at `n = 1000`: `γ_v ≈ 0.02`), which a subsample resolves as well as the full set;
-/// tuning on all `n` would cost twenty `n × n` eigendecompositions, more than the rest of a
-/// fixed-hyper-parameter fit. The model is then fitted to all `n` samples with
+/// tuning on all `n` would cost fifteen to twenty `n × n` eigendecompositions, more than the rest
+/// of a fixed-hyper-parameter fit (at 300 samples still 0.1 s, a third of a fixed fit at
+/// `n = 2000`; 200 cost a third of that). The model is then fitted to all `n` samples with
 /// `γ_v = γ_sub · N/n`: the LS-SVM objective `‖w‖² + γ Σ e_i²` weighs the data by `γ n`, so this
 /// keeps the subsample's amount of smoothing. Below `N` samples nothing changes.
-pub(crate) const NOISE_TUNING_SAMPLES: usize = 300;
+pub(crate) const NOISE_TUNING_SAMPLES: usize = 200;
 
 /// `count` indices spread evenly over `0..n` (all of them when `count ≥ n`).
 fn even_subsample(n: usize, count: usize) -> Vec<usize> {
@@ -159,40 +174,51 @@ impl Group {
         let k = outputs.len();
         let (main_g, main_s2) = (main_choice.gamma, main_choice.sigma2);
         let (pilot_g, pilot_s2) = (pilot_choice.gamma, pilot_choice.sigma2);
-        // Kernel matrices of small numerical rank: the low-rank fits (Lssvm::fit_auto).
+        // Kernel matrices of small numerical rank: the low-rank fits (Lssvm::solve_lowrank).
         // The two factorisations are sequential pivot by pivot: run them side by side (in the
         // tests' exact mode, a thread-local switch, on this thread).
-        let pilot_factor = || Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf4, pilot_g, pilot_s2);
-        let main_factor = || Lssvm::lowrank_factor(d2, n, p, KernelKind::Rbf, main_g, main_s2);
+        let main_sys = System { d2, n, dim: p, kernel: KernelKind::Rbf, gamma: main_g, sigma2: main_s2 };
+        let pilot_sys = System { kernel: KernelKind::Rbf4, gamma: pilot_g, sigma2: pilot_s2, ..main_sys };
+        let pilot_factor = || pilot_sys.lowrank_factor();
+        let main_factor = || main_sys.lowrank_factor();
         #[cfg(test)]
         let side_by_side = !super::fit::EXACT_ONLY.with(std::cell::Cell::get);
         #[cfg(not(test))]
         let side_by_side = true;
         let (pilot_f, main_f) = if side_by_side { rayon::join(pilot_factor, main_factor) } else { (pilot_factor(), main_factor()) };
-        // At one bandwidth (the pilot matching the main fit) both exact systems share their
+        // The exact systems: the low-rank fits refine their coefficients on them, the others
+        // factorise them. At one bandwidth (the pilot matching the main fit) both share their
         // exponentials.
-        let (main_z, pilot_z) = match (&main_f, &pilot_f) {
-            (None, None) if pilot_s2 == main_s2 => {
-                let (z, zp) = kernel::gram_lower_pair(d2, n, main_s2, p, 1.0 / main_g, 1.0 / pilot_g);
-                (Some(z), Some(zp))
-            }
-            (_, None) => (None, Some(kernel::gram_lower(d2, n, KernelKind::Rbf4, pilot_s2, p, 1.0 / pilot_g))),
-            (_, Some(_)) => (None, None),
+        let (mut main_z, mut pilot_z) = if pilot_s2 == main_s2 {
+            let (z, zp) = kernel::gram_lower_pair(d2, n, main_s2, p, 1.0 / main_g, 1.0 / pilot_g);
+            (Some(z), Some(zp))
+        } else {
+            (None, None)
         };
-        let pilot = match (&pilot_f, pilot_z) {
-            (Some(f), _) => Lssvm::solve_lowrank(f.as_ref(), n, KernelKind::Rbf4, pilot_g, pilot_s2, &yg, k, true)?,
-            (None, Some(z)) => Lssvm::solve(z, n, KernelKind::Rbf4, pilot_g, pilot_s2, &yg, k, Some(Form::Factor))?,
-            (None, None) => unreachable!("the pilot system is built whenever it is not low-rank"),
+        let pilot = {
+            let z = pilot_z.take().unwrap_or_else(|| pilot_sys.z_lower());
+            let lowrank = match &pilot_f {
+                Some(f) => Lssvm::solve_lowrank(&pilot_sys, f.as_ref(), Some(z.as_ref()), &yg, k, true)?,
+                None => None,
+            };
+            match lowrank {
+                Some(fit) => fit,
+                None => Lssvm::solve(&pilot_sys, z, &yg, k, Some(Form::Factor))?,
+            }
         };
         drop(pilot_f);
         let pilot_train = pilot.fitted(&yg);
         let mut rhs = yg.clone();
         rhs.extend_from_slice(&pilot_train);
-        let both = match &main_f {
-            Some(f) => Lssvm::solve_lowrank(f.as_ref(), n, KernelKind::Rbf, main_g, main_s2, &rhs, 2 * k, true)?,
-            None => {
-                let main_z = main_z.unwrap_or_else(|| kernel::gram_lower(d2, n, KernelKind::Rbf, main_s2, p, 1.0 / main_g));
-                Lssvm::solve(main_z, n, KernelKind::Rbf, main_g, main_s2, &rhs, 2 * k, Some(Form::Inverse))?
+        let both = {
+            let z = main_z.take().unwrap_or_else(|| main_sys.z_lower());
+            let lowrank = match &main_f {
+                Some(f) => Lssvm::solve_lowrank(&main_sys, f.as_ref(), Some(z.as_ref()), &rhs, 2 * k, true)?,
+                None => None,
+            };
+            match lowrank {
+                Some(fit) => fit,
+                None => Lssvm::solve(&main_sys, z, &rhs, 2 * k, Some(Form::Inverse))?,
             }
         };
         drop(main_f);
@@ -231,7 +257,8 @@ impl Group {
                 let mut c = tuning::tune(&d2s, ns, p, KernelKind::Rbf, &t, gamma, sigma2)?;
                 drop(d2s);
                 c.gamma *= ns as f64 / n as f64;
-                let model = Lssvm::fit_auto(d2, n, p, KernelKind::Rbf, c.gamma, c.sigma2, &targets, k + 1, None)?;
+                let sys = System { d2, n, dim: p, kernel: KernelKind::Rbf, gamma: c.gamma, sigma2: c.sigma2 };
+                let model = Lssvm::fit_auto(&sys, &targets, k + 1, None)?;
                 (Noise::Heteroscedastic { model }, c.score)
             }
         };
@@ -305,17 +332,28 @@ impl Group {
         let lm = at_b(kq.as_ref(), &self.smoothed_pilot_alpha, k);
         let bias: Vec<f64> = (0..m * k).map(|t| lm[t] + self.smoothed_pilot_b[t / m] - pilot_x[t]).collect();
         // Low-rank smoothers (Form::LowRank) apply in `4 n r` flops per query, dense ones in `2 n²`.
-        let l = smoother::rows_from(&prep.main, kq.as_ref());
+        let l = prep.main.rows(kq);
         let w = match &prep.pilot {
             None => l,
             Some(pilot) => {
-                // w = l − L̃ᵀl + m̃(x) = P̃ (k̃(x) + l/γ̃) + Z̃⁻¹1/c̃.
-                let arg = par_from_fn(n, m, |i, j| kp[(i, j)] + l[(i, j)] / self.pilot.gamma);
-                smoother::rows_from(pilot, arg.as_ref())
+                // w = l − L̃ᵀl + m̃(x) = P̃ (k̃(x) + l/γ̃) + Z̃⁻¹1/c̃, in k̃'s storage.
+                let mut arg = kp;
+                let inv = 1.0 / self.pilot.gamma;
+                let each = |(mut a, l): (faer::ColMut<'_, f64>, faer::ColRef<'_, f64>)| {
+                    for i in 0..a.nrows() {
+                        a[i] += l[i] * inv;
+                    }
+                };
+                if n * m >= kernel::PARALLEL_ENTRIES {
+                    arg.par_col_iter_mut().zip(l.par_col_iter()).for_each(each);
+                } else {
+                    arg.col_iter_mut().zip(l.col_iter()).for_each(each);
+                }
+                drop(l);
+                pilot.rows(arg)
             }
         };
-        let w2 = par_from_fn(n, m, |i, j| w[(i, j)] * w[(i, j)]);
-        let variance = at_b(w2.as_ref(), &self.noise_train, k);
+        let variance = weighted_squares(w.as_ref(), &self.noise_train, k);
         let noise = if want_noise {
             Some(match &self.noise {
                 Noise::Homoscedastic { variance } => (0..m * k).map(|t| variance[t / m].max(self.noise_floor[t / m])).collect(),

@@ -42,6 +42,7 @@ impl KernelKind {
     /// assert!((KernelKind::Rbf.eval_sq(2.0, 2.0, 1) - (-1.0f64).exp()).abs() < 1e-15);
     /// ```
     pub fn eval_sq(self, r2: f64, sigma2: f64, dim: usize) -> f64 {
+        // Keep in step with `kernel_values`, which must agree entry for entry.
         let t = r2 / sigma2;
         let e = exp_neg(t);
         match self {
@@ -54,11 +55,8 @@ impl KernelKind {
 /// `exp(−t)` for `t ≥ 0`, within 2 ulp of `f64::exp` (measured in the tests); zero beyond
 /// [`UNDERFLOW`]. The kernel matrices are half of a fit's time, and libm's `exp` (≈ 70 ns a
 /// call measured here, with its underflow path) dominated them; this branch-free version inlines.
-#[inline]
-pub(crate) fn exp_neg(t: f64) -> f64 {
-    if t >= UNDERFLOW || t.is_nan() {
-        return if t.is_nan() { t } else { 0.0 };
-    }
+#[inline(always)]
+pub(crate) fn exp_neg(x: f64) -> f64 {
     // ln 2 split as in fdlibm: its leading 32 bits, and the rest.
     const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
     const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
@@ -66,17 +64,97 @@ pub(crate) fn exp_neg(t: f64) -> f64 {
     // Round to nearest by the 1.5·2⁵² trick (|x| < 2⁵¹): `f64::round` is a libm call on the
     // baseline x86-64 target. It differs from `round` only at exact ties (half-way points).
     const ROUND: f64 = 6_755_399_441_055_744.0;
-    let k = (-t * std::f64::consts::LOG2_E + ROUND) - ROUND;
-    let r = (-t - k * LN2_HI) - k * LN2_LO;
+    const INV_FACTORIALS: [f64; 13] = [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        1.0 / 2.0,
+        1.0,
+        1.0,
+    ];
+    let clamped = if x < UNDERFLOW { x } else { UNDERFLOW };
+    let shifted = -clamped * std::f64::consts::LOG2_E + ROUND;
+    let k = shifted - ROUND;
+    let r = (-clamped - k * LN2_HI) - k * LN2_LO;
     let mut p = 1.0 / 6_227_020_800.0;
-    for c in [479_001_600.0, 39_916_800.0, 3_628_800.0, 362_880.0, 40_320.0, 5_040.0, 720.0, 120.0, 24.0, 6.0, 2.0, 1.0, 1.0] {
-        p = p * r + 1.0 / c;
+    for c in INV_FACTORIALS {
+        p = p * r + c;
     }
-    // 2^k for −1022 ≤ k ≤ 0 (t < 708).
-    p * f64::from_bits(((k as i64 + 1023) as u64) << 52)
+    // 2^k for −1022 ≤ k ≤ 0 (t ≤ 708): `shifted` holds k in its low mantissa bits.
+    let scale = f64::from_bits(shifted.to_bits().wrapping_sub(ROUND.to_bits()).wrapping_add(1023) << 52);
+    let e = p * scale;
+    if x < UNDERFLOW {
+        e
+    } else if x.is_nan() {
+        x
+    } else {
+        0.0
+    }
+}
+
+/// Independent exponentials per batch of [`exp_neg_lanes`]: one Horner chain alone is bound by
+/// the latency of its 26 dependent operations; eight side by side fill the vector units.
+const LANES: usize = 8;
+
+/// [`exp_neg`] of every lane (branch-free, so the compiler vectorises it).
+#[inline(always)]
+fn exp_neg_lanes(t: &mut [f64; LANES]) {
+    for v in t.iter_mut() {
+        *v = exp_neg(*v);
+    }
+}
+
+/// `out_i = K(r2(i))` for the kernel `kind`, in batches of [`LANES`] exponentials, with the
+/// widest vector instructions the processor has (chosen at run time: the build targets baseline
+/// x86-64). Entry for entry equal to [`KernelKind::eval_sq`] on every instruction set (the same
+/// operations, correctly rounded, and no fused multiply-adds).
+#[inline]
+pub(crate) fn kernel_values(out: &mut [f64], kind: KernelKind, sigma2: f64, dim: usize, r2: impl Fn(usize) -> f64) {
+    pulp::Arch::new().dispatch(KernelValues { out, kind, sigma2, dim, r2 });
+}
+
+/// The arguments of [`kernel_values`], for [`pulp::Arch::dispatch`].
+struct KernelValues<'a, F> {
+    out: &'a mut [f64],
+    kind: KernelKind,
+    sigma2: f64,
+    dim: usize,
+    r2: F,
+}
+
+impl<F: Fn(usize) -> f64> pulp::WithSimd for KernelValues<'_, F> {
+    type Output = ();
+
+    // Inlined into the dispatcher's function, which carries the target features.
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        let KernelValues { out, kind, sigma2, dim, r2 } = self;
+        let d = dim as f64 + 2.0;
+        let fourth = kind == KernelKind::Rbf4;
+        for (b, chunk) in out.chunks_mut(LANES).enumerate() {
+            let mut t = [UNDERFLOW; LANES];
+            for (l, tl) in t.iter_mut().take(chunk.len()).enumerate() {
+                *tl = r2(b * LANES + l) / sigma2;
+            }
+            let mut e = t;
+            exp_neg_lanes(&mut e);
+            for (l, o) in chunk.iter_mut().enumerate() {
+                // As `KernelKind::eval_sq`, term by term.
+                *o = if fourth { (1.0 - 2.0 * t[l] / d) * e[l] } else { e[l] };
+            }
+        }
+    }
 }
 
 /// Squared Euclidean distance of two points.
+#[inline(always)]
 pub(crate) fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(u, v)| (u - v) * (u - v)).sum()
 }
@@ -104,7 +182,10 @@ pub(crate) fn pairwise_sq_dists(x: &[f64], n: usize, p: usize) -> Vec<f64> {
 pub(crate) fn gram(d2: &[f64], n: usize, kind: KernelKind, sigma2: f64, dim: usize, shift: f64) -> Mat<f64> {
     debug_assert_eq!(d2.len(), n * n);
     let mut out = Mat::<f64>::zeros(n, n);
-    fill_columns(&mut out, n * n >= PARALLEL_ENTRIES, |i, j| kind.eval_sq(d2[j * n + i], sigma2, dim) + if i == j { shift } else { 0.0 });
+    for_each_column(&mut out, n * n >= PARALLEL_ENTRIES, |j, col| {
+        kernel_values(col, kind, sigma2, dim, |i| d2[j * n + i]);
+        col[j] += shift;
+    });
     out
 }
 
@@ -113,7 +194,10 @@ pub(crate) fn gram(d2: &[f64], n: usize, kind: KernelKind, sigma2: f64, dim: usi
 pub(crate) fn gram_lower(d2: &[f64], n: usize, kind: KernelKind, sigma2: f64, dim: usize, shift: f64) -> Mat<f64> {
     debug_assert_eq!(d2.len(), n * n);
     let mut out = Mat::<f64>::zeros(n, n);
-    fill_lower(&mut out, n * n >= PARALLEL_ENTRIES, |i, j| kind.eval_sq(d2[j * n + i], sigma2, dim) + if i == j { shift } else { 0.0 });
+    for_each_column(&mut out, n * n >= PARALLEL_ENTRIES, |j, col| {
+        kernel_values(&mut col[j..], kind, sigma2, dim, |i| d2[j * n + j + i]);
+        col[j] += shift;
+    });
     out
 }
 
@@ -125,15 +209,15 @@ pub(crate) fn gram_lower_pair(d2: &[f64], n: usize, sigma2: f64, dim: usize, shi
     let mut rbf = Mat::<f64>::zeros(n, n);
     let mut rbf4 = Mat::<f64>::zeros(n, n);
     let d = dim as f64 + 2.0;
-    let each = |(j, (mut a, mut b)): (usize, (faer::ColMut<'_, f64>, faer::ColMut<'_, f64>))| {
-        for i in j..n {
-            // As `KernelKind::eval_sq`, term by term.
-            let t = d2[j * n + i] / sigma2;
-            let e = exp_neg(t);
-            let (s, s4) = if i == j { (shift, shift4) } else { (0.0, 0.0) };
-            a[i] = e + s;
-            b[i] = (1.0 - 2.0 * t / d) * e + s4;
+    let each = |(j, (a, b)): (usize, (faer::ColMut<'_, f64>, faer::ColMut<'_, f64>))| {
+        let (a, b) = (contiguous(a), contiguous(b));
+        kernel_values(&mut a[j..], KernelKind::Rbf, sigma2, dim, |i| d2[j * n + j + i]);
+        // The fourth-order kernel from the same exponentials, as `KernelKind::eval_sq`.
+        for (i, (bi, &ai)) in b[j..].iter_mut().zip(&a[j..]).enumerate() {
+            *bi = (1.0 - 2.0 * (d2[j * n + j + i] / sigma2) / d) * ai;
         }
+        a[j] += shift;
+        b[j] += shift4;
     };
     if n * n >= PARALLEL_ENTRIES {
         rbf.par_col_iter_mut().zip(rbf4.par_col_iter_mut()).enumerate().for_each(each);
@@ -148,8 +232,9 @@ pub(crate) fn gram_lower_pair(d2: &[f64], n: usize, sigma2: f64, dim: usize, shi
 /// `x` is row-major `n × p`, `xq` row-major `m × p`.
 pub(crate) fn cross_gram(x: &[f64], n: usize, xq: &[f64], m: usize, p: usize, kind: KernelKind, sigma2: f64) -> Mat<f64> {
     let mut out = Mat::<f64>::zeros(n, m);
-    fill_columns(&mut out, n * m >= PARALLEL_ENTRIES, |i, j| {
-        kind.eval_sq(sq_dist(&x[i * p..(i + 1) * p], &xq[j * p..(j + 1) * p]), sigma2, p)
+    for_each_column(&mut out, n * m >= PARALLEL_ENTRIES, |j, col| {
+        let z = &xq[j * p..(j + 1) * p];
+        kernel_values(col, kind, sigma2, p, |i| sq_dist(&x[i * p..(i + 1) * p], z));
     });
     out
 }
@@ -168,18 +253,19 @@ pub(crate) fn fill_columns(out: &mut Mat<f64>, parallel: bool, value: impl Fn(us
     }
 }
 
-/// Sets `out[(i, j)] = value(i, j)` for `i ≥ j`, column by column, in parallel if asked.
-fn fill_lower(out: &mut Mat<f64>, parallel: bool, value: impl Fn(usize, usize) -> f64 + Sync) {
-    let each = |(j, mut col): (usize, faer::ColMut<'_, f64>)| {
-        for i in j..col.nrows() {
-            col[i] = value(i, j);
-        }
-    };
+/// Calls `each(j, column j)` for every column of `out` (column-major, contiguous), in parallel
+/// if asked.
+fn for_each_column(out: &mut Mat<f64>, parallel: bool, each: impl Fn(usize, &mut [f64]) + Sync) {
     if parallel {
-        out.par_col_iter_mut().enumerate().for_each(each);
+        out.par_col_iter_mut().enumerate().for_each(|(j, col)| each(j, contiguous(col)));
     } else {
-        out.col_iter_mut().enumerate().for_each(each);
+        out.col_iter_mut().enumerate().for_each(|(j, col)| each(j, contiguous(col)));
     }
+}
+
+/// A column of a column-major matrix as a slice.
+fn contiguous(col: faer::ColMut<'_, f64>) -> &mut [f64] {
+    col.try_as_col_major_mut().expect("columns of an owned matrix are contiguous").as_slice_mut()
 }
 
 /// Squared-distance statistics that set the default bandwidth search range: the median squared
@@ -242,6 +328,22 @@ mod tests {
         assert_eq!(exp_neg(0.0), 1.0);
         assert_eq!(exp_neg(1e6), 0.0);
         assert!(exp_neg(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn estimator_batched_kernel_values_equal_the_scalar_ones() {
+        // Whatever vector instructions the dispatcher picks, entry for entry equal (bits) to
+        // `eval_sq`, including a tail shorter than a batch and values beyond the underflow.
+        let r2: Vec<f64> = (0..1003).map(|i| if i % 97 == 0 { 0.0 } else { (i as f64 * 0.7311).powi(2) / 40.0 }).collect();
+        for kind in [KernelKind::Rbf, KernelKind::Rbf4] {
+            for (sigma2, dim) in [(0.04, 2), (1.3, 1), (0.9, 4)] {
+                let mut out = vec![f64::NAN; r2.len()];
+                kernel_values(&mut out, kind, sigma2, dim, |i| r2[i]);
+                for (i, (&o, &r)) in out.iter().zip(&r2).enumerate() {
+                    assert_eq!(o.to_bits(), kind.eval_sq(r, sigma2, dim).to_bits(), "{kind:?} σ² = {sigma2}, entry {i}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Pivoted Cholesky (Nyström) factorisation of kernel matrices, for the low-rank fits.
 //!
-//! Wide kernels have a small numerical rank `r` on the training inputs (`r ≈ 430` at `σ = 0.2`
-//! on the unit square to a residual of `1e-12`, `r ≈ 65` at `σ = 1.15`). A pivoted Cholesky
+//! Wide kernels have a small numerical rank `r` on the training inputs (`r ≈ 280` at `σ = 0.2`
+//! on the unit square to a residual of `1e-8`, `r ≈ 50` at `σ = 1.15`). A pivoted Cholesky
 //! factorisation `Ω ≈ F Fᵀ`, stopped once every residual diagonal entry is below a tolerance,
 //! costs `n r²` flops and `n r` kernel evaluations; [`super::fit::Lssvm::solve_lowrank`] then
 //! solves the LS-SVM, and forms its smoother, through `F` by Woodbury in `O(n r²)`.

@@ -6,7 +6,7 @@
 
 use faer::{Mat, MatRef};
 
-use super::fit::{Form, Lssvm, Unpacked};
+use super::fit::{Form, Lssvm};
 use super::kernel;
 use crate::error::{Error, Result};
 
@@ -21,15 +21,7 @@ pub(crate) fn rows(model: &Lssvm, x: &[f64], p: usize, xq: &[f64]) -> Result<Mat
     let m = xq.len() / p.max(1);
     let kq = kernel::cross_gram(x, n, xq, m, p, model.kernel, model.sigma2);
     let s = model.smoother.as_ref().ok_or(Error::NotFitted)?;
-    Ok(rows_from(&s.unpack(n), kq.as_ref()))
-}
-
-/// Smoother rows from a precomputed cross kernel matrix `kq` (`n × m`) and the model's
-/// unpacked smoother data.
-pub(crate) fn rows_from(s: &Unpacked<'_>, kq: MatRef<'_, f64>) -> Mat<f64> {
-    let mut l = s.apply(kq);
-    add_columnwise(&mut l, &s.smoother().eta_over_c);
-    l
+    Ok(s.unpack(n).rows(kq))
 }
 
 /// Adds the vector `v` to every column of `a`.
@@ -100,7 +92,8 @@ mod tests {
         // Two outputs, column-major.
         let ycm: Vec<f64> = (0..2).flat_map(|j| (0..n).map(move |i| (i, j))).map(|(i, j)| y[2 * i + j]).collect();
         let d2 = kernel::pairwise_sq_dists(&x, n, 2);
-        let m = Lssvm::fit(&d2, n, 2, KernelKind::Rbf, 30.0, 0.7, &ycm, 2, Some(super::super::fit::Form::Inverse)).unwrap();
+        let sys = super::super::fit::System { d2: &d2, n, dim: 2, kernel: KernelKind::Rbf, gamma: 30.0, sigma2: 0.7 };
+        let m = Lssvm::fit(&sys, &ycm, 2, Some(super::super::fit::Form::Inverse)).unwrap();
         (m, x, ycm, n)
     }
 

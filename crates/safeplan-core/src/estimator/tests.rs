@@ -234,7 +234,18 @@ fn estimator_round_trips_exactly_through_bytes() {
 fn estimator_corrected_centre_variance_uses_the_centre_weights() {
     // At fixed hyper-parameters the interval centre predict − bias is linear in Y; its weights,
     // found by perturbing each observation, must give Σ w² = the CorrectedCentre variance at
-    // unit noise, and the smoother rows Σ l² = the Smoother variance.
+    // unit noise, and the smoother rows Σ l² = the Smoother variance. Exactly on the exact path;
+    // on the low-rank one the centre's coefficients are exact and the variance comes from the
+    // low-rank smoother (measured 1e-8 relative apart).
+    for (exact, tol) in [(true, 1e-9), (false, 1e-6)] {
+        fit::EXACT_ONLY.with(|c| c.set(exact));
+        centre_weights_match_the_variance(tol);
+    }
+    fit::EXACT_ONLY.with(|c| c.set(false));
+}
+
+/// See [`estimator_corrected_centre_variance_uses_the_centre_weights`].
+fn centre_weights_match_the_variance(tol: f64) {
     let n = 60;
     let (x, y) = sinc_data(n, 0.1, 4);
     let d2 = kernel::pairwise_sq_dists(&x, n, 1);
@@ -260,7 +271,7 @@ fn estimator_corrected_centre_variance_uses_the_centre_weights() {
         }
     }
     for j in 0..3 {
-        assert!((w2[j] - var_c[j]).abs() < 1e-9 * var_c[j], "Σw² {} vs {}", w2[j], var_c[j]);
+        assert!((w2[j] - var_c[j]).abs() < tol * var_c[j], "Σw² {} vs {}", w2[j], var_c[j]);
         assert!(var_c[j] > var_s[j], "the corrected centre is noisier than the fit");
     }
 }
@@ -387,12 +398,14 @@ fn worst_relative(a: &[f64], b: &[f64], floor: f64) -> f64 {
 #[test]
 fn estimator_lowrank_fit_equals_the_exact_path() {
     // Wide kernels at fixed (γ, σ): the main fit, the pilot and the variance model all take the
-    // low-rank path (Lssvm::fit_auto); the same fit with the low-rank path switched off must give
-    // the same predictions, LOO residuals, interval endpoints and noise variances. Measured:
-    // relative differences below 7e-8 (3e-9 at γ = 100; LOWRANK_TOL = 1e-10 relative to 1/γ).
+    // low-rank path; the same fit with the low-rank path switched off must give the same
+    // predictions and fitted values (refined to the exact system: measured ≤ 5e-10 relative),
+    // and intervals, LOO residuals and noise variances within the low-rank smoother's accuracy
+    // (LOWRANK_TOL = 1e-6 relative to 1/γ; measured ≤ 4e-5).
     let n = 600;
     let (x, y) = planar(n, 9);
     let (xq, _) = planar(300, 10);
+    let mut failures = Vec::new();
     for (gamma, sigma) in [(100.0, 1.5), (100.0, 0.6), (1000.0, 0.8)] {
         for heteroscedastic in [true, false] {
             let settings = EstimatorSettings { regularization: Some(gamma), bandwidth: Some(sigma), heteroscedastic, ..Default::default() };
@@ -406,29 +419,32 @@ fn estimator_lowrank_fit_equals_the_exact_path() {
             fit::EXACT_ONLY.with(|c| c.set(false));
             assert_eq!(form(&exact.groups[0].main), Some(fit::Form::Inverse));
             let scale = 1e-3;
-            let checks = [
-                ("predict", worst_relative(&fast.predict(&xq).unwrap(), &exact.predict(&xq).unwrap(), scale)),
-                ("loo", worst_relative(&fast.loo_residuals(), &exact.loo_residuals(), scale)),
-                ("fitted", worst_relative(&fast.fitted_values(), &exact.fitted_values(), scale)),
-                ("noise", worst_relative(&fast.noise_variance(&xq).unwrap(), &exact.noise_variance(&xq).unwrap(), 1e-12)),
-                ("se", worst_relative(&fast.standard_error(&xq).unwrap(), &exact.standard_error(&xq).unwrap(), 1e-12)),
-            ];
+            let (coefficients, smoother) = (1e-9, 2e-4);
             let (cl, ch) = fast.confidence_interval(&xq, 0.05, false).unwrap();
             let (el, eh) = exact.confidence_interval(&xq, 0.05, false).unwrap();
             let (pl, ph) = fast.prediction_interval(&xq, 0.05).unwrap();
             let (ql, qh) = exact.prediction_interval(&xq, 0.05).unwrap();
-            let ends = [
-                ("CI low", worst_relative(&cl, &el, scale)),
-                ("CI high", worst_relative(&ch, &eh, scale)),
-                ("PI low", worst_relative(&pl, &ql, scale)),
-                ("PI high", worst_relative(&ph, &qh, scale)),
+            let checks = [
+                ("predict", coefficients, worst_relative(&fast.predict(&xq).unwrap(), &exact.predict(&xq).unwrap(), scale)),
+                ("fitted", coefficients, worst_relative(&fast.fitted_values(), &exact.fitted_values(), scale)),
+                ("loo", smoother, worst_relative(&fast.loo_residuals(), &exact.loo_residuals(), scale)),
+                ("noise", smoother, worst_relative(&fast.noise_variance(&xq).unwrap(), &exact.noise_variance(&xq).unwrap(), 1e-12)),
+                ("se", smoother, worst_relative(&fast.standard_error(&xq).unwrap(), &exact.standard_error(&xq).unwrap(), 1e-12)),
+                ("CI low", smoother, worst_relative(&cl, &el, scale)),
+                ("CI high", smoother, worst_relative(&ch, &eh, scale)),
+                ("PI low", smoother, worst_relative(&pl, &ql, scale)),
+                ("PI high", smoother, worst_relative(&ph, &qh, scale)),
             ];
             let rank = g.main.smoother.as_ref().unwrap().packed.len() / n - 1;
             let rank_p = g.pilot.smoother.as_ref().unwrap().packed.len() / n - 1;
-            println!("γ = {gamma}, σ = {sigma}, heteroscedastic {heteroscedastic}, ranks {rank}/{rank_p}: {checks:?} {ends:?}");
-            for (what, worst) in checks.iter().chain(&ends) {
-                assert!(*worst < 1e-7, "γ = {gamma}, σ = {sigma}, {what}: relative difference {worst:e}");
+            let shown: Vec<String> = checks.iter().map(|(what, _, worst)| format!("{what} {worst:.1e}")).collect();
+            println!("γ = {gamma}, σ = {sigma}, heteroscedastic {heteroscedastic}, ranks {rank}/{rank_p}: {}", shown.join(", "));
+            for (what, limit, worst) in checks {
+                if worst.is_nan() || worst >= limit {
+                    failures.push(format!("γ = {gamma}, σ = {sigma}, {what}: relative difference {worst:e}"));
+                }
             }
         }
     }
+    assert!(failures.is_empty(), "{failures:#?}");
 }

@@ -8,7 +8,8 @@
 //!
 //! Search: for each `σ²` on a coarse log grid (half a decade apart) the best `γ` on a fine log grid
 //! (a quarter decade) is refined by golden-section search; the profile over `σ²` is then refined
-//! by golden-section search around its best grid point. The grid is evaluated in parallel.
+//! by a pattern search around its best grid point (two candidates a round, halving the step).
+//! The grid and each round's candidates are evaluated in parallel.
 
 use faer::{Mat, MatRef, Side};
 use rayon::prelude::*;
@@ -20,8 +21,9 @@ use crate::error::{Error, Result};
 const SIGMA2_STEP: f64 = 0.5;
 /// Spacing of the `log10 γ` grid.
 const GAMMA_STEP: f64 = 0.25;
-/// Golden-section iterations on `log10 σ²` (bracket one decade → ≈ 0.03 decade).
-const SIGMA2_ITERS: usize = 7;
+/// Rounds of the pattern search on `log10 σ²`: candidates at `±0.25, ±0.125, …` decades around
+/// the best so far (≈ 0.016 decade at the end), two per round, evaluated in parallel.
+const SIGMA2_ROUNDS: usize = 5;
 /// Golden-section iterations on `log10 γ` (bracket half a decade → ≈ 0.002 decade).
 const GAMMA_ITERS: usize = 12;
 /// Inverse golden ratio.
@@ -255,25 +257,20 @@ pub(crate) fn tune(
             for r in results {
                 log.extend(r.1);
             }
-            let mut err = None;
-            golden(
-                |ls| match profile(ls) {
-                    Ok((s, l)) => {
-                        log.extend(l);
-                        s
+            // Pattern search around the best grid point, both candidates of a round evaluated
+            // side by side (an eigendecomposition each).
+            let (mut centre, mut centre_score) = (grid[best], scores[best]);
+            let mut half = SIGMA2_STEP / 2.0;
+            for _ in 0..SIGMA2_ROUNDS {
+                let candidates: Vec<f64> = [centre - half, centre + half].into_iter().filter(|&c| c >= lo && c <= hi).collect();
+                let results: Vec<(f64, Vec<Eval>)> = candidates.par_iter().map(|&ls| profile(ls)).collect::<Result<_>>()?;
+                for (&c, (score, evals)) in candidates.iter().zip(results) {
+                    if score < centre_score {
+                        (centre, centre_score) = (c, score);
                     }
-                    Err(e) => {
-                        err = Some(e);
-                        f64::INFINITY
-                    }
-                },
-                (grid[best] - SIGMA2_STEP).max(lo),
-                (grid[best] + SIGMA2_STEP).min(hi),
-                SIGMA2_ITERS,
-                (grid[best], scores[best]),
-            );
-            if let Some(e) = err {
-                return Err(e);
+                    log.extend(evals);
+                }
+                half /= 2.0;
             }
         }
     }
@@ -358,7 +355,8 @@ mod tests {
             for &(gamma, sigma2) in &[(10.0, 0.5), (1e4, 2.0), (0.1, 0.05)] {
                 let sp = Spectral::new(&d2, n, 1, kind, sigma2, MatRef::from_column_major_slice(&y, n, 1)).unwrap();
                 let r = sp.loo(gamma);
-                let m = Lssvm::fit(&d2, n, 1, kind, gamma, sigma2, &y, 1, Some(super::super::fit::Form::Inverse)).unwrap();
+                let sys = super::super::fit::System { d2: &d2, n, dim: 1, kernel: kind, gamma, sigma2 };
+                let m = Lssvm::fit(&sys, &y, 1, Some(super::super::fit::Form::Inverse)).unwrap();
                 let r2 = m.loo_residuals().unwrap();
                 for i in 0..n {
                     assert!(
