@@ -138,18 +138,30 @@ impl<F: Fn(usize) -> f64> pulp::WithSimd for KernelValues<'_, F> {
         let KernelValues { out, kind, sigma2, dim, r2 } = self;
         let d = dim as f64 + 2.0;
         let fourth = kind == KernelKind::Rbf4;
-        for (b, chunk) in out.chunks_mut(LANES).enumerate() {
-            let mut t = [UNDERFLOW; LANES];
-            for (l, tl) in t.iter_mut().take(chunk.len()).enumerate() {
+        // Full batches with a fixed trip count (so that the divisions vectorise too), then the
+        // tail padded with zeros.
+        let batch = |t: &[f64; LANES], o: &mut [f64]| {
+            let mut e = *t;
+            exp_neg_lanes(&mut e);
+            for (l, ol) in o.iter_mut().enumerate() {
+                // As `KernelKind::eval_sq`, term by term.
+                *ol = if fourth { (1.0 - 2.0 * t[l] / d) * e[l] } else { e[l] };
+            }
+        };
+        let full = out.len() / LANES * LANES;
+        let (head, tail) = out.split_at_mut(full);
+        for (b, chunk) in head.chunks_exact_mut(LANES).enumerate() {
+            let mut t = [0.0; LANES];
+            for (l, tl) in t.iter_mut().enumerate() {
                 *tl = r2(b * LANES + l) / sigma2;
             }
-            let mut e = t;
-            exp_neg_lanes(&mut e);
-            for (l, o) in chunk.iter_mut().enumerate() {
-                // As `KernelKind::eval_sq`, term by term.
-                *o = if fourth { (1.0 - 2.0 * t[l] / d) * e[l] } else { e[l] };
-            }
+            batch(&t, chunk);
         }
+        let mut t = [UNDERFLOW; LANES];
+        for (l, tl) in t.iter_mut().take(tail.len()).enumerate() {
+            *tl = r2(full + l) / sigma2;
+        }
+        batch(&t, tail);
     }
 }
 
