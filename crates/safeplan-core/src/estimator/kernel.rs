@@ -140,14 +140,6 @@ impl<F: Fn(usize) -> f64> pulp::WithSimd for KernelValues<'_, F> {
         let fourth = kind == KernelKind::Rbf4;
         // Full batches with a fixed trip count (so that the divisions vectorise too), then the
         // tail padded with zeros.
-        let batch = |t: &[f64; LANES], o: &mut [f64]| {
-            let mut e = *t;
-            exp_neg_lanes(&mut e);
-            for (l, ol) in o.iter_mut().enumerate() {
-                // As `KernelKind::eval_sq`, term by term.
-                *ol = if fourth { (1.0 - 2.0 * t[l] / d) * e[l] } else { e[l] };
-            }
-        };
         let full = out.len() / LANES * LANES;
         let (head, tail) = out.split_at_mut(full);
         for (b, chunk) in head.chunks_exact_mut(LANES).enumerate() {
@@ -155,13 +147,26 @@ impl<F: Fn(usize) -> f64> pulp::WithSimd for KernelValues<'_, F> {
             for (l, tl) in t.iter_mut().enumerate() {
                 *tl = r2(b * LANES + l) / sigma2;
             }
-            batch(&t, chunk);
+            kernel_batch(&t, chunk, fourth, d);
         }
         let mut t = [UNDERFLOW; LANES];
         for (l, tl) in t.iter_mut().take(tail.len()).enumerate() {
             *tl = r2(full + l) / sigma2;
         }
-        batch(&t, tail);
+        kernel_batch(&t, tail, fourth, d);
+    }
+}
+
+/// One batch of [`kernel_values`] from `t = r²/σ²`: `out` takes the first `out.len()` entries.
+/// A function, not a closure, so that it inlines into the dispatched code (a closure is compiled
+/// on its own, for the baseline instruction set).
+#[inline(always)]
+fn kernel_batch(t: &[f64; LANES], out: &mut [f64], fourth: bool, d: f64) {
+    let mut e = *t;
+    exp_neg_lanes(&mut e);
+    for (l, o) in out.iter_mut().enumerate() {
+        // As `KernelKind::eval_sq`, term by term.
+        *o = if fourth { (1.0 - 2.0 * t[l] / d) * e[l] } else { e[l] };
     }
 }
 
