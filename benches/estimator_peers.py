@@ -12,7 +12,8 @@ hyper-parameters ``σ = --sigma`` (0.2) and ``γ = --gamma`` (100), the same mod
 library: the kernel ``exp(-|x-z|²/σ²) = exp(-|x-z|²/(2ℓ²))`` with ``ℓ = σ/√2``, and LS-SVM's
 ``γ`` is the inverse of the Gaussian process's noise variance and of kernel ridge's ``alpha``.
 
-Timed (median wall time of ``--repeat`` runs, default 3), each from scratch:
+Timed (median wall time of ``--repeat`` runs, default 3, after one untimed warm-up run), each
+from scratch:
 
 * ``sp``: ``sp.Estimator(regularization=γ, bandwidth=σ).fit(X, y)`` then
   ``confidence_interval(Xt)``; also the two parts alone (``sp fit``, and ``sp CI`` on the
@@ -72,10 +73,14 @@ def data(n: int, m: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return x, y, xt
 
 
-def timed(run: Callable[[], Any], repeat: int) -> tuple[float, Any]:
-    """Median wall time of ``repeat`` calls and the last call's result."""
+def timed(run: Callable[[], Any], repeat: int, warm_up: bool = True) -> tuple[float, Any]:
+    """Median wall time of ``repeat`` calls after one untimed warm-up call, and the last result.
+
+    The warm-up keeps one-time costs out of every library's figure alike: thread pools starting,
+    the allocator growing, and the previous library's BLAS threads still spinning.
+    """
     times = []
-    out = None
+    out = run() if warm_up else None
     for _ in range(repeat):
         t0 = time.perf_counter()
         out = run()
@@ -141,7 +146,7 @@ def run_n(n: int, m: int, sigma: float, gamma: float, repeat: int, seed: int) ->
 
 def run_tuning(n: int, m: int, repeat: int, seed: int) -> dict:
     x, y, _ = data(n, m, seed)
-    secs, est = timed(lambda: sp.Estimator().fit(x, y), repeat)
+    secs, est = timed(lambda: sp.Estimator().fit(x, y), repeat, warm_up=False)
     return {
         "n": n,
         "secs": secs,
