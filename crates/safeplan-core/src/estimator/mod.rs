@@ -85,6 +85,12 @@ use tuning::{Axis, Cost, Target};
 /// per group of outputs.
 pub const MAX_SAMPLES: usize = 10_000;
 
+/// The first bytes of a saved estimator ([`FittedEstimator::to_bytes`]): a magic word and a
+/// version. Bump the last byte whenever [`FittedEstimator`] (or what it holds) changes shape, so
+/// that old bytes are refused with a clear error instead of being misread (postcard records no
+/// field names).
+const SAVED_FORMAT: &[u8; 8] = b"spestm\x00\x01";
+
 /// Queries are evaluated in chunks of this many points (bounds the `n × m` work matrices).
 const QUERY_CHUNK: usize = 512;
 
@@ -538,7 +544,9 @@ impl FittedEstimator {
     /// Saves the fitted estimator (postcard); [`FittedEstimator::from_bytes`] restores it
     /// bit for bit.
     pub fn to_bytes(&self) -> Vec<u8> {
-        postcard::to_allocvec(self).expect("plain vectors and numbers always serialise")
+        let mut bytes = SAVED_FORMAT.to_vec();
+        bytes.extend(postcard::to_allocvec(self).expect("plain vectors and numbers always serialise"));
+        bytes
     }
 
     /// Restores an estimator saved by [`FittedEstimator::to_bytes`].
@@ -547,7 +555,10 @@ impl FittedEstimator {
     /// [`Error::Corrupt`] for bytes that are not a saved estimator or whose arrays are
     /// inconsistent.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
-        let e: FittedEstimator = postcard::from_bytes(bytes).map_err(|e| Error::Corrupt(e.to_string()))?;
+        let body = bytes.strip_prefix(SAVED_FORMAT.as_slice()).ok_or_else(|| {
+            Error::Corrupt("not an estimator saved in this format (saved by another version of safeplan, or not an estimator)".into())
+        })?;
+        let e: FittedEstimator = postcard::from_bytes(body).map_err(|e| Error::Corrupt(e.to_string()))?;
         e.check_consistency()?;
         Ok(e)
     }

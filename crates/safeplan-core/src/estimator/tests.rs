@@ -228,6 +228,14 @@ fn estimator_round_trips_exactly_through_bytes() {
     assert_eq!(back.prediction_interval(&xq, 0.1).unwrap(), est.prediction_interval(&xq, 0.1).unwrap());
     let bytes = est.to_bytes();
     assert!(matches!(FittedEstimator::from_bytes(&bytes[..bytes.len() / 2]), Err(Error::Corrupt(_))));
+    // Bytes of another format (here: without the format tag, as saved before it existed, and
+    // with another version byte) are refused with a clear error, never misread.
+    for other in [bytes[8..].to_vec(), [&bytes[..7], &[0xff], &bytes[8..]].concat()] {
+        match FittedEstimator::from_bytes(&other) {
+            Err(Error::Corrupt(msg)) => assert!(msg.contains("another version"), "{msg}"),
+            r => panic!("bytes of another format accepted: {:?}", r.map(|_| ())),
+        }
+    }
 }
 
 #[test]
