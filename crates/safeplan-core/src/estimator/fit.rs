@@ -193,19 +193,17 @@ impl Unpacked<'_> {
             }
             Form::LowRank => {
                 // γ (v − W (Wᵀ v)).
-                let wtv = self.dense.transpose() * v;
                 let mut u = v.to_owned();
-                faer::linalg::matmul::matmul(
-                    u.as_mut(),
-                    faer::Accum::Add,
-                    self.dense.as_ref(),
-                    wtv.as_ref(),
-                    -1.0,
-                    faer::get_global_parallelism(),
-                );
+                self.project_out(u.as_mut());
                 u * faer::Scale(self.gamma)
             }
         }
+    }
+
+    /// `v ← v − W (Wᵀ v)` ([`Form::LowRank`]: `P v = γ` times this).
+    fn project_out(&self, v: faer::MatMut<'_, f64>) {
+        let wtv = self.dense.transpose() * v.as_ref();
+        faer::linalg::matmul::matmul(v, faer::Accum::Add, self.dense.as_ref(), wtv.as_ref(), -1.0, faer::get_global_parallelism());
     }
 
     /// Smoother rows `l(x) = P k(x) + Z⁻¹1/c` at the columns `k(x)` of `kq` (`n × m`), in
@@ -218,15 +216,7 @@ impl Unpacked<'_> {
             return l;
         }
         // γ (k − W (Wᵀ k)) + η/c, the last step fused into one pass.
-        let wtk = self.dense.transpose() * &kq;
-        faer::linalg::matmul::matmul(
-            kq.as_mut(),
-            faer::Accum::Add,
-            self.dense.as_ref(),
-            wtk.as_ref(),
-            -1.0,
-            faer::get_global_parallelism(),
-        );
+        self.project_out(kq.as_mut());
         let gamma = self.gamma;
         let each = |mut col: faer::ColMut<'_, f64>| {
             for (i, e) in eta_over_c.iter().enumerate() {
