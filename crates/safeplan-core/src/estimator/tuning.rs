@@ -4,7 +4,10 @@
 //! inverse of the bordered KKT matrix. Writing `P = Q (QᵀΩQ + I/γ)⁻¹ Qᵀ` with `Q` an orthonormal
 //! basis of `1⊥` (a Householder reflector) and `QᵀΩQ = VΛVᵀ`, every `γ` costs `O(n²)` once the
 //! eigendecomposition for a bandwidth is known, with no cancellation at large `γ`:
-//! `P_ii = Σ_k W_ik² / (λ_k + 1/γ)`, `α = W (Λ + I/γ)⁻¹ WᵀY`, `W = QV`.
+//! `P_ii = Σ_k W_ik² / (λ_k + 1/γ)`, `α = W (Λ + I/γ)⁻¹ WᵀY`, `W = QV`. Where the kernel matrix
+//! has a small numerical rank (wide kernels, from 256 samples on) a pivoted Cholesky factor and
+//! its thin SVD give the leading eigenpairs in `O(n r²)` ([`Spectral::lowrank`]), the others
+//! counted as zero; accurate to `1e-3` relative at the top of the `γ` axis, `1e-11` at `γ = 100`.
 //!
 //! Search: for each `σ²` on a coarse log grid (half a decade apart) the best `γ` on a fine log grid
 //! (a quarter decade) is refined by golden-section search; the profile over `σ²` is then refined
@@ -71,20 +74,103 @@ pub(crate) struct Choice {
     pub score: f64,
 }
 
-/// The spectral form of one bandwidth: `W` (`n × (n − 1)`), `W∘W`, `λ ≥ 0`, and `WᵀY`.
+/// The spectral form of one bandwidth: `W` (`n × t`), `W∘W`, `λ ≥ 0`, and `WᵀY`; `t = n − 1`
+/// (every eigenvector of `QᵀΩQ`), or `t = r` for a low-rank form whose other eigenvalues are
+/// taken as zero ([`Spectral::lowrank`], `tail`).
 pub(crate) struct Spectral {
     w: Mat<f64>,
     w2: Mat<f64>,
     lambda: Vec<f64>,
     wty: Mat<f64>,
+    tail: Option<Tail>,
 }
 
+/// What the eigenvectors left out of a low-rank [`Spectral`] contribute, their eigenvalues taken
+/// as zero: `γ` times these.
+struct Tail {
+    /// `Σ_{k > r} W_ik² = 1 − 1/n − Σ_{k ≤ r} W_ik²` (`QQᵀ = I − 11ᵀ/n`).
+    diag: Vec<f64>,
+    /// `Σ_{k > r} w_k w_kᵀ Y = (Y − Ȳ) − W Wᵀ Y` (`n × k`).
+    resid: Mat<f64>,
+}
+
+/// Relative accuracy of the low-rank spectral form at the top of the `γ` axis: eigenvalues below
+/// the pivoted Cholesky tolerance `τ` count as zero, which moves `1/(λ + 1/γ)` by at most `γτ`
+/// relative, so `τ = LOO_LOWRANK_EPS / γ_max`; at `γ = 100` the error is then `1e-11`.
+const LOO_LOWRANK_EPS: f64 = 1e-3;
+/// Below this many samples every bandwidth takes the exact eigendecomposition (cheap there).
+const LOO_LOWRANK_MIN_N: usize = 256;
+/// Smallest usable pivoted Cholesky tolerance (round-off in the residual diagonal).
+const LOO_LOWRANK_MIN_TOL: f64 = 1e-14;
+
 impl Spectral {
-    /// Decomposes `QᵀΩQ` for one kernel and bandwidth.
+    /// The spectral form of `QᵀΩQ` for one kernel and bandwidth, accurate for `γ ≤ gamma_max`:
+    /// low-rank where the kernel matrix has a small numerical rank ([`Spectral::lowrank`]),
+    /// otherwise exact.
     ///
     /// # Errors
     /// [`Error::Singular`] if the eigensolver does not converge.
-    pub fn new(d2: &[f64], n: usize, dim: usize, kernel: KernelKind, sigma2: f64, y: MatRef<'_, f64>) -> Result<Spectral> {
+    pub fn new(d2: &[f64], n: usize, dim: usize, kernel: KernelKind, sigma2: f64, y: MatRef<'_, f64>, gamma_max: f64) -> Result<Spectral> {
+        match Spectral::lowrank(d2, n, dim, kernel, sigma2, y, gamma_max)? {
+            Some(sp) => Ok(sp),
+            None => Spectral::exact(d2, n, dim, kernel, sigma2, y),
+        }
+    }
+
+    /// The low-rank spectral form: `Ω ≈ F Fᵀ` by pivoted Cholesky to a residual of
+    /// `LOO_LOWRANK_EPS / gamma_max` (rank at most `n/2`), the thin SVD `F − 1(1ᵀF)/n = U S Vᵀ`
+    /// gives the eigenpairs `(S², U)` of `QQᵀ F Fᵀ QQᵀ` (`U ⊥ 1`), the rest count as zero.
+    /// `O(n r²)` instead of the `O(n³)` eigendecomposition; `None` when it does not apply.
+    ///
+    /// # Errors
+    /// [`Error::Singular`] if the SVD does not converge.
+    pub fn lowrank(
+        d2: &[f64],
+        n: usize,
+        dim: usize,
+        kernel: KernelKind,
+        sigma2: f64,
+        y: MatRef<'_, f64>,
+        gamma_max: f64,
+    ) -> Result<Option<Spectral>> {
+        let tol = LOO_LOWRANK_EPS / gamma_max;
+        if n < LOO_LOWRANK_MIN_N || !(tol >= LOO_LOWRANK_MIN_TOL) {
+            return Ok(None);
+        }
+        let column = |j: usize, col: &mut [f64]| kernel::kernel_values(col, kernel, sigma2, dim, |i| d2[j * n + i]);
+        let Some((_, mut f, _)) = super::lowrank::pivoted_cholesky(n, kernel.eval_sq(0.0, sigma2, dim), column, tol, n / 2) else {
+            return Ok(None);
+        };
+        let r = f.ncols();
+        for j in 0..r {
+            let mean = f.col(j).iter().sum::<f64>() / n as f64;
+            for i in 0..n {
+                f[(i, j)] -= mean;
+            }
+        }
+        let svd = f.thin_svd().map_err(|_| {
+            Error::Singular(format!("the SVD of the {kernel:?} kernel's low-rank factor (σ = {:e}) did not converge", sigma2.sqrt()))
+        })?;
+        let w = svd.U().to_owned();
+        let lambda: Vec<f64> = (0..r).map(|t| svd.S()[t] * svd.S()[t]).collect();
+        let w2 = Mat::from_fn(n, r, |i, t| w[(i, t)] * w[(i, t)]);
+        let wty = w.transpose() * y;
+        let diag: Vec<f64> = (0..n).map(|i| (1.0 - 1.0 / n as f64 - (0..r).map(|t| w2[(i, t)]).sum::<f64>()).max(0.0)).collect();
+        let mut resid = &w * &wty * faer::Scale(-1.0);
+        for j in 0..y.ncols() {
+            let mean = y.col(j).iter().sum::<f64>() / n as f64;
+            for i in 0..n {
+                resid[(i, j)] += y[(i, j)] - mean;
+            }
+        }
+        Ok(Some(Spectral { w, w2, lambda, wty, tail: Some(Tail { diag, resid }) }))
+    }
+
+    /// The exact spectral form: the eigendecomposition of `QᵀΩQ`.
+    ///
+    /// # Errors
+    /// [`Error::Singular`] if the eigensolver does not converge.
+    pub fn exact(d2: &[f64], n: usize, dim: usize, kernel: KernelKind, sigma2: f64, y: MatRef<'_, f64>) -> Result<Spectral> {
         debug_assert!(n >= 2);
         let omega = kernel::gram(d2, n, kernel, sigma2, dim, 0.0);
         // Householder reflector H = I − τ v vᵀ mapping e₀ to 1/√n; its columns 1.. span 1⊥.
@@ -112,7 +198,7 @@ impl Spectral {
         });
         let w2 = Mat::from_fn(n, n - 1, |i, k| w[(i, k)] * w[(i, k)]);
         let wty = w.transpose() * y;
-        Ok(Spectral { w, w2, lambda, wty })
+        Ok(Spectral { w, w2, lambda, wty, tail: None })
     }
 
     /// LOO residuals `α_i / P_ii` at regularisation `γ` (`n × k`).
@@ -141,6 +227,17 @@ impl Spectral {
         let scaled = Mat::from_fn(self.wty.nrows(), cols.len(), |k, j| self.wty[(k, cols[j])] * s[k]);
         let mut alpha = Mat::<f64>::zeros(n, cols.len());
         faer::linalg::matmul::matmul(alpha.as_mut(), faer::Accum::Replace, self.w.as_ref(), scaled.as_ref(), 1.0, seq);
+        if let Some(tail) = &self.tail {
+            // The eigenvectors left out, at eigenvalue zero: weight γ.
+            for i in 0..n {
+                pdiag[(i, 0)] += gamma * tail.diag[i];
+            }
+            for (c, &j) in cols.iter().enumerate() {
+                for i in 0..n {
+                    alpha[(i, c)] += gamma * tail.resid[(i, j)];
+                }
+            }
+        }
         for j in 0..alpha.ncols() {
             for i in 0..n {
                 alpha[(i, j)] /= pdiag[(i, 0)];
@@ -238,9 +335,13 @@ pub(crate) fn tune(
         return Ok(Choice { gamma: 10f64.powf(g), sigma2: 10f64.powf(s), score: f64::NAN });
     }
     let y = MatRef::from_column_major_slice(target.y, n, target.k);
+    let gamma_max = 10f64.powf(match log_gamma {
+        Axis::Fixed(g) => g,
+        Axis::Range(_, hi) => hi,
+    });
     // All evaluations at one bandwidth, and the best score among them.
     let profile = |ls: f64| -> Result<(f64, Vec<Eval>)> {
-        let sp = Spectral::new(d2, n, dim, kernel, 10f64.powf(ls), y)?;
+        let sp = Spectral::new(d2, n, dim, kernel, 10f64.powf(ls), y, gamma_max)?;
         let mut log = Vec::new();
         sp.search_gamma(ls, log_gamma, target, &mut log);
         let best = log[argmin_by_score(&log)].score;
@@ -353,7 +454,7 @@ mod tests {
         let d2 = kernel::pairwise_sq_dists(&x, n, 1);
         for kind in [KernelKind::Rbf, KernelKind::Rbf4] {
             for &(gamma, sigma2) in &[(10.0, 0.5), (1e4, 2.0), (0.1, 0.05)] {
-                let sp = Spectral::new(&d2, n, 1, kind, sigma2, MatRef::from_column_major_slice(&y, n, 1)).unwrap();
+                let sp = Spectral::exact(&d2, n, 1, kind, sigma2, MatRef::from_column_major_slice(&y, n, 1)).unwrap();
                 let r = sp.loo(gamma);
                 let sys = super::super::fit::System { d2: &d2, n, dim: 1, kernel: kind, gamma, sigma2 };
                 let m = Lssvm::fit(&sys, &y, 1, Some(super::super::fit::Form::Inverse)).unwrap();
@@ -366,6 +467,37 @@ mod tests {
                         r2[i]
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn estimator_lowrank_spectral_loo_equals_the_exact_one() {
+        // Wide kernels on 400 points in 2-D: the low-rank form (rank below n/2) gives the exact
+        // form's LOO residuals over the γ axis, to about γ·τ (τ = 1e-13 here; measured 1e-11 at
+        // γ = 100, 8.5e-4 at γ = 1e10).
+        let n = 400;
+        // A Kronecker (R2) sequence: well spread over the unit square.
+        let x: Vec<f64> =
+            (0..n).flat_map(|i| [(0.5 + i as f64 * 0.754_877_666).fract(), (0.5 + i as f64 * 0.569_840_291).fract()]).collect();
+        let y: Vec<f64> =
+            (0..n).map(|i| (3.0 * x[2 * i]).sin() * (2.0 * x[2 * i + 1]).cos() + 0.05 * ((i * 31) % 17) as f64 / 17.0).collect();
+        let d2 = kernel::pairwise_sq_dists(&x, n, 2);
+        let ym = MatRef::from_column_major_slice(&y, n, 1);
+        let gamma_max = 1e10;
+        // A narrow kernel needs more than n/2 pivots: the exact form is used.
+        assert!(Spectral::lowrank(&d2, n, 2, KernelKind::Rbf, 0.01, ym, gamma_max).unwrap().is_none());
+        for (kind, sigma2) in [(KernelKind::Rbf, 0.3), (KernelKind::Rbf4, 1.0), (KernelKind::Rbf, 0.2)] {
+            let low = Spectral::lowrank(&d2, n, 2, kind, sigma2, ym, gamma_max).unwrap().expect("low rank applies");
+            let exact = Spectral::exact(&d2, n, 2, kind, sigma2, ym).unwrap();
+            let rank = low.lambda.len();
+            assert!(rank < n / 2, "rank {rank}");
+            for (gamma, limit) in [(1e-2, 1e-9), (1.0, 1e-9), (1e2, 1e-8), (1e5, 1e-6), (1e8, 1e-4), (1e10, 1e-2)] {
+                let (a, b) = (low.loo(gamma), exact.loo(gamma));
+                let scale = (0..n).map(|i| b[(i, 0)].abs()).fold(0.0, f64::max);
+                let worst = (0..n).map(|i| (a[(i, 0)] - b[(i, 0)]).abs()).fold(0.0, f64::max) / scale;
+                println!("{kind:?} σ² = {sigma2}, rank {rank}, γ = {gamma:e}: worst relative difference {worst:.1e}");
+                assert!(worst < limit, "{kind:?} σ² = {sigma2}, γ = {gamma:e}: {worst:e}");
             }
         }
     }
