@@ -134,7 +134,7 @@ impl Spectral {
         gamma_max: f64,
     ) -> Result<Option<Spectral>> {
         let tol = LOO_LOWRANK_EPS / gamma_max;
-        if n < LOO_LOWRANK_MIN_N || !(tol >= LOO_LOWRANK_MIN_TOL) {
+        if n < LOO_LOWRANK_MIN_N || tol.is_nan() || tol < LOO_LOWRANK_MIN_TOL {
             return Ok(None);
         }
         let column = |j: usize, col: &mut [f64]| kernel::kernel_values(col, kernel, sigma2, dim, |i| d2[j * n + i]);
