@@ -162,6 +162,19 @@ class Estimator:
     n_outputs_ : int
         Number of output columns.
 
+    Notes
+    -----
+    Cost and accuracy. Memory is ``O(n²)`` (at most 10 000 samples). When a
+    kernel matrix has a small numerical rank (wide kernels: a pivoted Cholesky
+    factor of rank at most ``n/2`` reaches a residual of ``1e-6/γ``), the fit
+    runs in ``O(n r²)``: its coefficients (``dual_coef_``, ``intercept_``,
+    ``predict``) are refined to those of the exact system, and the smoother
+    behind the intervals, the leave-one-out residuals and the noise variances
+    is the low-rank one, within about ``1e-5`` relative of the exact one, far
+    inside the intervals' statistical error. Otherwise the exact ``O(n³)`` path
+    is taken. Tuning runs one eigendecomposition per bandwidth tried (a
+    low-rank one for wide kernels). Measured figures: ``BENCHMARKS.md``.
+
     Examples
     --------
     >>> import numpy as np, safeplan as sp
