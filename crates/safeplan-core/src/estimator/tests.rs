@@ -407,9 +407,10 @@ fn worst_relative(a: &[f64], b: &[f64], floor: f64) -> f64 {
 fn estimator_lowrank_fit_equals_the_exact_path() {
     // Wide kernels at fixed (γ, σ): the main fit, the pilot and the variance model all take the
     // low-rank path; the same fit with the low-rank path switched off must give the same
-    // predictions and fitted values (refined to the exact system: measured ≤ 5e-10 relative),
-    // and intervals, LOO residuals and noise variances within the low-rank smoother's accuracy
-    // (LOWRANK_TOL = 1e-6 relative to 1/γ; measured ≤ 4e-5).
+    // predictions and fitted values (refined to the exact system: measured ≤ 9.2e-10 relative,
+    // both paths at their round-off for κ ≈ γ·n), and intervals, LOO residuals and noise
+    // variances within the low-rank smoother's accuracy (LOWRANK_TOL = 1e-6 relative to 1/γ;
+    // measured ≤ 4e-5).
     let n = 600;
     let (x, y) = planar(n, 9);
     let (xq, _) = planar(300, 10);
@@ -427,7 +428,7 @@ fn estimator_lowrank_fit_equals_the_exact_path() {
             fit::EXACT_ONLY.with(|c| c.set(false));
             assert_eq!(form(&exact.groups[0].main), Some(fit::Form::Inverse));
             let scale = 1e-3;
-            let (coefficients, smoother) = (1e-9, 2e-4);
+            let (coefficients, smoother) = (5e-9, 2e-4);
             let (cl, ch) = fast.confidence_interval(&xq, 0.05, false).unwrap();
             let (el, eh) = exact.confidence_interval(&xq, 0.05, false).unwrap();
             let (pl, ph) = fast.prediction_interval(&xq, 0.05).unwrap();
