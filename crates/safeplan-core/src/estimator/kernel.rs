@@ -42,12 +42,11 @@ impl KernelKind {
     /// assert!((KernelKind::Rbf.eval_sq(2.0, 2.0, 1) - (-1.0f64).exp()).abs() < 1e-15);
     /// ```
     pub fn eval_sq(self, r2: f64, sigma2: f64, dim: usize) -> f64 {
-        // Keep in step with `kernel_values`, which must agree entry for entry.
         let t = r2 / sigma2;
         let e = exp_neg(t);
         match self {
             KernelKind::Rbf => e,
-            KernelKind::Rbf4 => (1.0 - 2.0 * t / (dim as f64 + 2.0)) * e,
+            KernelKind::Rbf4 => fourth_order(t, dim as f64 + 2.0, e),
         }
     }
 }
@@ -97,6 +96,13 @@ pub(crate) fn exp_neg(x: f64) -> f64 {
     } else {
         0.0
     }
+}
+
+/// The fourth-order kernel from its Gaussian factor `e = exp(−t)`, `t = ‖x − z‖²/σ²`,
+/// `d = dim + 2`: one expression for every place that builds it, so that they agree bit for bit.
+#[inline(always)]
+fn fourth_order(t: f64, d: f64, e: f64) -> f64 {
+    (1.0 - 2.0 * t / d) * e
 }
 
 /// Independent exponentials per batch of [`exp_neg_lanes`]: one Horner chain alone is bound by
@@ -165,8 +171,7 @@ fn kernel_batch(t: &[f64; LANES], out: &mut [f64], fourth: bool, d: f64) {
     let mut e = *t;
     exp_neg_lanes(&mut e);
     for (l, o) in out.iter_mut().enumerate() {
-        // As `KernelKind::eval_sq`, term by term.
-        *o = if fourth { (1.0 - 2.0 * t[l] / d) * e[l] } else { e[l] };
+        *o = if fourth { fourth_order(t[l], d, e[l]) } else { e[l] };
     }
 }
 
@@ -231,7 +236,7 @@ pub(crate) fn gram_lower_pair(d2: &[f64], n: usize, sigma2: f64, dim: usize, shi
         kernel_values(&mut a[j..], KernelKind::Rbf, sigma2, dim, |i| d2[j * n + j + i]);
         // The fourth-order kernel from the same exponentials, as `KernelKind::eval_sq`.
         for (i, (bi, &ai)) in b[j..].iter_mut().zip(&a[j..]).enumerate() {
-            *bi = (1.0 - 2.0 * (d2[j * n + j + i] / sigma2) / d) * ai;
+            *bi = fourth_order(d2[j * n + j + i] / sigma2, d, ai);
         }
         a[j] += shift;
         b[j] += shift4;
