@@ -17,10 +17,10 @@ use faer::{Mat, MatRef};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::fit::{Form, Lssvm, System, Unpacked};
+use super::fit::{Lssvm, System};
 use super::kernel::{self, KernelKind};
 use super::settings::IntervalVariance;
-use super::smoother;
+use super::smoother::{Form, Unpacked};
 use super::tuning::{self, Axis, Choice, Cost, Target};
 use crate::error::Result;
 
@@ -229,7 +229,7 @@ impl Group {
             .map(|c| VARIANCE_FLOOR_REL * sample_variance(&yg[c * n..(c + 1) * n]).max(f64::MIN_POSITIVE) + f64::MIN_POSITIVE)
             .collect();
         // diag(LLᵀ − L − Lᵀ): one pass over P, shared by the noise model and its training values.
-        let gain = smoother::residual_gain(&main_fit)?;
+        let gain = main_fit.residual_gain()?;
         let targets = noise_targets(&main_fit, &gain);
         let (noise, noise_score) = match noise {
             NoiseSpec::Homoscedastic => (Noise::Homoscedastic { variance: homoscedastic_variance(&main_fit, &gain) }, f64::NAN),
@@ -393,7 +393,7 @@ pub(crate) struct Prepared<'a> {
 
 /// The targets of the heteroscedastic variance model, column-major `n × (k + 1)`: the squared
 /// residuals `e² = (α/γ)²` of each output, then `g = diag(LLᵀ − L − Lᵀ)` (`gain`, from
-/// [`smoother::residual_gain`]).
+/// [`Lssvm::residual_gain`]).
 pub(crate) fn noise_targets(main: &Lssvm, gain: &[f64]) -> Vec<f64> {
     let mut t: Vec<f64> = main.alpha.iter().map(|a| (a / main.gamma) * (a / main.gamma)).collect();
     t.extend_from_slice(gain);
@@ -401,7 +401,7 @@ pub(crate) fn noise_targets(main: &Lssvm, gain: &[f64]) -> Vec<f64> {
 }
 
 /// The homoscedastic `σ̂²_j = ‖e_j‖² / tr[(I − L)ᵀ(I − L)]` of every output of `main`, with
-/// `gain` from [`smoother::residual_gain`].
+/// `gain` from [`Lssvm::residual_gain`].
 pub(crate) fn homoscedastic_variance(main: &Lssvm, gain: &[f64]) -> Vec<f64> {
     let n = main.n;
     let trace: f64 = gain.iter().map(|gi| 1.0 + gi).sum::<f64>().max(DENOMINATOR_FLOOR);

@@ -14,7 +14,7 @@
 //! one variance model `(γ_v, σ_v)`. Otherwise each component is tuned and factorised alone.
 //!
 //! Files: `kernel` (kernels, [`KernelKind`]), `fit` (the solve), `tuning` (LOO search),
-//! `smoother` (`l(x)`, `L`), `intervals` (bias, variance, bands), `lowrank` (pivoted Cholesky
+//! `smoother` (`P` and its products), `linalg` (matrix helpers), `intervals` (bias, variance, bands), `lowrank` (pivoted Cholesky
 //! for the low-rank fits of wide kernels), `normal` (quantiles), `settings`.
 //!
 //! # Measured coverage
@@ -59,6 +59,7 @@
 mod fit;
 mod intervals;
 mod kernel;
+mod linalg;
 mod lowrank;
 mod normal;
 mod settings;
@@ -504,7 +505,7 @@ impl FittedEstimator {
     pub fn smoother_rows(&self, x: &[f64], output: usize) -> Result<Vec<f64>> {
         let m = self.check_points(x)?;
         let &(g, _) = self.map.get(output).ok_or_else(|| Error::invalid("output", format!("must be below {}, got {output}", self.q)))?;
-        let l = smoother::rows(&self.groups[g].main, &self.x, self.p, x)?;
+        let l = self.groups[g].main.smoother_rows(&self.x, self.p, x)?;
         Ok((0..m * self.n).map(|t| l[(t % self.n, t / self.n)]).collect())
     }
 
@@ -517,7 +518,7 @@ impl FittedEstimator {
     /// [`Error::InvalidParameter`] for `output ≥ q`.
     pub fn training_smoother(&self, output: usize) -> Result<Vec<f64>> {
         let &(g, _) = self.map.get(output).ok_or_else(|| Error::invalid("output", format!("must be below {}, got {output}", self.q)))?;
-        let l = smoother::training_matrix(&self.groups[g].main)?;
+        let l = self.groups[g].main.training_matrix()?;
         let n = self.n;
         Ok((0..n * n).map(|t| l[(t / n, t % n)]).collect())
     }
@@ -588,7 +589,7 @@ impl FittedEstimator {
                     Some(s) => {
                         s.eta_over_c.len() == n
                             && match s.form {
-                                fit::Form::LowRank => {
+                                smoother::Form::LowRank => {
                                     s.gamma == m.gamma && s.packed.len() % n == 0 && (1..=n / 2 + 1).contains(&(s.packed.len() / n))
                                 }
                                 _ => s.packed.len() == n * (n + 1) / 2,

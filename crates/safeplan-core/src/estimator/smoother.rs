@@ -1,137 +1,196 @@
-//! The LS-SVM as a linear smoother.
+//! The smoother data of an LS-SVM fit (`P` in one of three forms) and its products.
 //!
 //! At any point `x`, `d̂(x) = l(x)ᵀ Y` with `l(x) = P k(x) + Z⁻¹1/c`,
 //! `P = Z⁻¹ − Z⁻¹11ᵀZ⁻¹/c`, `c = 1ᵀZ⁻¹1`; its entries sum to one. On the training points the
 //! smoother matrix is `L = I − P/γ`, so the residuals are `(I − L)Y = α/γ`.
 
+use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::{Mat, MatRef};
+use serde::{Deserialize, Serialize};
 
-use super::fit::{Form, Lssvm};
-use super::kernel;
-use crate::error::{Error, Result};
+use super::linalg::add_columnwise;
 
-/// Smoother rows at query points: an `n × m` matrix whose column `j` is `l(xq_j)`.
-///
-/// `x` is the row-major `n × p` training input, `xq` the row-major `m × p` queries.
-///
-/// # Errors
-/// [`Error::NotFitted`] if the model was fitted without smoother data.
-pub(crate) fn rows(model: &Lssvm, x: &[f64], p: usize, xq: &[f64]) -> Result<Mat<f64>> {
-    let n = model.n;
-    let m = xq.len() / p.max(1);
-    let kq = kernel::cross_gram(x, n, xq, m, p, model.kernel, model.sigma2);
-    let s = model.smoother.as_ref().ok_or(Error::NotFitted)?;
-    Ok(s.unpack(n).rows(kq))
+/// How a [`Smoother`] holds `P`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub(crate) enum Form {
+    /// `P` itself (one triangular inversion more than the factorisation, `≈ n³` flops in all):
+    /// the main fit, whose `P` enters the leave-one-out residuals and the noise model.
+    Inverse,
+    /// The Cholesky factor `L` of `Z`, `P v = Z⁻¹v − (η/c) 1ᵀZ⁻¹v` by two triangular solves
+    /// (`n³/3` flops): the bias pilot, whose `P̃` is only ever applied to query batches.
+    Factor,
+    /// `P = γ (I − W Wᵀ)` with `W = [H | v]` (`n × (r + 1)`), from a pivoted Cholesky
+    /// factorisation `Ω ≈ F Fᵀ` of rank `r` (see [`super::fit::Lssvm::solve_lowrank`]): any fit whose
+    /// kernel matrix has a small numerical rank. `packed` holds `W` column by column; the
+    /// training smoother is `L = W Wᵀ`.
+    LowRank,
 }
 
-/// Adds the vector `v` to every column of `a`.
-pub(crate) fn add_columnwise(a: &mut Mat<f64>, v: &[f64]) {
-    for j in 0..a.ncols() {
-        for (i, vi) in v.iter().enumerate() {
-            a[(i, j)] += vi;
+/// The smoother data of a fit: everything `l(x)` and `L` need.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Smoother {
+    /// What `packed` holds.
+    pub form: Form,
+    /// `P = Z⁻¹ − Z⁻¹11ᵀZ⁻¹/c` ([`Form::Inverse`], symmetric) or the Cholesky factor `L` of `Z`
+    /// ([`Form::Factor`]): lower triangle packed column by column.
+    pub packed: Vec<f64>,
+    /// `Z⁻¹1 / c`: the smoother weights of the bias term.
+    pub eta_over_c: Vec<f64>,
+    /// `γ` (the scale of `P` in [`Form::LowRank`]; absent, zero, in models saved before it).
+    #[serde(default)]
+    pub gamma: f64,
+}
+
+impl Smoother {
+    /// `P` as a dense `n × n` matrix (`O(n³)` for [`Form::Factor`]).
+    pub fn p_matrix(&self, n: usize) -> Mat<f64> {
+        match self.form {
+            Form::Inverse => self.unpack(n).into_dense(),
+            Form::Factor | Form::LowRank => self.apply(n, Mat::<f64>::identity(n, n).as_ref()),
         }
     }
-}
 
-/// The training smoother matrix `L = I − P/γ` (`n × n`).
-///
-/// # Errors
-/// [`Error::NotFitted`] if the model was fitted without smoother data.
-pub(crate) fn training_matrix(model: &Lssvm) -> Result<Mat<f64>> {
-    let s = model.smoother.as_ref().ok_or(Error::NotFitted)?;
-    let pm = s.p_matrix(model.n);
-    Ok(Mat::from_fn(model.n, model.n, |i, j| f64::from(u8::from(i == j)) - pm[(i, j)] / model.gamma))
-}
+    /// `P v` for the columns of `v` (`n × m`).
+    pub fn apply(&self, n: usize, v: MatRef<'_, f64>) -> Mat<f64> {
+        self.unpack(n).apply(v)
+    }
 
-/// `diag(LLᵀ − L − Lᵀ)_i = Σ_j P_ij²/γ² − 1`: minus one plus the squared norm of row `i` of
-/// `I − L`. In the homoscedastic case `E e_i² = σ² (1 + g_i)`.
-///
-/// # Errors
-/// [`Error::NotFitted`] if the model was fitted without smoother data.
-pub(crate) fn residual_gain(model: &Lssvm) -> Result<Vec<f64>> {
-    let s = model.smoother.as_ref().ok_or(Error::NotFitted)?;
-    let n = model.n;
-    if s.form == Form::LowRank {
-        // L = W Wᵀ: diag(L²) − 2 diag(L), row i of W times WᵀW times its transpose.
-        let w = MatRef::from_column_major_slice(&s.packed, n, s.packed.len() / n);
-        let wm = w * (w.transpose() * w);
-        let mut out = vec![0.0; n];
-        for j in 0..w.ncols() {
-            for (i, acc) in out.iter_mut().enumerate() {
-                *acc += w[(i, j)] * (wm[(i, j)] - 2.0 * w[(i, j)]);
+    /// The packed matrix as a dense one, for repeated products: [`Form::Inverse`] gives `P`
+    /// (both triangles), [`Form::Factor`] `L` (zero above the diagonal).
+    pub fn unpack(&self, n: usize) -> Unpacked<'_> {
+        if self.form == Form::LowRank {
+            let dense = MatRef::from_column_major_slice(&self.packed, n, self.packed.len() / n).to_owned();
+            return Unpacked { smoother: self, dense, gamma: self.gamma };
+        }
+        let mut dense = Mat::<f64>::zeros(n, n);
+        let mut at = 0;
+        for j in 0..n {
+            let col = &self.packed[at..at + n - j];
+            at += n - j;
+            for (t, &v) in col.iter().enumerate() {
+                dense[(j + t, j)] = v;
+            }
+            if self.form == Form::Inverse {
+                for (t, &v) in col.iter().enumerate().skip(1) {
+                    dense[(j, j + t)] = v;
+                }
             }
         }
-        return Ok(out);
+        Unpacked { smoother: self, dense, gamma: self.gamma }
     }
-    let pm = if s.form == Form::Inverse { s.unpack(n).into_dense() } else { s.p_matrix(n) };
-    // Column by column (contiguous): every row's sum still runs over j = 0, 1, … in order.
-    let mut sq = vec![0.0; n];
-    for j in 0..n {
-        for (acc, v) in sq.iter_mut().zip(pm.col(j).iter()) {
-            *acc += v * v;
+
+    /// `P_ii`.
+    pub fn p_diagonal(&self, n: usize) -> Vec<f64> {
+        match self.form {
+            Form::Inverse => (0..n).map(|i| self.packed[Self::packed_offset(n, i, i)]).collect(),
+            Form::Factor => {
+                let p = self.p_matrix(n);
+                (0..n).map(|i| p[(i, i)]).collect()
+            }
+            Form::LowRank => {
+                let w = MatRef::from_column_major_slice(&self.packed, n, self.packed.len() / n);
+                let mut d = vec![0.0; n];
+                for j in 0..w.ncols() {
+                    for (acc, v) in d.iter_mut().zip(w.col(j).iter()) {
+                        *acc += v * v;
+                    }
+                }
+                d.into_iter().map(|l| self.gamma * (1.0 - l)).collect()
+            }
         }
     }
-    let g2 = model.gamma * model.gamma;
-    Ok(sq.into_iter().map(|v| v / g2 - 1.0).collect())
+
+    /// Offset of `P_ij` in the packed lower triangle (column-major, column `j` holds rows
+    /// `j..n`).
+    pub fn packed_offset(n: usize, i: usize, j: usize) -> usize {
+        let (i, j) = if i >= j { (i, j) } else { (j, i) };
+        // Columns 0..j hold n + (n − 1) + … + (n − j + 1) = j·n − j(j − 1)/2 entries.
+        j * n - j * j.saturating_sub(1) / 2 + (i - j)
+    }
+
+    /// Packs the lower triangle of a symmetric matrix.
+    pub(crate) fn pack(p: MatRef<'_, f64>) -> Vec<f64> {
+        let n = p.nrows();
+        let mut out = Vec::with_capacity(n * (n + 1) / 2);
+        for j in 0..n {
+            for i in j..n {
+                out.push(p[(i, j)]);
+            }
+        }
+        out
+    }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::super::kernel::KernelKind;
-    use super::*;
+/// A [`Smoother`] unpacked once for many products (unpacking costs `n²` copies).
+pub(crate) struct Unpacked<'a> {
+    smoother: &'a Smoother,
+    /// `P`, `L` or `W`, see [`Smoother::unpack`].
+    dense: Mat<f64>,
+    /// `γ`.
+    gamma: f64,
+}
 
-    fn model() -> (Lssvm, Vec<f64>, Vec<f64>, usize) {
-        let n = 40;
-        let x: Vec<f64> = (0..n)
-            .flat_map(|i| {
-                let t = i as f64 / n as f64;
-                [t * 3.0 - 1.5, (t * 17.0).sin()]
-            })
-            .collect();
-        let y: Vec<f64> = (0..n).flat_map(|i| [x[2 * i].sin() + 0.3 * x[2 * i + 1], (x[2 * i] * 2.0).cos()]).collect();
-        // Two outputs, column-major.
-        let ycm: Vec<f64> = (0..2).flat_map(|j| (0..n).map(move |i| (i, j))).map(|(i, j)| y[2 * i + j]).collect();
-        let d2 = kernel::pairwise_sq_dists(&x, n, 2);
-        let sys = super::super::fit::System { d2: &d2, n, dim: 2, kernel: KernelKind::Rbf, gamma: 30.0, sigma2: 0.7 };
-        let m = Lssvm::fit(&sys, &ycm, 2, Some(super::super::fit::Form::Inverse)).unwrap();
-        (m, x, ycm, n)
+impl Unpacked<'_> {
+    /// `P v` for the columns of `v` (`n × m`).
+    pub fn apply(&self, v: MatRef<'_, f64>) -> Mat<f64> {
+        match self.smoother.form {
+            Form::Inverse => &self.dense * v,
+            Form::Factor => {
+                let par = faer::get_global_parallelism();
+                let n = self.dense.nrows();
+                let mut u = v.to_owned();
+                solve_lower_triangular_in_place(self.dense.as_ref(), u.as_mut(), par);
+                solve_upper_triangular_in_place(self.dense.transpose(), u.as_mut(), par);
+                for j in 0..u.ncols() {
+                    let s: f64 = (0..n).map(|i| u[(i, j)]).sum();
+                    for (i, e) in self.smoother.eta_over_c.iter().enumerate() {
+                        u[(i, j)] -= e * s;
+                    }
+                }
+                u
+            }
+            Form::LowRank => {
+                // γ (v − W (Wᵀ v)).
+                let mut u = v.to_owned();
+                self.project_out(u.as_mut());
+                u * faer::Scale(self.gamma)
+            }
+        }
     }
 
-    #[test]
-    fn estimator_smoother_rows_sum_to_one_and_reproduce_the_fit() {
-        let (m, x, y, n) = model();
-        let l = training_matrix(&m).unwrap();
-        let fitted = m.fitted(&y);
-        for i in 0..n {
-            let s: f64 = (0..n).map(|j| l[(i, j)]).sum();
-            assert!((s - 1.0).abs() < 1e-10, "row {i} sums to {s}");
-            for out in 0..2 {
-                let ly: f64 = (0..n).map(|j| l[(i, j)] * y[out * n + j]).sum();
-                assert!((ly - fitted[out * n + i]).abs() < 1e-9);
+    /// `v ← v − W (Wᵀ v)` ([`Form::LowRank`]: `P v = γ` times this).
+    fn project_out(&self, v: faer::MatMut<'_, f64>) {
+        let wtv = self.dense.transpose() * v.as_ref();
+        faer::linalg::matmul::matmul(v, faer::Accum::Add, self.dense.as_ref(), wtv.as_ref(), -1.0, faer::get_global_parallelism());
+    }
+
+    /// Smoother rows `l(x) = P k(x) + Z⁻¹1/c` at the columns `k(x)` of `kq` (`n × m`), in
+    /// `kq`'s storage where the form allows.
+    pub fn rows(&self, mut kq: Mat<f64>) -> Mat<f64> {
+        let eta_over_c = &self.smoother.eta_over_c;
+        if self.smoother.form != Form::LowRank {
+            let mut l = self.apply(kq.as_ref());
+            add_columnwise(&mut l, eta_over_c);
+            return l;
+        }
+        // γ (k − W (Wᵀ k)) + η/c, the last step fused into one pass.
+        self.project_out(kq.as_mut());
+        let gamma = self.gamma;
+        let each = |mut col: faer::ColMut<'_, f64>| {
+            for (i, e) in eta_over_c.iter().enumerate() {
+                col[i] = gamma * col[i] + e;
             }
+        };
+        if kq.nrows() * kq.ncols() >= super::kernel::PARALLEL_ENTRIES {
+            rayon::iter::ParallelIterator::for_each(kq.par_col_iter_mut(), each);
+        } else {
+            kq.col_iter_mut().for_each(each);
         }
-        // Rows at arbitrary points reproduce the predictions there, and sum to one.
-        let xq = [0.1, 0.2, -3.0, 1.0, 0.77, -0.5];
-        let rq = rows(&m, &x, 2, &xq).unwrap();
-        let kq = kernel::cross_gram(&x, n, &xq, 3, 2, m.kernel, m.sigma2);
-        let pred = m.predict_from(kq.as_ref());
-        for j in 0..3 {
-            let s: f64 = (0..n).map(|i| rq[(i, j)]).sum();
-            assert!((s - 1.0).abs() < 1e-10);
-            for out in 0..2 {
-                let ly: f64 = (0..n).map(|i| rq[(i, j)] * y[out * n + i]).sum();
-                assert!((ly - pred[out * 3 + j]).abs() < 1e-9);
-            }
-        }
-        // At a training point the row equals the row of L.
-        let r0 = rows(&m, &x, 2, &x[6..8]).unwrap();
-        for i in 0..n {
-            assert!((r0[(i, 0)] - l[(3, i)]).abs() < 1e-9);
-        }
-        let g = residual_gain(&m).unwrap();
-        for i in 0..n {
-            let ll: f64 = (0..n).map(|j| l[(i, j)] * l[(i, j)]).sum();
-            assert!((g[i] - (ll - 2.0 * l[(i, i)])).abs() < 1e-9);
-        }
+        kq
+    }
+
+    /// The dense matrix (`P`, `L` or `W`).
+    pub fn into_dense(self) -> Mat<f64> {
+        self.dense
     }
 }

@@ -421,12 +421,12 @@ fn estimator_lowrank_fit_equals_the_exact_path() {
             let fast = Estimator::fit(&x, n, 2, &y, 2, &settings).unwrap();
             let g = &fast.groups[0];
             let form = |m: &Lssvm| m.smoother.as_ref().map(|s| s.form);
-            assert_eq!(form(&g.main), Some(fit::Form::LowRank), "γ = {gamma}, σ = {sigma}: main fit low-rank");
-            assert_eq!(form(&g.pilot), Some(fit::Form::LowRank), "γ = {gamma}, σ = {sigma}: pilot low-rank");
+            assert_eq!(form(&g.main), Some(smoother::Form::LowRank), "γ = {gamma}, σ = {sigma}: main fit low-rank");
+            assert_eq!(form(&g.pilot), Some(smoother::Form::LowRank), "γ = {gamma}, σ = {sigma}: pilot low-rank");
             fit::EXACT_ONLY.with(|c| c.set(true));
             let exact = Estimator::fit(&x, n, 2, &y, 2, &settings).unwrap();
             fit::EXACT_ONLY.with(|c| c.set(false));
-            assert_eq!(form(&exact.groups[0].main), Some(fit::Form::Inverse));
+            assert_eq!(form(&exact.groups[0].main), Some(smoother::Form::Inverse));
             let scale = 1e-3;
             let (coefficients, smoother) = (5e-9, 2e-4);
             let (cl, ch) = fast.confidence_interval(&xq, 0.05, false).unwrap();

@@ -457,7 +457,7 @@ mod tests {
                 let sp = Spectral::exact(&d2, n, 1, kind, sigma2, MatRef::from_column_major_slice(&y, n, 1)).unwrap();
                 let r = sp.loo(gamma);
                 let sys = super::super::fit::System { d2: &d2, n, dim: 1, kernel: kind, gamma, sigma2 };
-                let m = Lssvm::fit(&sys, &y, 1, Some(super::super::fit::Form::Inverse)).unwrap();
+                let m = Lssvm::fit(&sys, &y, 1, Some(super::super::smoother::Form::Inverse)).unwrap();
                 let r2 = m.loo_residuals().unwrap();
                 for i in 0..n {
                     assert!(
