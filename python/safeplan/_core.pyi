@@ -548,6 +548,13 @@ class SingleIntegrator:
     def disturbance_dim(self) -> int:
         """Dimension of the disturbance ``d`` (the columns of ``E``): ``dim``."""
     @property
+    def periods(self) -> list[float | None]:
+        """The period of each state coordinate, ``None`` where it is not periodic."""
+    @property
+    def control_authority(self) -> float | None:
+        """The largest disturbance the controls always overcome (``None`` if not known in
+        closed form, as for linear dynamics)."""
+    @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters: the identity, ``(dim, dim)``."""
     def rate(
@@ -646,6 +653,13 @@ class LinearDynamics:
     def disturbance_dim(self) -> int:
         """Dimension of the disturbance ``d``, ``p`` (the columns of ``E``)."""
     @property
+    def periods(self) -> list[float | None]:
+        """The period of each state coordinate, ``None`` where it is not periodic."""
+    @property
+    def control_authority(self) -> float | None:
+        """The largest disturbance the controls always overcome (``None`` if not known in
+        closed form, as for linear dynamics)."""
+    @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters, shape ``(n, p)`` (a new array)."""
     def rate(
@@ -719,6 +733,13 @@ class Unicycle:
     @property
     def disturbance_dim(self) -> int:
         """Dimension of the disturbance ``d``: 2, a planar velocity."""
+    @property
+    def periods(self) -> list[float | None]:
+        """The period of each state coordinate, ``None`` where it is not periodic."""
+    @property
+    def control_authority(self) -> float | None:
+        """The largest disturbance the controls always overcome (``None`` if not known in
+        closed form, as for linear dynamics)."""
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters: ``[[1, 0], [0, 1], [0, 0]]``."""
@@ -798,6 +819,13 @@ class DoubleIntegrator:
     def disturbance_dim(self) -> int:
         """Dimension of the disturbance ``d``: ``dim``."""
     @property
+    def periods(self) -> list[float | None]:
+        """The period of each state coordinate, ``None`` where it is not periodic."""
+    @property
+    def control_authority(self) -> float | None:
+        """The largest disturbance the controls always overcome (``None`` if not known in
+        closed form, as for linear dynamics)."""
+    @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters: ``[[0], [I]]``, ``(2 dim, dim)``."""
     def rate(
@@ -862,8 +890,9 @@ class SolveReport:
     """
 
     @property
-    def status(self) -> Literal["converged", "time_limit", "unreachable", "running"]:
-        """How the call ended (``"running"`` in the progress reports of a callback).
+    def status(self) -> Literal["converged", "time_limit", "unreachable"]:
+        """How the call ended (``"time_limit"`` in the progress reports of a callback:
+        the work so far stopped at the end of a slice).
 
         ``"converged"``
             All requested samples are in and their fixed point is solved.
@@ -1411,7 +1440,7 @@ class Planner:
         dt_secs: float | None = None,
         control_period_secs: float | None = None,
         sensor_period_secs: float | None = None,
-        max_time_secs: float = 20.0,
+        max_time_secs: float | None = None,
     ) -> Rollout:
         """Drive the robust feedback from ``start`` in closed loop.
 
@@ -1440,8 +1469,8 @@ class Planner:
             How long a control is held; default ``step_secs / 2``.
         sensor_period_secs : float, optional
             Recording period; default the control period.
-        max_time_secs : float, default 20.0
-            Time-out.
+        max_time_secs : float, optional
+            Time-out; default 20 s.
 
         Returns
         -------
@@ -1656,6 +1685,22 @@ class Lssvm:
     def __reduce__(self) -> tuple[Callable[[bytes], Lssvm], tuple[bytes]]: ...
 
 @final
+class HoldRule:
+    """The rule of a closed loop applied more often than its game's step: hold the last
+    certified input until the step it was certified for has elapsed (what
+    :meth:`Planner.rollout` applies, for controllers driven from Python)."""
+
+    def __init__(self) -> None: ...
+    def apply(
+        self, t: float, value: float, control: ArrayLike, step_secs: float
+    ) -> NDArray[np.float64]:
+        """The input to apply at time ``t``: ``control`` where its guaranteed time to goal
+        ``value`` is finite (then remembered), else the last certified input while its step
+        ``step_secs`` has not elapsed, else ``control``."""
+    def reset(self) -> None:
+        """Forgets the held input."""
+
+@final
 class Rollout:
     """One closed-loop run, from :meth:`Planner.rollout`."""
 
@@ -1693,7 +1738,7 @@ def simulate(
     dt_secs: float | None = None,
     control_period_secs: float | None = None,
     sensor_period_secs: float | None = None,
-    max_time_secs: float = 20.0,
+    max_time_secs: float | None = None,
 ) -> Rollout:
     """One closed-loop run in ``planner``'s problem; see :func:`safeplan.simulate`.
 
@@ -1722,7 +1767,7 @@ def rollouts(
     dt_secs: float | None = None,
     control_period_secs: float | None = None,
     sensor_period_secs: float | None = None,
-    max_time_secs: float = 20.0,
+    max_time_secs: float | None = None,
 ) -> list[Rollout]:
     """Runs of the planner's feedback from every row of ``starts`` ``(m, state_dim)``, in
     parallel on all cores (GIL released, Ctrl-C answered every 32 starts), in order.

@@ -32,7 +32,7 @@ def simulate(
     dt_secs: float | None = None,
     control_period_secs: float | None = None,
     sensor_period_secs: float | None = None,
-    max_time_secs: float = 20.0,
+    max_time_secs: float | None = None,
 ) -> _core.Rollout:
     """One closed-loop run.
 
@@ -60,7 +60,8 @@ def simulate(
     dt_secs, control_period_secs, sensor_period_secs : float, optional
         Defaults: control period ``h / 2`` of the planner's step, sensor period the
         control period, RK4 step a tenth of the control period.
-    max_time_secs : float, default 20.0
+    max_time_secs : float, optional
+        Time-out; default 20 s.
 
     Returns
     -------

@@ -251,28 +251,36 @@ impl Dynamics {
         }
     }
 
+    /// The period of each state coordinate (`None` where it is not periodic): the unicycle's
+    /// heading wraps at `2π`. What differencing a trajectory must unwrap, and what the state
+    /// box leaves unbounded.
+    pub fn periods(&self) -> Vec<Option<f64>> {
+        let mut period = vec![None; self.state_dim()];
+        if let Dynamics::Unicycle { .. } = self {
+            period[2] = Some(std::f64::consts::TAU);
+        }
+        period
+    }
+
     /// The state box `X`: the workspace box for the position and the dynamics' own bounds for
     /// the other coordinates, with the period of each periodic coordinate.
     pub fn state_bounds(&self, world: &World) -> (Vec<f64>, Vec<f64>, Vec<Option<f64>>) {
         let mut lo = world.lower().to_vec();
         let mut hi = world.upper().to_vec();
-        let mut period = vec![None; lo.len()];
         match self {
             Dynamics::Unicycle { .. } => {
                 lo.push(-std::f64::consts::PI);
                 hi.push(std::f64::consts::PI);
-                period.push(Some(std::f64::consts::TAU));
             }
             Dynamics::DoubleIntegrator { dim, max_speed, .. } => {
                 for _ in 0..*dim {
                     lo.push(-max_speed);
                     hi.push(*max_speed);
-                    period.push(None);
                 }
             }
             _ => {}
         }
-        (lo, hi, period)
+        (lo, hi, self.periods())
     }
 
     /// Checks that the dynamics fit the world.

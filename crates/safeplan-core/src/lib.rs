@@ -4,18 +4,20 @@
 //! (possibly state-dependent) set. The [`planner`] solves the time-optimal approach–evasion game
 //! on incrementally sampled states, giving a robust feedback and its capture basin.
 
+//!
+//! Modules, from the bottom up (each uses only those above it): [`error`]; [`sets`] (regions,
+//! control and disturbance sets); [`world`] (workspace and collisions); [`dynamics`];
+//! [`problem`] (the game: world, dynamics, goal, disturbance set); [`planner`] (its sampled
+//! solution and feedback); [`sim`] (the closed loop: integrator, true fields, feedback,
+//! rollouts). The [`estimator`] of the disturbance stands apart: it uses [`error`] only.
+
 pub mod dynamics;
 pub mod error;
 pub mod estimator;
-pub mod evaluation;
-pub mod fields;
-pub mod interpolation;
 pub mod planner;
-pub mod sampling;
+pub mod problem;
 pub mod sets;
 pub mod sim;
-pub mod simplex_stencil;
-pub mod spatial;
 pub mod world;
 
 pub use error::{Error, Result};

@@ -1,5 +1,6 @@
 //! The game being solved: world, dynamics, goal and disturbance set, validated together, with
-//! the constants derived from them.
+//! the constants derived from them. It holds no solver settings: the same game is solved by
+//! every scheme, and simulated without any planner.
 
 use serde::{Deserialize, Serialize};
 
@@ -7,8 +8,6 @@ use crate::dynamics::{wrap_angle, Dynamics};
 use crate::error::{Error, Result};
 use crate::sets::{DisturbanceSet, Region};
 use crate::world::{GoalRegion, World};
-
-use super::params::{PlannerSettings, Scheme};
 
 /// A validated time-optimal approach–evasion problem.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -21,8 +20,6 @@ pub struct Problem {
     pub goal: GoalRegion,
     /// The disturbance set the game is played against.
     pub disturbance: DisturbanceSet,
-    /// Settings.
-    pub settings: PlannerSettings,
     /// State box, lower corner.
     pub lower: Vec<f64>,
     /// State box, upper corner.
@@ -39,15 +36,10 @@ impl Problem {
     /// Validates and assembles a problem.
     ///
     /// # Errors
-    /// Settings out of range; dynamics that do not fit the world; a goal of the wrong dimension,
+    /// Dynamics that do not fit the world; a goal of the wrong dimension,
     /// outside the workspace or inside obstacles; a disturbance set of the wrong dimension, or so
     /// large that the controls can nowhere overcome it.
-    pub fn new(world: World, dynamics: Dynamics, goal: Region, disturbance: DisturbanceSet, settings: PlannerSettings) -> Result<Self> {
-        let mut settings = settings;
-        if settings.nearest_candidates.is_none() && settings.scheme == Scheme::Nearest && settings.rebuild_growth == 1.0 {
-            settings.nearest_candidates = Some(PlannerSettings::default_nearest_candidates(dynamics.state_dim()));
-        }
-        settings.validate()?;
+    pub fn new(world: World, dynamics: Dynamics, goal: Region, disturbance: DisturbanceSet) -> Result<Self> {
         dynamics.check_world(&world)?;
         if goal.dim() != world.dim() {
             return Err(Error::dims(
@@ -76,10 +68,7 @@ impl Problem {
             }
         }
         let sup = disturbance.sup_norm(p);
-        let true_sup = match &disturbance {
-            DisturbanceSet::Ball { radius, .. } => *radius,
-            DisturbanceSet::Grid(g) => g.sup_norm(),
-        };
+        let true_sup = disturbance.bound();
         if let Some(authority) = dynamics.control_authority() {
             if true_sup >= authority {
                 return Err(Error::InvalidProblem(format!(
@@ -93,7 +82,7 @@ impl Problem {
         let (lower, upper, periodic) = dynamics.state_bounds(&world);
         let speed_bound = dynamics.speed_bound(&world, sup);
         let lipschitz = dynamics.lipschitz();
-        Ok(Problem { world, dynamics, goal, disturbance, settings, lower, upper, periodic, speed_bound, lipschitz })
+        Ok(Problem { world, dynamics, goal, disturbance, lower, upper, periodic, speed_bound, lipschitz })
     }
 
     /// State dimension.
@@ -122,27 +111,6 @@ impl Problem {
             if p.is_some() {
                 x[i] = wrap_angle(x[i]);
             }
-        }
-    }
-
-    /// The Delaunay stencils of an interpolating scheme over these states (2-D states; other
-    /// dimensions find a simplex among each point's nearest samples when it is queried).
-    pub fn stencils(&self, states: &[f64]) -> Option<crate::interpolation::Stencils> {
-        if self.settings.scheme.interpolates() && self.state_dim() == 2 {
-            crate::interpolation::Stencils::new(states)
-        } else {
-            None
-        }
-    }
-
-    /// Whether the scheme treats `x` as arrived: in the goal, or for iGame within its dilation.
-    pub fn is_goal_state(&self, x: &[f64], dilation: f64) -> bool {
-        let pos = &x[..self.position_dim()];
-        match self.settings.scheme {
-            // The paper's dilated goal, but only where the goal is in sight: a dilation that
-            // reaches through a wall would mark the far side as arrived.
-            Scheme::Igame => self.goal.distance(pos) <= dilation && self.world.motion_free(pos, &self.goal.closest_point(pos)),
-            Scheme::Nearest | Scheme::Barycentric => self.goal.contains(pos),
         }
     }
 }

@@ -314,6 +314,16 @@ fn sphere_point(m: usize, k: usize) -> Vec<f64> {
     }
 }
 
+/// The cell of a regular grid of `points` nodes over `[lower, upper]` holding `p` on one axis,
+/// and `p`'s fraction across it: the one clamping rule of the grid interpolants (positions
+/// outside the grid take the value at its edge).
+pub fn grid_cell(p: f64, lower: f64, upper: f64, points: usize) -> (usize, f64) {
+    let cells = (points - 1) as f64;
+    let t = ((p - lower) / (upper - lower) * cells).clamp(0.0, cells);
+    let i = (t.floor() as usize).min(points - 2);
+    (i, t - i as f64)
+}
+
 /// A per-state box of disturbances on a regular grid over the position coordinates: the form in
 /// which the estimator's confidence boxes reach the planner. Bilinear (multilinear) inside the
 /// grid and clamped outside it.
@@ -361,11 +371,7 @@ impl GridBoxField {
         let mut base = vec![0usize; k];
         let mut frac = vec![0.0; k];
         for a in 0..k {
-            let cells = (self.shape[a] - 1) as f64;
-            let t = ((p[a] - self.lower[a]) / (self.upper[a] - self.lower[a]) * cells).clamp(0.0, cells);
-            let i = (t.floor() as usize).min(self.shape[a] - 2);
-            base[a] = i;
-            frac[a] = t - i as f64;
+            (base[a], frac[a]) = grid_cell(p[a], self.lower[a], self.upper[a], self.shape[a]);
         }
         lo[..self.dim].iter_mut().for_each(|v| *v = 0.0);
         hi[..self.dim].iter_mut().for_each(|v| *v = 0.0);
@@ -429,7 +435,19 @@ impl DisturbanceSet {
         }
     }
 
-    /// `sup_x max_{d ∈ D(x)} |d|`.
+    /// The set's own bound `sup_x max_{d ∈ D(x)} |d|`: the radius of a ball, the largest
+    /// corner norm of a grid of boxes. What is compared with the control authority and reported
+    /// as the disturbance bound (unlike [`DisturbanceSet::sup_norm`], which bounds the polytope
+    /// the game actually plays against).
+    pub fn bound(&self) -> f64 {
+        match self {
+            DisturbanceSet::Ball { radius, .. } => *radius,
+            DisturbanceSet::Grid(g) => g.sup_norm(),
+        }
+    }
+
+    /// `sup_x max_{d ∈ D(x)} |d|` over the polytope played against (for a ball, its
+    /// circumscribing polygon or box).
     pub fn sup_norm(&self, p: usize) -> f64 {
         match self {
             DisturbanceSet::Ball { radius, directions } => {

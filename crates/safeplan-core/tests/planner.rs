@@ -236,7 +236,7 @@ fn patching_keeps_the_parameters_until_the_rebuild_factor() {
     r.solve(1500, None, &|| false).unwrap();
     assert!(r.epoch_stats().iter().all(|s| !s.patched) && r.cached_graph().is_none());
     // The report's memory per sample is the graph's bytes over the samples, within the bound.
-    let report = p.report(safeplan_core::planner::Status::Converged);
+    let report = p.report();
     assert_eq!(report.bytes_per_sample, report.graph_bytes as f64 / 5063.0);
     assert!(report.bytes_per_sample < (17 * 32 * 9 + 5) as f64, "{}", report.bytes_per_sample);
 }

@@ -71,6 +71,19 @@ macro_rules! dynamics_methods {
                 to_matrix(py, self.dynamics.disturbance_matrix(), self.dynamics.disturbance_dim())
             }
 
+            /// The period of each state coordinate (`None` where it is not periodic).
+            #[getter]
+            fn periods(&self) -> Vec<Option<f64>> {
+                self.dynamics.periods()
+            }
+
+            /// The largest disturbance the controls always overcome (`None` when not known in
+            /// closed form, as for linear dynamics).
+            #[getter]
+            fn control_authority(&self) -> Option<f64> {
+                self.dynamics.control_authority()
+            }
+
             /// The rate `g(x, u) + E d` at `(m, state_dim)` states and `(m, control_dim)`
             /// controls; `d = 0` when `disturbances` is omitted.
             #[pyo3(signature = (states, controls, disturbances = None))]

@@ -5,6 +5,7 @@ mod disturbance;
 mod dynamics;
 mod errors;
 mod estimator;
+mod feedback;
 mod geometry;
 mod planner;
 mod sim;
@@ -31,6 +32,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyVortexField>()?;
     m.add_class::<sim::PyGridField>()?;
     m.add_class::<sim::PyRollout>()?;
+    m.add_class::<feedback::PyHoldRule>()?;
     m.add_class::<disturbance::PyDisturbanceBoxes>()?;
     m.add_class::<estimator::PyLssvm>()?;
     m.add_function(wrap_pyfunction!(estimator::_lssvm_from_bytes, m)?)?;

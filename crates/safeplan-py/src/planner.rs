@@ -6,9 +6,10 @@ use std::time::{Duration, Instant};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use safeplan_core::planner::{Planner, PlannerSettings, Scheme, SolveReport, SolverKind, Status};
-use safeplan_core::sampling::SamplerKind;
+use safeplan_core::planner::{EpochParams, SolveReport};
+use safeplan_core::planner::{OptionValue, Planner, PlannerSettings, Status, SAMPLES_WITHOUT_LIMIT};
 use safeplan_core::sets::DisturbanceSet;
+use safeplan_core::sim::rollout::rollout;
 
 use crate::convert::{states, to_matrix};
 use crate::disturbance::PyDisturbanceBoxes;
@@ -17,6 +18,7 @@ use crate::errors::{IntoPy, InvalidParameterError};
 use crate::geometry::{region_of, shape_object, PyWorld};
 use crate::sim::PyRollout;
 use crate::simulate::{native_disturbance, sim_settings};
+use pyo3::types::PyString;
 
 /// Length of one piece of work between checks for Ctrl-C.
 const SLICE: Duration = Duration::from_millis(50);
@@ -34,7 +36,7 @@ pub struct PySolveReport {
 
 #[pymethods]
 impl PySolveReport {
-    /// `"converged"`, `"time_limit"`, `"unreachable"`, or `"running"` in progress reports.
+    /// `"converged"`, `"time_limit"` or `"unreachable"`.
     #[getter]
     fn status(&self) -> &'static str {
         self.report.status.name()
@@ -96,45 +98,28 @@ impl PySolveReport {
     }
 }
 
-/// Reads the keyword options into settings; unknown names are errors.
+/// A Python value as the core's option parser reads it.
+fn option_value(value: &Bound<'_, PyAny>) -> OptionValue {
+    if value.is_none() {
+        OptionValue::Absent
+    } else if let Ok(text) = value.cast::<PyString>() {
+        OptionValue::Text(text.to_string_lossy().into_owned())
+    } else if let Ok(i) = value.extract::<i64>() {
+        OptionValue::Int(i)
+    } else if let Ok(f) = value.extract::<f64>() {
+        OptionValue::Float(f)
+    } else {
+        OptionValue::Other(value.get_type().name().map_or_else(|_| "?".into(), |n| n.to_string()))
+    }
+}
+
+/// Reads the keyword options into settings (the core parses each; unknown names are errors).
 fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSettings> {
     let mut s = PlannerSettings::default();
     let Some(options) = options else { return Ok(s) };
     for (key, value) in options.iter() {
         let key: String = key.extract()?;
-        let bad = |e: PyErr| InvalidParameterError::new_err(format!("option {key}: {e}"));
-        match key.as_str() {
-            "scheme" => s.scheme = Scheme::parse(&value.extract::<String>().map_err(bad)?).py()?,
-            "solver" => s.solver = SolverKind::parse(&value.extract::<String>().map_err(bad)?).py()?,
-            "sampler" => {
-                s.sampler = match value.extract::<String>().map_err(bad)?.as_str() {
-                    "halton" => SamplerKind::Halton,
-                    "uniform" => SamplerKind::Uniform,
-                    other => {
-                        return Err(InvalidParameterError::new_err(format!(
-                            "invalid sampler: expected 'halton' or 'uniform', got {other:?}"
-                        )))
-                    }
-                }
-            }
-            "theta" => s.theta = value.extract().map_err(bad)?,
-            "initial_samples" => s.initial_samples = value.extract().map_err(bad)?,
-            "epoch_growth" => s.epoch_growth = value.extract().map_err(bad)?,
-            "rebuild_growth" => s.rebuild_growth = value.extract().map_err(bad)?,
-            "nearest_candidates" => s.nearest_candidates = value.extract().map_err(bad)?,
-            "min_inputs" => s.min_inputs = value.extract().map_err(bad)?,
-            "max_inputs" => s.max_inputs = value.extract().map_err(bad)?,
-            "disturbance_directions" => s.disturbance_directions = value.extract().map_err(bad)?,
-            "probes_per_sample" => s.probes_per_sample = value.extract().map_err(bad)?,
-            "max_probes" => s.max_probes = value.extract().map_err(bad)?,
-            "max_sweeps" => s.max_sweeps = value.extract().map_err(bad)?,
-            other => {
-                return Err(InvalidParameterError::new_err(format!(
-                    "unknown option {other:?}; known options: scheme, solver, sampler, theta, initial_samples, \
-                     epoch_growth, rebuild_growth, nearest_candidates, min_inputs, max_inputs, disturbance_directions, probes_per_sample, max_probes, max_sweeps"
-                )))
-            }
-        }
+        s.set(&key, &option_value(&value)).py()?;
     }
     Ok(s)
 }
@@ -166,7 +151,7 @@ impl PyPlanner {
         Ok((out, single))
     }
 
-    fn params(&self) -> Option<&safeplan_core::planner::EpochParams> {
+    fn params(&self) -> Option<&EpochParams> {
         self.inner.params()
     }
 }
@@ -223,7 +208,7 @@ impl PyPlanner {
             (None, None) => return Err(InvalidParameterError::new_err("give max_samples, time_limit_secs or both")),
             (Some(0), _) => return Err(InvalidParameterError::new_err("max_samples must be positive")),
             (Some(n), _) => n,
-            (None, Some(_)) => 1 << 26,
+            (None, Some(_)) => SAMPLES_WITHOUT_LIMIT,
         };
         if let Some(cb) = &callback {
             if !cb.is_callable() {
@@ -240,8 +225,7 @@ impl PyPlanner {
             let finished = report.status != Status::TimeLimit || end.is_some_and(|e| Instant::now() >= e);
             if let Some(cb) = &callback {
                 if finished || last_callback.elapsed() >= CALLBACK_EVERY {
-                    let status = if finished { report.status } else { Status::Running };
-                    cb.call1((PySolveReport { report: SolveReport { status, ..report } },))?;
+                    cb.call1((PySolveReport { report },))?;
                     last_callback = Instant::now();
                 }
             }
@@ -284,7 +268,7 @@ impl PyPlanner {
     }
 
     /// Drives the robust feedback from `start` in closed loop against a true disturbance.
-    #[pyo3(signature = (start, disturbance = None, *, dt_secs = None, control_period_secs = None, sensor_period_secs = None, max_time_secs = 20.0))]
+    #[pyo3(signature = (start, disturbance = None, *, dt_secs = None, control_period_secs = None, sensor_period_secs = None, max_time_secs = None))]
     fn rollout(
         &self,
         py: Python<'_>,
@@ -293,7 +277,7 @@ impl PyPlanner {
         dt_secs: Option<f64>,
         control_period_secs: Option<f64>,
         sensor_period_secs: Option<f64>,
-        max_time_secs: f64,
+        max_time_secs: Option<f64>,
     ) -> PyResult<PyRollout> {
         let dim = self.inner.problem().state_dim();
         let start = crate::convert::vector(start, "start", Some(dim))?;
@@ -302,14 +286,14 @@ impl PyPlanner {
             InvalidParameterError::new_err("disturbance must be None, 'adversarial', or a UniformField, VortexField or GridField")
         })?;
         let inner = &self.inner;
-        let rollout = py.detach(|| inner.rollout(&start, &disturbance, &settings)).py()?;
+        let rollout = py.detach(|| rollout(inner, &start, &disturbance, &settings)).py()?;
         Ok(PyRollout { rollout, state_dim: dim, control_dim: self.inner.problem().dynamics.control_dim() })
     }
 
     /// A planner for the same problem and samples against a smaller disturbance set.
     #[pyo3(signature = (*, disturbance_bound = None, disturbance = None))]
     fn derive(&self, disturbance_bound: Option<f64>, disturbance: Option<PyRef<'_, PyDisturbanceBoxes>>) -> PyResult<Self> {
-        let directions = self.inner.problem().settings.disturbance_directions;
+        let directions = self.inner.settings().disturbance_directions;
         let set = match (disturbance_bound, disturbance) {
             (Some(r), None) => DisturbanceSet::Ball { radius: r, directions },
             (None, Some(boxes)) => DisturbanceSet::Grid(boxes.field.clone()),
@@ -363,13 +347,13 @@ impl PyPlanner {
     /// The successor scheme, `"igame"`, `"nearest"` or `"barycentric"`.
     #[getter]
     fn scheme(&self) -> &'static str {
-        self.inner.problem().settings.scheme.name()
+        self.inner.settings().scheme.name()
     }
 
     /// The nearest rule's guard in use (1 for the other schemes).
     #[getter]
     fn nearest_candidates(&self) -> usize {
-        self.inner.problem().settings.guard()
+        self.inner.settings().guard()
     }
 
     /// The seed.
@@ -381,10 +365,7 @@ impl PyPlanner {
     /// The disturbance bound r.
     #[getter]
     pub(crate) fn disturbance_bound(&self) -> f64 {
-        match &self.inner.problem().disturbance {
-            DisturbanceSet::Ball { radius, .. } => *radius,
-            DisturbanceSet::Grid(g) => g.sup_norm(),
-        }
+        self.inner.problem().disturbance.bound()
     }
 
     /// Dimension of the state.
@@ -417,11 +398,10 @@ impl PyPlanner {
         dynamics_object(py, &self.inner.problem().dynamics)
     }
 
-    /// The report of the current state.
+    /// The report of the current state, with the status of the last `solve`.
     #[getter]
     fn report(&self) -> PySolveReport {
-        let status = if self.inner.params().is_some() { Status::Converged } else { Status::TimeLimit };
-        PySolveReport { report: self.inner.report(status) }
+        PySolveReport { report: self.inner.report() }
     }
 
     fn __repr__(&self) -> String {
@@ -429,7 +409,7 @@ impl PyPlanner {
         format!(
             "Planner({}, scheme='{}', disturbance_bound={}, samples={})",
             p.dynamics.name(),
-            p.settings.scheme.name(),
+            self.inner.settings().scheme.name(),
             self.disturbance_bound(),
             self.inner.samples().len() / p.state_dim()
         )

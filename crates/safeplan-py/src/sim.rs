@@ -2,7 +2,7 @@
 
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
-use safeplan_core::fields::Field;
+use safeplan_core::sim::fields::Field;
 use safeplan_core::sim::Rollout;
 
 use crate::convert::{array, matrix, to_matrix, vector};

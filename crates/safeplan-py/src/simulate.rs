@@ -5,8 +5,9 @@ use std::cell::RefCell;
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use safeplan_core::planner::{Planner, RolloutDisturbance};
-use safeplan_core::sim::{simulate as core_simulate, SimSettings};
+use safeplan_core::planner::Planner;
+use safeplan_core::sim::rollout::{rollout, rollouts as core_rollouts, RolloutDisturbance};
+use safeplan_core::sim::{simulate as core_simulate, Rollout, SimSettings, SimTiming};
 use safeplan_core::Error;
 
 use crate::convert::{matrix, vector};
@@ -17,24 +18,16 @@ use crate::sim::{field_of, PyRollout};
 /// Starts simulated between checks for Ctrl-C in `rollouts`.
 const ROLLOUT_CHUNK: usize = 32;
 
-/// The timing of a run; the control period defaults to half the planner's step `h`.
+/// The timing of a run of `planner`'s feedback, the core's defaults for what is not given.
 pub fn sim_settings(
     planner: &Planner,
     dt_secs: Option<f64>,
     control_period_secs: Option<f64>,
     sensor_period_secs: Option<f64>,
-    max_time_secs: f64,
+    max_time_secs: Option<f64>,
 ) -> PyResult<SimSettings> {
     let h = planner.params().map(|p| p.step).ok_or_else(|| crate::errors::to_py(Error::NotSolved))?;
-    let control = control_period_secs.unwrap_or(0.5 * h);
-    let settings = SimSettings {
-        dt_secs: dt_secs.unwrap_or(control / 10.0),
-        control_period_secs: control,
-        sensor_period_secs: sensor_period_secs.unwrap_or(control),
-        max_time_secs,
-    };
-    settings.validate().py()?;
-    Ok(settings)
+    SimTiming { dt_secs, control_period_secs, sensor_period_secs, max_time_secs }.settings(h).py()
 }
 
 /// A native disturbance: `None`, `"adversarial"` (of norm `radius`) or a field object.
@@ -46,7 +39,7 @@ pub fn native_disturbance(obj: Option<&Bound<'_, PyAny>>, radius: f64) -> Option
     }
 }
 
-fn rollout_object(planner: &Planner, rollout: safeplan_core::sim::Rollout) -> PyRollout {
+fn rollout_object(planner: &Planner, rollout: Rollout) -> PyRollout {
     let p = planner.problem();
     PyRollout { rollout, state_dim: p.state_dim(), control_dim: p.dynamics.control_dim() }
 }
@@ -54,7 +47,7 @@ fn rollout_object(planner: &Planner, rollout: safeplan_core::sim::Rollout) -> Py
 /// One closed-loop run; see the stub for the contract.
 #[pyfunction]
 #[pyo3(signature = (planner, start, disturbance = None, *, controller = None, dt_secs = None,
-    control_period_secs = None, sensor_period_secs = None, max_time_secs = 20.0))]
+    control_period_secs = None, sensor_period_secs = None, max_time_secs = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate(
     py: Python<'_>,
@@ -65,7 +58,7 @@ pub fn simulate(
     dt_secs: Option<f64>,
     control_period_secs: Option<f64>,
     sensor_period_secs: Option<f64>,
-    max_time_secs: f64,
+    max_time_secs: Option<f64>,
 ) -> PyResult<PyRollout> {
     let inner = &planner.inner;
     let problem = inner.problem();
@@ -73,7 +66,7 @@ pub fn simulate(
     let settings = sim_settings(inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;
     let native = native_disturbance(disturbance, planner.disturbance_bound());
     if let (None, Some(d)) = (controller, &native) {
-        let rollout = py.detach(|| inner.rollout(&start, d, &settings)).py()?;
+        let rollout = py.detach(|| rollout(inner, &start, d, &settings)).py()?;
         return Ok(rollout_object(inner, rollout));
     }
     if matches!(native, Some(RolloutDisturbance::Adversarial { .. })) {
@@ -135,7 +128,7 @@ pub fn simulate(
 /// Many runs of the planner's own feedback, in parallel; see the stub.
 #[pyfunction]
 #[pyo3(signature = (planner, starts, disturbance = None, *, dt_secs = None, control_period_secs = None,
-    sensor_period_secs = None, max_time_secs = 20.0))]
+    sensor_period_secs = None, max_time_secs = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollouts(
     py: Python<'_>,
@@ -145,7 +138,7 @@ pub fn rollouts(
     dt_secs: Option<f64>,
     control_period_secs: Option<f64>,
     sensor_period_secs: Option<f64>,
-    max_time_secs: f64,
+    max_time_secs: Option<f64>,
 ) -> PyResult<Vec<PyRollout>> {
     let inner = &planner.inner;
     let n = inner.problem().state_dim();
@@ -156,7 +149,7 @@ pub fn rollouts(
     })?;
     let mut out = Vec::with_capacity(data.len() / n);
     for chunk in data.chunks(ROLLOUT_CHUNK * n) {
-        let runs = py.detach(|| safeplan_core::evaluation::rollouts(inner, chunk, &d, &settings)).py()?;
+        let runs = py.detach(|| core_rollouts(inner, chunk, &d, &settings)).py()?;
         out.extend(runs.into_iter().map(|r| rollout_object(inner, r)));
         py.check_signals()?;
     }

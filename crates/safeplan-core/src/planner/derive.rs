@@ -24,12 +24,12 @@ impl Planner {
     pub fn derive(&self, disturbance: DisturbanceSet) -> Result<Planner> {
         let p = &self.problem;
         if let DisturbanceSet::Ball { directions, .. } = &disturbance {
-            if *directions != p.settings.disturbance_directions {
+            if *directions != self.settings.disturbance_directions {
                 return Err(Error::invalid("disturbance_directions", "the derived set must use the settings' directions"));
             }
         }
         let goal = p.goal.region().clone();
-        let mut derived = Planner::new(p.world.clone(), p.dynamics.clone(), goal, disturbance, p.settings.clone(), self.seed)?;
+        let mut derived = Planner::new(p.world.clone(), p.dynamics.clone(), goal, disturbance, self.settings.clone(), self.seed)?;
         derived.sampler = self.sampler.clone();
         derived.store = self.store.clone();
         Ok(derived)

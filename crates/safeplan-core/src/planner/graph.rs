@@ -8,9 +8,9 @@ use rayon::prelude::*;
 use crate::dynamics::Stepper;
 use crate::error::{Error, Result};
 
-use super::params::EpochParams;
-use super::problem::Problem;
+use super::params::{EpochParams, PlannerSettings};
 use super::successor::{branch, swept_free, Outcome, SampleSet, Scratch};
+use crate::problem::Problem;
 
 /// Marks a candidate that is a goal hit: the low bits index [`Graph::hits`].
 pub const HIT: u32 = 1 << 31;
@@ -63,6 +63,8 @@ struct NodeRows {
 pub struct EpochContext<'a> {
     /// The problem.
     pub problem: &'a Problem,
+    /// The settings (the scheme and its rules).
+    pub settings: &'a PlannerSettings,
     /// The epoch's parameters.
     pub params: &'a EpochParams,
     /// Motion over one step.
@@ -110,6 +112,7 @@ impl EpochContext<'_> {
                 for d in 0..nd {
                     let o = branch(
                         self.problem,
+                        self.settings,
                         self.params,
                         self.stepper,
                         &self.samples,
@@ -135,9 +138,9 @@ impl EpochContext<'_> {
         dist: &mut Vec<f64>,
     ) -> NodeRows {
         let branches = groups * per_group;
-        let interpolating = self.problem.settings.scheme.interpolates();
+        let interpolating = self.settings.scheme.interpolates();
         let mut rows = NodeRows { lens: Vec::with_capacity(branches), ..Default::default() };
-        let track_hidden = self.problem.settings.patches();
+        let track_hidden = self.settings.patches();
         if !disturbance_first {
             // One branch per (u, d), visited in branch order: append directly.
             self.for_each_branch(x, scratch, dist, |_, _, o, cands, w, hidden| {
@@ -192,7 +195,7 @@ impl Graph {
     /// An empty graph for `n` nodes of the given shape.
     pub fn new(ctx: &EpochContext, goal: Vec<bool>) -> Self {
         let nd = ctx.problem.disturbance.count(ctx.problem.dynamics.disturbance_dim());
-        let disturbance_first = ctx.problem.settings.scheme.disturbance_first();
+        let disturbance_first = ctx.settings.scheme.disturbance_first();
         let (groups, per_group) = if disturbance_first { (nd, 1) } else { (ctx.input_count(), nd) };
         Graph {
             groups,
@@ -203,8 +206,8 @@ impl Graph {
             offsets: vec![0],
             candidates: Vec::new(),
             hits: Vec::new(),
-            interpolating: ctx.problem.settings.scheme.interpolates(),
-            guarded: ctx.problem.settings.guarded(),
+            interpolating: ctx.settings.scheme.interpolates(),
+            guarded: ctx.settings.guarded(),
             weights: Vec::new(),
             hidden: Vec::new(),
         }
@@ -253,7 +256,7 @@ impl Graph {
                 },
             )
             .collect();
-        let track_hidden = ctx.problem.settings.patches();
+        let track_hidden = ctx.settings.patches();
         for r in rows {
             let base = self.hits.len() as u32;
             let first = self.offsets.len() - 1;

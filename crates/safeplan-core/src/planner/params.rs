@@ -2,8 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::interpolation::Stencils;
+use super::sampling::SamplerKind;
 use crate::error::{Error, Result};
-use crate::sampling::SamplerKind;
+use crate::problem::Problem;
 
 /// The successor rule and goal treatment of the game's Bellman step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -175,7 +177,140 @@ impl Default for PlannerSettings {
     }
 }
 
+/// A value given for a named option ([`PlannerSettings::set`]), as a binding or a
+/// configuration file reads it: the settings, not their readers, decide what each name accepts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OptionValue {
+    /// No value (`None`): the default, where the option has one that is resolved later.
+    Absent,
+    /// A name.
+    Text(String),
+    /// An integer.
+    Int(i64),
+    /// A real number.
+    Float(f64),
+    /// A value of another type, by its type's name (always refused).
+    Other(String),
+}
+
+/// The names [`PlannerSettings::set`] accepts, in the order of the fields.
+pub const OPTION_NAMES: [&str; 14] = [
+    "scheme",
+    "sampler",
+    "solver",
+    "theta",
+    "initial_samples",
+    "epoch_growth",
+    "rebuild_growth",
+    "nearest_candidates",
+    "min_inputs",
+    "max_inputs",
+    "disturbance_directions",
+    "probes_per_sample",
+    "max_probes",
+    "max_sweeps",
+];
+
+impl OptionValue {
+    fn wrong(&self, name: &str, expected: &str) -> Error {
+        let got = match self {
+            OptionValue::Absent => "None".to_string(),
+            OptionValue::Text(t) => format!("the text {t:?}"),
+            OptionValue::Int(i) => format!("the integer {i}"),
+            OptionValue::Float(f) => format!("the number {f}"),
+            OptionValue::Other(t) => format!("a value of type {t}"),
+        };
+        Error::invalid(format!("option {name}"), format!("expected {expected}, got {got}"))
+    }
+
+    fn text(&self, name: &str) -> Result<&str> {
+        match self {
+            OptionValue::Text(t) => Ok(t),
+            _ => Err(self.wrong(name, "a name")),
+        }
+    }
+
+    fn real(&self, name: &str) -> Result<f64> {
+        match self {
+            OptionValue::Float(f) => Ok(*f),
+            OptionValue::Int(i) => Ok(*i as f64),
+            _ => Err(self.wrong(name, "a number")),
+        }
+    }
+
+    fn count(&self, name: &str) -> Result<usize> {
+        match self {
+            OptionValue::Int(i) => usize::try_from(*i).map_err(|_| self.wrong(name, "a non-negative integer")),
+            _ => Err(self.wrong(name, "a non-negative integer")),
+        }
+    }
+}
+
 impl PlannerSettings {
+    /// Sets the option `name` (one of [`OPTION_NAMES`]) from a value of any type, checking the
+    /// type only; [`PlannerSettings::validate`] checks the ranges.
+    ///
+    /// # Errors
+    /// An unknown name, or a value of the wrong type.
+    pub fn set(&mut self, name: &str, value: &OptionValue) -> Result<()> {
+        match name {
+            "scheme" => self.scheme = Scheme::parse(value.text(name)?)?,
+            "solver" => self.solver = SolverKind::parse(value.text(name)?)?,
+            "sampler" => self.sampler = SamplerKind::parse(value.text(name)?)?,
+            "theta" => self.theta = value.real(name)?,
+            "initial_samples" => self.initial_samples = value.count(name)?,
+            "epoch_growth" => self.epoch_growth = value.real(name)?,
+            "rebuild_growth" => self.rebuild_growth = value.real(name)?,
+            "nearest_candidates" => {
+                self.nearest_candidates = match value {
+                    OptionValue::Absent => None,
+                    v => Some(v.count(name)?),
+                }
+            }
+            "min_inputs" => self.min_inputs = value.count(name)?,
+            "max_inputs" => self.max_inputs = value.count(name)?,
+            "disturbance_directions" => self.disturbance_directions = value.count(name)?,
+            "probes_per_sample" => self.probes_per_sample = value.real(name)?,
+            "max_probes" => self.max_probes = value.count(name)?,
+            "max_sweeps" => self.max_sweeps = value.count(name)?,
+            other => {
+                return Err(Error::invalid("options", format!("unknown option {other:?}; known options: {}", OPTION_NAMES.join(", "))))
+            }
+        }
+        Ok(())
+    }
+
+    /// The settings as a planner of states of `state_dim` dimensions uses them: the nearest
+    /// rule's guard resolved by the dimension where it is not given
+    /// ([`PlannerSettings::default_nearest_candidates`]; unresolved when patching).
+    pub fn resolved(mut self, state_dim: usize) -> Self {
+        if self.nearest_candidates.is_none() && self.scheme == Scheme::Nearest && self.rebuild_growth == 1.0 {
+            self.nearest_candidates = Some(PlannerSettings::default_nearest_candidates(state_dim));
+        }
+        self
+    }
+
+    /// The Delaunay stencils of an interpolating scheme over these states (2-D states; other
+    /// dimensions find a simplex among each point's nearest samples when it is queried).
+    pub(crate) fn stencils(&self, problem: &Problem, states: &[f64]) -> Option<Stencils> {
+        if self.scheme.interpolates() && problem.state_dim() == 2 {
+            Stencils::new(states)
+        } else {
+            None
+        }
+    }
+
+    /// Whether the scheme treats `x` as arrived: in the goal, or for iGame within its dilation.
+    pub(crate) fn is_goal_state(&self, problem: &Problem, x: &[f64], dilation: f64) -> bool {
+        let pos = &x[..problem.position_dim()];
+        match self.scheme {
+            // The paper's dilated goal, but only where the goal is in sight: a dilation that
+            // reaches through a wall would mark the far side as arrived.
+            Scheme::Igame => problem.goal.distance(pos) <= dilation && problem.world.motion_free(pos, &problem.goal.closest_point(pos)),
+            Scheme::Nearest | Scheme::Barycentric => problem.goal.contains(pos),
+        }
+    }
+
     /// Checks every field.
     ///
     /// # Errors

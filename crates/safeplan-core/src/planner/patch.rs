@@ -16,8 +16,8 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 
 use super::graph::{set_bit, EpochContext, Graph, HIT};
-use super::problem::Problem;
 use super::successor::{end_clearance, free_end, targets, Scratch};
+use crate::problem::Problem;
 
 /// A bucket grid over the samples added since the graph was built.
 struct Grid {
@@ -104,8 +104,8 @@ impl Grid {
         let n = self.counts.len();
         let r = r2.sqrt();
         // Per axis: the first cell and how many, wrapping on periodic axes.
-        let mut from = [0isize; crate::spatial::MAX_DIM];
-        let mut span = [0usize; crate::spatial::MAX_DIM];
+        let mut from = [0isize; super::spatial::MAX_DIM];
+        let mut span = [0usize; super::spatial::MAX_DIM];
         for i in 0..n {
             let k = self.counts[i] as isize;
             let (mut a, mut b) = (self.axis_cell(i, q[i] - r), self.axis_cell(i, q[i] + r));
@@ -120,7 +120,7 @@ impl Grid {
             from[i] = a;
             span[i] = (b - a + 1) as usize;
         }
-        let mut at = [0usize; crate::spatial::MAX_DIM];
+        let mut at = [0usize; super::spatial::MAX_DIM];
         let mut best: Option<(u32, f64, f64)> = None;
         loop {
             let mut id = 0;
@@ -328,7 +328,7 @@ fn patch_row(
             }
             retargeted += 1;
             let end_clear = end_clearance(problem, x, path, pieces, free_radius);
-            targets(problem, ctx.params, &ctx.samples, end_clear, nearest, scratch);
+            targets(problem, ctx.settings, ctx.params, &ctx.samples, end_clear, nearest, scratch);
             let new = scratch.candidates.first().copied();
             if new != old || scratch.hidden != hidden {
                 out.push((b, new, scratch.hidden));

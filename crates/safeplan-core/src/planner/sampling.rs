@@ -6,8 +6,8 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::spatial::SpatialIndex;
 use crate::sets::{radical_inverse, PRIMES};
-use crate::spatial::SpatialIndex;
 
 /// How states are drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -16,6 +16,20 @@ pub enum SamplerKind {
     Halton,
     /// Independent uniform draws (the paper's).
     Uniform,
+}
+
+impl SamplerKind {
+    /// Parses a sampler name.
+    ///
+    /// # Errors
+    /// An unknown name.
+    pub fn parse(name: &str) -> crate::error::Result<Self> {
+        match name {
+            "halton" => Ok(SamplerKind::Halton),
+            "uniform" => Ok(SamplerKind::Uniform),
+            other => Err(crate::error::Error::invalid("sampler", format!("expected 'halton' or 'uniform', got {other:?}"))),
+        }
+    }
 }
 
 /// A resumable stream of candidate states in the state box.

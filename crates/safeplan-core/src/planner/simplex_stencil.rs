@@ -168,7 +168,7 @@ impl SimplexStencil {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::interpolation::Stencils;
+    use crate::planner::interpolation::Stencils;
 
     fn lcg(s: &mut u64) -> f64 {
         *s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);

@@ -2,13 +2,14 @@
 //! disturbance, and which sampled values stand for it. Graph construction and the feedback at
 //! arbitrary states both use this one function, so the solver and the controller never mix rules.
 
+use super::interpolation::Stencils;
+use super::simplex_stencil::SimplexStencil;
+use super::spatial::SpatialIndex;
 use crate::dynamics::Stepper;
-use crate::interpolation::Stencils;
-use crate::simplex_stencil::SimplexStencil;
-use crate::spatial::SpatialIndex;
 
+use super::params::PlannerSettings;
 use super::params::{EpochParams, Scheme};
-use super::problem::Problem;
+use crate::problem::Problem;
 
 /// The sample set of one epoch, with what the successor rule needs to query it.
 pub struct SampleSet<'a> {
@@ -102,6 +103,7 @@ pub fn swept_free(problem: &Problem, x: &[f64], paths: &[f64], nd: usize, pieces
 /// step, from [`Stepper::step`]) is `path`.
 pub fn branch(
     problem: &Problem,
+    settings: &PlannerSettings,
     params: &EpochParams,
     stepper: &Stepper,
     samples: &SampleSet,
@@ -112,7 +114,7 @@ pub fn branch(
 ) -> Outcome {
     let n = problem.state_dim();
     let pd = problem.position_dim();
-    let exact_hitting = problem.settings.scheme.exact_hitting();
+    let exact_hitting = settings.scheme.exact_hitting();
     let pieces = stepper.substeps;
     s.hidden = false;
     // Clearance of x: a ball of this radius around it is free, and clearance is 1-Lipschitz,
@@ -156,7 +158,7 @@ pub fn branch(
     s.end.extend_from_slice(&path[(pieces - 1) * n..pieces * n]);
     problem.wrap(&mut s.end);
     let end_clear = prev_clear.unwrap_or_else(|| problem.world.clearance(&s.end[..pd]));
-    targets(problem, params, samples, end_clear, None, s)
+    targets(problem, settings, params, samples, end_clear, None, s)
 }
 
 /// Writes the end state of a motion `path` (the states after each piece of the step), wrapped,
@@ -215,6 +217,7 @@ fn knn_simplex(problem: &Problem, samples: &SampleSet, s: &mut Scratch) -> bool 
 /// `nearest`, if given, is the end state's nearest sample (as the index would find it).
 pub fn targets(
     problem: &Problem,
+    settings: &PlannerSettings,
     params: &EpochParams,
     samples: &SampleSet,
     end_clear: f64,
@@ -248,16 +251,16 @@ pub fn targets(
             }
         }
     };
-    match problem.settings.scheme {
+    match settings.scheme {
         Scheme::Igame => {
             s.within.clear();
             samples.index.within(&s.end, params.ball_radius, &mut s.within);
             s.candidates.extend(s.within.iter().copied().filter(|&y| visible(y)));
         }
-        Scheme::Nearest if problem.settings.guarded() => {
+        Scheme::Nearest if settings.guarded() => {
             // The k nearest samples, nearest first; those visible from the successor point
             // guard it, the first of them giving its value.
-            samples.index.nearest_k(&s.end, problem.settings.guard(), &mut s.neighbours);
+            samples.index.nearest_k(&s.end, settings.guard(), &mut s.neighbours);
             for k in 0..s.neighbours.len() {
                 let y = s.neighbours[k].0;
                 if visible(y) {

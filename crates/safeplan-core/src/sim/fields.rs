@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ensure_finite, ensure_len, Error, Result};
+use crate::sets::grid_cell;
 
 /// A disturbance field `d(x)` over the position coordinates.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -100,10 +101,7 @@ impl Field {
                 let mut idx = [0usize; 2];
                 let mut frac = [0.0; 2];
                 for a in 0..2 {
-                    let cells = (shape[a] - 1) as f64;
-                    let t = ((p[a] - lower[a]) / (upper[a] - lower[a]) * cells).clamp(0.0, cells);
-                    idx[a] = (t.floor() as usize).min(shape[a] - 2);
-                    frac[a] = t - idx[a] as f64;
+                    (idx[a], frac[a]) = grid_cell(p[a], lower[a], upper[a], shape[a]);
                 }
                 let at = |i: usize, j: usize, k: usize| values[(i * shape[1] + j) * dim + k];
                 for k in 0..*dim {

@@ -1,11 +1,19 @@
 //! Closed-loop simulation: integrate `g + E d_true` with RK4 at a fine step, hold each control
 //! for the control period, record the state at the sensor period, check every sub-step for
 //! collision, and stop at the goal, on collision, on leaving the state box, or at a time-out.
+//!
+//! The closed loop's one home: the integrator here, the true disturbance fields
+//! ([`fields`]), a planner's feedback with its hold rule ([`feedback`]) and its rollouts
+//! ([`rollout`]). It uses the planner through its public queries only.
+
+pub mod feedback;
+pub mod fields;
+pub mod rollout;
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ensure_finite, Error, Result};
-use crate::planner::Problem;
+use crate::problem::Problem;
 
 /// Settings of a rollout.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -23,6 +31,38 @@ pub struct SimSettings {
 impl Default for SimSettings {
     fn default() -> Self {
         SimSettings { dt_secs: 0.002, control_period_secs: 0.05, sensor_period_secs: 0.05, max_time_secs: 20.0 }
+    }
+}
+
+/// The timing of a run as a caller gives it: each field `None` takes its default, derived
+/// from the time step `h` of the game whose feedback is driven ([`SimTiming::settings`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SimTiming {
+    /// RK4 step (default a tenth of the control period).
+    pub dt_secs: Option<f64>,
+    /// How long each control is held (default `h / 2`: two looks per certified step).
+    pub control_period_secs: Option<f64>,
+    /// Sampling period of the recorded states (default the control period).
+    pub sensor_period_secs: Option<f64>,
+    /// Time-out (default that of [`SimSettings::default`], 20 s).
+    pub max_time_secs: Option<f64>,
+}
+
+impl SimTiming {
+    /// The settings of a run of a feedback of time step `step`, defaults filled in, checked.
+    ///
+    /// # Errors
+    /// As [`SimSettings::validate`].
+    pub fn settings(&self, step: f64) -> Result<SimSettings> {
+        let control = self.control_period_secs.unwrap_or(0.5 * step);
+        let settings = SimSettings {
+            dt_secs: self.dt_secs.unwrap_or(control / 10.0),
+            control_period_secs: control,
+            sensor_period_secs: self.sensor_period_secs.unwrap_or(control),
+            max_time_secs: self.max_time_secs.unwrap_or(SimSettings::default().max_time_secs),
+        };
+        settings.validate()?;
+        Ok(settings)
     }
 }
 
