@@ -332,7 +332,7 @@ class AnytimeController:
         the step it was certified for has elapsed, as :meth:`Planner.rollout` does.
         """
         history: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = []
-        certified: list[tuple[float, NDArray[np.float64], float]] = []
+        hold = _core.HoldRule()
 
         def policy(t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
             if len(history) >= 2:
@@ -342,10 +342,7 @@ class AnytimeController:
                 self._check(p, d[0], x)
             u = np.asarray(self.control(x), dtype=np.float64)
             planner = self._active.planner
-            if math.isfinite(planner.time_to_goal(x)):
-                certified[:] = [(t, u, planner.step_secs or 0.0)]
-            elif certified and t - certified[0][0] < certified[0][2] - 1e-12:
-                u = certified[0][1]
+            u = hold.apply(t, planner.time_to_goal(x), u, planner.step_secs or 0.0)
             history.append((t, x.copy(), u))
             return u
 
