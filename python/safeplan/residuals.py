@@ -12,14 +12,6 @@ from .exceptions import DimensionError, InvalidParameterError
 __all__ = ["residuals"]
 
 
-def _disturbance_matrix(dynamics: Any, x: NDArray[np.float64], u: NDArray[np.float64]) -> Any:
-    """The matrix E of ``ẋ = g(x, u) + E d``, read off the dynamics' own rate."""
-    p = int(dynamics.disturbance_dim)
-    base = dynamics.rate(x[:1], u[:1])
-    cols = [dynamics.rate(x[:1], u[:1], np.eye(p)[j : j + 1])[0] - base[0] for j in range(p)]
-    return np.stack(cols, axis=1)
-
-
 def residuals(
     times: ArrayLike,
     states: ArrayLike,
@@ -101,9 +93,11 @@ def residuals(
     for name, a in (("times", t), ("states", x), ("controls", u)):
         if not np.isfinite(a).all():
             raise InvalidParameterError(f"{name} must be finite")
-    if type(dynamics).__name__ == "Unicycle":
+    periodic = [i for i, period in enumerate(dynamics.periods) if period is not None]
+    if periodic:
         x = x.copy()
-        x[:, 2] = np.unwrap(x[:, 2])  # the heading is periodic: difference it unwrapped
+        for i in periodic:  # a periodic coordinate (the heading) is differenced unwrapped
+            x[:, i] = np.unwrap(x[:, i], period=dynamics.periods[i])
     steps = np.diff(t)
     if (steps <= 0).any():
         i = int(np.argmax(steps <= 0))
@@ -121,6 +115,6 @@ def residuals(
         last = (x[-1] - x[-2]) / steps[-1] - dynamics.rate(x[-1:], u[-2:-1])[0]
         r = np.vstack([first, r, last])
         xi = x
-    e = _disturbance_matrix(dynamics, x, u)
+    e = np.asarray(dynamics.disturbance_matrix)
     d, *_ = np.linalg.lstsq(e, r.T, rcond=None)
     return xi.copy(), np.ascontiguousarray(d.T)
