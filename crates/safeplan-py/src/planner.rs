@@ -16,8 +16,7 @@ use crate::disturbance::PyDisturbanceBoxes;
 use crate::dynamics::{dynamics_object, dynamics_of};
 use crate::errors::{IntoPy, InvalidParameterError};
 use crate::geometry::{region_of, shape_object, PyWorld};
-use crate::sim::PyRollout;
-use crate::simulate::{native_disturbance, sim_settings};
+use crate::sim::{native_disturbance, sim_settings, PyRollout};
 use pyo3::types::PyString;
 
 /// Length of one piece of work between checks for Ctrl-C.

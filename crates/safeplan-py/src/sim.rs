@@ -1,9 +1,13 @@
-//! Disturbance fields (`UniformField`, `VortexField`, `GridField`) and rollouts (`Rollout`).
+//! Disturbance fields (`UniformField`, `VortexField`, `GridField`), rollouts (`Rollout`), and
+//! the conversion of a run's timing and native disturbance.
 
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
+use safeplan_core::planner::Planner;
 use safeplan_core::sim::fields::Field;
-use safeplan_core::sim::Rollout;
+use safeplan_core::sim::rollout::RolloutDisturbance;
+use safeplan_core::sim::{Rollout, SimSettings, SimTiming};
+use safeplan_core::Error;
 
 use crate::convert::{array, matrix, to_matrix, vector};
 use crate::errors::{DimensionError, IntoPy};
@@ -200,5 +204,26 @@ impl PyRollout {
             r.min_clearance,
             r.times.len()
         )
+    }
+}
+
+/// The timing of a run of `planner`'s feedback, the core's defaults for what is not given.
+pub fn sim_settings(
+    planner: &Planner,
+    dt_secs: Option<f64>,
+    control_period_secs: Option<f64>,
+    sensor_period_secs: Option<f64>,
+    max_time_secs: Option<f64>,
+) -> PyResult<SimSettings> {
+    let h = planner.params().map(|p| p.step).ok_or_else(|| crate::errors::to_py(Error::NotSolved))?;
+    SimTiming { dt_secs, control_period_secs, sensor_period_secs, max_time_secs }.settings(h).py()
+}
+
+/// A native disturbance: `None`, `"adversarial"` (of norm `radius`) or a field object.
+pub fn native_disturbance(obj: Option<&Bound<'_, PyAny>>, radius: f64) -> Option<RolloutDisturbance> {
+    match obj {
+        None => Some(RolloutDisturbance::Zero),
+        Some(o) if o.extract::<String>().is_ok_and(|s| s == "adversarial") => Some(RolloutDisturbance::Adversarial { radius }),
+        Some(o) => field_of(o).map(RolloutDisturbance::Field),
     }
 }

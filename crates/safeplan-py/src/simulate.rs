@@ -7,37 +7,16 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use safeplan_core::planner::Planner;
 use safeplan_core::sim::rollout::{rollout, rollouts as core_rollouts, RolloutDisturbance};
-use safeplan_core::sim::{simulate as core_simulate, Rollout, SimSettings, SimTiming};
+use safeplan_core::sim::{simulate as core_simulate, Rollout};
 use safeplan_core::Error;
 
 use crate::convert::{matrix, vector};
 use crate::errors::{IntoPy, InvalidParameterError};
 use crate::planner::PyPlanner;
-use crate::sim::{field_of, PyRollout};
+use crate::sim::{native_disturbance, sim_settings, PyRollout};
 
 /// Starts simulated between checks for Ctrl-C in `rollouts`.
 const ROLLOUT_CHUNK: usize = 32;
-
-/// The timing of a run of `planner`'s feedback, the core's defaults for what is not given.
-pub fn sim_settings(
-    planner: &Planner,
-    dt_secs: Option<f64>,
-    control_period_secs: Option<f64>,
-    sensor_period_secs: Option<f64>,
-    max_time_secs: Option<f64>,
-) -> PyResult<SimSettings> {
-    let h = planner.params().map(|p| p.step).ok_or_else(|| crate::errors::to_py(Error::NotSolved))?;
-    SimTiming { dt_secs, control_period_secs, sensor_period_secs, max_time_secs }.settings(h).py()
-}
-
-/// A native disturbance: `None`, `"adversarial"` (of norm `radius`) or a field object.
-pub fn native_disturbance(obj: Option<&Bound<'_, PyAny>>, radius: f64) -> Option<RolloutDisturbance> {
-    match obj {
-        None => Some(RolloutDisturbance::Zero),
-        Some(o) if o.extract::<String>().is_ok_and(|s| s == "adversarial") => Some(RolloutDisturbance::Adversarial { radius }),
-        Some(o) => field_of(o).map(RolloutDisturbance::Field),
-    }
-}
 
 fn rollout_object(planner: &Planner, rollout: Rollout) -> PyRollout {
     let p = planner.problem();

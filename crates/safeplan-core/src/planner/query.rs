@@ -120,7 +120,7 @@ impl Planner {
 
     /// The robust input at one state `x` with its guaranteed time to goal (∞ where no input
     /// is certified), in one lookahead: what a closed loop queries at every control period
-    /// (see [`crate::sim::feedback`]). Reads the last completed solution.
+    /// (the closed-loop feedback). Reads the last completed solution.
     ///
     /// # Errors
     /// `x` of the wrong length; no solution yet.
