@@ -22,6 +22,14 @@ pub enum Error {
         /// What is wrong and what is expected.
         reason: String,
     },
+    /// A named option that does not exist (a misspelt setting).
+    #[error("unknown option {name:?}; known options: {known}")]
+    UnknownOption {
+        /// The name given.
+        name: String,
+        /// The names that exist, comma-separated.
+        known: String,
+    },
     /// The problem is ill-posed: goal inside an obstacle, empty free space, unreachable goal...
     #[error("{0}")]
     InvalidProblem(String),

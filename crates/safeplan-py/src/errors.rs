@@ -15,7 +15,7 @@ pub fn to_py(e: Error) -> PyErr {
     let msg = e.to_string();
     match e {
         Error::DimensionMismatch { .. } => DimensionError::new_err(msg),
-        Error::InvalidParameter { .. } | Error::Corrupt(_) => InvalidParameterError::new_err(msg),
+        Error::InvalidParameter { .. } | Error::UnknownOption { .. } | Error::Corrupt(_) => InvalidParameterError::new_err(msg),
         Error::InvalidProblem(_) | Error::StartInCollision { .. } => InvalidProblemError::new_err(msg),
         Error::NotSolved | Error::NotFitted => NotFittedError::new_err(msg),
         Error::Singular(_) => SingularDataError::new_err(msg),

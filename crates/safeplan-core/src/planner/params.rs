@@ -193,11 +193,11 @@ pub enum OptionValue {
     Other(String),
 }
 
-/// The names [`PlannerSettings::set`] accepts, in the order of the fields.
+/// The names [`PlannerSettings::set`] accepts.
 pub const OPTION_NAMES: [&str; 14] = [
     "scheme",
-    "sampler",
     "solver",
+    "sampler",
     "theta",
     "initial_samples",
     "epoch_growth",
@@ -273,9 +273,7 @@ impl PlannerSettings {
             "probes_per_sample" => self.probes_per_sample = value.real(name)?,
             "max_probes" => self.max_probes = value.count(name)?,
             "max_sweeps" => self.max_sweeps = value.count(name)?,
-            other => {
-                return Err(Error::invalid("options", format!("unknown option {other:?}; known options: {}", OPTION_NAMES.join(", "))))
-            }
+            other => return Err(Error::UnknownOption { name: other.into(), known: OPTION_NAMES.join(", ") }),
         }
         Ok(())
     }
