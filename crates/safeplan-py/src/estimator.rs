@@ -94,7 +94,7 @@ impl PyLssvm {
     #[staticmethod]
     #[pyo3(signature = (x, y, *, regularization = None, bandwidth = None, heteroscedastic = true,
         share_hyperparameters = true, interval_variance = "corrected", pilot = "tuned",
-        regularization_range = (1e-3, 1e10), bandwidth_range = None))]
+        regularization_range = None, bandwidth_range = None))]
     #[allow(clippy::too_many_arguments)]
     fn fit(
         py: Python<'_>,
@@ -106,9 +106,10 @@ impl PyLssvm {
         share_hyperparameters: bool,
         interval_variance: &str,
         pilot: &str,
-        regularization_range: (f64, f64),
+        regularization_range: Option<(f64, f64)>,
         bandwidth_range: Option<(f64, f64)>,
     ) -> PyResult<Self> {
+        let defaults = EstimatorSettings::default();
         let settings = EstimatorSettings {
             regularization,
             bandwidth,
@@ -116,7 +117,7 @@ impl PyLssvm {
             share_hyperparameters,
             interval_variance: self::interval_variance(interval_variance)?,
             pilot_bandwidth: pilot_bandwidth(pilot)?,
-            regularization_range: [regularization_range.0, regularization_range.1],
+            regularization_range: range(regularization_range).unwrap_or(defaults.regularization_range),
             bandwidth_range: range(bandwidth_range),
         };
         let (xd, n, p) = matrix(x, "X", None)?;
