@@ -36,6 +36,7 @@ __all__ = [
     "Planner",
     "SolveReport",
     "Rollout",
+    "HoldRule",
     "UniformField",
     "VortexField",
     "GridField",
@@ -555,6 +556,9 @@ class SingleIntegrator:
         """The largest disturbance the controls always overcome (``None`` if not known in
         closed form, as for linear dynamics)."""
     @property
+    def control_authority_parameter(self) -> str | None:
+        """The name of the parameter that is the control authority (``None`` with it)."""
+    @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters: the identity, ``(dim, dim)``."""
     def rate(
@@ -660,6 +664,9 @@ class LinearDynamics:
         """The largest disturbance the controls always overcome (``None`` if not known in
         closed form, as for linear dynamics)."""
     @property
+    def control_authority_parameter(self) -> str | None:
+        """The name of the parameter that is the control authority (``None`` with it)."""
+    @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters, shape ``(n, p)`` (a new array)."""
     def rate(
@@ -740,6 +747,9 @@ class Unicycle:
     def control_authority(self) -> float | None:
         """The largest disturbance the controls always overcome (``None`` if not known in
         closed form, as for linear dynamics)."""
+    @property
+    def control_authority_parameter(self) -> str | None:
+        """The name of the parameter that is the control authority (``None`` with it)."""
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters: ``[[1, 0], [0, 1], [0, 0]]``."""
@@ -825,6 +835,9 @@ class DoubleIntegrator:
     def control_authority(self) -> float | None:
         """The largest disturbance the controls always overcome (``None`` if not known in
         closed form, as for linear dynamics)."""
+    @property
+    def control_authority_parameter(self) -> str | None:
+        """The name of the parameter that is the control authority (``None`` with it)."""
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters: ``[[0], [I]]``, ``(2 dim, dim)``."""
@@ -1639,7 +1652,7 @@ class Lssvm:
         share_hyperparameters: bool = True,
         interval_variance: str = "corrected",
         pilot: str = "tuned",
-        regularization_range: tuple[float, float] = ...,
+        regularization_range: tuple[float, float] | None = None,
         bandwidth_range: tuple[float, float] | None = None,
     ) -> Lssvm:
         """Fit; see :meth:`safeplan.Estimator.fit` for the parameters and errors."""

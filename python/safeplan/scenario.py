@@ -571,8 +571,7 @@ class _Parser:
         t = self.table(s, "", section, ("conservative_bound", "type", *required), optional)
         bound = self.positive(s, "conservative_bound", t["conservative_bound"])
         if authority is not None and bound >= authority:
-            name = {"SingleIntegrator": "max_speed", "Unicycle": "speed",
-                    "DoubleIntegrator": "max_accel"}[type(dynamics).__name__]
+            name = dynamics.control_authority_parameter
             self.fail(s, f"conservative_bound {bound:g} must be below the control authority "
                          f"[dynamics] {name} = {authority:g}")
         p = dynamics.disturbance_dim

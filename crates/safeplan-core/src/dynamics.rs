@@ -309,6 +309,17 @@ impl Dynamics {
         }
     }
 
+    /// The name of the parameter that is the control authority (`max_speed`, `speed`,
+    /// `max_accel`), for messages that tell the user which value to change.
+    pub fn control_authority_parameter(&self) -> Option<&'static str> {
+        match self {
+            Dynamics::SingleIntegrator { .. } => Some("max_speed"),
+            Dynamics::Unicycle { .. } => Some("speed"),
+            Dynamics::DoubleIntegrator { .. } => Some("max_accel"),
+            Dynamics::Linear { .. } => None,
+        }
+    }
+
     /// An upper bound `M ≥ sup |f(x, u, d)|` over the state box, the controls and
     /// disturbances of norm at most `disturbance_sup`.
     pub fn speed_bound(&self, world: &World, disturbance_sup: f64) -> f64 {

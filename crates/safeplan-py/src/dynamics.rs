@@ -84,6 +84,12 @@ macro_rules! dynamics_methods {
                 self.dynamics.control_authority()
             }
 
+            /// The name of the parameter that is the control authority (`None` with it).
+            #[getter]
+            fn control_authority_parameter(&self) -> Option<&'static str> {
+                self.dynamics.control_authority_parameter()
+            }
+
             /// The rate `g(x, u) + E d` at `(m, state_dim)` states and `(m, control_dim)`
             /// controls; `d = 0` when `disturbances` is omitted.
             #[pyo3(signature = (states, controls, disturbances = None))]
