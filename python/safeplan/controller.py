@@ -36,6 +36,9 @@ __all__ = ["AnytimeController", "Game"]
 #: Grid nodes per axis of the positions at which learned sets are evaluated.
 SET_GRID = 41
 
+#: Default sample budget of every game of the bank (the one place this default is stated).
+MAX_SAMPLES = 16000
+
 
 @dataclass
 class Game:
@@ -133,7 +136,7 @@ class AnytimeController:
         goal: Any,
         *,
         conservative_bound: float,
-        max_samples: int = 16000,
+        max_samples: int = MAX_SAMPLES,
         alpha: float = 0.05,
         sets: str = "ball",
         min_improvement: float = 0.1,
