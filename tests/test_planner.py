@@ -509,6 +509,17 @@ def test_zero_time_limit_gives_time_limit_and_no_solution():
     np.testing.assert_array_equal(planner.sample_times, reference.sample_times)
 
 
+def test_the_stored_report_says_what_the_last_solve_said():
+    planner = new_planner()
+    assert planner.report.status == "time_limit"  # nothing solved yet
+    planner.solve(max_samples=1000)
+    assert planner.report.status == "converged"
+    report = planner.solve(max_samples=100_000, time_limit_secs=0.05)
+    assert report.status == "time_limit"
+    assert planner.report.status == "time_limit"
+    assert pickle.loads(pickle.dumps(planner)).report.status == "time_limit"
+
+
 def test_time_limit_only_runs_until_the_limit():
     planner = new_planner()
     report = planner.solve(time_limit_secs=0.3)

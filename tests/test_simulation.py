@@ -1,5 +1,7 @@
 """Closed-loop simulation (``sp.simulate``) and Monte Carlo evaluation (``sp.monte_carlo``)."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -99,3 +101,13 @@ def test_monte_carlo_is_parallel_ordered_and_summarised(planner):
     # Against the adversary of the planner's own bound nothing collides either.
     adversarial = sp.monte_carlo(planner, starts[:20], "adversarial")
     assert not adversarial.collided.any() and adversarial.reached.all()
+
+
+def test_hold_rule_holds_the_certified_input_for_its_step():
+    hold = sp._core.HoldRule()
+    np.testing.assert_array_equal(hold.apply(0.0, math.inf, [9.0, 9.0], 0.1), [9.0, 9.0])
+    np.testing.assert_array_equal(hold.apply(0.0, 1.0, [1.0, 0.0], 0.1), [1.0, 0.0])
+    np.testing.assert_array_equal(hold.apply(0.05, math.inf, [2.0, 0.0], 0.1), [1.0, 0.0])
+    np.testing.assert_array_equal(hold.apply(0.1, math.inf, [2.0, 0.0], 0.1), [2.0, 0.0])
+    hold.reset()
+    np.testing.assert_array_equal(hold.apply(0.01, math.inf, [3.0, 0.0], 0.1), [3.0, 0.0])
