@@ -298,6 +298,47 @@ impl Dynamics {
         Ok(())
     }
 
+    /// Weights of the planner's state metric, one per state coordinate: a coordinate counts as
+    /// `w` units of length per unit, where `w` is the ratio of the position's rate to that
+    /// coordinate's rate under full control (positions 1; a unicycle's heading
+    /// `speed / max_turn_rate`; a double integrator's velocities `max_speed / max_accel`). A
+    /// nearest sample is then near in what it takes to get there, and the metric changes with
+    /// the units of length exactly as positions do, so a problem posed in millimetres is solved
+    /// as the same problem in metres.
+    pub fn metric_weights(&self) -> Vec<f64> {
+        match self {
+            Dynamics::SingleIntegrator { dim, .. } => vec![1.0; *dim],
+            Dynamics::Linear { n, .. } => vec![1.0; *n],
+            Dynamics::Unicycle { speed, max_turn_rate } => vec![1.0, 1.0, speed / max_turn_rate],
+            Dynamics::DoubleIntegrator { dim, max_accel, max_speed } => {
+                let mut w = vec![1.0; *dim];
+                w.extend(std::iter::repeat_n(max_speed / max_accel, *dim));
+                w
+            }
+        }
+    }
+
+    /// The speed of the position under full control, without drift or disturbance: with the
+    /// workspace's size it sets the time scale of the planner's step, so that the step does not
+    /// depend on the units of length. For linear dynamics the largest `|B u|` over the control
+    /// set's first 256 nested inputs.
+    pub fn nominal_speed(&self) -> f64 {
+        match self {
+            Dynamics::SingleIntegrator { max_speed, .. } | Dynamics::DoubleIntegrator { max_speed, .. } => *max_speed,
+            Dynamics::Unicycle { speed, .. } => *speed,
+            Dynamics::Linear { b, n, m, control_set, .. } => {
+                let mut u = vec![0.0; *m];
+                let mut best: f64 = 0.0;
+                for k in 0..256 {
+                    control_set.input(k, &mut u);
+                    let bu: Vec<f64> = (0..*n).map(|i| (0..*m).map(|j| b[i * m + j] * u[j]).sum()).collect();
+                    best = best.max(norm(&bu));
+                }
+                best
+            }
+        }
+    }
+
     /// The largest disturbance the controls can always overcome, when known in closed form:
     /// a disturbance bound at or above it makes the goal unreachable from everywhere outside it.
     pub fn control_authority(&self) -> Option<f64> {
@@ -351,6 +392,22 @@ impl Dynamics {
             Dynamics::Unicycle { speed, .. } => *speed,
             Dynamics::DoubleIntegrator { .. } => 1.0,
             Dynamics::Linear { a, .. } => a.iter().map(|v| v * v).sum::<f64>().sqrt(),
+        }
+    }
+
+    /// A bound on the position's acceleration along a motion with the control and the
+    /// disturbance held (`|d| ≤ disturbance_sup`, speeds at most `speed_bound`): a path whose
+    /// acceleration is at most `a` strays at most `a τ² / 8` from the chord of a piece of `τ`
+    /// seconds, so collision checks of the pieces are widened by that much and a curved motion
+    /// (a unicycle's arc, a double integrator's parabola) cannot clip a corner its chords miss.
+    /// Straight motions give 0.
+    pub fn path_acceleration(&self, disturbance_sup: f64, speed_bound: f64) -> f64 {
+        match self {
+            Dynamics::SingleIntegrator { .. } => 0.0,
+            Dynamics::Unicycle { speed, max_turn_rate } => speed * max_turn_rate,
+            Dynamics::DoubleIntegrator { max_accel, .. } => max_accel + disturbance_sup,
+            // ẍ = A ẋ for constant u and d.
+            Dynamics::Linear { a, .. } => a.iter().map(|v| v * v).sum::<f64>().sqrt() * speed_bound,
         }
     }
 

@@ -30,6 +30,15 @@ pub struct Problem {
     pub speed_bound: f64,
     /// `ℓ`, the Lipschitz constant of `f` in `x`.
     pub lipschitz: f64,
+    /// Bound on the position's acceleration along a step ([`Dynamics::path_acceleration`]).
+    pub path_accel: f64,
+    /// Weights of the state metric ([`Dynamics::metric_weights`]).
+    pub metric: Vec<f64>,
+    /// Characteristic length `L`: the workspace's largest side.
+    pub length_scale: f64,
+    /// Characteristic speed `v` ([`Dynamics::nominal_speed`]); `L / v` is the time scale of
+    /// the step.
+    pub speed_scale: f64,
 }
 
 impl Problem {
@@ -82,7 +91,26 @@ impl Problem {
         let (lower, upper, periodic) = dynamics.state_bounds(&world);
         let speed_bound = dynamics.speed_bound(&world, sup);
         let lipschitz = dynamics.lipschitz();
-        Ok(Problem { world, dynamics, goal, disturbance, lower, upper, periodic, speed_bound, lipschitz })
+        let path_accel = dynamics.path_acceleration(sup, speed_bound);
+        let metric = dynamics.metric_weights();
+        let length_scale = (0..world.dim()).map(|i| world.upper()[i] - world.lower()[i]).fold(0.0, f64::max);
+        let nominal = dynamics.nominal_speed();
+        let speed_scale = if nominal > 0.0 { nominal } else { speed_bound };
+        Ok(Problem {
+            world,
+            dynamics,
+            goal,
+            disturbance,
+            lower,
+            upper,
+            periodic,
+            speed_bound,
+            lipschitz,
+            path_accel,
+            metric,
+            length_scale,
+            speed_scale,
+        })
     }
 
     /// State dimension.
@@ -93,6 +121,12 @@ impl Problem {
     /// Position dimension.
     pub fn position_dim(&self) -> usize {
         self.world.dim()
+    }
+
+    /// How far a step's motion can stray from the chords between the ends of its pieces of
+    /// `piece_secs` (see [`Dynamics::path_acceleration`]).
+    pub fn path_pad(&self, piece_secs: f64) -> f64 {
+        self.path_accel * piece_secs * piece_secs / 8.0
     }
 
     /// Whether a state is inside the state box (periodic coordinates always are).

@@ -319,6 +319,11 @@ impl World {
         (0..self.dim()).all(|a| p[a] >= self.spec.lower[a] && p[a] <= self.spec.upper[a])
     }
 
+    /// Whether `p` is inside the workspace by at least `pad` (`pad = 0`: [`World::in_bounds`]).
+    pub fn in_bounds_by(&self, p: &[f64], pad: f64) -> bool {
+        (0..self.dim()).all(|a| p[a] >= self.spec.lower[a] + pad && p[a] <= self.spec.upper[a] - pad)
+    }
+
     /// Signed distance from `p` to the nearest obstacle: negative inside one (minus the depth),
     /// +∞ without obstacles.
     pub fn obstacle_distance(&self, p: &[f64]) -> f64 {
@@ -355,25 +360,32 @@ impl World {
     /// [`World::motion_free`] with the end points' clearances when the caller has them: if the
     /// two free balls around the ends cover the segment no exact query is needed.
     pub fn motion_free_with(&self, p: &[f64], q: &[f64], clearance_p: Option<f64>, clearance_q: Option<f64>) -> bool {
-        if !(self.in_bounds(p) && self.in_bounds(q)) {
+        self.motion_free_padded(p, q, clearance_p, clearance_q, 0.0)
+    }
+
+    /// [`World::motion_free_with`] for a curved motion that stays within `pad` of the segment
+    /// `p → q` (its chord): the band of that width around the segment must be free and inside
+    /// the workspace.
+    pub fn motion_free_padded(&self, p: &[f64], q: &[f64], clearance_p: Option<f64>, clearance_q: Option<f64>, pad: f64) -> bool {
+        if !(self.in_bounds_by(p, pad) && self.in_bounds_by(q, pad)) {
             return false;
         }
         let cp = clearance_p.unwrap_or_else(|| self.clearance(p));
-        if cp <= 0.0 {
+        if cp <= pad {
             return false;
         }
         let len = dist(&p[..self.dim()], &q[..self.dim()]);
-        if cp > len {
+        if cp > len + pad {
             return true;
         }
         let cq = clearance_q.unwrap_or_else(|| self.clearance(q));
-        if cq <= 0.0 {
+        if cq <= pad {
             return false;
         }
-        if cp + cq > len {
+        if cp + cq > len + 2.0 * pad {
             return true;
         }
-        let r = self.spec.robot_radius;
+        let r = self.spec.robot_radius + pad;
         match &self.colliders {
             Colliders::Two(c) => !c.iter().any(|o| o.swept_hit(p, q, r)),
             Colliders::Three(c) => !c.iter().any(|o| o.swept_hit(p, q, r)),
@@ -386,12 +398,20 @@ impl World {
     /// disturbance). Degenerate hulls (collinear or coplanar points) are checked as the
     /// segments between consecutive points.
     pub fn hull_free(&self, points: &[f64]) -> bool {
+        self.hull_free_padded(points, 0.0)
+    }
+
+    /// [`World::hull_free`] for curved motions that stay within `pad` of the hull: the hull
+    /// grown by `pad` must be free and inside the workspace.
+    pub fn hull_free_padded(&self, points: &[f64], pad: f64) -> bool {
         let dim = self.dim();
-        if !points.chunks_exact(dim).all(|p| self.in_bounds(p)) {
+        if !points.chunks_exact(dim).all(|p| self.in_bounds_by(p, pad)) {
             return false;
         }
-        let r = self.spec.robot_radius;
-        let segments = |pts: &[f64]| pts.chunks_exact(dim).zip(pts.chunks_exact(dim).skip(1)).all(|(a, b)| self.motion_free(a, b));
+        let r = self.spec.robot_radius + pad;
+        let segments = |pts: &[f64]| {
+            pts.chunks_exact(dim).zip(pts.chunks_exact(dim).skip(1)).all(|(a, b)| self.motion_free_padded(a, b, None, None, pad))
+        };
         match &self.colliders {
             Colliders::Two(c) => {
                 let pts: Vec<parry2d_f64::math::Vector> = points.chunks_exact(2).map(geometry2::vector).collect();

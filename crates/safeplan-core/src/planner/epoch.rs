@@ -79,7 +79,7 @@ impl Epoch {
         let pd = problem.position_dim();
         let states = &store[..params.samples * dim];
         Epoch {
-            index: SpatialIndex::new(states, dim, &problem.lower, &problem.periodic),
+            index: SpatialIndex::new(states, dim, &problem.lower, &problem.periodic, &problem.metric),
             clearance: states.par_chunks(dim).map(|x| problem.world.clearance(&x[..pd])).collect(),
             inputs: Epoch::inputs(problem, params.inputs),
             stepper: problem.dynamics.stepper(params.step),
@@ -372,7 +372,7 @@ impl Planner {
         let old = base.clearance.len();
         let mut clearance = base.clearance;
         clearance.par_extend(states[old * dim..].par_chunks(dim).map(|x| self.problem.world.clearance(&x[..pd])));
-        let index = SpatialIndex::new(states, dim, &self.problem.lower, &self.problem.periodic);
+        let index = SpatialIndex::new(states, dim, &self.problem.lower, &self.problem.periodic, &self.problem.metric);
         let stencils = self.settings.stencils(&self.problem, states);
         work.stats.index_secs += started.elapsed().as_secs_f64();
         work.epoch = Some(Epoch {
@@ -395,11 +395,12 @@ impl Planner {
         let n = work.target;
         let states = &self.store[..n * dim];
         let started = Instant::now();
-        let index = SpatialIndex::new(states, dim, &self.problem.lower, &self.problem.periodic);
+        let index = SpatialIndex::new(states, dim, &self.problem.lower, &self.problem.periodic, &self.problem.metric);
         let clearance = states.par_chunks(dim).map(|x| self.problem.world.clearance(&x[..pd])).collect();
         let s = &self.settings;
         let at = work.rebuilt_at;
-        let prefix = (at < n).then(|| SpatialIndex::new(&states[..at * dim], dim, &self.problem.lower, &self.problem.periodic));
+        let prefix = (at < n)
+            .then(|| SpatialIndex::new(&states[..at * dim], dim, &self.problem.lower, &self.problem.periodic, &self.problem.metric));
         let probes = ((s.probes_per_sample * at as f64) as usize).clamp(100, s.max_probes);
         let mid = Instant::now();
         let zeta = dispersion_bound(prefix.as_ref().unwrap_or(&index), &self.problem.lower, &self.problem.upper, probes, |p| {
@@ -407,7 +408,18 @@ impl Planner {
         });
         work.stats.dispersion_secs += mid.elapsed().as_secs_f64();
         work.stats.index_secs += (mid - started).as_secs_f64();
-        let params = EpochParams { samples: n, ..EpochParams::new(s, at, zeta, self.problem.speed_bound, self.problem.lipschitz) };
+        let params = EpochParams {
+            samples: n,
+            ..EpochParams::new(
+                s,
+                at,
+                zeta,
+                self.problem.speed_bound,
+                self.problem.lipschitz,
+                self.problem.length_scale,
+                self.problem.speed_scale,
+            )
+        };
         let inputs = Epoch::inputs(&self.problem, params.inputs);
         let stepper = self.problem.dynamics.stepper(params.step);
         let mid = Instant::now();

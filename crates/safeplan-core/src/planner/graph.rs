@@ -98,6 +98,7 @@ impl EpochContext<'_> {
         let free_radius = self.problem.world.clearance(&x[..self.problem.position_dim()]);
         let n = self.problem.state_dim();
         let pieces = self.stepper.substeps;
+        let pad = self.problem.path_pad(self.stepper.h / pieces as f64);
         let len = pieces * n;
         for u in 0..self.input_count() {
             let input = &self.inputs[u * m..(u + 1) * m];
@@ -106,7 +107,7 @@ impl EpochContext<'_> {
             for d in 0..nd {
                 self.stepper.step(x, input, &disturbances[d * p..(d + 1) * p], &mut paths);
             }
-            if nd > 1 && !swept_free(self.problem, x, &paths, nd, pieces, free_radius, scratch) {
+            if nd > 1 && !swept_free(self.problem, x, &paths, nd, pieces, free_radius, pad, scratch) {
                 (0..nd).for_each(|d| f(u, d, Outcome::Dead, &[], &[], false));
             } else {
                 for d in 0..nd {

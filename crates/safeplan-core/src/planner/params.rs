@@ -111,8 +111,11 @@ pub struct PlannerSettings {
     /// Fixed-point solver (default auto: Knuth for the min rules, sweeps for interpolation and
     /// the guarded nearest rule).
     pub solver: SolverKind,
-    /// Time-step exponent θ > 0 in `h = ζ^{1/(1+θ)}` (default 0.5: `h = ζ^{2/3}`, measured
-    /// more accurate than the paper's θ = 1 on B2 and B3; see BENCHMARKS.md).
+    /// Time-step exponent θ > 0 in `h = (L / v) (ζ / L)^{1/(1+θ)}` (default 0.5), with `ζ` the
+    /// dispersion bound in the state metric, `L` the workspace's largest side and `v` the
+    /// position's speed under full control: the paper's `h = ζ^{1/(1+θ)}` made independent of
+    /// the units (the two agree on a unit workspace at unit speed). θ = 0.5 was measured more
+    /// accurate than the paper's θ = 1 on B2 and B3; see BENCHMARKS.md.
     pub theta: f64,
     /// Samples of the first epoch (default 1000).
     pub initial_samples: usize,
@@ -477,9 +480,11 @@ pub struct EpochParams {
 }
 
 impl EpochParams {
-    /// Parameters from the dispersion bound `zeta`, the speed bound `m` and Lipschitz constant `l`.
-    pub fn new(settings: &PlannerSettings, samples: usize, zeta: f64, m: f64, l: f64) -> Self {
-        let h = zeta.powf(1.0 / (1.0 + settings.theta));
+    /// Parameters from the dispersion bound `zeta`, the speed bound `m`, the Lipschitz constant
+    /// `l`, and the problem's length and speed scales `length` and `speed` (the step is
+    /// `h = (L / v) (ζ / L)^{1/(1+θ)}`, see [`PlannerSettings::theta`]).
+    pub fn new(settings: &PlannerSettings, samples: usize, zeta: f64, m: f64, l: f64, length: f64, speed: f64) -> Self {
+        let h = length / speed * (zeta / length).powf(1.0 / (1.0 + settings.theta));
         let (kappa, dilation) = match settings.scheme {
             // κ = h − ζ, kept positive when ζ is large (a coarse sample set).
             Scheme::Igame => ((h - zeta).max(0.1 * h), m * h + zeta),

@@ -25,6 +25,8 @@ struct Grid {
     cell: Vec<f64>,
     counts: Vec<usize>,
     period: Vec<Option<f64>>,
+    /// The state metric's weights (as the index's).
+    weights: Vec<f64>,
     start: Vec<u32>,
     items: Vec<u32>,
 }
@@ -47,7 +49,8 @@ impl Grid {
         }
         let cell: Vec<f64> = (0..n).map(|i| range[i] / counts[i] as f64).collect();
         let period = problem.periodic.clone();
-        let mut grid = Grid { lower: problem.lower.clone(), cell, counts, period, start: Vec::new(), items: Vec::new() };
+        let weights = problem.metric.clone();
+        let mut grid = Grid { lower: problem.lower.clone(), cell, counts, period, weights, start: Vec::new(), items: Vec::new() };
         let total: usize = grid.counts.iter().product();
         let ids: Vec<usize> = (first..states.len() / n).map(|k| grid.cell_of(&states[k * n..(k + 1) * n])).collect();
         let mut start = vec![0u32; total + 1];
@@ -93,6 +96,7 @@ impl Grid {
                 d = d.rem_euclid(p);
                 d = d.min(p - d);
             }
+            d *= self.weights[i];
             d2 += d * d;
         }
         d2
@@ -108,7 +112,8 @@ impl Grid {
         let mut span = [0usize; super::spatial::MAX_DIM];
         for i in 0..n {
             let k = self.counts[i] as isize;
-            let (mut a, mut b) = (self.axis_cell(i, q[i] - r), self.axis_cell(i, q[i] + r));
+            let ri = r / self.weights[i];
+            let (mut a, mut b) = (self.axis_cell(i, q[i] - ri), self.axis_cell(i, q[i] + ri));
             if self.period[i].is_some() {
                 if b - a + 1 >= k {
                     (a, b) = (0, k - 1);

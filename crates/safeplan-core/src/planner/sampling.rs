@@ -64,12 +64,14 @@ impl Sampler {
     }
 }
 
-/// An upper bound on the dispersion `max_{x ∈ X_free} min_{s ∈ S} |x − s|`.
+/// An upper bound on the dispersion `max_{x ∈ X_free} min_{s ∈ S} |x − s|` in the index's
+/// weighted metric ([`SpatialIndex::weights`]).
 ///
 /// A probe grid of spacing `δ_i` covers the box; every free state lies within the grid's half
-/// diagonal `ρ` of a probe whose position clearance exceeds `−ρ`, so
+/// diagonal `ρ` (weighted) of a probe whose position clearance exceeds `−ρ`, so
 /// `max over those probes of the nearest-sample distance + ρ` bounds the dispersion. The grid
-/// has about `probes` points.
+/// has about `probes` points, spaced evenly in the weighted metric. (The position weights are 1,
+/// so a position clearance above `−ρ` is what a probe within `ρ` of a free state has.)
 pub fn dispersion_bound(
     index: &SpatialIndex,
     lower: &[f64],
@@ -78,11 +80,12 @@ pub fn dispersion_bound(
     clearance: impl Fn(&[f64]) -> f64 + Sync,
 ) -> f64 {
     let dim = lower.len();
-    let volume: f64 = (0..dim).map(|i| upper[i] - lower[i]).product();
+    let w = index.weights();
+    let volume: f64 = (0..dim).map(|i| (upper[i] - lower[i]) * w[i]).product();
     let spacing = (volume / probes.max(1) as f64).powf(1.0 / dim as f64);
-    let counts: Vec<usize> = (0..dim).map(|i| (((upper[i] - lower[i]) / spacing).ceil() as usize).max(1)).collect();
+    let counts: Vec<usize> = (0..dim).map(|i| (((upper[i] - lower[i]) * w[i] / spacing).ceil() as usize).max(1)).collect();
     let steps: Vec<f64> = (0..dim).map(|i| (upper[i] - lower[i]) / counts[i] as f64).collect();
-    let rho = 0.5 * steps.iter().map(|s| s * s).sum::<f64>().sqrt();
+    let rho = 0.5 * steps.iter().zip(w).map(|(s, w)| (s * w) * (s * w)).sum::<f64>().sqrt();
     let total: usize = counts.iter().product();
     let worst = (0..total)
         .into_par_iter()
@@ -133,7 +136,7 @@ mod tests {
         let mut s = Sampler::new(SamplerKind::Halton, vec![0.0, 0.0], vec![1.0, 1.0], 0);
         let mut pts = vec![0.0; 2 * 500];
         pts.chunks_mut(2).for_each(|p| s.next_into(p));
-        let idx = SpatialIndex::new(&pts, 2, &[0.0, 0.0], &[None, None]);
+        let idx = SpatialIndex::new(&pts, 2, &[0.0, 0.0], &[None, None], &[1.0, 1.0]);
         let bound = dispersion_bound(&idx, &[0.0, 0.0], &[1.0, 1.0], 20_000, |_| 1.0);
         // A much finer probe grid estimates the true dispersion from below.
         let n = 700;

@@ -58,9 +58,15 @@ fn build<const K: usize>(points: &[f64]) -> Tree<K> {
 }
 
 /// A static index over `n` points of dimension `dim` (row-major), built once per epoch.
+///
+/// Distances are taken in a weighted metric: coordinate `c` counts `weights[c]` times (see
+/// `Dynamics::metric_weights`), so that a heading or a velocity is compared with positions in
+/// the units of length the robot covers while it changes them. Every distance the index takes
+/// or returns is in that metric.
 pub struct SpatialIndex {
     dim: usize,
     len: usize,
+    weights: Vec<f64>,
     /// `(coordinate, lower, period)` of each periodic coordinate.
     periodic: Vec<(usize, f64, f64)>,
     trees: Trees,
@@ -68,9 +74,19 @@ pub struct SpatialIndex {
 
 impl SpatialIndex {
     /// Builds the index. `periodic[c] = Some(period)` makes coordinate `c` wrap, with points
-    /// expected in `[lower[c], lower[c] + period)`.
-    pub fn new(points: &[f64], dim: usize, lower: &[f64], periodic: &[Option<f64>]) -> Self {
+    /// expected in `[lower[c], lower[c] + period)`; `weights` are the metric's (positive, one
+    /// per coordinate).
+    pub fn new(points: &[f64], dim: usize, lower: &[f64], periodic: &[Option<f64>], weights: &[f64]) -> Self {
         assert!((1..=MAX_DIM).contains(&dim), "dimension {dim} not supported");
+        debug_assert_eq!(weights.len(), dim);
+        let unit = weights.iter().all(|&w| w == 1.0);
+        let scaled: Vec<f64>;
+        let points = if unit {
+            points
+        } else {
+            scaled = points.chunks_exact(dim).flat_map(|x| x.iter().zip(weights).map(|(v, w)| v * w)).collect();
+            &scaled
+        };
         let trees = match dim {
             1 => Trees::D1(build::<1>(points)),
             2 => Trees::D2(build::<2>(points)),
@@ -79,8 +95,22 @@ impl SpatialIndex {
             5 => Trees::D5(build::<5>(points)),
             _ => Trees::D6(build::<6>(points)),
         };
-        let periodic = periodic.iter().enumerate().filter_map(|(c, p)| p.map(|p| (c, lower[c], p))).collect();
-        SpatialIndex { dim, len: points.len() / dim, periodic, trees }
+        let periodic = periodic.iter().enumerate().filter_map(|(c, p)| p.map(|p| (c, lower[c] * weights[c], p * weights[c]))).collect();
+        SpatialIndex { dim, len: points.len() / dim, weights: weights.to_vec(), periodic, trees }
+    }
+
+    /// The metric's weights, one per coordinate.
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// `q` in the index's weighted coordinates.
+    fn scaled(&self, q: &[f64]) -> [f64; MAX_DIM] {
+        let mut out = [0.0; MAX_DIM];
+        for (o, (v, w)) in out.iter_mut().zip(q.iter().zip(&self.weights)) {
+            *o = v * w;
+        }
+        out
     }
 
     /// Number of points.
@@ -117,6 +147,8 @@ impl SpatialIndex {
     /// Index of and distance to the nearest point.
     pub fn nearest(&self, q: &[f64]) -> (u32, f64) {
         debug_assert_eq!(q.len(), self.dim);
+        let buf = self.scaled(q);
+        let q = &buf[..self.dim];
         let (mut best, mut best_d2) = with_tree!(&self.trees, q, |t, a| {
             let nn = t.nearest_one::<SquaredEuclidean>(&a);
             (nn.item, nn.distance)
@@ -144,6 +176,8 @@ impl SpatialIndex {
     /// The `k` nearest points as `(index, distance)`, nearest first (ties by index).
     pub fn nearest_k(&self, q: &[f64], k: usize, out: &mut Vec<(u32, f64)>) {
         out.clear();
+        let buf = self.scaled(q);
+        let q = &buf[..self.dim];
         let k = NonZero::new(k.max(1)).expect("k ≥ 1");
         let mut radius = f64::INFINITY;
         let first = q.to_vec();
@@ -175,6 +209,8 @@ impl SpatialIndex {
     /// Appends the indices of all points within `radius` (inclusive) of `q` to `out`, sorted.
     pub fn within(&self, q: &[f64], radius: f64, out: &mut Vec<u32>) {
         let start = out.len();
+        let buf = self.scaled(q);
+        let q = &buf[..self.dim];
         let r2 = radius * radius;
         self.images(q, radius, |img| {
             with_tree!(&self.trees, img, |t, a| {
@@ -224,7 +260,7 @@ mod tests {
         let dim = 3;
         let pts = lcg_points(3000, dim);
         let periodic = [None, None, Some(1.0)];
-        let idx = SpatialIndex::new(&pts, dim, &[0.0; 3], &periodic);
+        let idx = SpatialIndex::new(&pts, dim, &[0.0; 3], &periodic, &[1.0; 3][..dim]);
         let queries = lcg_points(200, dim);
         let mut got = Vec::new();
         for q in queries.chunks(dim) {
@@ -243,6 +279,27 @@ mod tests {
             for (j, (_, d)) in knn.iter().enumerate() {
                 assert!((d - sorted[j]).abs() < 1e-12);
             }
+        }
+    }
+
+    #[test]
+    fn weighted_queries_agree_with_brute_force() {
+        let dim = 3;
+        let pts = lcg_points(2000, dim);
+        let periodic = [None, None, Some(1.0)];
+        let weights = [1.0, 2.0, 0.25];
+        let idx = SpatialIndex::new(&pts, dim, &[0.0; 3], &periodic, &weights);
+        let scale = |p: &[f64]| -> Vec<f64> { p.iter().zip(&weights).map(|(v, w)| v * w).collect() };
+        let scaled_periodic = [None, None, Some(0.25)];
+        for q in lcg_points(100, dim).chunks(dim) {
+            let brute: Vec<f64> = pts.chunks(dim).map(|p| wrapped_dist(&scale(p), &scale(q), &scaled_periodic)).collect();
+            let best = brute.iter().cloned().fold(f64::INFINITY, f64::min);
+            let (i, d) = idx.nearest(q);
+            assert!((d - best).abs() < 1e-12 && (brute[i as usize] - best).abs() < 1e-12);
+            let mut got = Vec::new();
+            idx.within(q, 0.1, &mut got);
+            let want: Vec<u32> = (0..brute.len() as u32).filter(|&k| brute[k as usize] <= 0.1).collect();
+            assert_eq!(got, want);
         }
     }
 }

@@ -64,7 +64,18 @@ pub struct Scratch {
 /// polytope whose extreme points are `disturbances`, not just at its vertices: the motion is
 /// affine in the (constant) disturbance, so over one piece of the step the positions sweep
 /// the convex hull of the vertex motions' positions at the piece's two ends.
-pub fn swept_free(problem: &Problem, x: &[f64], paths: &[f64], nd: usize, pieces: usize, free_radius: f64, s: &mut Scratch) -> bool {
+///
+/// `pad` widens every check by how far a curved motion strays from the chords of its pieces.
+pub fn swept_free(
+    problem: &Problem,
+    x: &[f64],
+    paths: &[f64],
+    nd: usize,
+    pieces: usize,
+    free_radius: f64,
+    pad: f64,
+    s: &mut Scratch,
+) -> bool {
     let n = problem.state_dim();
     let pd = problem.position_dim();
     s.fan.clear();
@@ -76,9 +87,9 @@ pub fn swept_free(problem: &Problem, x: &[f64], paths: &[f64], nd: usize, pieces
     }
     let origin = &x[..pd];
     let reach = s.fan.chunks_exact(pd).map(|q| crate::sets::dist(q, origin)).fold(0.0, f64::max);
-    if free_radius > reach {
+    if free_radius > reach + pad {
         // Everything swept lies in a free ball around x; the workspace box is convex.
-        return s.fan.chunks_exact(pd).all(|q| problem.world.in_bounds(q));
+        return s.fan.chunks_exact(pd).all(|q| problem.world.in_bounds_by(q, pad));
     }
     for k in 0..pieces {
         s.hull.clear();
@@ -92,7 +103,7 @@ pub fn swept_free(problem: &Problem, x: &[f64], paths: &[f64], nd: usize, pieces
             }
             s.hull.extend_from_slice(&s.fan[base..base + pd]);
         }
-        if !problem.world.hull_free(&s.hull) {
+        if !problem.world.hull_free_padded(&s.hull, pad) {
             return false;
         }
     }
@@ -116,6 +127,7 @@ pub fn branch(
     let pd = problem.position_dim();
     let exact_hitting = settings.scheme.exact_hitting();
     let pieces = stepper.substeps;
+    let pad = problem.path_pad(stepper.h / pieces as f64);
     s.hidden = false;
     // Clearance of x: a ball of this radius around it is free, and clearance is 1-Lipschitz,
     // so points inside need no collision query.
@@ -134,7 +146,7 @@ pub fn branch(
                 if !problem.in_state_box(&at_hit) {
                     return Outcome::Dead;
                 }
-                if frac == 0.0 || problem.world.motion_free_with(from, hit, prev_clear, None) {
+                if frac == 0.0 || problem.world.motion_free_padded(from, hit, prev_clear, None, pad) {
                     return Outcome::Hit((k as f64 + frac) / pieces as f64 * stepper.h);
                 }
                 return Outcome::Dead;
@@ -144,12 +156,12 @@ pub fn branch(
             return Outcome::Dead;
         }
         let inner = free_radius - crate::sets::dist(to, origin);
-        if inner > 0.0 {
+        if inner > pad && problem.world.in_bounds_by(to, pad) {
             prev_clear = Some(inner);
             continue;
         }
         let clear_to = problem.world.clearance(to);
-        if !problem.world.motion_free_with(from, to, prev_clear, Some(clear_to)) {
+        if !problem.world.motion_free_padded(from, to, prev_clear, Some(clear_to), pad) {
             return Outcome::Dead;
         }
         prev_clear = Some(clear_to);
