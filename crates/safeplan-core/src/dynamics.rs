@@ -620,4 +620,47 @@ mod tests {
             assert!((-std::f64::consts::PI..std::f64::consts::PI).contains(&a));
         }
     }
+
+    /// Distance from `p` to the segment `a → b` (2-D).
+    fn segment_distance(p: &[f64], a: &[f64], b: &[f64]) -> f64 {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len2 = dx * dx + dy * dy;
+        let t = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+        ((p[0] - a[0] - t * dx).powi(2) + (p[1] - a[1] - t * dy).powi(2)).sqrt()
+    }
+
+    #[test]
+    fn curved_pieces_stay_within_their_bulge_of_the_chord() {
+        // Dense points of each piece (RK4) against the chord of the piece's ends.
+        let r = 0.15;
+        let cases = [
+            (Dynamics::unicycle(1.0, 3.0).unwrap(), vec![0.5, 0.5, 0.3], vec![3.0], vec![0.1, -0.1]),
+            (Dynamics::unicycle(2.0, 1.5).unwrap(), vec![0.5, 0.5, -2.0], vec![-1.5], vec![-0.15, 0.0]),
+            // Acceleration across the velocity, the most a parabola bends.
+            (Dynamics::double_integrator(2, 1.0, 1.0).unwrap(), vec![0.5, 0.5, 0.8, -0.9], vec![0.66, 0.59], vec![0.075, 0.066]),
+        ];
+        for (dynamics, x, u, d) in cases {
+            let speed = 10.0; // any bound: only the linear case uses it
+            let accel = dynamics.path_acceleration(r, speed);
+            let h = 0.45;
+            let stepper = dynamics.stepper(h);
+            let tau = h / stepper.substeps as f64;
+            let pad = accel * tau * tau / 8.0;
+            let mut path = Vec::new();
+            stepper.step(&x, &u, &d, &mut path);
+            let n = x.len();
+            let mut from = x.clone();
+            let mut worst: f64 = 0.0;
+            for k in 0..stepper.substeps {
+                let to = &path[k * n..(k + 1) * n];
+                for j in 1..64 {
+                    let mid = rk4(&dynamics, &from, &u, &d, tau * j as f64 / 64.0, 200);
+                    worst = worst.max(segment_distance(&mid[..2], &from[..2], &to[..2]));
+                }
+                from = to.to_vec();
+            }
+            assert!(worst > 0.2 * pad, "{}: the bound should be near the bulge ({worst} vs {pad})", dynamics.name());
+            assert!(worst <= pad * (1.0 + 1e-9), "{}: the path strays {worst} from its chords, more than {pad}", dynamics.name());
+        }
+    }
 }
