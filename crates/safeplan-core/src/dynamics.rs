@@ -411,6 +411,31 @@ impl Dynamics {
         }
     }
 
+    /// The planner's finite input set for `directions` inputs of the control set's nested
+    /// sequence, row-major. A double integrator's ball of accelerations adds its centre and
+    /// `directions / 4` inputs at half the radius: held for a whole step, full accelerations
+    /// alone cannot keep a velocity, so in a velocity box most of them end the step outside it
+    /// (the other dynamics keep their speed under full control, or have box control sets, whose
+    /// sequence already holds the centre and interior points).
+    pub fn input_set(&self, directions: usize) -> Vec<f64> {
+        let control_set = self.control_set();
+        let m = control_set.dim();
+        let mut inputs = vec![0.0; directions * m];
+        for (k, u) in inputs.chunks_mut(m).enumerate() {
+            control_set.input(k, u);
+        }
+        if let (Dynamics::DoubleIntegrator { .. }, ControlSet::Ball { center, radius }) = (self, &control_set) {
+            inputs.extend_from_slice(center);
+            let mut u = vec![0.0; m];
+            for k in 0..directions / 4 {
+                control_set.input(k, &mut u);
+                inputs.extend(u.iter().zip(center).map(|(v, c)| c + 0.5 * (v - c)));
+            }
+            debug_assert!(*radius > 0.0);
+        }
+        inputs
+    }
+
     /// The motion over steps of length `h`, precomputed once per step length.
     pub fn stepper(&self, h: f64) -> Stepper {
         let substeps = match self {

@@ -62,15 +62,10 @@ impl Epoch {
         }
     }
 
-    /// The inputs `U_n` of `k` points of the control set, row-major.
+    /// The inputs `U_n` for `k` points of the control set, row-major
+    /// ([`crate::dynamics::Dynamics::input_set`]).
     fn inputs(problem: &Problem, k: usize) -> Vec<f64> {
-        let m = problem.dynamics.control_dim();
-        let control_set = problem.dynamics.control_set();
-        let mut inputs = vec![0.0; k * m];
-        for (k, u) in inputs.chunks_mut(m).enumerate() {
-            control_set.input(k, u);
-        }
-        inputs
+        problem.dynamics.input_set(k)
     }
 
     /// The epoch of a saved solution with parameters `params`, rebuilt from its samples.
