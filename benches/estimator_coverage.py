@@ -1,4 +1,4 @@
-"""Monte Carlo coverage of ``sp.Estimator``'s 95 % intervals (DESIGN.md section 3).
+"""Monte Carlo coverage of ``sp.Estimator``'s 95 % intervals (docs/design.md, "Estimator").
 
 Usage::
 

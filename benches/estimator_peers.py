@@ -1,4 +1,6 @@
-"""Speed of ``sp.Estimator`` against scikit-learn at fixed hyper-parameters (DESIGN.md section 3).
+"""Speed of ``sp.Estimator`` against scikit-learn at fixed hyper-parameters.
+
+The estimator is described in docs/design.md, "Estimator".
 
 Usage::
 

@@ -1,4 +1,6 @@
-"""Peers on benchmark B2 (DESIGN.md section 7): hj-reachability against safeplan.
+"""Peers on benchmark B2: hj-reachability against safeplan.
+
+B2 is defined in docs/design.md, "Benchmarks with ground truth".
 
 One run solves the same time-optimal reach-avoid game
 

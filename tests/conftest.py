@@ -9,7 +9,7 @@ import pytest
 
 @pytest.fixture
 def default_world():
-    """The default world of DESIGN.md (benchmark B2)."""
+    """The default world (benchmark B2 of docs/design.md)."""
     import safeplan as sp
 
     return sp.World(lower=[0, 0], upper=[1, 1],

@@ -1,4 +1,4 @@
-"""Independent ground truth for the benchmarks of DESIGN.md section 7.
+"""Independent ground truth for the benchmarks of docs/design.md, "Benchmarks with ground truth".
 
 Pure NumPy/SciPy, no safeplan import, so the truth cannot share a bug with the
 code under test. All problems live on the workspace ``[0, 1]^2`` with a disk
@@ -25,7 +25,7 @@ B2_BOXES = (np.array([[0.4, -0.1], [0.6, 0.7]]),)
 B2_CENTER = np.array([0.8, 0.8])
 B2_RADIUS = 0.1
 B2_START = np.array([0.1, 0.1])
-#: T* at the start of B2 for r = 0.3, as stated in DESIGN.md.
+#: T* at the start of B2 for r = 0.3, as stated in docs/design.md.
 B2_START_TIME = 1.40447
 
 #: Corners of the obstacles are pushed out by this much, so that a path around
@@ -203,8 +203,8 @@ def b3_time(points, center, radius, w, r) -> np.ndarray:
     Dynamics ``x' = u + w + d`` with ``|u| <= 1`` and ``|d| <= r``; with
     ``a = 1 - r``, ``D = c - x``, ``A = |w|^2 - a^2``, ``B = D.w + a rho`` and
     ``C = |D|^2 - rho^2``, the time is the least ``t >= 0`` with
-    ``A t^2 - 2 B t + C <= 0`` (DESIGN.md section 7). With ``|w| > a`` only an
-    upstream cone reaches the goal, and ``T = inf`` outside it.
+    ``A t^2 - 2 B t + C <= 0`` (docs/design.md, "Benchmarks with ground truth").
+    With ``|w| > a`` only an upstream cone reaches the goal, and ``T = inf`` outside it.
 
     Parameters
     ----------

@@ -1,4 +1,6 @@
-"""The planner against independent ground truth (DESIGN.md section 7), and its contract.
+"""The planner against independent ground truth, and its contract.
+
+The benchmarks are those of docs/design.md, "Benchmarks with ground truth".
 
 Benchmarks B1 (free space) and B2 (the default world) on [0, 1]^2: goal Ball((0.8, 0.8), 0.1),
 SingleIntegrator(2, 1.0), disturbance bound r = 0.3, so T*(x) = D(x) / (1 - r) with D the

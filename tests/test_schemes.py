@@ -1,6 +1,7 @@
 """The default scheme against ground truth on B2 and B3, closed loop, solvers and other dynamics.
 
-Benchmarks of DESIGN.md section 7 on [0, 1]^2 with the goal Ball((0.8, 0.8), 0.1) and r = 0.3:
+Benchmarks of docs/design.md ("Benchmarks with ground truth") on [0, 1]^2 with the goal
+Ball((0.8, 0.8), 0.1) and r = 0.3:
 B2, the default world (box [0.4, 0.6] x [-0.1, 0.7], ``SingleIntegrator(2, 1.0)``), truth
 ``groundtruth.b2_time``; B3, the Zermelo current ``x' = u + w + d`` with w = (0.9, 0), |u| <= 1,
 in free space (``LinearDynamics``), truth ``groundtruth.b3_time``: only an upstream cone reaches

@@ -1,4 +1,4 @@
-"""The data-driven anytime controller (the paper's Algorithm 1, DESIGN.md §4).
+"""The data-driven anytime controller (the paper's Algorithm 1; docs/design.md, "Learning loop").
 
 The robot starts with the game against the conservative prior ``|d| ≤ R``. It
 learns the disturbance from the residuals of its own runs; whenever the

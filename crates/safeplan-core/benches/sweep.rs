@@ -1,4 +1,4 @@
-//! One full value-iteration sweep on the default world (DESIGN.md §7 B2) at n = 1k, 10k and
+//! One full value-iteration sweep on the default world (B2 of docs/design.md, "Benchmarks with ground truth") at n = 1k, 10k and
 //! 100k samples, 16 inputs × 8 disturbance directions (plus the centre), for each scheme; the
 //! Knuth one-pass solve of the same graph, and sweeps from `T = ∞` to convergence. Memory of the graph is printed once per size.
 //!

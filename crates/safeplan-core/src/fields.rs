@@ -1,5 +1,5 @@
 //! True disturbance fields for simulation (unknown to the controller): `uniform`, `vortex` and
-//! `grid` in the workspace's 2-D coordinates, as DESIGN.md §6 defines them.
+//! `grid` in the workspace's 2-D coordinates, as docs/design.md ("Simulation and Monte Carlo") defines them.
 
 use serde::{Deserialize, Serialize};
 

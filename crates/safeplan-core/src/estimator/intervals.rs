@@ -1,5 +1,5 @@
 //! Bias-corrected confidence and prediction intervals (De Brabanter et al. 2011, as in the
-//! LS-SVMlab 1.8 toolbox, with the corrections of DESIGN.md §3).
+//! LS-SVMlab 1.8 toolbox, with the corrections of docs/design.md, "Estimator").
 //!
 //! * Bias by double smoothing: `bias(x) = l(x)ᵀ m̃ − m̃(x)`, `m̃` a pilot LS-SVM with the
 //!   fourth-order kernel [`KernelKind::Rbf4`], tuned by its own leave-one-out error or at the

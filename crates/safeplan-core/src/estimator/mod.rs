@@ -1,5 +1,5 @@
 //! The disturbance estimator: LS-SVM regression with bias-corrected confidence and prediction
-//! intervals (paper §III-A, Alg. 4; DESIGN.md §3).
+//! intervals (paper §III-A, Alg. 4; docs/design.md, "Estimator").
 //!
 //! Given samples `(X_i, Y_i)` of the disturbance (`X` row-major `n × p`, `Y` row-major `n × q`,
 //! one column per disturbance component), [`Estimator::fit`] fits one LS-SVM per component with

@@ -31,7 +31,7 @@ pub enum PilotBandwidth {
     /// By the pilot's own leave-one-out error on the data, independently of the main fit (as
     /// LS-SVMlab's `cilssvm.m`, which uses 10-fold cross-validation). Measured: the pilot then
     /// picks `σ̃ ≈ 1.1 σ`, `γ̃ ≈ 0.6 γ`, i.e. it smooths about as much as the main fit, so the
-    /// bias estimate misses what the main fit smooths away (DESIGN.md's "collapse"). When the
+    /// bias estimate misses what the main fit smooths away (coverage can then collapse when both pick a very wide kernel). When the
     /// main fit's `regularization` and `bandwidth` are both given, the pilot matches them as
     /// with [`PilotBandwidth::MatchMain`]: its tuning (about twenty `n × n`
     /// eigendecompositions) would cost twenty times the fixed fit.
