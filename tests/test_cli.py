@@ -1,4 +1,4 @@
-"""The command line, run in-process as ``safeplan.cli.main``: the main job end to end."""
+"""The command line, run in-process as ``safeplan.app.cli.main``: the main job end to end."""
 
 import json
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from safeplan.cli import main
-from safeplan.scenario import DEFAULT_SCENARIO
+from safeplan.app.cli import main
+from safeplan.app.scenario import DEFAULT_SCENARIO
 
 EPISODE_KEYS = {"disturbance_bound", "reached", "collided", "time_to_goal", "min_clearance"}
 FIGURES = ("value.png", "disturbance.png", "episodes.png")

@@ -5,7 +5,7 @@ import pytest
 
 import safeplan as sp
 from checks import raises_documented
-from safeplan.scenario import (
+from safeplan.app.scenario import (
     DEFAULT_SCENARIO,
     Scenario,
     default_scenario,

@@ -45,7 +45,7 @@ from .exceptions import (
     SingularDataError,
 )
 from .residuals import residuals
-from .scenario import Scenario, default_scenario, load_scenario, parse_scenario
+from .app.scenario import Scenario, default_scenario, load_scenario, parse_scenario
 from .simulation import MonteCarloResult, monte_carlo, sample_starts, simulate
 
 __all__ = [

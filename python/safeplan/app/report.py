@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .plotting import _pyplot, plot_value
+from ..plotting import _pyplot, plot_value
 
 __all__ = ["write_report"]
 

@@ -1,6 +1,6 @@
 """The main job: episodes of plan, drive, observe, learn, re-plan, then an evaluation.
 
-:func:`run_scenario` runs a :class:`~safeplan.scenario.Scenario` with an
+:func:`run_scenario` runs a :class:`~safeplan.app.scenario.Scenario` with an
 :class:`~safeplan.AnytimeController`: before the first episode the prior game is
 planned coarsely (``first_episode_samples``) so the robot can act at once; after
 every episode the residuals of the run feed the estimator, whose refit runs in
@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
-from .controller import AnytimeController
-from .simulation import MonteCarloResult, monte_carlo, sample_starts
+from .. import _core
+from ..controller import AnytimeController
+from ..simulation import MonteCarloResult, monte_carlo, sample_starts
 
 #: Random starts of the final Monte Carlo evaluation.
 MONTE_CARLO_STARTS = 200
@@ -75,7 +75,7 @@ def run_scenario(
     Parameters
     ----------
     scenario : Scenario
-        From :func:`safeplan.scenario.load_scenario` or ``default_scenario()``.
+        From :func:`safeplan.app.scenario.load_scenario` or ``default_scenario()``.
     out_dir : str or path-like
         Created if missing; receives ``summary.json``, ``value.png``,
         ``disturbance.png``, ``episodes.png`` and ``report.md``.

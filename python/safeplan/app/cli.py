@@ -1,7 +1,8 @@
 """The ``safeplan`` command line.
 
 ``safeplan demo`` runs the embedded default scenario end to end;
-``safeplan run SCENARIO.toml`` runs a scenario file (DESIGN.md §6 format).
+``safeplan run SCENARIO.toml`` runs a scenario file (the format is the docstring of
+:mod:`safeplan.app.scenario`; docs/design.md, "Python API and scenario files").
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ def _parser() -> argparse.ArgumentParser:
 
     run = commands.add_parser("run", help="run a scenario file",
                               description="Run the episodes of a scenario file (TOML, the "
-                                          "format of DESIGN.md section 6).")
+                                          "format of help(safeplan.app.scenario)).")
     run.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file")
     run.add_argument("--out", default=None, metavar="DIR",
                      help="output folder (default: ./<scenario name>-out)")
@@ -66,7 +67,7 @@ def main(argv=None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
-    from .exceptions import SafeplanError
+    from ..exceptions import SafeplanError
 
     try:
         if args.command == "run":

@@ -1,10 +1,10 @@
 """The embedded demo: the default scenario, run end to end.
 
-The DESIGN.md world (a wall between start and goal) with a single integrator,
-a true vortex current of strength 0.2 unknown to the robot, and the prior bound
-``R = 0.5``: the robot plans against the prior, drives, learns the current from
+The default world (benchmark B2 of docs/design.md: a wall between start and
+goal) with a single integrator, a true vortex current of strength 0.2 unknown
+to the robot, and the prior bound ``R = 0.5``: the robot plans against the prior, drives, learns the current from
 its own residuals, re-plans with the tighter bound it certifies, and gets faster
-without ever colliding (see :mod:`safeplan.episodes`).
+without ever colliding (see :mod:`safeplan.app.episodes`).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def run_demo(
     Returns
     -------
     dict
-        The contents of ``summary.json`` (see :func:`safeplan.episodes.run_scenario`).
+        The contents of ``summary.json`` (see :func:`safeplan.app.episodes.run_scenario`).
     """
     scenario = dataclasses.replace(default_scenario(), seed=int(seed))
     if episodes is not None:

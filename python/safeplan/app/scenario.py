@@ -1,4 +1,6 @@
-"""Scenario files: a problem, a true disturbance and a run, in TOML (DESIGN.md section 6).
+"""Scenario files: a problem, a true disturbance and a run, in TOML.
+
+The format is below; docs/design.md, "Python API and scenario files", puts it in context.
 
 :func:`load_scenario` reads a file, :func:`parse_scenario` a string and
 :func:`default_scenario` the embedded :data:`DEFAULT_SCENARIO`; each returns a
@@ -83,8 +85,8 @@ from typing import Any, NoReturn
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _core
-from .exceptions import SafeplanError, ScenarioError
+from .. import _core
+from ..exceptions import SafeplanError, ScenarioError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -99,11 +101,11 @@ __all__ = [
     "parse_scenario",
 ]
 
-#: The embedded default scenario (benchmark B2 of DESIGN.md with a vortex), as TOML text.
+#: The embedded default scenario (benchmark B2 of docs/design.md with a vortex), as TOML text.
 DEFAULT_SCENARIO = """\
 # safeplan default scenario: the unit square with a wall rising from the bottom
 # edge, a disk goal behind it, a single integrator and a vortex disturbance.
-# Format: DESIGN.md section 6 and the docstring of safeplan.scenario.
+# Format: the docstring of safeplan.app.scenario (help(safeplan.app.scenario)).
 
 [world]
 lower = [0.0, 0.0]            # workspace box, lower corner
