@@ -33,6 +33,7 @@ from ._core import (
     World,
     __version__,
 )
+from .app.scenario import Scenario, default_scenario, load_scenario, parse_scenario
 from .controller import AnytimeController, Game
 from .estimator import Estimator
 from .exceptions import (
@@ -45,7 +46,6 @@ from .exceptions import (
     SingularDataError,
 )
 from .residuals import residuals
-from .app.scenario import Scenario, default_scenario, load_scenario, parse_scenario
 from .simulation import MonteCarloResult, monte_carlo, sample_starts, simulate
 
 __all__ = [

@@ -2,9 +2,10 @@
 
 The default world (benchmark B2 of docs/design.md: a wall between start and
 goal) with a single integrator, a true vortex current of strength 0.2 unknown
-to the robot, and the prior bound ``R = 0.5``: the robot plans against the prior, drives, learns the current from
-its own residuals, re-plans with the tighter bound it certifies, and gets faster
-without ever colliding (see :mod:`safeplan.app.episodes`).
+to the robot, and the prior bound ``R = 0.5``: the robot plans against the
+prior, drives, learns the current from its own residuals, re-plans with the
+tighter bound it certifies, and gets faster without ever colliding (see
+:mod:`safeplan.app.episodes`).
 """
 
 from __future__ import annotations
