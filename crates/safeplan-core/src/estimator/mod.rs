@@ -121,7 +121,7 @@ impl Estimator {
     /// * `settings` — see [`EstimatorSettings`]; `regularization` and `bandwidth` fix the main
     ///   fit. With both given the pilot uses them too (as [`PilotBandwidth::MatchMain`]) and the
     ///   fit costs three Cholesky factorisations (no eigendecomposition of `n × n` matrices); the
-    ///   variance model is always tuned, on at most 300 samples.
+    ///   variance model is always tuned, on at most 200 samples.
     ///
     /// # Errors
     /// * [`Error::DimensionMismatch`] for `n < 3`, `p = 0`, `q = 0` or wrong lengths.

@@ -65,8 +65,8 @@ pub struct EstimatorSettings {
     pub bandwidth: Option<f64>,
     /// Estimate a state-dependent noise variance `σ̂²(x)` with a second LS-SVM fitted to the
     /// squared residuals (default `true`); `false` uses one homoscedastic `σ̂²` per output. Its
-    /// `(γ_v, σ_v)` are tuned by leave-one-out on at most 300 evenly spaced samples (every
-    /// `n/300`-th), and the model is fitted to all samples with `γ_v` scaled by `300/n` (the
+    /// `(γ_v, σ_v)` are tuned by leave-one-out on at most 200 evenly spaced samples (every
+    /// `n/200`-th), and the model is fitted to all samples with `γ_v` scaled by `200/n` (the
     /// same amount of smoothing).
     pub heteroscedastic: bool,
     /// Outputs (disturbance components) share one `(γ, σ)` for the main fit, the pilot and the
