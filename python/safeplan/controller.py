@@ -76,11 +76,38 @@ class Game:
     created: float = field(default_factory=time.monotonic)
 
     def converged(self, max_samples: int) -> bool:
-        """Whether the game is solved at the full sample budget."""
+        """Whether the game is solved at the full sample budget.
+
+        Parameters
+        ----------
+        max_samples : int
+            The bank's sample budget.
+
+        Returns
+        -------
+        bool
+            ``status`` is ``"converged"`` or ``"unreachable"`` and ``samples >= max_samples``.
+        """
         return self.status in ("converged", "unreachable") and self.samples >= max_samples
 
     def admits(self, position: NDArray[np.float64], d: NDArray[np.float64], tol: float) -> bool:
-        """Whether the observed disturbance ``d`` at ``position`` lies in the game's set."""
+        """Whether the observed disturbance ``d`` at ``position`` lies in the game's set.
+
+        Parameters
+        ----------
+        position : ndarray of shape (position_dim,)
+            Where the disturbance was observed.
+        d : ndarray of shape (disturbance_dim,)
+            The observed disturbance (a residual).
+        tol : float
+            Slack added to the set (numerical differentiation error).
+
+        Returns
+        -------
+        bool
+            ``|d| <= bound + tol`` for a ball game; for a "boxes" game, ``d`` within the
+            box at ``position`` widened by ``tol``.
+        """
         if self.boxes is None:
             return float(np.linalg.norm(d)) <= self.bound + tol
         lo, hi = self.boxes.bounds(position)
@@ -189,7 +216,11 @@ class AnytimeController:
 
     @property
     def bank(self) -> list[dict[str, Any]]:
-        """The games, most conservative first: bound, kind, samples, converged, ... ."""
+        """The games, most conservative first, as dicts.
+
+        Each has ``bound``, ``kind``, ``samples``, ``status``, ``converged``,
+        ``falsified``, ``retired`` and ``active``.
+        """
         games = sorted(self._games, key=lambda g: (g.kind != "prior", -g.bound))
         return [
             {
@@ -226,7 +257,13 @@ class AnytimeController:
         return sum(len(y) for y in self._y)
 
     def data(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The collected samples ``(positions, disturbances)``."""
+        """The collected disturbance samples ``(positions, disturbances)``.
+
+        Returns
+        -------
+        positions : ndarray of shape (k, position_dim)
+        disturbances : ndarray of shape (k, disturbance_dim)
+        """
         if not self._x:
             return np.zeros((0, self._position_dim)), np.zeros((0, self.dynamics.disturbance_dim))
         return np.vstack(self._x), np.vstack(self._y)
@@ -239,6 +276,15 @@ class AnytimeController:
         Every game whose set an observed residual leaves (by more than
         ``violation_tolerance``) is falsified; if it is the active one, the controller
         falls back at once to the tightest valid converged game (or the prior's).
+
+        Parameters
+        ----------
+        times : array_like, shape (k,)
+            Strictly increasing sample times, seconds.
+        states : array_like, shape (k, state_dim)
+            The measured states.
+        controls : array_like, shape (k, control_dim)
+            The control applied from each sample time on.
 
         Returns
         -------
@@ -256,7 +302,18 @@ class AnytimeController:
         return len(d)
 
     def observe_rollout(self, rollout: _core.Rollout) -> int:
-        """:meth:`observe` on a :class:`Rollout`."""
+        """Adds the residuals of a :class:`Rollout` to the data (:meth:`observe` on it).
+
+        Parameters
+        ----------
+        rollout : Rollout
+            A closed-loop run, e.g. from :meth:`drive` or :meth:`Planner.rollout`.
+
+        Returns
+        -------
+        int
+            The number of disturbance samples added.
+        """
         return self.observe(rollout.times, rollout.states, rollout.controls)
 
     def _check(self, position: NDArray[np.float64], d: NDArray[np.float64], state: Any) -> None:
@@ -305,11 +362,34 @@ class AnytimeController:
         return self._active
 
     def select(self, state: ArrayLike) -> float:
-        """Applies the switching rule at ``state``; returns the bound of the game in use."""
+        """Applies the switching rule at ``state``; returns the bound of the game in use.
+
+        The rule moves to the tightest converged, unfalsified game whose capture basin
+        contains the state (a coarse plan in use also gives way to its refined copy).
+
+        Parameters
+        ----------
+        state : array_like, shape (state_dim,)
+
+        Returns
+        -------
+        float
+            The bound of the game in use after the rule.
+        """
         return self._select(np.asarray(state, dtype=np.float64)).bound
 
     def control(self, state: ArrayLike) -> NDArray[np.float64]:
         """The robust control of the game in use at one state, after the switching rule.
+
+        Parameters
+        ----------
+        state : array_like, shape (state_dim,)
+
+        Returns
+        -------
+        ndarray of shape (control_dim,)
+            The game's robust feedback (:meth:`Planner.control`); hold it for at most the
+            game's step.
 
         Raises
         ------
@@ -330,6 +410,22 @@ class AnytimeController:
         game in use certifies no input at a state (``time_to_goal`` is ``inf``, which
         can happen between certified states), the last certified input is held until
         the step it was certified for has elapsed, as :meth:`Planner.rollout` does.
+
+        Parameters
+        ----------
+        start : array_like, shape (state_dim,)
+            A free start state. It is not checked against the capture basins: from a
+            state outside every game's basin the feedback is a best effort.
+        disturbance : None, UniformField, VortexField, GridField or callable
+            The true disturbance (see :func:`safeplan.simulate`).
+        **timing
+            ``dt_secs``, ``control_period_secs``, ``sensor_period_secs`` and
+            ``max_time_secs`` as in :meth:`Planner.rollout`.
+
+        Returns
+        -------
+        Rollout
+            The run; its residuals have been added to the data.
         """
         history: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = []
         certified: list[tuple[float, NDArray[np.float64], float]] = []

@@ -210,11 +210,32 @@ class Estimator:
     # -- scikit-learn protocol -------------------------------------------------
 
     def get_params(self, deep: bool = True) -> dict[str, Any]:
-        """The constructor parameters, by name."""
+        """The constructor parameters, by name (scikit-learn's protocol).
+
+        Parameters
+        ----------
+        deep : bool, default True
+            Ignored: the estimator holds no sub-estimators.
+
+        Returns
+        -------
+        dict
+        """
         return {name: getattr(self, name) for name in _PARAMS}
 
     def set_params(self, **params: Any) -> Estimator:
-        """Sets constructor parameters; unknown names raise ``InvalidParameterError``."""
+        """Sets constructor parameters; unknown names raise ``InvalidParameterError``.
+
+        Parameters
+        ----------
+        **params
+            Constructor parameters by name.
+
+        Returns
+        -------
+        Estimator
+            ``self``.
+        """
         for name, value in params.items():
             if name not in _PARAMS:
                 raise InvalidParameterError(
@@ -442,27 +463,86 @@ class Estimator:
         return self._shape_out(lo), self._shape_out(hi)
 
     def standard_error(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Standard error ``√Var(x)`` of the interval centre, (m,) or (m, n_outputs)."""
+        """Standard error ``√Var(x)`` of the interval centre.
+
+        Parameters
+        ----------
+        X : array_like, shape (m, n_features)
+
+        Returns
+        -------
+        ndarray of shape (m,) or (m, n_outputs)
+        """
         return self._shape_out(self._model.standard_error(self._points(X)))
 
     def bias_correction(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Estimated smoothing bias; the interval centre is ``predict(X) − bias_correction(X)``."""
+        """Estimated smoothing bias; the interval centre is ``predict(X) − bias_correction(X)``.
+
+        Double smoothing with the fourth-order-kernel pilot ``m̃``:
+        ``bias(x) = l(x)ᵀ m̃ − m̃(x)``.
+
+        Parameters
+        ----------
+        X : array_like, shape (m, n_features)
+
+        Returns
+        -------
+        ndarray of shape (m,) or (m, n_outputs)
+        """
         return self._shape_out(self._model.bias_correction(self._points(X)))
 
     def noise_variance(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Estimated observation-noise variance ``σ̂²(x)``, (m,) or (m, n_outputs)."""
+        """Estimated observation-noise variance ``σ̂²(x)`` (constant when homoscedastic).
+
+        Parameters
+        ----------
+        X : array_like, shape (m, n_features)
+
+        Returns
+        -------
+        ndarray of shape (m,) or (m, n_outputs)
+        """
         return self._shape_out(self._model.noise_variance(self._points(X)))
 
     def smoother_rows(self, X: ArrayLike, output: int = 0) -> NDArray[np.float64]:
-        """Smoother weights ``l(x)`` of one output, shape (m, n_samples): ``predict = l(x)ᵀ y``."""
+        """Smoother weights ``l(x)`` of one output: ``predict(X) = l(x)ᵀ y``.
+
+        Parameters
+        ----------
+        X : array_like, shape (m, n_features)
+        output : int, default 0
+            The output column.
+
+        Returns
+        -------
+        ndarray of shape (m, n_samples)
+            Row ``j`` is ``l(X[j])``; rows sum to one.
+        """
         return self._model.smoother_rows(self._points(X), int(output))
 
     def loo_residuals(self) -> NDArray[np.float64]:
-        """Closed-form leave-one-out residuals ``y_i − d̂_{−i}(X_i)`` of the training data."""
+        """Closed-form leave-one-out residuals ``y_i − d̂_{−i}(X_i)`` of the training data.
+
+        Returns
+        -------
+        ndarray of shape (n_samples,) or (n_samples, n_outputs)
+            ``α_i / P_ii``, the tuning criterion.
+        """
         return self._shape_out(self._fitted_model().loo_residuals())
 
     def score(self, X: ArrayLike, y: ArrayLike) -> float:
-        """Coefficient of determination R² of ``predict(X)`` (averaged over outputs)."""
+        """Coefficient of determination R² of ``predict(X)`` (averaged over outputs).
+
+        Parameters
+        ----------
+        X : array_like, shape (m, n_features)
+        y : array_like, shape (m,) or (m, n_outputs)
+            The true values.
+
+        Returns
+        -------
+        float
+        """
         pred = self.predict(X)
         t = _as_float_array(y, "y").reshape(pred.shape)
         resid = ((t - pred) ** 2).sum(axis=0)
@@ -475,7 +555,12 @@ class Estimator:
     # -- disturbance sets for the planner ------------------------------------------
 
     def coverage_radius(self) -> float:
-        """The default data-coverage radius: a quarter of the (smallest) fitted bandwidth."""
+        """The default data-coverage radius: a quarter of the (smallest) fitted bandwidth.
+
+        Returns
+        -------
+        float
+        """
         self._fitted_model()
         return COVERAGE_FRACTION * float(np.min(self.bandwidth_))
 
@@ -591,6 +676,17 @@ class Estimator:
         is covered. It certifies ``|d| ≤ r`` only where there is data: a game
         planned with it must fall back to the prior when the robot meets a larger
         disturbance (as :class:`safeplan.AnytimeController` does).
+
+        Parameters
+        ----------
+        X : array_like, shape (m, n_features)
+            The points over which the bound is taken (e.g. the visited states).
+        prior_bound, alpha, coverage_radius, lipschitz
+            As in :meth:`disturbance_boxes`.
+
+        Returns
+        -------
+        float
         """
         lo, hi, covered = self.disturbance_boxes(X, prior_bound, alpha, coverage_radius, lipschitz)
         if not covered.any():

@@ -21,6 +21,8 @@ from matplotlib.patches import Polygon as PolygonPatch
 
 from ._core import Ball, Box, Polygon
 
+__all__ = ["plot_value", "plot_world"]
+
 #: Colour of the region outside the capture basin (time to goal infinite).
 OUTSIDE_COLOR = "0.8"
 OBSTACLE_COLOR = "0.25"

@@ -153,6 +153,17 @@ class MonteCarloResult:
 
     Rates carry 95 % Wilson score intervals; the mean time to goal (over the runs
     that reached it) carries a 95 % normal interval.
+
+    Attributes
+    ----------
+    starts : ndarray of shape (m, state_dim)
+        The start of each run.
+    reached, collided, exited : ndarray of bool, shape (m,)
+        The outcome of each run.
+    time_to_goal : ndarray of shape (m,)
+        Time of goal entry in seconds, ``inf`` where the goal was not reached.
+    min_clearance : ndarray of shape (m,)
+        Least clearance to the obstacles along each run.
     """
 
     starts: NDArray[np.float64]

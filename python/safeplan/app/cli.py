@@ -11,6 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
+__all__ = ["main"]
+
 DEFAULT_OUT = "safeplan-demo"
 
 

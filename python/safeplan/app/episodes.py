@@ -24,6 +24,8 @@ from .. import _core
 from ..controller import AnytimeController
 from ..simulation import MonteCarloResult, monte_carlo, sample_starts
 
+__all__ = ["HORIZON_SECS", "MONTE_CARLO_STARTS", "run_scenario", "true_bound"]
+
 #: Random starts of the final Monte Carlo evaluation.
 MONTE_CARLO_STARTS = 200
 #: Episodes end after this long without reaching the goal.
@@ -37,7 +39,22 @@ def _number(value: Any) -> float | None:
 
 
 def true_bound(field: Any, world: _core.World, resolution: int = 201) -> float:
-    """``sup |d|`` of a true field over the free workspace (on a fine grid)."""
+    """``sup |d|`` of a true field over the workspace box, on a fine grid.
+
+    Parameters
+    ----------
+    field : UniformField, VortexField, GridField or callable
+        The true field; called on ``(m, 2)`` positions.
+    world : World
+        Its first two coordinates span the grid.
+    resolution : int, default 201
+        Grid points per axis.
+
+    Returns
+    -------
+    float
+        The largest ``|d|`` at the grid points (obstacles included).
+    """
     lo, hi = np.asarray(world.lower)[:2], np.asarray(world.upper)[:2]
     axes = [np.linspace(a, b, resolution) for a, b in zip(lo, hi)]
     pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)

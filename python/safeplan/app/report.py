@@ -92,7 +92,27 @@ def _episodes_figure(summary: dict[str, Any], path: Path) -> None:
 
 def write_report(out: Path, scenario: Any, controller: Any, runs: list[Any],
                  summary: dict[str, Any]) -> list[str]:
-    """Draws the figures and writes ``report.md`` into ``out``; returns the file names."""
+    """Draws the figures and writes ``report.md`` into ``out``; returns the file names.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        An existing output folder.
+    scenario : Scenario
+        The scenario that was run.
+    controller : AnytimeController
+        The controller at the end of the run.
+    runs : list of Rollout
+        The episodes' runs, in order.
+    summary : dict
+        The contents of ``summary.json`` (see :func:`safeplan.app.episodes.run_scenario`).
+
+    Returns
+    -------
+    list of str
+        The names of the files written (``value.png``, ``disturbance.png``,
+        ``episodes.png``, ``report.md``).
+    """
     _value_figure(controller, runs, out / "value.png")
     _disturbance_figure(controller, scenario, runs[-1], out / "disturbance.png")
     _episodes_figure(summary, out / "episodes.png")
