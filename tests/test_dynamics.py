@@ -112,9 +112,11 @@ def test_pickle_round_trip(factory):
 
 
 def test_repr_names_the_parameters():
-    assert repr(sp.SingleIntegrator(dim=3, max_speed=2.0)) == "SingleIntegrator(dim=3, max_speed=2)"
-    assert repr(sp.Unicycle(speed=1.0, max_turn_rate=2.0)) == "Unicycle(speed=1, max_turn_rate=2)"
-    assert "max_accel=1" in repr(sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0))
+    single = "SingleIntegrator(dim=3, max_speed=2.0)"
+    assert repr(sp.SingleIntegrator(dim=3, max_speed=2.0)) == single
+    unicycle = "Unicycle(speed=1.0, max_turn_rate=2.0)"
+    assert repr(sp.Unicycle(speed=1.0, max_turn_rate=2.0)) == unicycle
+    assert "max_accel=1.0" in repr(sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0))
 
 
 NAN, INF = float("nan"), float("inf")

@@ -70,7 +70,10 @@ def test_world_attributes_and_repr():
     kinds = [type(o).__name__ for o in world.obstacles]
     assert kinds == ["Box", "Ball", "Polygon"]
     assert world.obstacles[0] == sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])
-    assert "obstacles=3" in repr(world)
+    assert repr(world) == (
+        "World(lower=[0.0, 0.0], upper=[1.0, 1.0], obstacles=[Box(lower=[0.4, -0.1], "
+        f"upper=[0.6, 0.7]), {world.obstacles[1]!r}, {world.obstacles[2]!r}], robot_radius=0.0)"
+    )
     assert sp.World(lower=[0, 0], upper=[1, 1]).obstacles == []
 
 

@@ -361,8 +361,10 @@ class World:
     >>> world.first_entry(sp.Ball(center=[0.8, 0.8], radius=0.1), [[0.8, 0.5]], [[0.8, 0.9]])
     array([0.5])
     >>> import pickle
-    >>> pickle.loads(pickle.dumps(world))
-    World(lower=[0, 0], upper=[1, 1], obstacles=1, robot_radius=0.05)
+    >>> repr(pickle.loads(pickle.dumps(world))) == repr(world)
+    True
+    >>> sp.World(lower=[0, 0], upper=[1, 1])
+    World(lower=[0.0, 0.0], upper=[1.0, 1.0], obstacles=[], robot_radius=0.0)
     """
 
     def __new__(
@@ -540,20 +542,38 @@ class SingleIntegrator:
     def __new__(cls, dim: int = 2, max_speed: float = 1.0) -> Self: ...
     @property
     def state_dim(self) -> int:
-        """Dimension of the state: ``dim``."""
+        """Dimension of the state ``x``.
+
+        ``dim`` for :class:`SingleIntegrator`, ``n`` for :class:`LinearDynamics`, 3 for
+        :class:`Unicycle` ``(x, y, theta)`` and ``2 dim`` for :class:`DoubleIntegrator`
+        (positions first).
+        """
     @property
     def control_dim(self) -> int:
-        """Dimension of a control: ``dim``."""
+        """Dimension of a control ``u``.
+
+        ``dim`` for the integrators, ``m`` (the columns of ``B``) for :class:`LinearDynamics`
+        and 1 (the turn rate) for :class:`Unicycle`.
+        """
     @property
     def disturbance_dim(self) -> int:
-        """Dimension of the disturbance ``d`` (the columns of ``E``): ``dim``."""
+        """Dimension of the disturbance ``d`` (the columns of ``E``).
+
+        ``dim`` for the integrators, ``p`` for :class:`LinearDynamics` and 2 (a planar
+        velocity) for :class:`Unicycle`.
+        """
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
-        """``E``, through which the disturbance enters: the identity, ``(dim, dim)``."""
+        """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
+
+        The identity for :class:`SingleIntegrator`, the given ``E`` (default the identity) for
+        :class:`LinearDynamics`, ``[[1, 0], [0, 1], [0, 0]]`` for :class:`Unicycle` and
+        ``[[0], [I]]`` for :class:`DoubleIntegrator`. A new array on every access.
+        """
     def rate(
         self, states: ArrayLike, controls: ArrayLike, disturbances: ArrayLike | None = None
     ) -> NDArray[np.float64]:
-        """The rate ``x' = u + E d`` at a batch of states, controls and disturbances.
+        """The rate ``x' = g(x, u) + E d`` at a batch of states, controls and disturbances.
 
         Parameters
         ----------
@@ -576,6 +596,12 @@ class SingleIntegrator:
             passed as ``(1, state_dim)``), or the row counts differ.
         InvalidParameterError
             A value is not a finite number.
+
+        Examples
+        --------
+        >>> import safeplan as sp
+        >>> sp.SingleIntegrator(dim=2).rate([[0.0, 0.0]], [[1.0, 0.0]], [[0.0, -0.3]])
+        array([[ 1. , -0.3]])
         """
     def __reduce__(self) -> tuple[Callable[[bytes], _Dynamics], tuple[bytes]]:
         """Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``."""
@@ -638,20 +664,38 @@ class LinearDynamics:
         """The control set, as a new :class:`Ball` or :class:`Box` of dimension ``m``."""
     @property
     def state_dim(self) -> int:
-        """Dimension of the state, ``n``."""
+        """Dimension of the state ``x``.
+
+        ``dim`` for :class:`SingleIntegrator`, ``n`` for :class:`LinearDynamics`, 3 for
+        :class:`Unicycle` ``(x, y, theta)`` and ``2 dim`` for :class:`DoubleIntegrator`
+        (positions first).
+        """
     @property
     def control_dim(self) -> int:
-        """Dimension of a control, ``m`` (the columns of ``B``)."""
+        """Dimension of a control ``u``.
+
+        ``dim`` for the integrators, ``m`` (the columns of ``B``) for :class:`LinearDynamics`
+        and 1 (the turn rate) for :class:`Unicycle`.
+        """
     @property
     def disturbance_dim(self) -> int:
-        """Dimension of the disturbance ``d``, ``p`` (the columns of ``E``)."""
+        """Dimension of the disturbance ``d`` (the columns of ``E``).
+
+        ``dim`` for the integrators, ``p`` for :class:`LinearDynamics` and 2 (a planar
+        velocity) for :class:`Unicycle`.
+        """
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
-        """``E``, through which the disturbance enters, shape ``(n, p)`` (a new array)."""
+        """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
+
+        The identity for :class:`SingleIntegrator`, the given ``E`` (default the identity) for
+        :class:`LinearDynamics`, ``[[1, 0], [0, 1], [0, 0]]`` for :class:`Unicycle` and
+        ``[[0], [I]]`` for :class:`DoubleIntegrator`. A new array on every access.
+        """
     def rate(
         self, states: ArrayLike, controls: ArrayLike, disturbances: ArrayLike | None = None
     ) -> NDArray[np.float64]:
-        """The rate ``A x + B u + offset + E d`` at a batch of states, controls, disturbances.
+        """The rate ``x' = g(x, u) + E d`` at a batch of states, controls and disturbances.
 
         Parameters
         ----------
@@ -674,6 +718,12 @@ class LinearDynamics:
             passed as ``(1, state_dim)``), or the row counts differ.
         InvalidParameterError
             A value is not a finite number.
+
+        Examples
+        --------
+        >>> import safeplan as sp
+        >>> sp.SingleIntegrator(dim=2).rate([[0.0, 0.0]], [[1.0, 0.0]], [[0.0, -0.3]])
+        array([[ 1. , -0.3]])
         """
     def __reduce__(self) -> tuple[Callable[[bytes], _Dynamics], tuple[bytes]]:
         """Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``."""
@@ -712,42 +762,66 @@ class Unicycle:
     def __new__(cls, speed: float = 1.0, max_turn_rate: float = 2.0) -> Self: ...
     @property
     def state_dim(self) -> int:
-        """Dimension of the state: 3, ``(x, y, theta)``."""
+        """Dimension of the state ``x``.
+
+        ``dim`` for :class:`SingleIntegrator`, ``n`` for :class:`LinearDynamics`, 3 for
+        :class:`Unicycle` ``(x, y, theta)`` and ``2 dim`` for :class:`DoubleIntegrator`
+        (positions first).
+        """
     @property
     def control_dim(self) -> int:
-        """Dimension of a control: 1, the turn rate."""
+        """Dimension of a control ``u``.
+
+        ``dim`` for the integrators, ``m`` (the columns of ``B``) for :class:`LinearDynamics`
+        and 1 (the turn rate) for :class:`Unicycle`.
+        """
     @property
     def disturbance_dim(self) -> int:
-        """Dimension of the disturbance ``d``: 2, a planar velocity."""
+        """Dimension of the disturbance ``d`` (the columns of ``E``).
+
+        ``dim`` for the integrators, ``p`` for :class:`LinearDynamics` and 2 (a planar
+        velocity) for :class:`Unicycle`.
+        """
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
-        """``E``, through which the disturbance enters: ``[[1, 0], [0, 1], [0, 0]]``."""
+        """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
+
+        The identity for :class:`SingleIntegrator`, the given ``E`` (default the identity) for
+        :class:`LinearDynamics`, ``[[1, 0], [0, 1], [0, 0]]`` for :class:`Unicycle` and
+        ``[[0], [I]]`` for :class:`DoubleIntegrator`. A new array on every access.
+        """
     def rate(
         self, states: ArrayLike, controls: ArrayLike, disturbances: ArrayLike | None = None
     ) -> NDArray[np.float64]:
-        """The rate ``(speed cos theta + d_x, speed sin theta + d_y, omega)`` at a batch.
+        """The rate ``x' = g(x, u) + E d`` at a batch of states, controls and disturbances.
 
         Parameters
         ----------
-        states : array_like, shape (m, 3)
-            States ``(x, y, theta)``, one per row.
-        controls : array_like, shape (m, 1)
-            One turn rate per state. Controls are not clipped to the control set.
-        disturbances : array_like, shape (m, 2), optional
+        states : array_like, shape (m, state_dim)
+            States, one per row.
+        controls : array_like, shape (m, control_dim)
+            One control per state. Controls are not clipped to the control set.
+        disturbances : array_like, shape (m, disturbance_dim), optional
             One disturbance per state; ``d = 0`` when omitted.
 
         Returns
         -------
-        numpy.ndarray of float64, shape (m, 3)
+        numpy.ndarray of float64, shape (m, state_dim)
             The time derivative of each state.
 
         Raises
         ------
         DimensionError
             An argument is not of its two-dimensional shape (a single state must be
-            passed as ``(1, 3)``), or the row counts differ.
+            passed as ``(1, state_dim)``), or the row counts differ.
         InvalidParameterError
             A value is not a finite number.
+
+        Examples
+        --------
+        >>> import safeplan as sp
+        >>> sp.SingleIntegrator(dim=2).rate([[0.0, 0.0]], [[1.0, 0.0]], [[0.0, -0.3]])
+        array([[ 1. , -0.3]])
         """
     def __reduce__(self) -> tuple[Callable[[bytes], _Dynamics], tuple[bytes]]:
         """Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``."""
@@ -790,42 +864,66 @@ class DoubleIntegrator:
     def __new__(cls, dim: int = 2, max_accel: float = 1.0, max_speed: float = 1.0) -> Self: ...
     @property
     def state_dim(self) -> int:
-        """Dimension of the state: ``2 dim``, positions first."""
+        """Dimension of the state ``x``.
+
+        ``dim`` for :class:`SingleIntegrator`, ``n`` for :class:`LinearDynamics`, 3 for
+        :class:`Unicycle` ``(x, y, theta)`` and ``2 dim`` for :class:`DoubleIntegrator`
+        (positions first).
+        """
     @property
     def control_dim(self) -> int:
-        """Dimension of a control: ``dim``."""
+        """Dimension of a control ``u``.
+
+        ``dim`` for the integrators, ``m`` (the columns of ``B``) for :class:`LinearDynamics`
+        and 1 (the turn rate) for :class:`Unicycle`.
+        """
     @property
     def disturbance_dim(self) -> int:
-        """Dimension of the disturbance ``d``: ``dim``."""
+        """Dimension of the disturbance ``d`` (the columns of ``E``).
+
+        ``dim`` for the integrators, ``p`` for :class:`LinearDynamics` and 2 (a planar
+        velocity) for :class:`Unicycle`.
+        """
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
-        """``E``, through which the disturbance enters: ``[[0], [I]]``, ``(2 dim, dim)``."""
+        """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
+
+        The identity for :class:`SingleIntegrator`, the given ``E`` (default the identity) for
+        :class:`LinearDynamics`, ``[[1, 0], [0, 1], [0, 0]]`` for :class:`Unicycle` and
+        ``[[0], [I]]`` for :class:`DoubleIntegrator`. A new array on every access.
+        """
     def rate(
         self, states: ArrayLike, controls: ArrayLike, disturbances: ArrayLike | None = None
     ) -> NDArray[np.float64]:
-        """The rate ``(v, u + d)`` at a batch of states, controls and disturbances.
+        """The rate ``x' = g(x, u) + E d`` at a batch of states, controls and disturbances.
 
         Parameters
         ----------
-        states : array_like, shape (m, 2 dim)
-            States ``(p, v)``, one per row.
-        controls : array_like, shape (m, dim)
-            One acceleration per state. Controls are not clipped to the control set.
-        disturbances : array_like, shape (m, dim), optional
+        states : array_like, shape (m, state_dim)
+            States, one per row.
+        controls : array_like, shape (m, control_dim)
+            One control per state. Controls are not clipped to the control set.
+        disturbances : array_like, shape (m, disturbance_dim), optional
             One disturbance per state; ``d = 0`` when omitted.
 
         Returns
         -------
-        numpy.ndarray of float64, shape (m, 2 dim)
+        numpy.ndarray of float64, shape (m, state_dim)
             The time derivative of each state.
 
         Raises
         ------
         DimensionError
             An argument is not of its two-dimensional shape (a single state must be
-            passed as ``(1, 2 dim)``), or the row counts differ.
+            passed as ``(1, state_dim)``), or the row counts differ.
         InvalidParameterError
             A value is not a finite number.
+
+        Examples
+        --------
+        >>> import safeplan as sp
+        >>> sp.SingleIntegrator(dim=2).rate([[0.0, 0.0]], [[1.0, 0.0]], [[0.0, -0.3]])
+        array([[ 1. , -0.3]])
         """
     def __reduce__(self) -> tuple[Callable[[bytes], _Dynamics], tuple[bytes]]:
         """Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``."""
@@ -880,7 +978,7 @@ class SolveReport:
         """Samples of the solution that queries read (the last completed epoch; 0 before)."""
     @property
     def epochs(self) -> int:
-        """Completed epochs."""
+        """Epochs completed so far, over all calls to ``solve``."""
     @property
     def sweeps(self) -> int:
         """Value-iteration sweeps over all epochs (a one-pass Knuth solve counts as one)."""
@@ -1344,7 +1442,7 @@ class Planner:
         dimension (1 up to 3-D, 5 above); 1 for the other schemes."""
     @property
     def seed(self) -> int:
-        """The seed."""
+        """The seed of every random choice (sampler shift or draws), as given."""
     @property
     def disturbance_bound(self) -> float:
         """The disturbance bound ``r`` (for a :class:`DisturbanceBoxes` set, its ``sup_norm``)."""
@@ -1467,23 +1565,61 @@ class Planner:
 
 @final
 class UniformField:
-    """A constant disturbance ``d(x) = value``.
+    """A constant disturbance ``d(x) = value``, for simulation.
 
     Parameters
     ----------
     value : array_like, shape (p,)
+        The disturbance, ``p`` the dynamics' ``disturbance_dim``.
+
+    Raises
+    ------
+    DimensionError
+        ``value`` is not one-dimensional.
+    InvalidParameterError
+        A value is not a finite number.
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> sp.UniformField([0.1, 0.0])([[0.5, 0.5]])
+    array([[0.1, 0. ]])
     """
 
     def __new__(cls, value: ArrayLike) -> Self: ...
     def __call__(self, points: ArrayLike) -> NDArray[np.float64]:
-        """The disturbance at ``(m, 2)`` positions, shape ``(m, p)``."""
+        """The disturbance at each position.
+
+        Parameters
+        ----------
+        points : array_like, shape (m, k)
+            Positions, one per row, ``k >= 2``; the first two coordinates are used.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m, dim)
+            ``d`` at each position.
+
+        Raises
+        ------
+        DimensionError
+            ``points`` is not of shape ``(m, k)`` with ``k >= 2``.
+        InvalidParameterError
+            ``points`` holds a value that is not a finite number.
+        """
     @property
     def sup_norm(self) -> float:
-        """``sup |d|`` over the plane."""
+        """``sup |d|`` over the plane.
+
+        Exact for :class:`UniformField` and :class:`VortexField` (the strength); for
+        :class:`GridField` the largest norm at the grid nodes, which bounds the bilinear
+        interpolant.
+        """
     @property
     def dim(self) -> int:
-        """Dimension ``p`` of the disturbance."""
-    def __reduce__(self) -> tuple[Callable[[bytes], _Field], tuple[bytes]]: ...
+        """Dimension ``p`` of the disturbance (2 for :class:`VortexField`)."""
+    def __reduce__(self) -> tuple[Callable[[bytes], _Field], tuple[bytes]]:
+        """Pickle support: ``(_field_from_bytes, (saved bytes,))``."""
 
 @final
 class VortexField:
@@ -1508,14 +1644,38 @@ class VortexField:
 
     def __new__(cls, center: ArrayLike, strength: float, core_radius: float = 0.1) -> Self: ...
     def __call__(self, points: ArrayLike) -> NDArray[np.float64]:
-        """The disturbance at ``(m, 2)`` positions, shape ``(m, 2)``."""
+        """The disturbance at each position.
+
+        Parameters
+        ----------
+        points : array_like, shape (m, k)
+            Positions, one per row, ``k >= 2``; the first two coordinates are used.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m, dim)
+            ``d`` at each position.
+
+        Raises
+        ------
+        DimensionError
+            ``points`` is not of shape ``(m, k)`` with ``k >= 2``.
+        InvalidParameterError
+            ``points`` holds a value that is not a finite number.
+        """
     @property
     def sup_norm(self) -> float:
-        """``sup |d|`` over the plane (the strength)."""
+        """``sup |d|`` over the plane.
+
+        Exact for :class:`UniformField` and :class:`VortexField` (the strength); for
+        :class:`GridField` the largest norm at the grid nodes, which bounds the bilinear
+        interpolant.
+        """
     @property
     def dim(self) -> int:
-        """Dimension of the disturbance (2)."""
-    def __reduce__(self) -> tuple[Callable[[bytes], _Field], tuple[bytes]]: ...
+        """Dimension ``p`` of the disturbance (2 for :class:`VortexField`)."""
+    def __reduce__(self) -> tuple[Callable[[bytes], _Field], tuple[bytes]]:
+        """Pickle support: ``(_field_from_bytes, (saved bytes,))``."""
 
 @final
 class GridField:
@@ -1541,14 +1701,38 @@ class GridField:
 
     def __new__(cls, lower: ArrayLike, upper: ArrayLike, values: ArrayLike) -> Self: ...
     def __call__(self, points: ArrayLike) -> NDArray[np.float64]:
-        """The disturbance at ``(m, 2)`` positions, shape ``(m, p)``."""
+        """The disturbance at each position.
+
+        Parameters
+        ----------
+        points : array_like, shape (m, k)
+            Positions, one per row, ``k >= 2``; the first two coordinates are used.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m, dim)
+            ``d`` at each position.
+
+        Raises
+        ------
+        DimensionError
+            ``points`` is not of shape ``(m, k)`` with ``k >= 2``.
+        InvalidParameterError
+            ``points`` holds a value that is not a finite number.
+        """
     @property
     def sup_norm(self) -> float:
-        """``max |d|`` over the grid nodes (which bounds the interpolant)."""
+        """``sup |d|`` over the plane.
+
+        Exact for :class:`UniformField` and :class:`VortexField` (the strength); for
+        :class:`GridField` the largest norm at the grid nodes, which bounds the bilinear
+        interpolant.
+        """
     @property
     def dim(self) -> int:
-        """Dimension ``p`` of the disturbance."""
-    def __reduce__(self) -> tuple[Callable[[bytes], _Field], tuple[bytes]]: ...
+        """Dimension ``p`` of the disturbance (2 for :class:`VortexField`)."""
+    def __reduce__(self) -> tuple[Callable[[bytes], _Field], tuple[bytes]]:
+        """Pickle support: ``(_field_from_bytes, (saved bytes,))``."""
 
 @final
 class DisturbanceBoxes:
@@ -1579,7 +1763,26 @@ class DisturbanceBoxes:
         cls, lower: ArrayLike, upper: ArrayLike, low: ArrayLike, high: ArrayLike
     ) -> Self: ...
     def bounds(self, position: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The box ``(low, high)`` at one position, each of shape ``(p,)``."""
+        """The box ``(low, high)`` at one position.
+
+        Multilinear interpolation of the node boxes, clamped outside the grid.
+
+        Parameters
+        ----------
+        position : array_like, shape (k,)
+            A position, ``k`` the grid's dimension.
+
+        Returns
+        -------
+        low, high : numpy.ndarray of float64, shape (p,)
+
+        Raises
+        ------
+        DimensionError
+            ``position`` does not have ``k`` coordinates.
+        InvalidParameterError
+            ``position`` holds a value that is not a finite number.
+        """
     @property
     def sup_norm(self) -> float:
         """``sup_x max_{d in D(x)} |d|``: the largest corner norm over the grid nodes."""
@@ -1589,7 +1792,8 @@ class DisturbanceBoxes:
     @property
     def dim(self) -> int:
         """Dimension ``p`` of the disturbance."""
-    def __reduce__(self) -> tuple[type[DisturbanceBoxes], tuple[Any, ...]]: ...
+    def __reduce__(self) -> tuple[type[DisturbanceBoxes], tuple[Any, ...]]:
+        """Pickle support: ``(DisturbanceBoxes, (lower, upper, low, high))``."""
 
 @final
 class Lssvm:
@@ -1652,8 +1856,9 @@ class Lssvm:
         """Training inputs, shape ``(n, p)``."""
     @property
     def shape(self) -> tuple[int, int, int]:
-        """``(n, p, q)``."""
-    def __reduce__(self) -> tuple[Callable[[bytes], Lssvm], tuple[bytes]]: ...
+        """The fit's dimensions ``(n, p, q)``: samples, inputs, outputs."""
+    def __reduce__(self) -> tuple[Callable[[bytes], Lssvm], tuple[bytes]]:
+        """Pickle support: ``(_lssvm_from_bytes, (saved bytes,))``."""
 
 @final
 class Rollout:
@@ -1695,12 +1900,34 @@ def simulate(
     sensor_period_secs: float | None = None,
     max_time_secs: float = 20.0,
 ) -> Rollout:
-    """One closed-loop run in ``planner``'s problem; see :func:`safeplan.simulate`.
+    """One closed-loop run in ``planner``'s problem (the engine of :func:`safeplan.simulate`).
 
-    ``controller(t, state)`` replaces the planner's feedback when given; ``disturbance``
-    is None, ``"adversarial"`` (planner's feedback only), a native field, or a callable
-    ``d(t, position)``. Native runs release the GIL; Python callbacks hold it, and the
-    first exception one raises ends the run and propagates.
+    ``controller(t, state)`` replaces the planner's feedback when given. Native runs
+    release the GIL; Python callbacks hold it, and the first exception one raises ends the
+    run and propagates.
+
+    Parameters
+    ----------
+    planner : Planner
+        A solved planner: its problem (world, dynamics, goal), and its feedback unless
+        ``controller`` is given.
+    start : array_like, shape (state_dim,)
+        A free start state.
+    disturbance : None, "adversarial", UniformField, VortexField, GridField or callable
+        The true disturbance: ``None`` is zero; ``"adversarial"`` (the planner's feedback
+        only) as in :meth:`Planner.rollout`; a callable ``d(t, position)`` returning
+        ``(disturbance_dim,)`` values is the slow path.
+    controller : callable, optional
+        ``controller(t, state) -> control`` of shape ``(control_dim,)``, called once per
+        control period.
+    dt_secs, control_period_secs, sensor_period_secs : float, optional
+        As in :meth:`Planner.rollout`.
+    max_time_secs : float, default 20.0
+        Time-out.
+
+    Returns
+    -------
+    Rollout
 
     Raises
     ------
@@ -1724,12 +1951,38 @@ def rollouts(
     sensor_period_secs: float | None = None,
     max_time_secs: float = 20.0,
 ) -> list[Rollout]:
-    """Runs of the planner's feedback from every row of ``starts`` ``(m, state_dim)``, in
-    parallel on all cores (GIL released, Ctrl-C answered every 32 starts), in order.
+    """Runs of the planner's feedback from many starts, in parallel on all cores.
+
+    The GIL is released and Ctrl-C answered every 32 starts; the result is in the order of
+    the starts and does not depend on the number of threads.
+
+    Parameters
+    ----------
+    planner : Planner
+        A solved planner.
+    starts : array_like, shape (m, state_dim)
+        Free start states, one per row.
+    disturbance : None, "adversarial", UniformField, VortexField or GridField
+        The true disturbance, native only (see :meth:`Planner.rollout`).
+    dt_secs, control_period_secs, sensor_period_secs : float, optional
+        As in :meth:`Planner.rollout`.
+    max_time_secs : float, default 20.0
+        Time-out of each run.
+
+    Returns
+    -------
+    list of Rollout
 
     Raises
     ------
-    As :func:`simulate`; ``disturbance`` must be native (None, ``"adversarial"`` or a field).
+    InvalidProblemError
+        A start is in collision or outside the state box.
+    InvalidParameterError
+        Invalid periods or a disturbance that is not native.
+    DimensionError
+        ``starts`` is not of shape ``(m, state_dim)``.
+    NotFittedError
+        The planner has not been solved.
     """
 
 # ---------------------------------------------------------------------------------------

@@ -14,7 +14,8 @@ pub struct Array {
     pub shape: Vec<usize>,
 }
 
-fn shape_str(shape: &[usize]) -> String {
+/// A shape as Python writes a tuple: `(3,)`, `(2, 3)`.
+pub fn shape_str(shape: &[usize]) -> String {
     match shape.len() {
         1 => format!("({},)", shape[0]),
         _ => format!("({})", shape.iter().map(|s| s.to_string()).collect::<Vec<_>>().join(", ")),
@@ -82,3 +83,61 @@ pub type MatrixPair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>
 
 /// A pair of vectors.
 pub type VectorPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
+/// Python's `repr` of a float: the shortest digits that round-trip, positional for decimal
+/// exponents in `[-4, 16)` and scientific otherwise (`1e-05`, `1e+16`), `inf`, `-inf`, `nan`.
+pub fn py_float(x: f64) -> String {
+    if x.is_nan() {
+        return "nan".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if x == 0.0 {
+        return if x.is_sign_negative() { "-0.0".into() } else { "0.0".into() };
+    }
+    let sci = format!("{x:e}");
+    let (mantissa, exponent) = sci.split_once('e').unwrap_or((&sci, "0"));
+    let exponent: i32 = exponent.parse().unwrap_or(0);
+    if (-4..16).contains(&exponent) {
+        let positional = format!("{x}");
+        if positional.contains('.') {
+            positional
+        } else {
+            format!("{positional}.0")
+        }
+    } else {
+        let sign = if exponent < 0 { '-' } else { '+' };
+        format!("{mantissa}e{sign}{:02}", exponent.unsigned_abs())
+    }
+}
+
+/// [`py_float`] of `x` rounded to `digits` significant digits (for summaries in reprs).
+pub fn py_float_sig(x: f64, digits: usize) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return py_float(x);
+    }
+    py_float(format!("{:.*e}", digits.saturating_sub(1), x).parse().unwrap_or(x))
+}
+
+/// A list of floats as Python writes it: `[0.0, 1.5]`.
+pub fn py_floats(values: &[f64]) -> String {
+    format!("[{}]", values.iter().map(|&x| py_float(x)).collect::<Vec<_>>().join(", "))
+}
+
+/// A row-major `rows × cols` matrix as a Python list of lists.
+pub fn py_rows(values: &[f64], cols: usize) -> String {
+    if cols == 0 {
+        return "[]".into();
+    }
+    format!("[{}]", values.chunks(cols).map(py_floats).collect::<Vec<_>>().join(", "))
+}
+
+/// A bool as Python writes it.
+pub fn py_bool(b: bool) -> &'static str {
+    if b {
+        "True"
+    } else {
+        "False"
+    }
+}

@@ -5,9 +5,9 @@ use pyo3::prelude::*;
 use safeplan_core::dynamics::Dynamics;
 use safeplan_core::sets::ControlSet;
 
-use crate::convert::{matrix, to_matrix, vector};
+use crate::convert::{matrix, py_float, py_floats, py_rows, to_matrix, vector};
 use crate::errors::{DimensionError, IntoPy, InvalidParameterError};
-use crate::geometry::{region_of, shape_object};
+use crate::geometry::{region_of, region_repr, shape_object};
 
 /// Shared methods of the dynamics classes.
 fn rate<'py>(
@@ -47,32 +47,73 @@ macro_rules! dynamics_methods {
         impl $ty {
             $($own)*
 
-            /// Dimension of the state.
+            /// Dimension of the state ``x``.
+            ///
+            /// ``dim`` for :class:`SingleIntegrator`, ``n`` for :class:`LinearDynamics`, 3 for
+            /// :class:`Unicycle` ``(x, y, theta)`` and ``2 dim`` for :class:`DoubleIntegrator`
+            /// (positions first).
             #[getter]
             fn state_dim(&self) -> usize {
                 self.dynamics.state_dim()
             }
 
-            /// Dimension of a control.
+            /// Dimension of a control ``u``.
+            ///
+            /// ``dim`` for the integrators, ``m`` (the columns of ``B``) for :class:`LinearDynamics`
+            /// and 1 (the turn rate) for :class:`Unicycle`.
             #[getter]
             fn control_dim(&self) -> usize {
                 self.dynamics.control_dim()
             }
 
-            /// Dimension of the disturbance (columns of `E`).
+            /// Dimension of the disturbance ``d`` (the columns of ``E``).
+            ///
+            /// ``dim`` for the integrators, ``p`` for :class:`LinearDynamics` and 2 (a planar
+            /// velocity) for :class:`Unicycle`.
             #[getter]
             fn disturbance_dim(&self) -> usize {
                 self.dynamics.disturbance_dim()
             }
 
-            /// `E`, through which the disturbance enters: `(state_dim, disturbance_dim)`.
+            /// ``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
+            ///
+            /// The identity for :class:`SingleIntegrator`, the given ``E`` (default the identity) for
+            /// :class:`LinearDynamics`, ``[[1, 0], [0, 1], [0, 0]]`` for :class:`Unicycle` and
+            /// ``[[0], [I]]`` for :class:`DoubleIntegrator`. A new array on every access.
             #[getter]
             fn disturbance_matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
                 to_matrix(py, self.dynamics.disturbance_matrix(), self.dynamics.disturbance_dim())
             }
 
-            /// The rate `g(x, u) + E d` at `(m, state_dim)` states and `(m, control_dim)`
-            /// controls; `d = 0` when `disturbances` is omitted.
+            /// The rate ``x' = g(x, u) + E d`` at a batch of states, controls and disturbances.
+            ///
+            /// Parameters
+            /// ----------
+            /// states : array_like, shape (m, state_dim)
+            ///     States, one per row.
+            /// controls : array_like, shape (m, control_dim)
+            ///     One control per state. Controls are not clipped to the control set.
+            /// disturbances : array_like, shape (m, disturbance_dim), optional
+            ///     One disturbance per state; ``d = 0`` when omitted.
+            ///
+            /// Returns
+            /// -------
+            /// numpy.ndarray of float64, shape (m, state_dim)
+            ///     The time derivative of each state.
+            ///
+            /// Raises
+            /// ------
+            /// DimensionError
+            ///     An argument is not of its two-dimensional shape (a single state must be
+            ///     passed as ``(1, state_dim)``), or the row counts differ.
+            /// InvalidParameterError
+            ///     A value is not a finite number.
+            ///
+            /// Examples
+            /// --------
+            /// >>> import safeplan as sp
+            /// >>> sp.SingleIntegrator(dim=2).rate([[0.0, 0.0]], [[1.0, 0.0]], [[0.0, -0.3]])
+            /// array([[ 1. , -0.3]])
             #[pyo3(signature = (states, controls, disturbances = None))]
             fn rate<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>, controls: &Bound<'py, PyAny>, disturbances: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
                 rate(&self.dynamics, py, states, controls, disturbances)
@@ -82,6 +123,7 @@ macro_rules! dynamics_methods {
                 repr(&self.dynamics)
             }
 
+            /// Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``.
             fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Vec<u8>,))> {
                 let f = py.import("safeplan._core")?.getattr("_dynamics_from_bytes")?;
                 Ok((f, (postcard::to_allocvec(&self.dynamics).expect("serialisable"),)))
@@ -90,20 +132,62 @@ macro_rules! dynamics_methods {
     };
 }
 
-fn repr(d: &Dynamics) -> String {
+/// The Python repr of a dynamics value, with its constructor's arguments.
+pub fn repr(d: &Dynamics) -> String {
     match d {
         Dynamics::SingleIntegrator { dim, max_speed } => {
-            format!("SingleIntegrator(dim={dim}, max_speed={max_speed})")
+            format!("SingleIntegrator(dim={dim}, max_speed={})", py_float(*max_speed))
         }
-        Dynamics::Linear { n, m, .. } => format!("LinearDynamics(state_dim={n}, control_dim={m})"),
-        Dynamics::Unicycle { speed, max_turn_rate } => format!("Unicycle(speed={speed}, max_turn_rate={max_turn_rate})"),
+        Dynamics::Linear { a, b, offset, e, n, m, p, .. } => {
+            let control_set = match d.control_set() {
+                ControlSet::Ball { center, radius } => safeplan_core::sets::Region::Ball { center, radius },
+                ControlSet::Box { lower, upper } => safeplan_core::sets::Region::Box { lower, upper },
+            };
+            format!(
+                "LinearDynamics(A={}, B={}, offset={}, control_set={}, E={})",
+                py_rows(a, *n),
+                py_rows(b, *m),
+                py_floats(offset),
+                region_repr(&control_set),
+                py_rows(e, *p)
+            )
+        }
+        Dynamics::Unicycle { speed, max_turn_rate } => {
+            format!("Unicycle(speed={}, max_turn_rate={})", py_float(*speed), py_float(*max_turn_rate))
+        }
         Dynamics::DoubleIntegrator { dim, max_accel, max_speed } => {
-            format!("DoubleIntegrator(dim={dim}, max_accel={max_accel}, max_speed={max_speed})")
+            format!("DoubleIntegrator(dim={dim}, max_accel={}, max_speed={})", py_float(*max_accel), py_float(*max_speed))
         }
     }
 }
 
-/// `ẋ = u + d`, `|u| ≤ max_speed`.
+/// Single integrator ``x' = u + d`` with ``|u| <= max_speed``, in 2-D or 3-D.
+///
+/// The state is the position (``state_dim = dim``), the control the velocity
+/// (``control_dim = dim``, the ball ``|u| <= max_speed``) and the disturbance a velocity
+/// added to it (``disturbance_dim = dim``, ``E`` the identity).
+///
+/// Parameters
+/// ----------
+/// dim : int, default 2
+///     Dimension of the position, 2 or 3 (the world's).
+/// max_speed : float, default 1.0
+///     Bound on the control's Euclidean norm, finite and ``> 0`` (length/s). A
+///     planner's ``disturbance_bound`` must be below it.
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     ``dim`` is not 2 or 3, or ``max_speed`` is not finite and positive.
+/// OverflowError
+///     ``dim`` is negative.
+///
+/// Examples
+/// --------
+/// >>> import safeplan as sp
+/// >>> dyn = sp.SingleIntegrator(dim=2, max_speed=1.0)
+/// >>> dyn.rate([[0.0, 0.0]], [[1.0, 0.0]], [[0.0, -0.3]])
+/// array([[ 1. , -0.3]])
 #[pyclass(module = "safeplan._core", name = "SingleIntegrator", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PySingleIntegrator {
@@ -118,7 +202,47 @@ dynamics_methods!(PySingleIntegrator, {
     }
 });
 
-/// `ẋ = A x + B u + offset + E d`, `u` in `control_set` (a `Ball` or `Box`).
+/// Linear dynamics ``x' = A x + B u + offset + E d``, ``u`` in ``control_set``.
+///
+/// The state is the position, of dimension ``n`` (2 or 3, the world's).
+///
+/// Parameters
+/// ----------
+/// A : array_like, shape (n, n)
+///     State matrix, ``n`` 2 or 3.
+/// B : array_like, shape (n, m)
+///     Input matrix, ``m >= 1``.
+/// offset : array_like, shape (n,), optional
+///     Constant known drift (a current, say); zeros when omitted.
+/// control_set : Ball or Box
+///     The controls, of dimension ``m``; a ball needs a positive radius. Required,
+///     although it is a keyword with a ``None`` default.
+/// E : array_like, shape (n, p), optional
+///     How the disturbance enters, ``p >= 1``; the identity (``p = n``) when omitted.
+///
+/// Raises
+/// ------
+/// DimensionError
+///     ``A`` is not square or not 2x2 or 3x3; ``B``, ``offset`` or ``E`` do not have
+///     ``n`` rows; ``control_set`` does not have ``m`` coordinates.
+/// InvalidParameterError
+///     A value is not a finite number; ``control_set`` is missing, not a Ball or Box,
+///     or a ball of radius 0.
+///
+/// Notes
+/// -----
+/// Unlike the other dynamics, these have no closed-form bound of the control
+/// authority, so :class:`Planner` does not reject a disturbance bound too large to
+/// overcome; the solution then shows how little, if anything, can be guaranteed.
+///
+/// Examples
+/// --------
+/// >>> import numpy as np
+/// >>> import safeplan as sp
+/// >>> current = sp.LinearDynamics(A=np.zeros((2, 2)), B=np.eye(2), offset=[0.2, 0.0],
+/// ...                             control_set=sp.Ball(center=[0, 0], radius=1.0))
+/// >>> current.rate([[0.5, 0.5]], [[0.0, 1.0]])
+/// array([[0.2, 1. ]])
 #[pyclass(module = "safeplan._core", name = "LinearDynamics", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyLinearDynamics {
@@ -165,7 +289,7 @@ dynamics_methods!(PyLinearDynamics, {
         Ok(PyLinearDynamics { dynamics: Dynamics::linear(a, rows, b, m, offset, e, control_set).py()? })
     }
 
-    /// The control set.
+    /// The control set, as a new :class:`Ball` or :class:`Box` of dimension ``m``.
     #[getter]
     fn control_set(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let region = match self.dynamics.control_set() {
@@ -176,7 +300,33 @@ dynamics_methods!(PyLinearDynamics, {
     }
 });
 
-/// Planar unicycle at constant speed: state `(x, y, θ)`, control the turn rate.
+/// Planar unicycle at constant forward speed, steered by its turn rate.
+///
+/// The state is ``(x, y, theta)``, with ``x' = speed cos(theta) + d_x``,
+/// ``y' = speed sin(theta) + d_y`` and ``theta' = omega``, ``|omega| <= max_turn_rate``.
+/// The control is ``(omega,)`` (``control_dim = 1``), the disturbance a planar
+/// velocity (``disturbance_dim = 2``). The heading is periodic: planners wrap it into
+/// ``[-pi, pi)``. Needs a 2-D world.
+///
+/// Parameters
+/// ----------
+/// speed : float, default 1.0
+///     Forward speed, finite and ``> 0`` (length/s). A planner's
+///     ``disturbance_bound`` must be below it.
+/// max_turn_rate : float, default 2.0
+///     Bound on ``|omega|``, finite and ``> 0`` (rad/s).
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     ``speed`` or ``max_turn_rate`` is not finite and positive.
+///
+/// Examples
+/// --------
+/// >>> import safeplan as sp
+/// >>> car = sp.Unicycle(speed=1.0, max_turn_rate=2.0)
+/// >>> car.rate([[0.0, 0.0, 0.0]], [[0.5]])
+/// array([[1. , 0. , 0.5]])
 #[pyclass(module = "safeplan._core", name = "Unicycle", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyUnicycle {
@@ -191,7 +341,37 @@ dynamics_methods!(PyUnicycle, {
     }
 });
 
-/// Double integrator: state `(p, v)`, control the acceleration.
+/// Double integrator ``p' = v``, ``v' = u + d``, ``|u| <= max_accel``, in 2-D or 3-D.
+///
+/// The state is ``(p, v)`` (``state_dim = 2 dim``), the control the acceleration
+/// (``control_dim = dim``, the ball ``|u| <= max_accel``) and the disturbance an
+/// acceleration added to it (``disturbance_dim = dim``). Each velocity component is
+/// bounded by ``max_speed``: states with ``|v_i| > max_speed`` lie outside the state
+/// box, which a planner treats like a collision.
+///
+/// Parameters
+/// ----------
+/// dim : int, default 2
+///     Dimension of the position, 2 or 3 (the world's).
+/// max_accel : float, default 1.0
+///     Bound on the control's Euclidean norm, finite and ``> 0`` (length/s²). A
+///     planner's ``disturbance_bound`` must be below it.
+/// max_speed : float, default 1.0
+///     Bound on each velocity component, finite and ``> 0`` (length/s).
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     ``dim`` is not 2 or 3, or a bound is not finite and positive.
+/// OverflowError
+///     ``dim`` is negative.
+///
+/// Examples
+/// --------
+/// >>> import safeplan as sp
+/// >>> dyn = sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0)
+/// >>> dyn.rate([[0.0, 0.0, 0.5, 0.0]], [[0.0, 1.0]])
+/// array([[0.5, 0. , 0. , 1. ]])
 #[pyclass(module = "safeplan._core", name = "DoubleIntegrator", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyDoubleIntegrator {
@@ -234,7 +414,12 @@ pub fn dynamics_object(py: Python<'_>, d: &Dynamics) -> PyResult<Py<PyAny>> {
     })
 }
 
-/// Unpickles a dynamics object.
+/// Rebuild a dynamics object from the bytes of its ``__reduce__`` (unpickling).
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     ``data`` is not a saved dynamics object.
 #[pyfunction]
 pub fn _dynamics_from_bytes(py: Python<'_>, data: Vec<u8>) -> PyResult<Py<PyAny>> {
     let d: Dynamics =

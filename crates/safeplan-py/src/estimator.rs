@@ -12,8 +12,10 @@ use crate::errors::{IntoPy, InvalidParameterError};
 /// Query points per piece of work between checks for Ctrl-C.
 const QUERY_CHUNK: usize = 2048;
 
-/// A fitted LS-SVM with bias-corrected intervals. Arrays in and out are 2-D: `(m, p)` points,
-/// `(m, q)` results.
+/// The native LS-SVM fit behind :class:`safeplan.Estimator` (use that instead).
+///
+/// All arrays are 2-D: points ``(m, p)`` in, values ``(m, q)`` out. The work runs with
+/// the GIL released and answers Ctrl-C between chunks of 2048 points.
 #[pyclass(module = "safeplan._core", name = "Lssvm", frozen)]
 pub struct PyLssvm {
     inner: FittedEstimator,
@@ -90,7 +92,7 @@ impl PyLssvm {
 
 #[pymethods]
 impl PyLssvm {
-    /// Fits the LS-SVM(s), the bias pilot(s) and the noise model(s); see `safeplan.Estimator`.
+    /// Fit; see :meth:`safeplan.Estimator.fit` for the parameters and errors.
     #[staticmethod]
     #[pyo3(signature = (x, y, *, regularization = None, bandwidth = None, heteroscedastic = true,
         share_hyperparameters = true, interval_variance = "corrected", pilot = "tuned",
@@ -128,34 +130,34 @@ impl PyLssvm {
         Ok(PyLssvm { inner })
     }
 
-    /// `d̂(x)`, `(m, q)`.
+    /// ``d̂(x)``, shape ``(m, q)``.
     fn predict<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.values(py, x, |e, c| e.predict(c))
     }
 
-    /// The smoothing bias estimate; the interval centre is `predict − bias_correction`.
+    /// The estimated smoothing bias, shape ``(m, q)``.
     fn bias_correction<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.values(py, x, |e, c| e.bias_correction(c))
     }
 
-    /// Noise variance `σ̂²(x)`.
+    /// The noise variance ``σ̂²(x)``, shape ``(m, q)``.
     fn noise_variance<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.values(py, x, |e, c| e.noise_variance(c))
     }
 
-    /// Standard error of the interval centre.
+    /// The standard error of the interval centre, shape ``(m, q)``.
     fn standard_error<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.values(py, x, |e, c| e.standard_error(c))
     }
 
-    /// Euclidean distance to the nearest training input, `(m, 1)`.
+    /// Distance to the nearest training input, shape ``(m, 1)``.
     fn nearest_data_distance<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let mut out = Vec::new();
         self.chunked(py, x, |e, c| e.nearest_data_distance(c), |v| out.extend(v))?;
         to_matrix(py, out, 1)
     }
 
-    /// Bias-corrected confidence band; Šidák over all `m·q` values when `simultaneous`.
+    /// Bias-corrected confidence band ``(lower, upper)``, each ``(m, q)``.
     #[pyo3(signature = (x, alpha, simultaneous))]
     fn confidence_interval<'py>(
         &self,
@@ -176,12 +178,12 @@ impl PyLssvm {
         self.band(py, x, |e, c| e.confidence_interval(c, alpha, false))
     }
 
-    /// Pointwise prediction band for new observations.
+    /// Prediction band ``(lower, upper)``, each ``(m, q)``.
     fn prediction_interval<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, alpha: f64) -> PyResult<MatrixPair<'py>> {
         self.band(py, x, |e, c| e.prediction_interval(c, alpha))
     }
 
-    /// Smoother rows `l(x)` of one output, `(m, n)`.
+    /// Smoother rows ``l(x)`` of one output, shape ``(m, n)``.
     fn smoother_rows<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, output: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let p = self.inner.input_dim();
         let (data, _, _) = matrix(x, "X", Some(p))?;
@@ -190,37 +192,37 @@ impl PyLssvm {
         to_matrix(py, rows, self.inner.n_samples())
     }
 
-    /// Closed-form leave-one-out residuals, `(n, q)`.
+    /// Closed-form leave-one-out residuals, shape ``(n, q)``.
     fn loo_residuals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_matrix(py, self.inner.loo_residuals(), self.inner.output_dim())
     }
 
-    /// The main fit at the training inputs, `(n, q)`.
+    /// The fit at the training inputs, shape ``(n, q)``.
     fn fitted_values<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_matrix(py, self.inner.fitted_values(), self.inner.output_dim())
     }
 
-    /// Support values α, `(n, q)`.
+    /// Support values ``α``, shape ``(n, q)``.
     fn dual_coef<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_matrix(py, self.inner.alpha(), self.inner.output_dim())
     }
 
-    /// Intercepts b, one per output.
+    /// Intercept ``b`` of each output.
     fn intercept(&self) -> Vec<f64> {
         self.inner.bias()
     }
 
-    /// γ per output.
+    /// ``γ`` of each output.
     fn regularization(&self) -> Vec<f64> {
         self.inner.regularization()
     }
 
-    /// σ per output.
+    /// ``σ`` of each output.
     fn bandwidth(&self) -> Vec<f64> {
         self.inner.bandwidth()
     }
 
-    /// Hyper-parameters of every output's three models, as dicts.
+    /// Per output: ``main``, ``pilot``, ``variance`` (``(γ, σ)`` or None), ``loo_score``.
     fn hyperparameters<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         self.inner
             .hyperparameters()
@@ -236,17 +238,18 @@ impl PyLssvm {
             .collect()
     }
 
-    /// Training inputs, `(n, p)`.
+    /// Training inputs, shape ``(n, p)``.
     fn training_inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_matrix(py, self.inner.training_inputs().to_vec(), self.inner.input_dim())
     }
 
-    /// `(n, p, q)`.
+    /// The fit's dimensions ``(n, p, q)``: samples, inputs, outputs.
     #[getter]
     fn shape(&self) -> (usize, usize, usize) {
         (self.inner.n_samples(), self.inner.input_dim(), self.inner.output_dim())
     }
 
+    /// Pickle support: ``(_lssvm_from_bytes, (saved bytes,))``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         let f = py.import("safeplan._core")?.getattr("_lssvm_from_bytes")?;
         let args = PyTuple::new(py, [self.inner.to_bytes()])?;
@@ -258,7 +261,12 @@ impl PyLssvm {
     }
 }
 
-/// Restores a pickled `Lssvm`.
+/// Rebuild an LS-SVM from the bytes of its ``__reduce__`` (unpickling).
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     ``bytes`` is not a saved estimator.
 #[pyfunction]
 pub fn _lssvm_from_bytes(bytes: Vec<u8>) -> PyResult<PyLssvm> {
     Ok(PyLssvm { inner: FittedEstimator::from_bytes(&bytes).py()? })

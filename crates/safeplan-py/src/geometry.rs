@@ -6,11 +6,21 @@ use pyo3::types::PyList;
 use safeplan_core::sets::Region;
 use safeplan_core::world::{check_points, GoalRegion};
 
-use crate::convert::{matrix, to_matrix, vector, Reduced};
+use crate::convert::{matrix, py_float, py_floats, py_rows, to_matrix, vector, Reduced};
 use crate::errors::{IntoPy, InvalidParameterError};
 
-fn fmt_vec(v: &[f64]) -> String {
-    format!("[{}]", v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", "))
+/// The Python repr of a shape: `Box(lower=[0.0, 0.0], upper=[1.0, 1.0])`, `Ball(...)`, ...
+pub fn region_repr(region: &Region) -> String {
+    match region {
+        Region::Box { lower, upper } => format!("Box(lower={}, upper={})", py_floats(lower), py_floats(upper)),
+        Region::Ball { center, radius } => format!("Ball(center={}, radius={})", py_floats(center), py_float(*radius)),
+        Region::Polygon { vertices } => {
+            format!("Polygon(vertices={})", py_rows(&vertices.iter().flatten().copied().collect::<Vec<_>>(), 2))
+        }
+        Region::Polyhedron { vertices } => {
+            format!("Polyhedron(vertices={})", py_rows(&vertices.iter().flatten().copied().collect::<Vec<_>>(), 3))
+        }
+    }
 }
 
 fn contains<'py>(py: Python<'py>, region: &Region, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
@@ -34,7 +44,33 @@ fn simple_contains(region: &Region, points: &Bound<'_, PyAny>) -> PyResult<Optio
     Ok(Some(data.chunks(dim).map(|p| region.contains_simple(p).unwrap_or(false)).collect()))
 }
 
-/// Axis-aligned box `lower ≤ x ≤ upper`: an obstacle, a goal or a control set.
+/// Axis-aligned box ``lower <= x <= upper``: an obstacle, a goal or a control set.
+///
+/// The box is closed. As an obstacle or a goal it must have the world's dimension (2
+/// or 3); as the control set of :class:`LinearDynamics` it may have any dimension
+/// (the number of columns of ``B``).
+///
+/// Parameters
+/// ----------
+/// lower : array_like, shape (k,)
+///     Lower corner, ``k >= 1``.
+/// upper : array_like, shape (k,)
+///     Upper corner; ``lower[i] <= upper[i]`` for every ``i`` (a flat box, with
+///     ``lower[i] == upper[i]``, is allowed).
+///
+/// Raises
+/// ------
+/// DimensionError
+///     ``lower`` is not one-dimensional or empty, or ``upper`` has another length.
+/// InvalidParameterError
+///     A value is not a finite number, or ``lower[i] > upper[i]``.
+///
+/// Examples
+/// --------
+/// >>> import safeplan as sp
+/// >>> wall = sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])
+/// >>> wall.contains([[0.5, 0.0], [0.0, 0.0]])
+/// array([ True, False])
 #[pyclass(module = "safeplan._core", name = "Box", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyBox {
@@ -51,7 +87,7 @@ impl PyBox {
         Ok(PyBox { region: Region::new_box(lo, hi).py()? })
     }
 
-    /// Lower corner.
+    /// Lower corner, shape ``(k,)`` (a new array).
     #[getter]
     fn lower<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         match &self.region {
@@ -60,7 +96,7 @@ impl PyBox {
         }
     }
 
-    /// Upper corner.
+    /// Upper corner, shape ``(k,)`` (a new array).
     #[getter]
     fn upper<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         match &self.region {
@@ -69,30 +105,69 @@ impl PyBox {
         }
     }
 
-    /// Whether each of the `(m, dim)` points lies in the closed box.
+    /// Whether each point lies in the closed box.
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like, shape (m, k)
+    ///     Points, one per row; ``k`` is the box's dimension, which must be 2 or 3.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of bool, shape (m,)
+    ///     ``True`` where the point is inside or on the boundary.
+    ///
+    /// Raises
+    /// ------
+    /// DimensionError
+    ///     ``points`` is not of shape ``(m, k)``, or the box is not 2- or 3-D.
+    /// InvalidParameterError
+    ///     ``points`` holds a value that is not a finite number.
     fn contains<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         contains(py, &self.region, points)
     }
 
     fn __repr__(&self) -> String {
-        match &self.region {
-            Region::Box { lower, upper } => {
-                format!("Box(lower={}, upper={})", fmt_vec(lower), fmt_vec(upper))
-            }
-            _ => unreachable!("a Box holds a box"),
-        }
+        region_repr(&self.region)
     }
 
+    /// ``True`` if ``value`` is a :class:`Box` with exactly the same corners.
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.extract::<PyBox>().is_ok_and(|o| o.region == self.region)
     }
 
+    /// Pickle support: ``(Box, (lower, upper))``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         Ok((py.get_type::<PyBox>().into_any(), (self.lower(py), self.upper(py)).into_pyobject(py)?))
     }
 }
 
-/// Euclidean ball `|x − center| ≤ radius`.
+/// Euclidean ball ``|x - center| <= radius``: an obstacle, a goal or a control set.
+///
+/// The ball is closed. As an obstacle or a goal it must have the world's dimension (2
+/// or 3); a goal needs ``radius > 0``. As the control set of :class:`LinearDynamics` it
+/// may have any dimension and needs ``radius > 0``.
+///
+/// Parameters
+/// ----------
+/// center : array_like, shape (k,)
+///     Centre, ``k >= 1``.
+/// radius : float
+///     Radius, finite and ``>= 0``.
+///
+/// Raises
+/// ------
+/// DimensionError
+///     ``center`` is not one-dimensional or is empty.
+/// InvalidParameterError
+///     A value is not a finite number, or ``radius < 0``.
+///
+/// Examples
+/// --------
+/// >>> import safeplan as sp
+/// >>> goal = sp.Ball(center=[0.8, 0.8], radius=0.1)
+/// >>> goal.contains([[0.8, 0.85], [0.5, 0.5]])
+/// array([ True, False])
 #[pyclass(module = "safeplan._core", name = "Ball", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyBall {
@@ -107,7 +182,7 @@ impl PyBall {
         Ok(PyBall { region: Region::new_ball(vector(center, "center", None)?, radius).py()? })
     }
 
-    /// Centre.
+    /// Centre, shape ``(k,)`` (a new array).
     #[getter]
     fn center<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         match &self.region {
@@ -116,7 +191,7 @@ impl PyBall {
         }
     }
 
-    /// Radius.
+    /// Radius, ``>= 0``.
     #[getter]
     fn radius(&self) -> f64 {
         match &self.region {
@@ -125,30 +200,67 @@ impl PyBall {
         }
     }
 
-    /// Whether each of the `(m, dim)` points lies in the closed ball.
+    /// Whether each point lies in the closed ball.
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like, shape (m, k)
+    ///     Points, one per row; ``k`` is the ball's dimension, which must be 2 or 3.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of bool, shape (m,)
+    ///     ``True`` where ``|point - center| <= radius``.
+    ///
+    /// Raises
+    /// ------
+    /// DimensionError
+    ///     ``points`` is not of shape ``(m, k)``, or the ball is not 2- or 3-D.
+    /// InvalidParameterError
+    ///     ``points`` holds a value that is not a finite number, or the radius is 0.
     fn contains<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         contains(py, &self.region, points)
     }
 
     fn __repr__(&self) -> String {
-        match &self.region {
-            Region::Ball { center, radius } => {
-                format!("Ball(center={}, radius={radius})", fmt_vec(center))
-            }
-            _ => unreachable!("a Ball holds a ball"),
-        }
+        region_repr(&self.region)
     }
 
+    /// ``True`` if ``value`` is a :class:`Ball` with exactly the same centre and radius.
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.extract::<PyBall>().is_ok_and(|o| o.region == self.region)
     }
 
+    /// Pickle support: ``(Ball, (center, radius))``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         Ok((py.get_type::<PyBall>().into_any(), (self.center(py), self.radius()).into_pyobject(py)?))
     }
 }
 
-/// Convex polygon in the plane (a non-convex obstacle is given as several convex polygons).
+/// Convex polygon in the plane: an obstacle or a goal in a 2-D world.
+///
+/// A non-convex obstacle is given as several convex polygons.
+///
+/// Parameters
+/// ----------
+/// vertices : array_like, shape (k, 2)
+///     The ``k >= 3`` corners in order around the polygon, clockwise or
+///     counter-clockwise, without repeating the first at the end.
+///
+/// Raises
+/// ------
+/// DimensionError
+///     ``vertices`` is not of shape ``(k, 2)``, or ``k < 3``.
+/// InvalidParameterError
+///     A value is not a finite number, two consecutive vertices coincide, the polygon
+///     has zero area, or the vertex order is not convex.
+///
+/// Examples
+/// --------
+/// >>> import safeplan as sp
+/// >>> tri = sp.Polygon(vertices=[[0.2, 0.2], [0.4, 0.2], [0.3, 0.4]])
+/// >>> tri.contains([[0.3, 0.25], [0.1, 0.1]])
+/// array([ True, False])
 #[pyclass(module = "safeplan._core", name = "Polygon", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyPolygon {
@@ -165,7 +277,7 @@ impl PyPolygon {
         Ok(PyPolygon { region: Region::new_polygon(v).py()? })
     }
 
-    /// Vertices, `(k, 2)`.
+    /// The vertices as given, shape ``(k, 2)`` (a new array).
     #[getter]
     fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         match &self.region {
@@ -174,28 +286,64 @@ impl PyPolygon {
         }
     }
 
-    /// Whether each of the `(m, 2)` points lies in the closed polygon.
+    /// Whether each point lies in the closed polygon.
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like, shape (m, 2)
+    ///     Points, one per row.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of bool, shape (m,)
+    ///     ``True`` where the point is inside or on the boundary.
+    ///
+    /// Raises
+    /// ------
+    /// DimensionError
+    ///     ``points`` is not of shape ``(m, 2)``.
+    /// InvalidParameterError
+    ///     ``points`` holds a value that is not a finite number.
     fn contains<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         contains(py, &self.region, points)
     }
 
     fn __repr__(&self) -> String {
-        match &self.region {
-            Region::Polygon { vertices } => format!("Polygon(vertices={vertices:?})"),
-            _ => unreachable!("a Polygon holds a polygon"),
-        }
+        region_repr(&self.region)
     }
 
+    /// ``True`` if ``value`` is a :class:`Polygon` with exactly the same vertex list.
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.extract::<PyPolygon>().is_ok_and(|o| o.region == self.region)
     }
 
+    /// Pickle support: ``(Polygon, (vertices,))``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         Ok((py.get_type::<PyPolygon>().into_any(), (self.vertices(py)?,).into_pyobject(py)?))
     }
 }
 
-/// Convex polyhedron in 3-D: the convex hull of the given points.
+/// Convex polyhedron in 3-D, the convex hull of the given points: an obstacle or a goal.
+///
+/// Parameters
+/// ----------
+/// vertices : array_like, shape (k, 3)
+///     ``k >= 4`` points whose convex hull is the polyhedron; points inside the hull
+///     are allowed and ignored by the geometry (but kept in :attr:`vertices`).
+///
+/// Raises
+/// ------
+/// DimensionError
+///     ``vertices`` is not of shape ``(k, 3)``, or ``k < 4``.
+/// InvalidParameterError
+///     A value is not a finite number, or the hull of the points cannot be built.
+///
+/// Examples
+/// --------
+/// >>> import safeplan as sp
+/// >>> tet = sp.Polyhedron(vertices=[[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+/// >>> tet.contains([[0.1, 0.1, 0.1], [1.0, 1.0, 1.0]])
+/// array([ True, False])
 #[pyclass(module = "safeplan._core", name = "Polyhedron", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyPolyhedron {
@@ -214,7 +362,7 @@ impl PyPolyhedron {
         Ok(PyPolyhedron { region })
     }
 
-    /// Points whose hull is the polyhedron, `(k, 3)`.
+    /// The points as given, shape ``(k, 3)`` (a new array).
     #[getter]
     fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         match &self.region {
@@ -223,22 +371,38 @@ impl PyPolyhedron {
         }
     }
 
-    /// Whether each of the `(m, 3)` points lies in the closed polyhedron.
+    /// Whether each point lies in the closed polyhedron.
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like, shape (m, 3)
+    ///     Points, one per row.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of bool, shape (m,)
+    ///     ``True`` where the point is inside or on the boundary.
+    ///
+    /// Raises
+    /// ------
+    /// DimensionError
+    ///     ``points`` is not of shape ``(m, 3)``.
+    /// InvalidParameterError
+    ///     ``points`` holds a value that is not a finite number.
     fn contains<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         contains(py, &self.region, points)
     }
 
     fn __repr__(&self) -> String {
-        match &self.region {
-            Region::Polyhedron { vertices } => format!("Polyhedron(vertices={vertices:?})"),
-            _ => unreachable!("a Polyhedron holds a polyhedron"),
-        }
+        region_repr(&self.region)
     }
 
+    /// ``True`` if ``value`` is a :class:`Polyhedron` with exactly the same points.
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other.extract::<PyPolyhedron>().is_ok_and(|o| o.region == self.region)
     }
 
+    /// Pickle support: ``(Polyhedron, (vertices,))``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         Ok((py.get_type::<PyPolyhedron>().into_any(), (self.vertices(py)?,).into_pyobject(py)?))
     }
@@ -273,7 +437,63 @@ pub fn shape_object(py: Python<'_>, region: &Region) -> PyResult<Py<PyAny>> {
     })
 }
 
-/// A 2-D or 3-D workspace: bounds, convex obstacles (closed sets) and the robot's radius.
+/// A 2-D or 3-D workspace: a box, convex obstacles and a round robot.
+///
+/// The free set is the set of robot centres inside the closed workspace box whose
+/// distance to every closed obstacle exceeds ``robot_radius`` (for a point robot,
+/// ``robot_radius = 0``: the centres outside every obstacle). Only the centre must stay
+/// in the box; the robot's radius is applied to obstacles, not to the walls. Motions
+/// are straight segments, checked exactly: the robot's disc or sphere swept along the
+/// segment must not touch an obstacle.
+///
+/// Parameters
+/// ----------
+/// lower : array_like, shape (dim,)
+///     Lower corner of the workspace, ``dim`` 2 or 3.
+/// upper : array_like, shape (dim,)
+///     Upper corner; ``lower[i] < upper[i]`` for every ``i``.
+/// obstacles : iterable of Box, Ball, Polygon or Polyhedron, optional
+///     Closed convex obstacles of dimension ``dim`` (polygons in 2-D, polyhedra in
+///     3-D; boxes and balls in both). They may overlap each other and the workspace
+///     boundary. ``None`` (the default) means no obstacles.
+/// robot_radius : float, default 0.0
+///     Radius of the robot's disc or sphere, finite and ``>= 0``.
+///
+/// Raises
+/// ------
+/// DimensionError
+///     ``lower`` has a length other than 2 or 3, ``upper`` has another length, or an
+///     obstacle has another dimension than the world.
+/// InvalidParameterError
+///     A value is not a finite number, ``lower[i] >= upper[i]``, ``robot_radius < 0``,
+///     or an obstacle is not a shape object.
+/// InvalidProblemError
+///     The obstacles, grown by the robot radius, leave no free space (checked at the
+///     cell centres of a grid of 200 cells per axis in 2-D, 40 in 3-D).
+/// TypeError
+///     ``obstacles`` is not iterable.
+///
+/// Examples
+/// --------
+/// >>> import safeplan as sp
+/// >>> world = sp.World(lower=[0, 0], upper=[1, 1],
+/// ...                  obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])],
+/// ...                  robot_radius=0.05)
+/// >>> world.dim
+/// 2
+/// >>> world.is_free([[0.1, 0.1], [0.5, 0.5], [0.37, 0.5]])
+/// array([ True, False, False])
+/// >>> world.motion_free([[0.3, 0.3], [0.3, 0.9]], [[0.7, 0.3], [0.7, 0.9]])
+/// array([False,  True])
+/// >>> world.clearance([[0.2, 0.5]]).round(6)
+/// array([0.15])
+/// >>> world.first_entry(sp.Ball(center=[0.8, 0.8], radius=0.1), [[0.8, 0.5]], [[0.8, 0.9]])
+/// array([0.5])
+/// >>> import pickle
+/// >>> repr(pickle.loads(pickle.dumps(world))) == repr(world)
+/// True
+/// >>> sp.World(lower=[0, 0], upper=[1, 1])
+/// World(lower=[0.0, 0.0], upper=[1.0, 1.0], obstacles=[], robot_radius=0.0)
 #[pyclass(module = "safeplan._core", name = "World", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyWorld {
@@ -296,54 +516,112 @@ impl PyWorld {
         Ok(PyWorld { world: safeplan_core::world::World::new(lo, hi, regions, robot_radius).py()? })
     }
 
-    /// Lower corner of the workspace.
+    /// Lower corner of the workspace, shape ``(dim,)`` (a new array).
     #[getter]
     fn lower<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.world.lower())
     }
 
-    /// Upper corner of the workspace.
+    /// Upper corner of the workspace, shape ``(dim,)`` (a new array).
     #[getter]
     fn upper<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.world.upper())
     }
 
-    /// Workspace dimension (2 or 3).
+    /// Workspace dimension, 2 or 3.
     #[getter]
     fn dim(&self) -> usize {
         self.world.dim()
     }
 
-    /// Radius of the robot.
+    /// Radius of the robot's disc or sphere (0 for a point robot).
     #[getter]
     fn robot_radius(&self) -> f64 {
         self.world.robot_radius()
     }
 
-    /// The obstacles, as shape objects.
+    /// The obstacles in the order given, as new shape objects (a new list).
     #[getter]
     fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let items = self.world.obstacles().iter().map(|r| shape_object(py, r)).collect::<PyResult<Vec<_>>>()?;
         PyList::new(py, items)
     }
 
-    /// Whether a robot centred at each of the `(m, dim)` points is inside the workspace and
-    /// touches no obstacle.
+    /// Whether a robot centred at each point is in the workspace and touches no obstacle.
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like, shape (m, dim)
+    ///     Robot centres, one per row.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of bool, shape (m,)
+    ///     ``True`` where the centre lies in the closed workspace box and its distance
+    ///     to every obstacle exceeds the robot radius (for a point robot: lies outside
+    ///     every closed obstacle).
+    ///
+    /// Raises
+    /// ------
+    /// DimensionError
+    ///     ``points`` is not of shape ``(m, dim)``.
+    /// InvalidParameterError
+    ///     ``points`` holds a value that is not a finite number.
     fn is_free<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         let dim = self.world.dim();
         let (data, _, _) = matrix(points, "points", Some(dim))?;
         Ok(PyArray1::from_vec(py, data.chunks(dim).map(|p| self.world.is_free(p)).collect()))
     }
 
-    /// Signed distance from each point to the nearest obstacle minus the robot radius:
-    /// negative inside an obstacle (minus the depth), ∞ without obstacles.
+    /// Signed distance from each point to the nearest obstacle, minus the robot radius.
+    ///
+    /// The workspace boundary is not an obstacle and does not count.
+    ///
+    /// Parameters
+    /// ----------
+    /// points : array_like, shape (m, dim)
+    ///     Robot centres, one per row.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of float64, shape (m,)
+    ///     ``min over obstacles of sdist(point, obstacle) - robot_radius``, where the
+    ///     signed distance is negative inside an obstacle (minus the depth): positive
+    ///     where the robot fits, and ``inf`` in a world without obstacles.
+    ///
+    /// Raises
+    /// ------
+    /// DimensionError
+    ///     ``points`` is not of shape ``(m, dim)``.
+    /// InvalidParameterError
+    ///     ``points`` holds a value that is not a finite number.
     fn clearance<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let dim = self.world.dim();
         let (data, _, _) = matrix(points, "points", Some(dim))?;
         Ok(PyArray1::from_vec(py, data.chunks(dim).map(|p| self.world.clearance(p)).collect()))
     }
 
-    /// Whether each straight motion `starts[i] → ends[i]` stays free (exact swept test).
+    /// Whether each straight motion ``starts[i] -> ends[i]`` stays free (exact swept test).
+    ///
+    /// Parameters
+    /// ----------
+    /// starts : array_like, shape (m, dim)
+    ///     Start points of the motions.
+    /// ends : array_like, shape (m, dim)
+    ///     End points, as many as ``starts``.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of bool, shape (m,)
+    ///     ``True`` where both ends lie in the workspace box and the robot's disc or
+    ///     sphere swept along the segment touches no obstacle.
+    ///
+    /// Raises
+    /// ------
+    /// DimensionError
+    ///     ``starts`` or ``ends`` is not of shape ``(m, dim)``, or they differ in ``m``.
+    /// InvalidParameterError
+    ///     A value is not a finite number.
     fn motion_free<'py>(
         &self,
         py: Python<'py>,
@@ -359,7 +637,35 @@ impl PyWorld {
         Ok(PyArray1::from_vec(py, a.chunks(dim).zip(b.chunks(dim)).map(|(p, q)| self.world.motion_free(p, q)).collect()))
     }
 
-    /// First fraction `s ∈ [0, 1]` of each motion inside `region` (NaN where it never enters).
+    /// First fraction of each straight motion that lies inside ``region``.
+    ///
+    /// The motion is ``starts[i] + s * (ends[i] - starts[i])`` for ``s`` in ``[0, 1]``;
+    /// obstacles are ignored (use :meth:`motion_free` for them).
+    ///
+    /// Parameters
+    /// ----------
+    /// region : Box, Ball, Polygon or Polyhedron
+    ///     A closed region of the world's dimension (a goal, say); a ball needs a
+    ///     positive radius.
+    /// starts : array_like, shape (m, dim)
+    ///     Start points of the motions.
+    /// ends : array_like, shape (m, dim)
+    ///     End points, as many as ``starts``.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of float64, shape (m,)
+    ///     The least ``s`` in ``[0, 1]`` with the point inside ``region`` (0 where the
+    ///     start is inside), NaN where the segment never enters it.
+    ///
+    /// Raises
+    /// ------
+    /// DimensionError
+    ///     ``starts`` or ``ends`` is not of shape ``(m, dim)``, they have different
+    ///     numbers of rows, or ``region`` is not of the world's dimension.
+    /// InvalidParameterError
+    ///     ``region`` is not a shape object or is a ball of radius 0, or a value is not
+    ///     a finite number.
     fn first_entry<'py>(
         &self,
         py: Python<'py>,
@@ -382,14 +688,15 @@ impl PyWorld {
 
     fn __repr__(&self) -> String {
         format!(
-            "World(lower={}, upper={}, obstacles={}, robot_radius={})",
-            fmt_vec(self.world.lower()),
-            fmt_vec(self.world.upper()),
-            self.world.obstacles().len(),
-            self.world.robot_radius()
+            "World(lower={}, upper={}, obstacles=[{}], robot_radius={})",
+            py_floats(self.world.lower()),
+            py_floats(self.world.upper()),
+            self.world.obstacles().iter().map(region_repr).collect::<Vec<_>>().join(", "),
+            py_float(self.world.robot_radius())
         )
     }
 
+    /// Pickle support: ``(World, (lower, upper, obstacles, robot_radius))``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
         Ok((
             py.get_type::<PyWorld>().into_any(),

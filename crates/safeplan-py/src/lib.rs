@@ -12,7 +12,21 @@ mod simulate;
 
 use pyo3::prelude::*;
 
-/// The native module `safeplan._core`.
+/// The native module of safeplan, compiled from Rust (crates/safeplan-py).
+///
+/// Import the classes from :mod:`safeplan`, which re-exports them. Conventions shared by
+/// every class:
+///
+/// * Array-like inputs (lists, tuples, NumPy arrays of any dtype and layout) are converted
+///   once to float64. Every value must be finite: NaN or infinity raises
+///   :class:`~safeplan.exceptions.InvalidParameterError`; a wrong shape raises
+///   :class:`~safeplan.exceptions.DimensionError`, and the message gives the expected and
+///   the received shape.
+/// * Outputs are new arrays (float64 or bool) that the caller owns; properties return a new
+///   array on every access.
+/// * Lengths are in the world's unit (metres, say), times in seconds, angles in radians.
+/// * World, shapes and dynamics are immutable. They and :class:`Planner` pickle (through
+///   ``__reduce__``); :class:`SolveReport` does not. No class can be subclassed.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -10,7 +10,7 @@ use safeplan_core::planner::{Planner, PlannerSettings, Scheme, SolveReport, Solv
 use safeplan_core::sampling::SamplerKind;
 use safeplan_core::sets::DisturbanceSet;
 
-use crate::convert::{states, to_matrix};
+use crate::convert::{py_float, py_float_sig, states, to_matrix};
 use crate::disturbance::PyDisturbanceBoxes;
 use crate::dynamics::{dynamics_object, dynamics_of};
 use crate::errors::{IntoPy, InvalidParameterError};
@@ -25,7 +25,11 @@ const QUERY_CHUNK: usize = 4096;
 /// Least time between progress callbacks.
 const CALLBACK_EVERY: Duration = Duration::from_millis(200);
 
-/// What a call to `Planner.solve` achieved.
+/// What a call to :meth:`Planner.solve` achieved (also :attr:`Planner.report`).
+///
+/// Reports are returned by the planner and passed to ``solve``'s callback; they
+/// cannot be constructed from Python. Counters are totals over the planner's life,
+/// across calls to ``solve`` (and across pickling).
 #[pyclass(module = "safeplan._core", name = "SolveReport", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PySolveReport {
@@ -34,49 +38,73 @@ pub struct PySolveReport {
 
 #[pymethods]
 impl PySolveReport {
-    /// `"converged"`, `"time_limit"`, `"unreachable"`, or `"running"` in progress reports.
+    /// How the call ended (``"running"`` in the progress reports of a callback).
+    ///
+    /// ``"converged"``
+    ///     All requested samples are in and their fixed point is solved.
+    /// ``"time_limit"``
+    ///     The time budget ran out first; calling ``solve`` again continues.
+    /// ``"unreachable"``
+    ///     Solved, but no sample outside the goal is guaranteed to reach it (the
+    ///     capture basin holds only the goal).
+    ///
+    /// Running out of time is a status, not an error.
     #[getter]
     fn status(&self) -> &'static str {
         self.report.status.name()
     }
 
-    /// Samples of the solution that queries use.
+    /// Samples of the solution that queries read (the last completed epoch; 0 before).
     #[getter]
     fn samples(&self) -> usize {
         self.report.samples
     }
 
-    /// Completed epochs.
+    /// Epochs completed so far, over all calls to ``solve``.
     #[getter]
     fn epochs(&self) -> usize {
         self.report.epochs
     }
 
-    /// Value-iteration sweeps so far (a one-pass Knuth solve counts as one).
+    /// Value-iteration sweeps over all epochs (a one-pass Knuth solve counts as one).
     #[getter]
     fn sweeps(&self) -> usize {
         self.report.sweeps
     }
 
-    /// Bellman residual of the current solution (0 at the exact fixed point; inf before any).
+    /// Bellman residual ``max_i |B(T)_i - T_i|`` of the current solution, in seconds.
+    ///
+    /// 0 at the exact fixed point, which ``solver="knuth"`` reaches, and ``"sweeps"``
+    /// too unless ``max_sweeps`` stops it; ``inf`` before the first epoch or if a
+    /// sample's time would change between finite and infinite.
     #[getter]
     fn residual(&self) -> f64 {
         self.report.residual
     }
 
-    /// Seconds spent solving, over all calls.
+    /// Wall-clock seconds spent solving, over all calls.
     #[getter]
     fn seconds(&self) -> f64 {
         self.report.seconds
     }
 
-    /// Bytes of the last epoch's successor graph.
+    /// Bytes of the last completed epoch's successor graph (0 before the first).
     #[getter]
     fn graph_bytes(&self) -> usize {
         self.report.graph_bytes
     }
 
-    /// `graph_bytes / samples` (0 before the first epoch).
+    /// ``graph_bytes / samples``, the graph's memory per sample (0.0 before the first epoch).
+    ///
+    /// Bounded by the shape of the game: with ``B = |U_n| * |D_n|`` branches per sample
+    /// (inputs times disturbance extreme points), an unguarded ``"nearest"`` graph holds at
+    /// most ``17 B + 5`` bytes per sample (``B + 1`` 4-byte offsets, at most one 4-byte
+    /// candidate and one 8-byte goal-hit cost per branch, a bit per branch when patching,
+    /// and the goal flag): 4.9 kB with the defaults' 32 inputs and 9 disturbance points,
+    /// measured 2.9 kB on the default world; a guard of ``k`` (``nearest_candidates``)
+    /// stores up to ``k`` candidates per branch. ``"igame"`` keeps every visible ball
+    /// member, about 15 times more; ``"barycentric"`` up to ``d + 1`` weighted vertices
+    /// per branch for a ``d``-dimensional state.
     #[getter]
     fn bytes_per_sample(&self) -> f64 {
         self.report.bytes_per_sample
@@ -85,13 +113,14 @@ impl PySolveReport {
     fn __repr__(&self) -> String {
         let r = &self.report;
         format!(
-            "SolveReport(status='{}', samples={}, epochs={}, sweeps={}, residual={}, seconds={:.3})",
+            "SolveReport(status='{}', samples={}, epochs={}, sweeps={}, residual={}, seconds={}, graph_bytes={})",
             r.status.name(),
             r.samples,
             r.epochs,
             r.sweeps,
-            r.residual,
-            r.seconds
+            py_float(r.residual),
+            py_float_sig(r.seconds, 4),
+            r.graph_bytes
         )
     }
 }
@@ -140,6 +169,183 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 }
 
 /// The anytime solver of the time-optimal approach–evasion game.
+///
+/// The robot, driven by ``dynamics`` in ``world``, must reach ``goal`` in minimum time
+/// while an unknown disturbance ``|d| <= disturbance_bound`` does its worst. The
+/// planner samples free states in epochs of growing size (``initial_samples``, then
+/// ``epoch_growth`` times more each epoch); for each epoch it bounds the samples'
+/// dispersion ``zeta``, chooses the time step ``h = zeta ** (1 / (1 + theta))`` and the
+/// input set ``U_n``, builds the sampled game graph and solves its fixed point. The
+/// queries (:meth:`time_to_goal`, :meth:`value`, :meth:`in_kernel`, :meth:`control`)
+/// evaluate a one-step lookahead on the last *completed* epoch at any state, so they
+/// are consistent at every moment.
+///
+/// Construction only validates; no work is done until :meth:`solve`.
+///
+/// Parameters
+/// ----------
+/// world : World
+///     The workspace; its dimension must be the dynamics' position dimension.
+/// dynamics : SingleIntegrator, LinearDynamics, Unicycle or DoubleIntegrator
+///     The known part of the dynamics.
+/// goal : Box, Ball, Polygon or Polyhedron
+///     The goal region on the position coordinates, of the world's dimension; it must
+///     have a free point. A ball goal needs a positive radius.
+/// disturbance_bound : float, default 0.0, keyword-only
+///     The bound ``r`` on the Euclidean norm of the disturbance ``d``, finite and
+///     ``>= 0`` (length/s for the velocity disturbances of SingleIntegrator and
+///     Unicycle, length/s² for DoubleIntegrator). It must be below the control
+///     authority (``max_speed``, ``speed`` or ``max_accel``). ``None`` means 0 unless
+///     ``disturbance`` is given.
+/// disturbance : DisturbanceBoxes, optional, keyword-only
+///     A state-dependent disturbance set ``D(x)`` (boxes on a grid of positions, e.g.
+///     from :meth:`Estimator.disturbance_field`) in place of the ball
+///     ``|d| <= disturbance_bound``; give one or the other. The robust maximum is taken
+///     over the corners of the box at each sample's position.
+/// seed : int, default 0, keyword-only
+///     Seed of every random choice (sampler shift or draws): a seed reproduces a run
+///     exactly. ``0 <= seed < 2**64``.
+/// **options
+///     Settings of the algorithm, keyword-only, each with its default:
+///
+///     scheme : {"nearest", "igame", "barycentric"}, default "nearest"
+///         The successor rule of the Bellman step; with both, a step that collides or
+///         leaves the state box is worth ``inf``. ``"igame"`` is the paper's scheme:
+///         the successor value is the minimum over the values of the samples in the
+///         ball ``B(x + h f, ball_radius)`` around the step's end point that are
+///         visible from it (a free straight line), states within ``M h + zeta`` of the
+///         goal count as arrived (goal dilation, ``M`` the speed bound), the step
+///         costs ``kappa = h - zeta`` (at least ``0.1 h``), and the value is the lower
+///         value ``max_d min_u`` (the disturbance moves first). It is optimistic at practical
+///         sample counts and kept to reproduce the paper. ``"nearest"`` takes the value
+///         of the nearest visible sample (of the 4 nearest, the first the robot can
+///         move to in a straight line), hits the goal exactly (a motion entering it at
+///         fraction ``s`` costs ``s h``), costs ``kappa = h`` per step, and uses the
+///         controller's order ``min_u max_d``, which the feedback actually guarantees;
+///         it is the default, chosen by measurement (BENCHMARKS.md). With every scheme
+///         an input whose motion could collide under *any* disturbance of the bound
+///         (the convex hull the vertex motions sweep, not only the vertices) is
+///         excluded. ``"barycentric"`` interpolates linearly on a simplex of samples
+///         containing the successor (for 2-D states a triangle of the samples' Delaunay
+///         triangulation; in other dimensions the Delaunay simplex of the successor's
+///         ``8 d`` nearest samples, found by a small linear program), a successor being
+///         unreachable if any stencil vertex is (a sound but conservative rule: its
+///         capture basin can be much smaller than ``"nearest"``'s); where no simplex
+///         contains the successor, or a vertex is out of sight, as ``"nearest"``.
+///     solver : {"auto", "knuth", "sweeps"}, default "auto"
+///         How each epoch's fixed point is computed: ``"knuth"``, Knuth's
+///         generalisation of Dijkstra's algorithm (exact, one pass; not for
+///         ``"barycentric"`` or a guarded ``"nearest"``); ``"sweeps"``, parallel Jacobi
+///         value-iteration sweeps from ``T = inf`` until nothing changes or
+///         ``max_sweeps`` is reached (for
+///         interpolation and the guard: from the max-vertex rule's exact solution, down
+///         to the fixed point);
+///         ``"auto"``, Knuth where it applies, else sweeps. They reach the same fixed
+///         point.
+///     sampler : {"halton", "uniform"}, default "halton"
+///         How states are drawn: a randomly shifted Halton sequence (low dispersion)
+///         or independent uniform draws (the paper's). Draws in collision are
+///         rejected.
+///     theta : float, default 0.5
+///         Time-step exponent ``theta > 0`` in ``h = zeta ** (1 / (1 + theta))``
+///         (the paper's 1 gives ``h = sqrt(zeta)``; 0.5, measured more accurate on B2
+///         and B3, gives ``h = zeta ** (2/3)``).
+///     initial_samples : int, default 1000
+///         Samples of the first epoch, ``>= 10``.
+///     epoch_growth : float, default 1.5
+///         Factor by which each epoch grows the sample set, finite and ``> 1``.
+///     rebuild_growth : float, default 1.0
+///         With ``"nearest"``, rebuild the successor graph (new dispersion bound, time
+///         step and inputs) only when the samples have grown by this factor since the last
+///         rebuild, and patch the previous graph in the epochs between (only the branches
+///         a new sample may have become the nearest of are re-targeted). ``1.0`` rebuilds
+///         every epoch: patched epochs are 2–3 times cheaper but keep the time step, and at
+///         equal solve time rebuilding was measured more accurate (BENCHMARKS.md).
+///     nearest_candidates : int or None, default None
+///         With ``"nearest"``, how many nearest samples visible from a successor point guard
+///         its value: the successor is worth its nearest visible sample's value, and is
+///         unreachable if any of these samples is. ``None`` picks by the state's dimension: 1
+///         (the nearest alone) up to 3-D, 5 above (1 with ``rebuild_growth > 1``, which patches
+///         the nearest sample alone). In 4-D the samples are sparse and the nearest sample of a
+///         successor that cannot stop before a wall is often a slower one, so the unguarded
+///         kernel claims a few states that are not safe (the planar double integrator reached
+///         the goal from 196 of 200 kernel starts unguarded, 199 guarded by 5); in 2-D a guard
+///         only adds false negatives at the kernel boundary (BENCHMARKS.md). In ``[1, 64]``;
+///         above 1 it is solved by sweeps (not ``solver="knuth"``) and needs ``rebuild_growth =
+///         1``.
+///     min_inputs : int, default 8
+///         Fewest inputs in ``U_n``, ``>= 2``.
+///     max_inputs : int, default 32
+///         Most inputs in ``U_n``, ``min_inputs <= max_inputs <= 4096``. In between,
+///         ``|U_n|`` is ``4 ln n`` rounded down to a power of two (evenly spread nested
+///         directions) at ``n`` samples.
+///     disturbance_directions : int, default 8
+///         Vertices of the regular polygon circumscribing the disturbance disc over
+///         which the robust maximum is taken (2-D disturbances; in other dimensions
+///         the bounding cube's corners are used), in ``[3, 256]``.
+///     probes_per_sample : float, default 16.0
+///         Dispersion probes per sample for the bound ``zeta``, finite and ``> 0``.
+///     max_probes : int, default 2_000_000
+///         Cap on the dispersion probes, ``>= 100``.
+///     max_sweeps : int, default 100_000
+///         Sweeps per epoch before ``solver="sweeps"`` stops short of convergence,
+///         ``>= 1``.
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     An unknown option name (the message lists the known ones); an option of the
+///     wrong type or out of its range; an unknown scheme, solver or sampler name;
+///     ``disturbance_bound`` negative or not finite; ``dynamics`` or ``goal`` not of
+///     the classes above; a ball goal of radius 0.
+/// DimensionError
+///     The dynamics' position dimension or the goal's dimension differs from the
+///     world's.
+/// InvalidProblemError
+///     The goal lies outside the workspace or has no free point (it is inside
+///     obstacles grown by the robot radius), or ``disturbance_bound`` is at least the
+///     control authority, so that the goal cannot be guaranteed from anywhere.
+/// TypeError
+///     ``world`` is not a :class:`World`.
+/// OverflowError
+///     ``seed`` is negative or ``>= 2**64``.
+///
+/// Notes
+/// -----
+/// The long calls release the GIL and check for Ctrl-C between pieces of work of about
+/// 50 ms (``solve``) or 4096 states (the queries); the queries use every core. While
+/// ``solve`` runs, the planner is borrowed exclusively: any use of it from another
+/// thread, or from ``solve``'s callback, raises ``RuntimeError`` ("Already mutably
+/// borrowed"), and ``solve`` during a query raises ``RuntimeError`` ("Already
+/// borrowed"). Queries may run concurrently with each other.
+///
+/// Pickling saves the problem, the settings, the seed, the samples and the last
+/// completed solution; an epoch in progress is redone after loading, with the same
+/// result.
+///
+/// Examples
+/// --------
+/// >>> import numpy as np
+/// >>> import safeplan as sp
+/// >>> world = sp.World(lower=[0, 0], upper=[1, 1],
+/// ...                  obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])])
+/// >>> goal = sp.Ball(center=[0.8, 0.8], radius=0.1)
+/// >>> planner = sp.Planner(world, sp.SingleIntegrator(dim=2, max_speed=1.0), goal,
+/// ...                      disturbance_bound=0.3, seed=0, scheme="nearest")
+/// >>> planner.solve(max_samples=2000, time_limit_secs=30.0).status
+/// 'converged'
+/// >>> planner.solve(max_samples=4000, time_limit_secs=30.0).samples  # continues
+/// 4000
+/// >>> t = planner.time_to_goal([0.1, 0.1])  # one state: a float, in seconds
+/// >>> bool(1.4 < t < 3.0)
+/// True
+/// >>> planner.in_kernel(np.array([[0.1, 0.1], [0.5, 0.5]]))  # (0.5, 0.5) is in the wall
+/// array([ True, False])
+/// >>> planner.control([0.1, 0.1]).shape
+/// (2,)
+/// >>> import pickle
+/// >>> pickle.loads(pickle.dumps(planner)).time_to_goal([0.1, 0.1]) == t
+/// True
 #[pyclass(module = "safeplan._core", name = "Planner")]
 pub struct PyPlanner {
     pub(crate) inner: Planner,
@@ -205,7 +411,64 @@ impl PyPlanner {
         Ok(PyPlanner { inner: Planner::new(world.world.clone(), dynamics, goal, disturbance, settings, seed).py()? })
     }
 
-    /// Grows the samples and solves; see the stub for the full contract.
+    /// Grow the samples in epochs and solve each epoch's game, within the budgets.
+    ///
+    /// Resumable (anytime): a later call continues where the last stopped, keeping the
+    /// samples and the work of an unfinished epoch, so two calls give the same result
+    /// as one longer call. The queries read the last completed epoch throughout.
+    ///
+    /// Parameters
+    /// ----------
+    /// max_samples : int, optional
+    ///     Total sample budget, ``> 0``: epochs stop growing at this size. An epoch
+    ///     left unfinished by an earlier call is finished first, even if it is larger
+    ///     than the budget; otherwise a budget at or below the current solution's size
+    ///     returns at once. Samples are never removed. Without a budget the samples
+    ///     grow until the time runs out (up to ``2**26``), and the status is
+    ///     ``"time_limit"``.
+    /// time_limit_secs : float, optional
+    ///     Wall-clock budget of this call in seconds, finite and ``>= 0``.
+    /// callback : callable, optional
+    ///     Called as ``callback(report)`` with a :class:`SolveReport` about every
+    ///     0.2 s (between pieces of work of about 50 ms, once at least 0.2 s have
+    ///     passed since the call began or since the last callback) and once at the end
+    ///     with the returned report, in the calling thread with the GIL held. It must
+    ///     not use the planner (that raises ``RuntimeError``); an exception it raises
+    ///     stops the solve and propagates, keeping the work done.
+    ///
+    /// Returns
+    /// -------
+    /// SolveReport
+    ///     The state after the call; ``status`` is ``"time_limit"`` when the time ran
+    ///     out before ``max_samples`` were solved.
+    ///
+    /// Raises
+    /// ------
+    /// InvalidParameterError
+    ///     Neither ``max_samples`` nor ``time_limit_secs`` is given, ``max_samples``
+    ///     is 0, ``time_limit_secs`` is negative or not finite, or ``callback`` is not
+    ///     callable.
+    /// InvalidProblemError
+    ///     The free space is too small to sample (almost every state collides).
+    /// MemoryError
+    ///     An epoch's successor graph exceeds ``2**31`` entries.
+    /// KeyboardInterrupt
+    ///     Ctrl-C, within about 50 ms. The work done so far is kept: the planner
+    ///     stays usable and a new call continues.
+    /// OverflowError
+    ///     ``max_samples`` is negative.
+    ///
+    /// Examples
+    /// --------
+    /// >>> import safeplan as sp
+    /// >>> world = sp.World(lower=[0, 0], upper=[1, 1])
+    /// >>> planner = sp.Planner(world, sp.SingleIntegrator(), sp.Ball([0.8, 0.8], 0.1))
+    /// >>> seen = []
+    /// >>> report = planner.solve(max_samples=1500, callback=seen.append)
+    /// >>> report.status, report.samples, report.epochs
+    /// ('converged', 1500, 2)
+    /// >>> seen[-1].samples
+    /// 1500
     #[pyo3(signature = (max_samples = None, time_limit_secs = None, callback = None))]
     fn solve(
         &mut self,
@@ -252,19 +515,93 @@ impl PyPlanner {
         }
     }
 
-    /// Guaranteed time to goal at `states`; inf outside the capture basin.
+    /// Guaranteed time to reach the goal from each state, in seconds.
+    ///
+    /// The one-step lookahead on the last completed epoch, with the scheme's successor
+    /// rule and order (``max_d min_u`` for ``"igame"``, ``min_u max_d`` for
+    /// ``"nearest"``): 0 in the goal (for ``"igame"``, within the goal dilation
+    /// ``M h + zeta``), ``inf`` outside the capture basin, in collision or outside the
+    /// state box. Periodic coordinates (a unicycle's heading) are wrapped first.
+    ///
+    /// Parameters
+    /// ----------
+    /// states : array_like, shape (m, state_dim) or (state_dim,)
+    ///     States, one per row, or one state.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of float64, shape (m,), or float
+    ///     The times; a Python ``float`` for a single state of shape ``(state_dim,)``.
+    ///
+    /// Raises
+    /// ------
+    /// NotFittedError
+    ///     No epoch has completed yet: call :meth:`solve` first.
+    /// DimensionError
+    ///     ``states`` is not of shape ``(m, state_dim)`` or ``(state_dim,)``.
+    /// InvalidParameterError
+    ///     ``states`` holds a value that is not a finite number.
+    /// KeyboardInterrupt
+    ///     Ctrl-C, checked every 4096 states.
     fn time_to_goal<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let (v, single) = self.evaluate(py, states, |p, s| p.time_to_goal(s))?;
         scalar_or_array(py, v, single)
     }
 
-    /// Kruzkov value `1 − exp(−T)` at `states`.
+    /// Kruzkov value ``1 - exp(-T)`` of the time to goal ``T`` at each state.
+    ///
+    /// A bounded form of :meth:`time_to_goal`: 0 in the goal, 1 outside the capture
+    /// basin.
+    ///
+    /// Parameters
+    /// ----------
+    /// states : array_like, shape (m, state_dim) or (state_dim,)
+    ///     States, one per row, or one state.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of float64, shape (m,), or float
+    ///     Values in ``[0, 1]``; a Python ``float`` for a single state of shape
+    ///     ``(state_dim,)``.
+    ///
+    /// Raises
+    /// ------
+    /// NotFittedError
+    ///     No epoch has completed yet: call :meth:`solve` first.
+    /// DimensionError
+    ///     ``states`` is not of shape ``(m, state_dim)`` or ``(state_dim,)``.
+    /// InvalidParameterError
+    ///     ``states`` holds a value that is not a finite number.
+    /// KeyboardInterrupt
+    ///     Ctrl-C, checked every 4096 states.
     fn value<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let (v, single) = self.evaluate(py, states, |p, s| p.time_to_goal(s))?;
         scalar_or_array(py, v.into_iter().map(|t| -(-t).exp_m1()).collect(), single)
     }
 
-    /// Whether `states` lie in the capture basin (finite guaranteed time).
+    /// Whether each state lies in the capture basin (a finite guaranteed time to goal).
+    ///
+    /// Parameters
+    /// ----------
+    /// states : array_like, shape (m, state_dim) or (state_dim,)
+    ///     States, one per row, or one state.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of bool, shape (m,), or bool
+    ///     ``isfinite(time_to_goal(states))``; a Python ``bool`` for a single state of
+    ///     shape ``(state_dim,)``.
+    ///
+    /// Raises
+    /// ------
+    /// NotFittedError
+    ///     No epoch has completed yet: call :meth:`solve` first.
+    /// DimensionError
+    ///     ``states`` is not of shape ``(m, state_dim)`` or ``(state_dim,)``.
+    /// InvalidParameterError
+    ///     ``states`` holds a value that is not a finite number.
+    /// KeyboardInterrupt
+    ///     Ctrl-C, checked every 4096 states.
     fn in_kernel<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let (v, single) = self.evaluate(py, states, |p, s| p.time_to_goal(s))?;
         if single {
@@ -273,7 +610,35 @@ impl PyPlanner {
         Ok(PyArray1::from_vec(py, v.into_iter().map(f64::is_finite).collect::<Vec<bool>>()).into_any())
     }
 
-    /// The robust feedback at `states`: `(m, control_dim)`, or `(control_dim,)` for one state.
+    /// The robust feedback control at each state.
+    ///
+    /// The input of ``U_n`` (:attr:`inputs`) minimising the worst case over the
+    /// disturbances of the one-step lookahead (``min_u max_d``, for both schemes);
+    /// ties go to fewer unreachable branches, then the lower mean, then the lower value
+    /// without disturbance. Hold it for at most one time step :attr:`step_secs`.
+    /// Outside the capture basin the control is a best effort, not a guarantee.
+    ///
+    /// Parameters
+    /// ----------
+    /// states : array_like, shape (m, state_dim) or (state_dim,)
+    ///     States, one per row, or one state.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of float64, shape (m, control_dim) or (control_dim,)
+    ///     One control per state; shape ``(control_dim,)`` for a single state of shape
+    ///     ``(state_dim,)``.
+    ///
+    /// Raises
+    /// ------
+    /// NotFittedError
+    ///     No epoch has completed yet: call :meth:`solve` first.
+    /// DimensionError
+    ///     ``states`` is not of shape ``(m, state_dim)`` or ``(state_dim,)``.
+    /// InvalidParameterError
+    ///     ``states`` holds a value that is not a finite number.
+    /// KeyboardInterrupt
+    ///     Ctrl-C, checked every 4096 states.
     fn control<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let m = self.inner.problem().dynamics.control_dim();
         let (v, single) = self.evaluate(py, states, |p, s| p.control(s))?;
@@ -283,7 +648,50 @@ impl PyPlanner {
         Ok(to_matrix(py, v, m)?.into_any())
     }
 
-    /// Drives the robust feedback from `start` in closed loop against a true disturbance.
+    /// Drive the robust feedback from ``start`` in closed loop.
+    ///
+    /// The dynamics ``g(x, u) + E d_true(x)`` are integrated with RK4 at ``dt_secs``;
+    /// :meth:`control` is evaluated every ``control_period_secs`` and held in between,
+    /// except where it certifies no input (``time_to_goal`` is ``inf`` at the state,
+    /// which can happen between certified states: a finite value certifies its input for
+    /// a whole step ``h`` from where it was chosen); there the last certified input is
+    /// held until its step has elapsed. The state is recorded every
+    /// ``sensor_period_secs``. Every RK4 step is checked
+    /// for collision (exact swept test) and for leaving the state box; the run stops at
+    /// goal entry, collision, exit or ``max_time_secs``.
+    ///
+    /// Parameters
+    /// ----------
+    /// start : array_like, shape (state_dim,)
+    ///     A free start state.
+    /// disturbance : UniformField, VortexField, GridField, "adversarial" or None
+    ///     The true disturbance. ``"adversarial"`` pushes with norm
+    ///     :attr:`disturbance_bound` against the steepest descent of the planner's own
+    ///     time to goal (``E^T grad T``, central differences), re-aimed every control
+    ///     period: the worst case the game guards against. ``None``: no disturbance.
+    /// dt_secs : float, optional
+    ///     RK4 step; default a tenth of the control period.
+    /// control_period_secs : float, optional
+    ///     How long a control is held; default ``step_secs / 2``.
+    /// sensor_period_secs : float, optional
+    ///     Recording period; default the control period.
+    /// max_time_secs : float, default 20.0
+    ///     Time-out.
+    ///
+    /// Returns
+    /// -------
+    /// Rollout
+    ///
+    /// Raises
+    /// ------
+    /// NotFittedError
+    ///     No epoch has completed yet.
+    /// InvalidProblemError
+    ///     ``start`` is in collision or outside the state box.
+    /// DimensionError
+    ///     ``start`` has the wrong length, or the field the wrong dimension.
+    /// InvalidParameterError
+    ///     Non-finite values, non-positive periods, or an unknown ``disturbance``.
     #[pyo3(signature = (start, disturbance = None, *, dt_secs = None, control_period_secs = None, sensor_period_secs = None, max_time_secs = 20.0))]
     fn rollout(
         &self,
@@ -306,7 +714,31 @@ impl PyPlanner {
         Ok(PyRollout { rollout, state_dim: dim, control_dim: self.inner.problem().dynamics.control_dim() })
     }
 
-    /// A planner for the same problem and samples against a smaller disturbance set.
+    /// A planner for the same problem and samples against another disturbance set.
+    ///
+    /// Same world, dynamics, goal, options and seed; the new planner takes over every
+    /// sample drawn so far (no re-sampling, no repeated collision checks), so the two
+    /// games are solved on the same states. With a nested set (a smaller ball, or boxes
+    /// inside this planner's set) its time to goal is at most this one's at every shared
+    /// sample once both are solved at the same size. The new planner starts unsolved.
+    ///
+    /// Parameters
+    /// ----------
+    /// disturbance_bound : float, optional
+    ///     A ball ``|d| <= disturbance_bound``.
+    /// disturbance : DisturbanceBoxes, optional
+    ///     A state-dependent set. Give exactly one of the two.
+    ///
+    /// Returns
+    /// -------
+    /// Planner
+    ///
+    /// Raises
+    /// ------
+    /// InvalidParameterError
+    ///     Neither or both given, or an invalid bound.
+    /// InvalidProblemError
+    ///     A bound at least the control authority.
     #[pyo3(signature = (*, disturbance_bound = None, disturbance = None))]
     fn derive(&self, disturbance_bound: Option<f64>, disturbance: Option<PyRef<'_, PyDisturbanceBoxes>>) -> PyResult<Self> {
         let directions = self.inner.problem().settings.disturbance_directions;
@@ -318,67 +750,78 @@ impl PyPlanner {
         Ok(PyPlanner { inner: self.inner.derive(set).py()? })
     }
 
-    /// Samples of the current solution, `(n, state_dim)`.
+    /// Samples of the current solution, shape ``(n, state_dim)``; ``n = 0`` before.
     #[getter]
     fn samples<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_matrix(py, self.inner.samples().to_vec(), self.inner.problem().state_dim())
     }
 
-    /// Times to goal at the samples, `(n,)`.
+    /// Times to goal at the :attr:`samples` in seconds, shape ``(n,)``.
+    ///
+    /// ``inf`` at the samples outside the capture basin; empty before the first epoch.
     #[getter]
     fn sample_times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.inner.sample_times())
     }
 
-    /// The current input set `U_n`, `(k, control_dim)`.
+    /// The current input set ``U_n``, shape ``(k, control_dim)``; ``k = 0`` before.
     #[getter]
     fn inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_matrix(py, self.inner.inputs().to_vec(), self.inner.problem().dynamics.control_dim())
     }
 
-    /// Time step h of the current solution (None before the first epoch).
+    /// Time step ``h`` of the current solution in seconds; ``None`` before.
     #[getter]
     fn step_secs(&self) -> Option<f64> {
         self.params().map(|p| p.step)
     }
 
-    /// Dispersion upper bound ζ of the current samples.
+    /// Dispersion upper bound ``zeta`` of the current samples; ``None`` before.
+    ///
+    /// An upper bound on ``max over free states x of min over samples s of |x - s|``,
+    /// measured in the state coordinates.
     #[getter]
     fn dispersion(&self) -> Option<f64> {
         self.params().map(|p| p.dispersion)
     }
 
-    /// Ball radius ε of the iGame successor rule.
+    /// Ball radius ``epsilon`` of the iGame successor rule; ``None`` before.
+    ///
+    /// ``2 zeta + l h zeta + M l h**2`` with ``l`` the Lipschitz constant and ``M`` the
+    /// speed bound of the dynamics; computed for both schemes, used by ``"igame"``.
     #[getter]
     fn ball_radius(&self) -> Option<f64> {
         self.params().map(|p| p.ball_radius)
     }
 
-    /// The step cost κ.
+    /// The cost ``kappa`` of a step to a sampled successor, seconds; ``None`` before.
+    ///
+    /// ``h`` for ``scheme="nearest"``, ``max(h - zeta, 0.1 h)`` for ``"igame"``.
     #[getter]
     fn kappa(&self) -> Option<f64> {
         self.params().map(|p| p.kappa)
     }
 
-    /// The successor scheme, `"igame"`, `"nearest"` or `"barycentric"`.
+    /// The successor scheme, ``"nearest"``, ``"igame"`` or ``"barycentric"``.
     #[getter]
     fn scheme(&self) -> &'static str {
         self.inner.problem().settings.scheme.name()
     }
 
-    /// The nearest rule's guard in use (1 for the other schemes).
+    /// The nearest rule's guard in use: the option, or the default for this state's
+    /// dimension (1 up to 3-D, 5 above); 1 for the other schemes.
     #[getter]
     fn nearest_candidates(&self) -> usize {
         self.inner.problem().settings.guard()
     }
 
-    /// The seed.
+    /// The seed of every random choice (sampler shift or draws), as given.
     #[getter]
     fn seed(&self) -> u64 {
         self.inner.seed()
     }
 
-    /// The disturbance bound r.
+    /// The disturbance bound ``r`` (for a :class:`DisturbanceBoxes` set, its ``sup_norm``).
     #[getter]
     pub(crate) fn disturbance_bound(&self) -> f64 {
         match &self.inner.problem().disturbance {
@@ -399,25 +842,29 @@ impl PyPlanner {
         self.inner.problem().dynamics.control_dim()
     }
 
-    /// The world.
+    /// The world (a new, equal object).
     #[getter]
     fn world(&self) -> PyWorld {
         PyWorld { world: self.inner.problem().world.clone() }
     }
 
-    /// The goal region.
+    /// The goal region (a new, equal shape object).
     #[getter]
     fn goal(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         shape_object(py, self.inner.problem().goal.region())
     }
 
-    /// The dynamics.
+    /// The dynamics (a new, equal object).
     #[getter]
     fn dynamics(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         dynamics_object(py, &self.inner.problem().dynamics)
     }
 
-    /// The report of the current state.
+    /// A report of the planner as it is, without solving.
+    ///
+    /// Its ``status`` is ``"converged"`` once an epoch has completed and no later epoch
+    /// is in progress, ``"time_limit"`` otherwise; :meth:`solve`'s own report tells the
+    /// outcome of a call.
     #[getter]
     fn report(&self) -> PySolveReport {
         let status = if self.inner.params().is_some() { Status::Converged } else { Status::TimeLimit };
@@ -426,15 +873,22 @@ impl PyPlanner {
 
     fn __repr__(&self) -> String {
         let p = self.inner.problem();
+        let set = match &p.disturbance {
+            DisturbanceSet::Ball { radius, .. } => format!("disturbance_bound={}", py_float(*radius)),
+            DisturbanceSet::Grid(g) => {
+                format!("disturbance=DisturbanceBoxes(shape={:?}, dim={}, sup_norm={})", g.shape, g.dim, py_float_sig(g.sup_norm(), 4))
+            }
+        };
         format!(
-            "Planner({}, scheme='{}', disturbance_bound={}, samples={})",
-            p.dynamics.name(),
+            "Planner(dynamics={}, scheme='{}', {set}, seed={}, samples={})",
+            crate::dynamics::repr(&p.dynamics),
             p.settings.scheme.name(),
-            self.disturbance_bound(),
+            self.inner.seed(),
             self.inner.samples().len() / p.state_dim()
         )
     }
 
+    /// Pickle support: ``(_planner_from_bytes, (saved bytes,))``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let f = py.import("safeplan._core")?.getattr("_planner_from_bytes")?;
         let bytes = pyo3::types::PyBytes::new(py, &self.inner.to_bytes());
@@ -442,7 +896,12 @@ impl PyPlanner {
     }
 }
 
-/// Unpickles a planner.
+/// Rebuild a planner from the bytes of its ``__reduce__`` (unpickling).
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     ``data`` is not a saved planner.
 #[pyfunction]
 pub fn _planner_from_bytes(data: &[u8]) -> PyResult<PyPlanner> {
     Ok(PyPlanner { inner: Planner::from_bytes(data).py()? })

@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 use safeplan_core::fields::Field;
 use safeplan_core::sim::Rollout;
 
-use crate::convert::{array, matrix, to_matrix, vector};
+use crate::convert::{array, matrix, py_bool, py_float, py_float_sig, py_floats, shape_str, to_matrix, vector};
 use crate::errors::{DimensionError, IntoPy};
 
 /// Evaluates a field at `(m, 2)` positions.
@@ -22,33 +22,71 @@ fn eval<'py>(field: &Field, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyRe
     to_matrix(py, out, p)
 }
 
+/// The Python repr of a field, with its constructor's arguments (a grid's values by their shape).
+fn field_repr(field: &Field) -> String {
+    match field {
+        Field::Uniform { value } => format!("UniformField(value={})", py_floats(value)),
+        Field::Vortex { center, strength, core_radius } => {
+            format!("VortexField(center={}, strength={}, core_radius={})", py_floats(center), py_float(*strength), py_float(*core_radius))
+        }
+        Field::Grid { lower, upper, shape, dim, .. } => format!(
+            "GridField(lower={}, upper={}, values=<array of shape {}>)",
+            py_floats(lower),
+            py_floats(upper),
+            shape_str(&[shape[0], shape[1], *dim])
+        ),
+    }
+}
+
 macro_rules! field_methods {
     ($ty:ident, { $($own:tt)* }) => {
         #[pymethods]
         impl $ty {
             $($own)*
 
-            /// The disturbance at `(m, 2)` positions: `(m, p)`.
+            /// The disturbance at each position.
+            ///
+            /// Parameters
+            /// ----------
+            /// points : array_like, shape (m, k)
+            ///     Positions, one per row, ``k >= 2``; the first two coordinates are used.
+            ///
+            /// Returns
+            /// -------
+            /// numpy.ndarray of float64, shape (m, dim)
+            ///     ``d`` at each position.
+            ///
+            /// Raises
+            /// ------
+            /// DimensionError
+            ///     ``points`` is not of shape ``(m, k)`` with ``k >= 2``.
+            /// InvalidParameterError
+            ///     ``points`` holds a value that is not a finite number.
             fn __call__<'py>(&self, py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
                 eval(&self.field, py, points)
             }
 
-            /// `sup |d|` over the plane.
+            /// ``sup |d|`` over the plane.
+            ///
+            /// Exact for :class:`UniformField` and :class:`VortexField` (the strength); for
+            /// :class:`GridField` the largest norm at the grid nodes, which bounds the bilinear
+            /// interpolant.
             #[getter]
             fn sup_norm(&self) -> f64 {
                 self.field.sup_norm()
             }
 
-            /// Dimension of the disturbance.
+            /// Dimension ``p`` of the disturbance (2 for :class:`VortexField`).
             #[getter]
             fn dim(&self) -> usize {
                 self.field.dim()
             }
 
             fn __repr__(&self) -> String {
-                format!("{:?}", self.field)
+                field_repr(&self.field)
             }
 
+            /// Pickle support: ``(_field_from_bytes, (saved bytes,))``.
             fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::convert::Reduced<'py>> {
                 let f = py.import("safeplan._core")?.getattr("_field_from_bytes")?;
                 Ok((f, (postcard::to_allocvec(&self.field).expect("serialisable"),).into_pyobject(py)?))
@@ -57,7 +95,25 @@ macro_rules! field_methods {
     };
 }
 
-/// A constant disturbance `d(x) = value`.
+/// A constant disturbance ``d(x) = value``, for simulation.
+///
+/// Parameters
+/// ----------
+/// value : array_like, shape (p,)
+///     The disturbance, ``p`` the dynamics' ``disturbance_dim``.
+///
+/// Raises
+/// ------
+/// DimensionError
+///     ``value`` is not one-dimensional.
+/// InvalidParameterError
+///     A value is not a finite number.
+///
+/// Examples
+/// --------
+/// >>> import safeplan as sp
+/// >>> sp.UniformField([0.1, 0.0])([[0.5, 0.5]])
+/// array([[0.1, 0. ]])
 #[pyclass(module = "safeplan._core", name = "UniformField", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyUniformField {
@@ -71,7 +127,23 @@ field_methods!(PyUniformField, {
     }
 });
 
-/// A counter-clockwise vortex `d(x) = strength · R₉₀(x − c) / max(|x − c|, core_radius)`.
+/// A counter-clockwise vortex ``d(x) = strength R90 (x - c) / max(|x - c|, core_radius)``.
+///
+/// ``|d| <= strength`` everywhere; inside ``core_radius`` the speed falls off linearly to
+/// zero at the centre.
+///
+/// Parameters
+/// ----------
+/// center : array_like, shape (2,)
+/// strength : float
+///     Peak speed, ``>= 0``.
+/// core_radius : float, default 0.1
+///     ``> 0``.
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     Non-finite values, a negative strength or a non-positive core radius.
 #[pyclass(module = "safeplan._core", name = "VortexField", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyVortexField {
@@ -87,7 +159,24 @@ field_methods!(PyVortexField, {
     }
 });
 
-/// Values `(nx, ny, p)` on a regular grid over `[lower, upper]`, bilinear and clamped.
+/// Disturbance values on a regular grid over ``[lower, upper]``.
+///
+/// Bilinear inside the grid, clamped to the nearest edge value outside it.
+///
+/// Parameters
+/// ----------
+/// lower, upper : array_like, shape (2,)
+///     Corners of the grid.
+/// values : array_like, shape (nx, ny, p)
+///     ``values[i, j]`` is the disturbance at ``lower + (i, j) * (upper - lower) /
+///     (nx - 1, ny - 1)``; ``nx, ny >= 2``.
+///
+/// Raises
+/// ------
+/// DimensionError
+///     ``values`` is not 3-D or has fewer than two points along an axis.
+/// InvalidParameterError
+///     Non-finite values or ``lower >= upper`` on an axis.
 #[pyclass(module = "safeplan._core", name = "GridField", frozen, from_py_object)]
 #[derive(Clone)]
 pub struct PyGridField {
@@ -101,7 +190,7 @@ field_methods!(PyGridField, {
         let hi = vector(upper, "upper", Some(2))?;
         let v = array(values, "values")?;
         if v.shape.len() != 3 {
-            return Err(DimensionError::new_err(format!("values must have shape (nx, ny, p), got {:?}", v.shape)));
+            return Err(DimensionError::new_err(format!("values must have shape (nx, ny, p), got {}", shape_str(&v.shape))));
         }
         let field = Field::grid([lo[0], lo[1]], [hi[0], hi[1]], [v.shape[0], v.shape[1]], v.data, v.shape[2]).py()?;
         Ok(PyGridField { field })
@@ -119,7 +208,7 @@ pub fn field_of(obj: &Bound<'_, PyAny>) -> Option<Field> {
     obj.extract::<PyGridField>().ok().map(|f| f.field)
 }
 
-/// Unpickles a field.
+/// Rebuild a field from the bytes of its ``__reduce__`` (unpickling).
 #[pyfunction]
 pub fn _field_from_bytes(py: Python<'_>, data: Vec<u8>) -> PyResult<Py<PyAny>> {
     let field: Field =
@@ -131,7 +220,7 @@ pub fn _field_from_bytes(py: Python<'_>, data: Vec<u8>) -> PyResult<Py<PyAny>> {
     })
 }
 
-/// One closed-loop run.
+/// One closed-loop run, from :meth:`Planner.rollout`.
 #[pyclass(module = "safeplan._core", name = "Rollout", frozen)]
 pub struct PyRollout {
     pub(crate) rollout: Rollout,
@@ -141,19 +230,19 @@ pub struct PyRollout {
 
 #[pymethods]
 impl PyRollout {
-    /// Times of the recorded states, `(k,)`.
+    /// Times of the recorded states, shape ``(k,)``; the last is the end of the run.
     #[getter]
     fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, &self.rollout.times)
     }
 
-    /// Recorded states, `(k, state_dim)`.
+    /// Recorded states, shape ``(k, state_dim)``.
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_matrix(py, self.rollout.states.clone(), self.state_dim)
     }
 
-    /// The control held from each recorded state on, `(k, control_dim)`.
+    /// The control held from each recorded state on, shape ``(k, control_dim)``.
     #[getter]
     fn controls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         to_matrix(py, self.rollout.controls.clone(), self.control_dim)
@@ -171,19 +260,19 @@ impl PyRollout {
         self.rollout.collided
     }
 
-    /// Whether the state left the state box.
+    /// Whether the state left the state box (workspace or speed bounds).
     #[getter]
     fn exited(&self) -> bool {
         self.rollout.exited
     }
 
-    /// Time of goal entry (inf if not reached).
+    /// Time of goal entry in seconds; ``inf`` if not reached.
     #[getter]
     fn time_to_goal(&self) -> f64 {
         self.rollout.time_to_goal
     }
 
-    /// Least clearance along the run.
+    /// Least clearance to the obstacles along the run (every RK4 step).
     #[getter]
     fn min_clearance(&self) -> f64 {
         self.rollout.min_clearance
@@ -192,13 +281,13 @@ impl PyRollout {
     fn __repr__(&self) -> String {
         let r = &self.rollout;
         format!(
-            "Rollout(reached={}, collided={}, exited={}, time_to_goal={}, min_clearance={:.4}, states={})",
-            r.reached,
-            r.collided,
-            r.exited,
-            r.time_to_goal,
-            r.min_clearance,
-            r.times.len()
+            "Rollout(reached={}, collided={}, exited={}, time_to_goal={}, min_clearance={}, states={})",
+            py_bool(r.reached),
+            py_bool(r.collided),
+            py_bool(r.exited),
+            py_float_sig(r.time_to_goal, 4),
+            py_float_sig(r.min_clearance, 4),
+            shape_str(&[r.times.len(), self.state_dim])
         )
     }
 }

@@ -51,7 +51,45 @@ fn rollout_object(planner: &Planner, rollout: safeplan_core::sim::Rollout) -> Py
     PyRollout { rollout, state_dim: p.state_dim(), control_dim: p.dynamics.control_dim() }
 }
 
-/// One closed-loop run; see the stub for the contract.
+/// One closed-loop run in ``planner``'s problem (the engine of :func:`safeplan.simulate`).
+///
+/// ``controller(t, state)`` replaces the planner's feedback when given. Native runs
+/// release the GIL; Python callbacks hold it, and the first exception one raises ends the
+/// run and propagates.
+///
+/// Parameters
+/// ----------
+/// planner : Planner
+///     A solved planner: its problem (world, dynamics, goal), and its feedback unless
+///     ``controller`` is given.
+/// start : array_like, shape (state_dim,)
+///     A free start state.
+/// disturbance : None, "adversarial", UniformField, VortexField, GridField or callable
+///     The true disturbance: ``None`` is zero; ``"adversarial"`` (the planner's feedback
+///     only) as in :meth:`Planner.rollout`; a callable ``d(t, position)`` returning
+///     ``(disturbance_dim,)`` values is the slow path.
+/// controller : callable, optional
+///     ``controller(t, state) -> control`` of shape ``(control_dim,)``, called once per
+///     control period.
+/// dt_secs, control_period_secs, sensor_period_secs : float, optional
+///     As in :meth:`Planner.rollout`.
+/// max_time_secs : float, default 20.0
+///     Time-out.
+///
+/// Returns
+/// -------
+/// Rollout
+///
+/// Raises
+/// ------
+/// InvalidProblemError
+///     The start is in collision or outside the state box.
+/// InvalidParameterError
+///     Invalid periods or an unknown kind of disturbance or controller.
+/// DimensionError
+///     A start, control or disturbance of the wrong length.
+/// NotFittedError
+///     The planner has not been solved.
 #[pyfunction]
 #[pyo3(signature = (planner, start, disturbance = None, *, controller = None, dt_secs = None,
     control_period_secs = None, sensor_period_secs = None, max_time_secs = 20.0))]
@@ -132,7 +170,38 @@ pub fn simulate(
     Ok(rollout_object(inner, result.py()?))
 }
 
-/// Many runs of the planner's own feedback, in parallel; see the stub.
+/// Runs of the planner's feedback from many starts, in parallel on all cores.
+///
+/// The GIL is released and Ctrl-C answered every 32 starts; the result is in the order of
+/// the starts and does not depend on the number of threads.
+///
+/// Parameters
+/// ----------
+/// planner : Planner
+///     A solved planner.
+/// starts : array_like, shape (m, state_dim)
+///     Free start states, one per row.
+/// disturbance : None, "adversarial", UniformField, VortexField or GridField
+///     The true disturbance, native only (see :meth:`Planner.rollout`).
+/// dt_secs, control_period_secs, sensor_period_secs : float, optional
+///     As in :meth:`Planner.rollout`.
+/// max_time_secs : float, default 20.0
+///     Time-out of each run.
+///
+/// Returns
+/// -------
+/// list of Rollout
+///
+/// Raises
+/// ------
+/// InvalidProblemError
+///     A start is in collision or outside the state box.
+/// InvalidParameterError
+///     Invalid periods or a disturbance that is not native.
+/// DimensionError
+///     ``starts`` is not of shape ``(m, state_dim)``.
+/// NotFittedError
+///     The planner has not been solved.
 #[pyfunction]
 #[pyo3(signature = (planner, starts, disturbance = None, *, dt_secs = None, control_period_secs = None,
     sensor_period_secs = None, max_time_secs = 20.0))]
