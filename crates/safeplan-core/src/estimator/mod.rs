@@ -1,5 +1,5 @@
 //! The disturbance estimator: LS-SVM regression with bias-corrected confidence and prediction
-//! intervals (paper §III-A, Alg. 4; DESIGN.md §3).
+//! intervals (paper §III-A, Alg. 4; docs/design.md, "Estimator").
 //!
 //! Given samples `(X_i, Y_i)` of the disturbance (`X` row-major `n × p`, `Y` row-major `n × q`,
 //! one column per disturbance component), [`Estimator::fit`] fits one LS-SVM per component with
@@ -122,7 +122,7 @@ impl Estimator {
     /// * `settings` — see [`EstimatorSettings`]; `regularization` and `bandwidth` fix the main
     ///   fit. With both given the pilot uses them too (as [`PilotBandwidth::MatchMain`]) and the
     ///   fit costs three Cholesky factorisations (no eigendecomposition of `n × n` matrices); the
-    ///   variance model is always tuned, on at most 300 samples.
+    ///   variance model is always tuned, on at most 200 samples.
     ///
     /// # Errors
     /// * [`Error::DimensionMismatch`] for `n < 3`, `p = 0`, `q = 0` or wrong lengths.

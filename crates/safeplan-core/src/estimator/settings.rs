@@ -31,7 +31,7 @@ pub enum PilotBandwidth {
     /// By the pilot's own leave-one-out error on the data, independently of the main fit (as
     /// LS-SVMlab's `cilssvm.m`, which uses 10-fold cross-validation). Measured: the pilot then
     /// picks `σ̃ ≈ 1.1 σ`, `γ̃ ≈ 0.6 γ`, i.e. it smooths about as much as the main fit, so the
-    /// bias estimate misses what the main fit smooths away (DESIGN.md's "collapse"). When the
+    /// bias estimate misses what the main fit smooths away (coverage can then collapse when both pick a very wide kernel). When the
     /// main fit's `regularization` and `bandwidth` are both given, the pilot matches them as
     /// with [`PilotBandwidth::MatchMain`]: its tuning (about twenty `n × n`
     /// eigendecompositions) would cost twenty times the fixed fit.
@@ -65,8 +65,8 @@ pub struct EstimatorSettings {
     pub bandwidth: Option<f64>,
     /// Estimate a state-dependent noise variance `σ̂²(x)` with a second LS-SVM fitted to the
     /// squared residuals (default `true`); `false` uses one homoscedastic `σ̂²` per output. Its
-    /// `(γ_v, σ_v)` are tuned by leave-one-out on at most 300 evenly spaced samples (every
-    /// `n/300`-th), and the model is fitted to all samples with `γ_v` scaled by `300/n` (the
+    /// `(γ_v, σ_v)` are tuned by leave-one-out on at most 200 evenly spaced samples (every
+    /// `n/200`-th), and the model is fitted to all samples with `γ_v` scaled by `200/n` (the
     /// same amount of smoothing).
     pub heteroscedastic: bool,
     /// Outputs (disturbance components) share one `(γ, σ)` for the main fit, the pilot and the
