@@ -565,14 +565,22 @@ class SingleIntegrator:
         """
     @property
     def periods(self) -> list[float | None]:
-        """The period of each state coordinate, ``None`` where it is not periodic."""
+        """The period of each state coordinate, ``None`` where it is not periodic.
+
+        A unicycle's heading has the period ``2 pi``; the other coordinates of the built-in dynamics
+        are not periodic."""
     @property
     def control_authority(self) -> float | None:
-        """The largest disturbance the controls always overcome (``None`` if not known in
-        closed form, as for linear dynamics)."""
+        """The largest disturbance norm the controls can always overcome.
+
+        ``None`` where it is not known in closed form (linear dynamics). A disturbance bound at or
+        above it makes the goal unreachable from every state outside it."""
     @property
     def control_authority_parameter(self) -> str | None:
-        """The name of the parameter that is the control authority (``None`` with it)."""
+        """The name of the parameter that sets :attr:`control_authority`.
+
+        For example ``"max_speed"`` for a single integrator; ``None`` where the control authority is
+        ``None``."""
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
@@ -697,14 +705,22 @@ class LinearDynamics:
         """
     @property
     def periods(self) -> list[float | None]:
-        """The period of each state coordinate, ``None`` where it is not periodic."""
+        """The period of each state coordinate, ``None`` where it is not periodic.
+
+        A unicycle's heading has the period ``2 pi``; the other coordinates of the built-in dynamics
+        are not periodic."""
     @property
     def control_authority(self) -> float | None:
-        """The largest disturbance the controls always overcome (``None`` if not known in
-        closed form, as for linear dynamics)."""
+        """The largest disturbance norm the controls can always overcome.
+
+        ``None`` where it is not known in closed form (linear dynamics). A disturbance bound at or
+        above it makes the goal unreachable from every state outside it."""
     @property
     def control_authority_parameter(self) -> str | None:
-        """The name of the parameter that is the control authority (``None`` with it)."""
+        """The name of the parameter that sets :attr:`control_authority`.
+
+        For example ``"max_speed"`` for a single integrator; ``None`` where the control authority is
+        ``None``."""
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
@@ -805,14 +821,22 @@ class Unicycle:
         """
     @property
     def periods(self) -> list[float | None]:
-        """The period of each state coordinate, ``None`` where it is not periodic."""
+        """The period of each state coordinate, ``None`` where it is not periodic.
+
+        A unicycle's heading has the period ``2 pi``; the other coordinates of the built-in dynamics
+        are not periodic."""
     @property
     def control_authority(self) -> float | None:
-        """The largest disturbance the controls always overcome (``None`` if not known in
-        closed form, as for linear dynamics)."""
+        """The largest disturbance norm the controls can always overcome.
+
+        ``None`` where it is not known in closed form (linear dynamics). A disturbance bound at or
+        above it makes the goal unreachable from every state outside it."""
     @property
     def control_authority_parameter(self) -> str | None:
-        """The name of the parameter that is the control authority (``None`` with it)."""
+        """The name of the parameter that sets :attr:`control_authority`.
+
+        For example ``"max_speed"`` for a single integrator; ``None`` where the control authority is
+        ``None``."""
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
@@ -917,14 +941,22 @@ class DoubleIntegrator:
         """
     @property
     def periods(self) -> list[float | None]:
-        """The period of each state coordinate, ``None`` where it is not periodic."""
+        """The period of each state coordinate, ``None`` where it is not periodic.
+
+        A unicycle's heading has the period ``2 pi``; the other coordinates of the built-in dynamics
+        are not periodic."""
     @property
     def control_authority(self) -> float | None:
-        """The largest disturbance the controls always overcome (``None`` if not known in
-        closed form, as for linear dynamics)."""
+        """The largest disturbance norm the controls can always overcome.
+
+        ``None`` where it is not known in closed form (linear dynamics). A disturbance bound at or
+        above it makes the goal unreachable from every state outside it."""
     @property
     def control_authority_parameter(self) -> str | None:
-        """The name of the parameter that is the control authority (``None`` with it)."""
+        """The name of the parameter that sets :attr:`control_authority`.
+
+        For example ``"max_speed"`` for a single integrator; ``None`` where the control authority is
+        ``None``."""
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
@@ -1061,7 +1093,7 @@ class Planner:
     while an unknown disturbance ``|d| <= disturbance_bound`` does its worst. The
     planner samples free states in epochs of growing size (``initial_samples``, then
     ``epoch_growth`` times more each epoch); for each epoch it bounds the samples'
-    dispersion ``zeta``, chooses the time step ``h = zeta ** (1 / (1 + theta))`` and the
+    dispersion ``zeta``, chooses the time step ``h`` (see ``theta``) and the
     input set ``U_n``, builds the sampled game graph and solves its fixed point. The
     queries (:meth:`time_to_goal`, :meth:`value`, :meth:`in_kernel`, :meth:`control`)
     evaluate a one-step lookahead on the last *completed* epoch at any state, so they
@@ -1134,9 +1166,12 @@ class Planner:
             or independent uniform draws (the paper's). Draws in collision are
             rejected.
         theta : float, default 0.5
-            Time-step exponent ``theta > 0`` in ``h = zeta ** (1 / (1 + theta))``
-            (the paper's 1 gives ``h = sqrt(zeta)``; 0.5, measured more accurate on B2
-            and B3, gives ``h = zeta ** (2/3)``).
+            Time-step exponent ``theta > 0`` in ``h = (L / v) (zeta / L) ** (1 / (1 + theta))``,
+            with ``L`` the workspace's largest side and ``v`` the position's speed under
+            full control: the paper's ``h = zeta ** (1 / (1 + theta))`` made independent of
+            the unit of length (the two agree on a unit workspace at unit speed). The
+            paper's 1 gives a square root; 0.5, measured more accurate on B2 and B3, the
+            power 2/3.
         initial_samples : int, default 1000
             Samples of the first epoch, ``>= 10``.
         epoch_growth : float, default 1.5
@@ -1152,12 +1187,15 @@ class Planner:
             With ``"nearest"``, how many nearest samples visible from a successor point guard
             its value: the successor is worth its nearest visible sample's value, and is
             unreachable if any of these samples is. ``None`` picks by the state's dimension: 1
-            (the nearest alone) up to 3-D, 5 above (1 with ``rebuild_growth > 1``, which patches
-            the nearest sample alone). In 4-D the samples are sparse and the nearest sample of a
-            successor that cannot stop before a wall is often a slower one, so the unguarded
-            kernel claims a few states that are not safe (the planar double integrator reached
-            the goal from 196 of 200 kernel starts unguarded, 199 guarded by 5); in 2-D a guard
-            only adds false negatives at the kernel boundary (BENCHMARKS.md). In ``[1, 64]``;
+            (the nearest alone) for 2-D states, 3 for 3-D, 5 above (1 with ``rebuild_growth >
+            1``, which patches the nearest sample alone). Beyond 2-D the samples are sparse and
+            the nearest sample of a successor that cannot turn or stop before a wall is often a
+            safer one a little farther away, so the unguarded kernel claims a few states that
+            are not safe (the unicycle failed 5 of 3 600 certified runs against constant and
+            obstacle-seeking disturbances unguarded, 0 guarded by 3; the planar double
+            integrator reached the goal from 196 of 200 kernel starts unguarded, 199 guarded
+            by 5); in 2-D a guard only adds false negatives at the kernel boundary
+            (BENCHMARKS.md). In ``[1, 64]``;
             above 1 it is solved by sweeps (not ``solver="knuth"``) and needs ``rebuild_growth =
             1``.
         min_inputs : int, default 8
@@ -1481,7 +1519,7 @@ class Planner:
     @property
     def nearest_candidates(self) -> int:
         """The nearest rule's guard in use: the option, or the default for this state's
-        dimension (1 up to 3-D, 5 above); 1 for the other schemes."""
+        dimension (1 in 2-D, 3 in 3-D, 5 above); 1 for the other schemes."""
     @property
     def seed(self) -> int:
         """The seed of every random choice (sampler shift or draws), as given."""
@@ -1507,10 +1545,8 @@ class Planner:
     def report(self) -> SolveReport:
         """A report of the planner as it is, without solving.
 
-        Its ``status`` is ``"converged"`` once an epoch has completed and no later epoch
-        is in progress, ``"time_limit"`` otherwise; :meth:`solve`'s own report tells the
-        outcome of a call.
-        """
+        Its ``status`` is the one the last :meth:`solve` returned (``"time_limit"`` before any
+        solve)."""
     def derive(
         self,
         *,
@@ -1904,19 +1940,56 @@ class Lssvm:
 
 @final
 class HoldRule:
-    """The rule of a closed loop applied more often than its game's step: hold the last
-    certified input until the step it was certified for has elapsed (what
-    :meth:`Planner.rollout` applies, for controllers driven from Python)."""
+    """The rule of a closed loop applied more often than its game's step.
+
+    A finite time to goal at the state where an input was chosen certifies that input for a
+    whole step ``h`` against every disturbance of the set; the states in between need not be
+    certified themselves. The rule: apply the feedback's input where it is certified (and
+    remember it), else hold the last certified input until its step has elapsed. It is the
+    rule :meth:`Planner.rollout` and :func:`safeplan.monte_carlo` apply, for controllers
+    driven from Python (:meth:`safeplan.AnytimeController.drive` uses it).
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> rule = sp.HoldRule()
+    >>> rule.apply(0.0, 1.2, [1.0, 0.0], 0.3)
+    array([1., 0.])
+    >>> rule.apply(0.1, float("inf"), [0.0, 1.0], 0.3)
+    array([1., 0.])"""
 
     def __init__(self) -> None: ...
     def apply(
         self, t: float, value: float, control: ArrayLike, step_secs: float
     ) -> NDArray[np.float64]:
-        """The input to apply at time ``t``: ``control`` where its guaranteed time to goal
-        ``value`` is finite (then remembered), else the last certified input while its step
-        ``step_secs`` has not elapsed, else ``control``."""
+        """The input to apply at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            The time, s.
+        value : float
+            The guaranteed time to goal of ``control`` at the state (``inf`` where no input is
+            certified there).
+        control : array_like, shape (control_dim,)
+            The feedback's input at the state.
+        step_secs : float
+            The step ``h`` of the game that certified the inputs.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (control_dim,)
+            ``control`` where ``value`` is finite (then remembered); else the last certified input
+            while its step has not elapsed; else ``control``.
+
+        Raises
+        ------
+        DimensionError
+            ``control`` is not a vector.
+        InvalidParameterError
+            ``control`` holds a non-finite value."""
     def reset(self) -> None:
-        """Forgets the held input."""
+        """Forget the held input (before a new run)."""
 
 @final
 class Rollout:

@@ -87,8 +87,8 @@ macro_rules! dynamics_methods {
 
             /// The period of each state coordinate, ``None`` where it is not periodic.
             ///
-            /// A unicycle's heading has the period ``2 pi``; every other coordinate of the
-            /// built-in dynamics is not periodic.
+            /// A unicycle's heading has the period ``2 pi``; the other coordinates of the built-in dynamics
+            /// are not periodic.
             #[getter]
             fn periods(&self) -> Vec<Option<f64>> {
                 self.dynamics.periods()
@@ -96,8 +96,8 @@ macro_rules! dynamics_methods {
 
             /// The largest disturbance norm the controls can always overcome.
             ///
-            /// ``None`` where it is not known in closed form (linear dynamics). A disturbance
-            /// bound at or above it makes the goal unreachable from every state outside it.
+            /// ``None`` where it is not known in closed form (linear dynamics). A disturbance bound at or
+            /// above it makes the goal unreachable from every state outside it.
             #[getter]
             fn control_authority(&self) -> Option<f64> {
                 self.dynamics.control_authority()
@@ -105,8 +105,8 @@ macro_rules! dynamics_methods {
 
             /// The name of the parameter that sets :attr:`control_authority`.
             ///
-            /// For example ``"max_speed"`` for a single integrator; ``None`` where the control
-            /// authority is ``None``.
+            /// For example ``"max_speed"`` for a single integrator; ``None`` where the control authority is
+            /// ``None``.
             #[getter]
             fn control_authority_parameter(&self) -> Option<&'static str> {
                 self.dynamics.control_authority_parameter()

@@ -7,7 +7,23 @@ use safeplan_core::sim::feedback::HoldRule;
 
 use crate::convert::vector;
 
-/// Holds the last certified input until the step it was certified for has elapsed.
+/// The rule of a closed loop applied more often than its game's step.
+///
+/// A finite time to goal at the state where an input was chosen certifies that input for a
+/// whole step ``h`` against every disturbance of the set; the states in between need not be
+/// certified themselves. The rule: apply the feedback's input where it is certified (and
+/// remember it), else hold the last certified input until its step has elapsed. It is the
+/// rule :meth:`Planner.rollout` and :func:`safeplan.monte_carlo` apply, for controllers
+/// driven from Python (:meth:`safeplan.AnytimeController.drive` uses it).
+///
+/// Examples
+/// --------
+/// >>> import safeplan as sp
+/// >>> rule = sp.HoldRule()
+/// >>> rule.apply(0.0, 1.2, [1.0, 0.0], 0.3)
+/// array([1., 0.])
+/// >>> rule.apply(0.1, float("inf"), [0.0, 1.0], 0.3)
+/// array([1., 0.])
 #[pyclass(module = "safeplan._core", name = "HoldRule")]
 #[derive(Default)]
 pub struct PyHoldRule {
@@ -21,8 +37,32 @@ impl PyHoldRule {
         PyHoldRule::default()
     }
 
-    /// The input to apply at `t` given the feedback's `control` there, its guaranteed time to
-    /// goal `value` and the certifying game's step `step_secs`.
+    /// The input to apply at time ``t``.
+    ///
+    /// Parameters
+    /// ----------
+    /// t : float
+    ///     The time, s.
+    /// value : float
+    ///     The guaranteed time to goal of ``control`` at the state (``inf`` where no input is
+    ///     certified there).
+    /// control : array_like, shape (control_dim,)
+    ///     The feedback's input at the state.
+    /// step_secs : float
+    ///     The step ``h`` of the game that certified the inputs.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of float64, shape (control_dim,)
+    ///     ``control`` where ``value`` is finite (then remembered); else the last certified input
+    ///     while its step has not elapsed; else ``control``.
+    ///
+    /// Raises
+    /// ------
+    /// DimensionError
+    ///     ``control`` is not a vector.
+    /// InvalidParameterError
+    ///     ``control`` holds a non-finite value.
     fn apply<'py>(
         &mut self,
         py: Python<'py>,
@@ -35,7 +75,7 @@ impl PyHoldRule {
         Ok(PyArray1::from_vec(py, self.rule.apply(t, value, u, step_secs)))
     }
 
-    /// Forgets the held input.
+    /// Forget the held input (before a new run).
     fn reset(&mut self) {
         self.rule.reset();
     }

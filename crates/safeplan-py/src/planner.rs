@@ -39,7 +39,8 @@ pub struct PySolveReport {
 
 #[pymethods]
 impl PySolveReport {
-    /// How the call ended.
+    /// How the call ended (``"time_limit"`` in the progress reports of a callback:
+    /// the work so far stopped at the end of a slice).
     ///
     /// ``"converged"``
     ///     All requested samples are in and their fixed point is solved.
@@ -158,7 +159,7 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 /// while an unknown disturbance ``|d| <= disturbance_bound`` does its worst. The
 /// planner samples free states in epochs of growing size (``initial_samples``, then
 /// ``epoch_growth`` times more each epoch); for each epoch it bounds the samples'
-/// dispersion ``zeta``, chooses the time step ``h = zeta ** (1 / (1 + theta))`` and the
+/// dispersion ``zeta``, chooses the time step ``h`` (see ``theta``) and the
 /// input set ``U_n``, builds the sampled game graph and solves its fixed point. The
 /// queries (:meth:`time_to_goal`, :meth:`value`, :meth:`in_kernel`, :meth:`control`)
 /// evaluate a one-step lookahead on the last *completed* epoch at any state, so they
@@ -231,9 +232,12 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///         or independent uniform draws (the paper's). Draws in collision are
 ///         rejected.
 ///     theta : float, default 0.5
-///         Time-step exponent ``theta > 0`` in ``h = zeta ** (1 / (1 + theta))``
-///         (the paper's 1 gives ``h = sqrt(zeta)``; 0.5, measured more accurate on B2
-///         and B3, gives ``h = zeta ** (2/3)``).
+///         Time-step exponent ``theta > 0`` in ``h = (L / v) (zeta / L) ** (1 / (1 + theta))``,
+///         with ``L`` the workspace's largest side and ``v`` the position's speed under
+///         full control: the paper's ``h = zeta ** (1 / (1 + theta))`` made independent of
+///         the unit of length (the two agree on a unit workspace at unit speed). The
+///         paper's 1 gives a square root; 0.5, measured more accurate on B2 and B3, the
+///         power 2/3.
 ///     initial_samples : int, default 1000
 ///         Samples of the first epoch, ``>= 10``.
 ///     epoch_growth : float, default 1.5
@@ -249,12 +253,15 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///         With ``"nearest"``, how many nearest samples visible from a successor point guard
 ///         its value: the successor is worth its nearest visible sample's value, and is
 ///         unreachable if any of these samples is. ``None`` picks by the state's dimension: 1
-///         (the nearest alone) up to 3-D, 5 above (1 with ``rebuild_growth > 1``, which patches
-///         the nearest sample alone). In 4-D the samples are sparse and the nearest sample of a
-///         successor that cannot stop before a wall is often a slower one, so the unguarded
-///         kernel claims a few states that are not safe (the planar double integrator reached
-///         the goal from 196 of 200 kernel starts unguarded, 199 guarded by 5); in 2-D a guard
-///         only adds false negatives at the kernel boundary (BENCHMARKS.md). In ``[1, 64]``;
+///         (the nearest alone) for 2-D states, 3 for 3-D, 5 above (1 with ``rebuild_growth >
+///         1``, which patches the nearest sample alone). Beyond 2-D the samples are sparse and
+///         the nearest sample of a successor that cannot turn or stop before a wall is often a
+///         safer one a little farther away, so the unguarded kernel claims a few states that
+///         are not safe (the unicycle failed 5 of 3 600 certified runs against constant and
+///         obstacle-seeking disturbances unguarded, 0 guarded by 3; the planar double
+///         integrator reached the goal from 196 of 200 kernel starts unguarded, 199 guarded
+///         by 5); in 2-D a guard only adds false negatives at the kernel boundary
+///         (BENCHMARKS.md). In ``[1, 64]``;
 ///         above 1 it is solved by sweeps (not ``solver="knuth"``) and needs ``rebuild_growth =
 ///         1``.
 ///     min_inputs : int, default 8
@@ -792,7 +799,7 @@ impl PyPlanner {
     }
 
     /// The nearest rule's guard in use: the option, or the default for this state's
-    /// dimension (1 up to 3-D, 5 above); 1 for the other schemes.
+    /// dimension (1 in 2-D, 3 in 3-D, 5 above); 1 for the other schemes.
     #[getter]
     fn nearest_candidates(&self) -> usize {
         self.inner.settings().guard()
@@ -842,8 +849,8 @@ impl PyPlanner {
 
     /// A report of the planner as it is, without solving.
     ///
-    /// Its ``status`` is the one the last :meth:`solve` returned (``"time_limit"`` while an
-    /// epoch is unfinished); before any solve, ``"time_limit"``.
+    /// Its ``status`` is the one the last :meth:`solve` returned (``"time_limit"`` before any
+    /// solve).
     #[getter]
     fn report(&self) -> PySolveReport {
         PySolveReport { report: self.inner.report() }
