@@ -58,14 +58,17 @@ import argparse
 import json
 import math
 import os
-import platform
-import subprocess
 import sys
 import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "tests"))
+sys.path.insert(0, HERE)
+
+import hjpeers  # noqa: E402
+from hjpeers import fmt, hj_available, load_average  # noqa: E402
 
 import groundtruth as gt  # noqa: E402
 import safeplan as sp  # noqa: E402
@@ -121,16 +124,6 @@ def score(pred: np.ndarray, truth: np.ndarray) -> dict:
 # ---------------------------------------------------------------------------------------
 # hj-reachability
 # ---------------------------------------------------------------------------------------
-
-
-def hj_available() -> str | None:
-    """The reason hj-reachability cannot run, or ``None`` if it can."""
-    try:
-        import hj_reachability  # noqa: F401
-        import jax  # noqa: F401
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        return f"hj-reachability / JAX not importable: {exc}"
-    return None
 
 
 def run_hj(nodes: int, points: np.ndarray, horizon: float, dt: float, repeat: int) -> dict:
@@ -359,54 +352,6 @@ def compare(rows: list[dict]) -> list[dict]:
 # ---------------------------------------------------------------------------------------
 
 
-def git_commit() -> str:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"],
-            cwd=os.path.dirname(os.path.abspath(__file__)),
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=os.path.dirname(os.path.abspath(__file__)),
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        return out.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
-def native_build() -> str:
-    """Fingerprint of the loaded native module: sha256 prefix and modification time."""
-    import hashlib
-
-    path = sp._core.__file__
-    try:
-        with open(path, "rb") as fh:
-            digest = hashlib.sha256(fh.read()).hexdigest()[:12]
-        stamp = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(os.path.getmtime(path)))
-    except OSError:
-        return "unknown"
-    return f"{os.path.basename(path)} sha256 {digest}, built {stamp} UTC"
-
-
-def load_average() -> str:
-    try:
-        return "/".join(f"{x:.2f}" for x in os.getloadavg())
-    except OSError:
-        return "n/a"
-
-
-def fmt(x: float, spec: str) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "-"
-    return format(x, spec)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="small subset (under a minute)")
@@ -433,25 +378,14 @@ def main(argv: list[str] | None = None) -> int:
         f"B2 peers: {len(points)} held-out points (seed {args.seed}), truth T* in "
         f"[{truth.min():.3f}, {truth.max():.3f}] s, mean {truth.mean():.3f} s"
     )
-    print(
-        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
-        f"{platform.python_version()}, safeplan {sp.__version__}, commit {git_commit()}, "
-        f"load average {load_average()}"
-    )
-    build = native_build()  # read once: others may rebuild the file while this runs
+    print(hjpeers.machine_line(f"commit {hjpeers.git_commit(HERE)}"))
+    build = hjpeers.native_build()  # read once: others may rebuild the file while this runs
     print(f"native module: {build}")
 
     rows: list[dict] = []
     hj_note = "skipped (--no-hj)" if args.no_hj else hj_available()
     if hj_note is None:
-        import hj_reachability as hj
-        import jax
-
-        print(
-            f"hj-reachability {hj.__version__}, JAX {jax.__version__} on "
-            f"{jax.devices()[0].platform}, float32, accuracy 'high' (WENO3 + TVD-RK3), "
-            f"T_max {args.hj_horizon} s, output every {args.hj_dt} s"
-        )
+        print(f"{hjpeers.hj_line()}, T_max {args.hj_horizon} s, output every {args.hj_dt} s")
         for nodes in grids:
             row = run_hj(nodes, points, args.hj_horizon, args.hj_dt, args.repeat)
             rows.append(row)
@@ -528,7 +462,7 @@ def main(argv: list[str] | None = None) -> int:
             "hj_horizon": args.hj_horizon,
             "hj_dt": args.hj_dt,
             "hj_note": hj_note,
-            "commit": git_commit(),
+            "commit": hjpeers.git_commit(HERE),
             "cores": os.cpu_count(),
             "load_average_end": load_average(),
             "native_build": build,

@@ -82,15 +82,19 @@ import hashlib
 import json
 import math
 import os
-import platform
-import subprocess
 import sys
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-import safeplan as sp
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+import hjpeers  # noqa: E402
+from hjpeers import fmt, hj_available, load_average  # noqa: E402
+
+import safeplan as sp  # noqa: E402
 
 R = 0.1  # disturbance bound
 WORKSPACE = (np.array([0.0, 0.0]), np.array([1.0, 1.0]))
@@ -195,16 +199,6 @@ def pool_states(problem: Problem, count: int, seed: int) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 # hj-reachability
 # ---------------------------------------------------------------------------------------
-
-
-def hj_available() -> str | None:
-    """The reason hj-reachability cannot run, or ``None`` if it can."""
-    try:
-        import hj_reachability  # noqa: F401
-        import jax  # noqa: F401
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        return f"hj-reachability / JAX not importable: {exc}"
-    return None
 
 
 def hj_dynamics(problem: Problem):
@@ -574,46 +568,6 @@ def compare(rows: list[dict], err_key: str, label: str) -> list[dict]:
 # ---------------------------------------------------------------------------------------
 
 
-def git_commit(path: str) -> str:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=path, capture_output=True, text=True,
-            check=True,
-        )
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"], cwd=path,
-            capture_output=True, text=True, check=True,
-        )
-        return out.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
-def native_build() -> str:
-    """Fingerprint of the loaded native module: its path, sha256 prefix and modification time."""
-    path = sp._core.__file__
-    try:
-        with open(path, "rb") as fh:
-            digest = hashlib.sha256(fh.read()).hexdigest()[:12]
-        stamp = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(os.path.getmtime(path)))
-    except OSError:
-        return "unknown"
-    return f"{path} sha256 {digest}, built {stamp} UTC"
-
-
-def load_average() -> str:
-    try:
-        return "/".join(f"{x:.2f}" for x in os.getloadavg())
-    except OSError:
-        return "n/a"
-
-
-def fmt(x, spec: str) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "-"
-    return format(x, spec)
-
-
 def print_table(rows: list[dict], n_reach: int, n_unreach: int) -> None:
     columns = [
         ("method", 18, "<"), ("res.", 10, ">"), ("solve s", 8, ">"), ("1st call s", 10, ">"),
@@ -778,26 +732,16 @@ def main(argv: list[str] | None = None) -> int:
         p = Problem(**{**p.__dict__, **{k: tuple(v) for k, v in over.items() if v}})
         problems.append(p)
 
-    here = os.path.dirname(os.path.abspath(__file__))
-    print(
-        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
-        f"{platform.python_version()}, safeplan {sp.__version__}, script commit "
-        f"{git_commit(here)}, safeplan source commit "
-        f"{git_commit(os.path.dirname(os.path.abspath(sp.__file__)))}, "
-        f"load average {load_average()}"
-    )
-    build = native_build()
+    sp_source = os.path.dirname(os.path.abspath(sp.__file__))
+    print(hjpeers.machine_line(
+        f"script commit {hjpeers.git_commit(HERE)}, "
+        f"safeplan source commit {hjpeers.git_commit(sp_source)}"
+    ))
+    build = hjpeers.native_build(full_path=True)
     print(f"native module: {build}")
     hj_note = hj_available()
     if hj_note is None:
-        import hj_reachability as hj
-        import jax
-
-        print(
-            f"hj-reachability {hj.__version__}, JAX {jax.__version__} on "
-            f"{jax.devices()[0].platform}, float32, accuracy 'high' (WENO3 + TVD-RK3), "
-            f"output every {args.hj_dt} s"
-        )
+        print(f"{hjpeers.hj_line()}, output every {args.hj_dt} s")
 
     results = [run_problem(p, args, hj_note) for p in problems]
     print(
@@ -814,8 +758,8 @@ def main(argv: list[str] | None = None) -> int:
             "repeat": args.repeat,
             "hj_dt": args.hj_dt,
             "unreach_margin": args.unreach_margin,
-            "commit": git_commit(here),
-            "safeplan_commit": git_commit(os.path.dirname(os.path.abspath(sp.__file__))),
+            "commit": hjpeers.git_commit(HERE),
+            "safeplan_commit": hjpeers.git_commit(sp_source),
             "cores": os.cpu_count(),
             "load_average_end": load_average(),
             "native_build": build,
