@@ -17,6 +17,8 @@ import platform
 import subprocess
 import time
 
+import numpy as np
+
 import safeplan as sp
 
 # ---------------------------------------------------------------------------------------
@@ -110,3 +112,80 @@ def hj_available() -> str | None:
     except ImportError as exc:  # pragma: no cover - depends on the environment
         return f"hj-reachability / JAX not importable: {exc}"
     return None
+
+
+def goal_and_obstacle(pos, goal_center, goal_radius, obstacle) -> tuple:
+    """``(l, -sdf_obstacle)`` on a grid's positions ``pos`` (``(..., 2)``, a JAX array).
+
+    ``l`` is the signed distance to the goal disk, ``-sdf_obstacle`` the negated signed
+    distance to the closed box ``obstacle = (lower, upper)`` (positive inside it): the two
+    level sets every peer game starts from.
+    """
+    import jax.numpy as jnp
+
+    target = jnp.linalg.norm(pos - jnp.asarray(goal_center), axis=-1) - goal_radius
+    lo, hi = jnp.asarray(obstacle[0]), jnp.asarray(obstacle[1])
+    q = jnp.maximum(lo - pos, pos - hi)
+    obstacle_sdf = jnp.linalg.norm(jnp.maximum(q, 0.0), axis=-1) + jnp.minimum(q.max(axis=-1), 0.0)
+    return target, -obstacle_sdf
+
+
+def reach_avoid(target, avoid, horizon: float, dt: float) -> tuple:
+    """Solver settings, output times and initial value of the time-optimal reach-avoid game.
+
+    ``target`` is negative in the goal, ``avoid`` positive in the forbidden set. Accuracy
+    "high" (WENO3 + TVD-RK3), the library's ``backwards_reachable_tube`` Hamiltonian
+    postprocessor and the value postprocessor ``V <- max(min(V, l), g)``; the outputs run
+    back from 0 to ``-horizon`` every ``dt`` and the initial value is ``max(l, g)``. Both
+    scripts must pose the game the same way for their numbers to be comparable.
+    """
+    import hj_reachability as hj
+    import jax.numpy as jnp
+
+    settings = hj.SolverSettings.with_accuracy(
+        "high",
+        hamiltonian_postprocessor=hj.solver.backwards_reachable_tube,
+        value_postprocessor=lambda t, v: jnp.maximum(jnp.minimum(v, target), avoid),
+    )
+    steps = int(round(horizon / dt))
+    times = jnp.linspace(0.0, -steps * dt, steps + 1)
+    initial = jnp.maximum(target, avoid)
+    return settings, times, initial
+
+
+def time_calls(solve, repeat: int) -> tuple:
+    """``(values, first_secs, run_secs)`` of a JAX computation ``solve()``.
+
+    The first call includes the JIT compile, so it is timed apart; ``run_secs`` is the
+    fastest of ``repeat`` further calls (``inf`` if ``repeat`` is 0) and ``values`` the
+    first call's result.
+    """
+    t0 = time.perf_counter()
+    values = solve().block_until_ready()
+    first_secs = time.perf_counter() - t0
+    run_secs = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        solve().block_until_ready()
+        run_secs = min(run_secs, time.perf_counter() - t0)
+    return values, first_secs, run_secs
+
+
+def first_crossing(vp: np.ndarray, t_abs: np.ndarray) -> np.ndarray:
+    """First time each row of ``vp`` (states x output times) is ``<= 0``; inf if never.
+
+    The time to reach read off hj's value at the points: the first output time ``t_abs``
+    (increasing, from 0) at which the value is ``<= 0``, refined linearly in time between
+    the two bracketing outputs.
+    """
+    below = vp <= 0.0
+    hit = below.any(axis=1)
+    first = np.argmax(below, axis=1)
+    pred = np.full(len(vp), np.inf)
+    pred[hit & (first == 0)] = 0.0
+    later = np.flatnonzero(hit & (first > 0))
+    k = first[later]
+    v_prev, v_next = vp[later, k - 1], vp[later, k]
+    frac = v_prev / np.maximum(v_prev - v_next, 1e-300)
+    pred[later] = t_abs[k - 1] + frac * (t_abs[k] - t_abs[k - 1])
+    return pred

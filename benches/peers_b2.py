@@ -155,53 +155,21 @@ def run_hj(nodes: int, points: np.ndarray, horizon: float, dt: float, repeat: in
     grid = hj.Grid.from_lattice_parameters_and_boundary_conditions(
         hj.sets.Box(np.array(gt.LOWER), np.array(gt.UPPER)), (nodes, nodes)
     )
-    states = grid.states
-    target = jnp.linalg.norm(states - jnp.asarray(gt.B2_CENTER), axis=-1) - gt.B2_RADIUS
-    lo, hi = jnp.asarray(OBSTACLE[0]), jnp.asarray(OBSTACLE[1])
-    q = jnp.maximum(lo - states, states - hi)
-    obstacle_sdf = jnp.linalg.norm(jnp.maximum(q, 0.0), axis=-1) + jnp.minimum(q.max(axis=-1), 0.0)
-    avoid = -obstacle_sdf  # positive inside the obstacle
-
-    settings = hj.SolverSettings.with_accuracy(
-        "high",
-        hamiltonian_postprocessor=hj.solver.backwards_reachable_tube,
-        value_postprocessor=lambda t, v: jnp.maximum(jnp.minimum(v, target), avoid),
-    )
-    steps = int(round(horizon / dt))
-    times = jnp.linspace(0.0, -steps * dt, steps + 1)
-    initial = jnp.maximum(target, avoid)
+    target, avoid = hjpeers.goal_and_obstacle(grid.states, gt.B2_CENTER, gt.B2_RADIUS, OBSTACLE)
+    settings, times, initial = hjpeers.reach_avoid(target, avoid, horizon, dt)
     dynamics = SingleIntegrator()
 
     def solve():
         return hj.solve(settings, dynamics, grid, times, initial, progress_bar=False)
 
-    t0 = time.perf_counter()
-    values = solve().block_until_ready()
-    first_secs = time.perf_counter() - t0
-    run_secs = math.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        again = solve().block_until_ready()
-        run_secs = min(run_secs, time.perf_counter() - t0)
-    del again
+    values, first_secs, run_secs = hjpeers.time_calls(solve, repeat)
 
     # Bilinear interpolation of every stored slice, then the first zero crossing in time.
     t0 = time.perf_counter()
     vals = np.moveaxis(np.asarray(values, dtype=np.float64), 0, -1)  # (nx, ny, K + 1)
     axes = tuple(np.asarray(c, dtype=np.float64) for c in grid.coordinate_vectors)
     vp = RegularGridInterpolator(axes, vals, method="linear")(points)  # (m, K + 1)
-    below = vp <= 0.0
-    hit = below.any(axis=1)
-    first = np.argmax(below, axis=1)
-    t_abs = -np.asarray(times, dtype=np.float64)
-    pred = np.full(len(points), np.inf)
-    at_zero = hit & (first == 0)
-    pred[at_zero] = 0.0
-    later = np.flatnonzero(hit & (first > 0))
-    k = first[later]
-    v_prev, v_next = vp[later, k - 1], vp[later, k]
-    frac = v_prev / np.maximum(v_prev - v_next, 1e-300)
-    pred[later] = t_abs[k - 1] + frac * (t_abs[k] - t_abs[k - 1])
+    pred = hjpeers.first_crossing(vp, -np.asarray(times, dtype=np.float64))
     query_secs = time.perf_counter() - t0
 
     return {

@@ -288,21 +288,6 @@ def interpolation_stencil(
     return idx.astype(np.int32), wts.astype(np.float32)
 
 
-def first_crossing(vp: np.ndarray, t_abs: np.ndarray) -> np.ndarray:
-    """First time each row of ``vp`` (states x output times) is ``<= 0``; inf if never."""
-    below = vp <= 0.0
-    hit = below.any(axis=1)
-    first = np.argmax(below, axis=1)
-    pred = np.full(len(vp), np.inf)
-    pred[hit & (first == 0)] = 0.0
-    later = np.flatnonzero(hit & (first > 0))
-    k = first[later]
-    v_prev, v_next = vp[later, k - 1], vp[later, k]
-    frac = v_prev / np.maximum(v_prev - v_next, 1e-300)
-    pred[later] = t_abs[k - 1] + frac * (t_abs[k] - t_abs[k - 1])
-    return pred
-
-
 def run_hj(
     problem: Problem,
     shape: tuple[int, ...],
@@ -322,26 +307,16 @@ def run_hj(
         periodic_dims=problem.periodic if problem.periodic else None,
     )
     states = grid.states
-    pos = states[..., :2]
-    target = jnp.linalg.norm(pos - jnp.asarray(GOAL_CENTER), axis=-1) - GOAL_RADIUS
-    lo, hi = jnp.asarray(OBSTACLE[0]), jnp.asarray(OBSTACLE[1])
-    q = jnp.maximum(lo - pos, pos - hi)
-    obstacle_sdf = jnp.linalg.norm(jnp.maximum(q, 0.0), axis=-1) + jnp.minimum(q.max(axis=-1), 0.0)
+    target, obstacle = hjpeers.goal_and_obstacle(
+        states[..., :2], GOAL_CENTER, GOAL_RADIUS, OBSTACLE
+    )
     # Signed distance to the state box, negative inside (the periodic heading is unbounded).
     bounded = [i for i in range(len(shape)) if i not in problem.periodic]
     blo = jnp.asarray(problem.lower[bounded])
     bhi = jnp.asarray(problem.upper[bounded])
     box_sdf = jnp.maximum(blo - states[..., bounded], states[..., bounded] - bhi).max(axis=-1)
-    avoid = jnp.maximum(-obstacle_sdf, box_sdf)  # positive in the forbidden set
-
-    settings = hj.SolverSettings.with_accuracy(
-        "high",
-        hamiltonian_postprocessor=hj.solver.backwards_reachable_tube,
-        value_postprocessor=lambda t, v: jnp.maximum(jnp.minimum(v, target), avoid),
-    )
-    steps = int(round(horizon / dt))
-    times = jnp.linspace(0.0, -steps * dt, steps + 1)
-    initial = jnp.maximum(target, avoid)
+    avoid = jnp.maximum(obstacle, box_sdf)  # positive in the forbidden set
+    settings, times, initial = hjpeers.reach_avoid(target, avoid, horizon, dt)
     dynamics = hj_dynamics(problem)
     idx_np, wts_np = interpolation_stencil(problem, shape, points)
     idx, wts = jnp.asarray(idx_np), jnp.asarray(wts_np)
@@ -359,18 +334,11 @@ def run_hj(
         _, out = jax.lax.scan(body, (times[0], initial), times[1:])
         return jnp.concatenate([at_points(initial)[None], out])
 
-    t0 = time.perf_counter()
-    values = solve(initial, idx, wts).block_until_ready()
-    first_secs = time.perf_counter() - t0
-    run_secs = math.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        solve(initial, idx, wts).block_until_ready()
-        run_secs = min(run_secs, time.perf_counter() - t0)
+    values, first_secs, run_secs = hjpeers.time_calls(lambda: solve(initial, idx, wts), repeat)
 
     t0 = time.perf_counter()
     vp = np.asarray(values, dtype=np.float64).T  # (m, K + 1)
-    pred = first_crossing(vp, -np.asarray(times, dtype=np.float64))
+    pred = hjpeers.first_crossing(vp, -np.asarray(times, dtype=np.float64))
     query_secs = time.perf_counter() - t0
     return {
         "method": "hj-reachability",
