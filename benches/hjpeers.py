@@ -114,6 +114,37 @@ def hj_available() -> str | None:
     return None
 
 
+def affine_game(control_space, disturbance_bound: float, f, g_u, g_d):
+    """``x' = f(x) + G_u(x) u + G_d(x) d`` as ``hj.ControlAndDisturbanceAffineDynamics``.
+
+    Every peer game has this form: the control (in ``control_space``) minimises the value,
+    the disturbance (the 2-D ball of radius ``disturbance_bound``) maximises it; ``f``,
+    ``g_u`` and ``g_d`` map a state to the drift and the two input matrices.
+    """
+    import hj_reachability as hj
+    import jax.numpy as jnp
+
+    class Game(hj.ControlAndDisturbanceAffineDynamics):
+        def __init__(self) -> None:
+            super().__init__(
+                control_mode="min",
+                disturbance_mode="max",
+                control_space=control_space,
+                disturbance_space=hj.sets.Ball(jnp.zeros(2), jnp.array(disturbance_bound)),
+            )
+
+        def open_loop_dynamics(self, state, time):
+            return f(state)
+
+        def control_jacobian(self, state, time):
+            return g_u(state)
+
+        def disturbance_jacobian(self, state, time):
+            return g_d(state)
+
+    return Game()
+
+
 def goal_and_obstacle(pos, goal_center, goal_radius, obstacle) -> tuple:
     """``(l, -sdf_obstacle)`` on a grid's positions ``pos`` (``(..., 2)``, a JAX array).
 

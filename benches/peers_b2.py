@@ -132,32 +132,19 @@ def run_hj(nodes: int, points: np.ndarray, horizon: float, dt: float, repeat: in
     import jax.numpy as jnp
     from scipy.interpolate import RegularGridInterpolator
 
-    class SingleIntegrator(hj.ControlAndDisturbanceAffineDynamics):
-        """x' = u + d, |u| <= 1 (minimises), |d| <= R (maximises)."""
-
-        def __init__(self) -> None:
-            super().__init__(
-                control_mode="min",
-                disturbance_mode="max",
-                control_space=hj.sets.Ball(jnp.zeros(2), jnp.array(MAX_SPEED)),
-                disturbance_space=hj.sets.Ball(jnp.zeros(2), jnp.array(R)),
-            )
-
-        def open_loop_dynamics(self, state, time):
-            return jnp.zeros(2)
-
-        def control_jacobian(self, state, time):
-            return jnp.eye(2)
-
-        def disturbance_jacobian(self, state, time):
-            return jnp.eye(2)
-
     grid = hj.Grid.from_lattice_parameters_and_boundary_conditions(
         hj.sets.Box(np.array(gt.LOWER), np.array(gt.UPPER)), (nodes, nodes)
     )
     target, avoid = hjpeers.goal_and_obstacle(grid.states, gt.B2_CENTER, gt.B2_RADIUS, OBSTACLE)
     settings, times, initial = hjpeers.reach_avoid(target, avoid, horizon, dt)
-    dynamics = SingleIntegrator()
+    # x' = u + d, |u| <= 1 (minimises), |d| <= R (maximises).
+    dynamics = hjpeers.affine_game(
+        hj.sets.Ball(jnp.zeros(2), jnp.array(MAX_SPEED)),
+        R,
+        f=lambda x: jnp.zeros(2),
+        g_u=lambda x: jnp.eye(2),
+        g_d=lambda x: jnp.eye(2),
+    )
 
     def solve():
         return hj.solve(settings, dynamics, grid, times, initial, progress_bar=False)

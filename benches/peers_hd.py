@@ -207,50 +207,22 @@ def hj_dynamics(problem: Problem):
     import jax.numpy as jnp
 
     if problem.name == "unicycle":
-
-        class Unicycle(hj.ControlAndDisturbanceAffineDynamics):
-            """x' = cos th + d1, y' = sin th + d2, th' = u; |u| <= 2 (min), |d| <= R (max)."""
-
-            def __init__(self) -> None:
-                super().__init__(
-                    control_mode="min",
-                    disturbance_mode="max",
-                    control_space=hj.sets.Box(jnp.array([-MAX_TURN]), jnp.array([MAX_TURN])),
-                    disturbance_space=hj.sets.Ball(jnp.zeros(2), jnp.array(R)),
-                )
-
-            def open_loop_dynamics(self, state, time):
-                return jnp.array([SPEED * jnp.cos(state[2]), SPEED * jnp.sin(state[2]), 0.0])
-
-            def control_jacobian(self, state, time):
-                return jnp.array([[0.0], [0.0], [1.0]])
-
-            def disturbance_jacobian(self, state, time):
-                return jnp.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
-
-        return Unicycle()
-
-    class DoubleIntegrator(hj.ControlAndDisturbanceAffineDynamics):
-        """p' = v, v' = a + d; |a| <= 1 (min), |d| <= R (max)."""
-
-        def __init__(self) -> None:
-            super().__init__(
-                control_mode="min",
-                disturbance_mode="max",
-                control_space=hj.sets.Ball(jnp.zeros(2), jnp.array(MAX_ACCEL)),
-                disturbance_space=hj.sets.Ball(jnp.zeros(2), jnp.array(R)),
-            )
-
-        def open_loop_dynamics(self, state, time):
-            return jnp.concatenate([state[2:], jnp.zeros(2)])
-
-        def control_jacobian(self, state, time):
-            return jnp.concatenate([jnp.zeros((2, 2)), jnp.eye(2)])
-
-        def disturbance_jacobian(self, state, time):
-            return jnp.concatenate([jnp.zeros((2, 2)), jnp.eye(2)])
-
-    return DoubleIntegrator()
+        # x' = cos th + d1, y' = sin th + d2, th' = u; |u| <= 2 (min), |d| <= R (max).
+        return hjpeers.affine_game(
+            hj.sets.Box(jnp.array([-MAX_TURN]), jnp.array([MAX_TURN])),
+            R,
+            f=lambda x: jnp.array([SPEED * jnp.cos(x[2]), SPEED * jnp.sin(x[2]), 0.0]),
+            g_u=lambda x: jnp.array([[0.0], [0.0], [1.0]]),
+            g_d=lambda x: jnp.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]),
+        )
+    # p' = v, v' = a + d; |a| <= 1 (min), |d| <= R (max).
+    return hjpeers.affine_game(
+        hj.sets.Ball(jnp.zeros(2), jnp.array(MAX_ACCEL)),
+        R,
+        f=lambda x: jnp.concatenate([x[2:], jnp.zeros(2)]),
+        g_u=lambda x: jnp.concatenate([jnp.zeros((2, 2)), jnp.eye(2)]),
+        g_d=lambda x: jnp.concatenate([jnp.zeros((2, 2)), jnp.eye(2)]),
+    )
 
 
 def interpolation_stencil(
