@@ -220,3 +220,44 @@ def first_crossing(vp: np.ndarray, t_abs: np.ndarray) -> np.ndarray:
     frac = v_prev / np.maximum(v_prev - v_next, 1e-300)
     pred[later] = t_abs[k - 1] + frac * (t_abs[k] - t_abs[k - 1])
     return pred
+
+
+# ---------------------------------------------------------------------------------------
+# safeplan
+# ---------------------------------------------------------------------------------------
+
+
+def run_safeplan(world, dyn, goal, bound: float, n: int, points: np.ndarray, repeat: int,
+                 **options) -> tuple[dict, sp.Planner]:
+    """Solve with safeplan at ``n`` samples in one epoch; a result row and the last planner.
+
+    ``Planner(world, dyn, goal, disturbance_bound=bound, seed=0, initial_samples=n,
+    **options)`` then ``solve(max_samples=n)``, ``max(repeat, 1)`` identical seeded times:
+    the row's ``seconds`` is the fastest report's ``seconds``, its ``query_secs`` and
+    ``pred`` those of ``time_to_goal(points)``. Anything but one converged epoch is an error:
+    the peers compare single-epoch solves.
+    """
+    solve_secs = math.inf
+    planner = None
+    for _ in range(max(repeat, 1)):
+        planner = sp.Planner(
+            world, dyn, goal, disturbance_bound=bound, seed=0, initial_samples=n, **options
+        )
+        report = planner.solve(max_samples=n)
+        if report.status != "converged" or report.epochs != 1:
+            raise RuntimeError(f"safeplan n={n}: status {report.status}, {report.epochs} epochs")
+        solve_secs = min(solve_secs, report.seconds)
+    assert planner is not None
+    t0 = time.perf_counter()
+    pred = planner.time_to_goal(points)
+    query_secs = time.perf_counter() - t0
+    row = {
+        "method": f"safeplan ({planner.scheme})",
+        "resolution": f"n={n}",
+        "samples": n,
+        "scheme": planner.scheme,
+        "seconds": solve_secs,
+        "query_secs": query_secs,
+        "pred": pred,
+    }
+    return row, planner

@@ -183,30 +183,8 @@ def run_safeplan(n: int, scheme: str | None, points: np.ndarray, repeat: int) ->
     goal = sp.Ball(center=gt.B2_CENTER, radius=gt.B2_RADIUS)
     dyn = sp.SingleIntegrator(dim=2, max_speed=MAX_SPEED)
     options = {} if scheme is None else {"scheme": scheme}
-    solve_secs = math.inf
-    pred = None
-    planner = None
-    for _ in range(max(repeat, 1)):
-        planner = sp.Planner(
-            world, dyn, goal, disturbance_bound=R, seed=0, initial_samples=n, **options
-        )
-        report = planner.solve(max_samples=n)
-        if report.status != "converged" or report.epochs != 1:
-            raise RuntimeError(f"safeplan n={n}: status {report.status}, {report.epochs} epochs")
-        solve_secs = min(solve_secs, report.seconds)
-    assert planner is not None
-    t0 = time.perf_counter()
-    pred = planner.time_to_goal(points)
-    query_secs = time.perf_counter() - t0
-    return {
-        "method": f"safeplan ({planner.scheme})",
-        "resolution": f"n={n}",
-        "samples": n,
-        "scheme": planner.scheme,
-        "seconds": solve_secs,
-        "query_secs": query_secs,
-        "pred": pred,
-    }
+    row, _ = hjpeers.run_safeplan(world, dyn, goal, R, n, points, repeat, **options)
+    return row
 
 
 # ---------------------------------------------------------------------------------------

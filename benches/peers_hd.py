@@ -392,28 +392,9 @@ def safeplan_parts(problem: Problem):
 def run_safeplan(problem: Problem, n: int, held: np.ndarray, pool: np.ndarray, repeat: int):
     """Solve with safeplan at ``n`` samples in one epoch; times at the held-out states."""
     world, dyn, goal = safeplan_parts(problem)
-    solve_secs = math.inf
-    planner = None
-    for _ in range(max(repeat, 1)):
-        planner = sp.Planner(world, dyn, goal, disturbance_bound=R, seed=0, initial_samples=n)
-        report = planner.solve(max_samples=n)
-        if report.status != "converged" or report.epochs != 1:
-            raise RuntimeError(f"safeplan n={n}: status {report.status}, {report.epochs} epochs")
-        solve_secs = min(solve_secs, report.seconds)
-    assert planner is not None
-    t0 = time.perf_counter()
-    pred = planner.time_to_goal(held)
-    query_secs = time.perf_counter() - t0
-    return {
-        "method": f"safeplan ({planner.scheme})",
-        "resolution": f"n={n}",
-        "samples": n,
-        "scheme": planner.scheme,
-        "seconds": solve_secs,
-        "query_secs": query_secs,
-        "pred": pred,
-        "reach_share": float(planner.in_kernel(pool).mean()),
-    }
+    row, planner = hjpeers.run_safeplan(world, dyn, goal, R, n, held, repeat)
+    row["reach_share"] = float(planner.in_kernel(pool).mean())
+    return row
 
 
 # ---------------------------------------------------------------------------------------
