@@ -261,3 +261,104 @@ def run_safeplan(world, dyn, goal, bound: float, n: int, points: np.ndarray, rep
         "pred": pred,
     }
     return row, planner
+
+
+# ---------------------------------------------------------------------------------------
+# Tables and time ratios at equal error
+# ---------------------------------------------------------------------------------------
+
+
+def print_columns(columns: list[tuple[str, int, str]], cell_rows) -> None:
+    """Print a Markdown table: ``columns`` as ``(name, width, "<" or ">")``, then the rows.
+
+    The widths pad the cells so that the table also reads as plain text in a terminal.
+    """
+    print("| " + " | ".join(f"{name:{al}{w}}" for name, w, al in columns) + " |")
+    print("|" + "|".join(("-" * (w + 1) + ":") if al == ">" else "-" * (w + 2)
+                         for _, w, al in columns) + "|")
+    for cells in cell_rows:
+        print("| " + " | ".join(f"{c:{al}{w}}" for c, (_, w, al) in zip(cells, columns)) + " |")
+
+
+def time_at_error(
+    curve: list[dict], err: float, key: str = "seconds", err_key: str = "mean_abs_err"
+) -> tuple[float | None, str]:
+    """Solve time at which a method's error curve reaches ``err`` (log-log interpolation).
+
+    ``curve`` is sorted from coarse to fine. Returns ``(seconds, how)``; ``None`` if the
+    curve never reaches ``err``.
+    """
+    errs = [c[err_key] for c in curve]
+    secs = [c[key] for c in curve]
+    if errs[0] <= err:
+        return secs[0], f"already at {curve[0]['resolution']} (upper bound)"
+    for i in range(1, len(curve)):
+        if errs[i] <= err < errs[i - 1]:
+            e0, e1 = math.log(errs[i - 1]), math.log(errs[i])
+            s0, s1 = math.log(secs[i - 1]), math.log(secs[i])
+            t = math.exp(s0 + (math.log(err) - e0) / (e1 - e0) * (s1 - s0))
+            return t, f"between {curve[i - 1]['resolution']} and {curve[i]['resolution']}"
+    return None, f"not reached by {curve[-1]['resolution']}"
+
+
+def peer_curves(rows: list[dict], skip_schemes: tuple[str, ...] = ()) -> tuple[list, list]:
+    """The two methods' error curves: hj rows by node count, safeplan rows by sample count.
+
+    Safeplan rows whose scheme is in ``skip_schemes`` stay off the curve (they are another
+    method's points, not finer runs of the same one).
+    """
+    hj_rows = sorted(
+        (r for r in rows if r["method"] == "hj-reachability"), key=lambda r: r["nodes"]
+    )
+    sp_rows = sorted(
+        (r for r in rows
+         if r["method"].startswith("safeplan") and r["scheme"] not in skip_schemes),
+        key=lambda r: r["samples"],
+    )
+    return hj_rows, sp_rows
+
+
+def ratio_at_equal_error(
+    row: dict, curve: list[dict], err_key: str, error_fields: dict
+) -> tuple[dict, str, str]:
+    """The solve-time ratio safeplan / hj at one run's error, the other method interpolated.
+
+    ``row`` is a run of either method and ``curve`` the other method's error curve, along
+    which that method's time is interpolated to ``row[err_key]``. For a safeplan row the
+    ratio against hj's first call (JIT compile + run) is given too. Where the other curve is
+    already at that error on its coarsest run, the ratio is a bound (lower for a safeplan
+    row, upper for an hj row). Returns ``(entry, how, bound)``: the JSON entry (with
+    ``error_fields`` after ``at``), how the time was found, and ``">= "``, ``"<= "`` or
+    ``""`` to print before the ratio.
+    """
+    on_safeplan = row["method"].startswith("safeplan")
+    err = row[err_key]
+    t_other, how = time_at_error(curve, err, "seconds", err_key)
+    if on_safeplan:
+        sp_secs, hj_secs = row["seconds"], t_other
+    else:
+        sp_secs, hj_secs = t_other, row["seconds"]
+    entry = {
+        "at": f"{'safeplan' if on_safeplan else 'hj'} {row['resolution']}",
+        **error_fields,
+        "safeplan_seconds": sp_secs,
+        "hj_seconds": hj_secs,
+    }
+    if on_safeplan:
+        t_first, _ = time_at_error(curve, err, "first_call_secs", err_key)
+        entry["hj_first_call_secs"] = t_first
+    entry["how"] = ("hj " if on_safeplan else "safeplan ") + how
+    entry["ratio"] = None if t_other is None else sp_secs / hj_secs
+    if on_safeplan:
+        entry["ratio_vs_first_call"] = None if t_first is None else row["seconds"] / t_first
+    already = how.startswith("already")
+    entry["ratio_is"] = (
+        ("lower bound" if on_safeplan else "upper bound") if already else "estimate"
+    )
+    bound = (">= " if on_safeplan else "<= ") if already else ""
+    return entry, how, bound
+
+
+def ratio_cell(ratio: float | None, bound: str, spec: str) -> str:
+    """A ratio as printed in the tables: ``-`` if unknown, else ``bound``, the number, ``x``."""
+    return "-" if ratio is None else f"{bound}{ratio:{spec}}x"

@@ -192,38 +192,13 @@ def run_safeplan(n: int, scheme: str | None, points: np.ndarray, repeat: int) ->
 # ---------------------------------------------------------------------------------------
 
 
-def time_at_error(curve: list[dict], err: float, key: str = "seconds") -> tuple[float | None, str]:
-    """Solve time at which a method's error curve reaches ``err`` (log-log interpolation).
-
-    ``curve`` is sorted by resolution. Returns ``(seconds, how)``; ``None`` if the curve
-    never reaches ``err``.
-    """
-    errs = [c["mean_abs_err"] for c in curve]
-    secs = [c[key] for c in curve]
-    if errs[0] <= err:
-        return secs[0], f"already at {curve[0]['resolution']} (upper bound)"
-    for i in range(1, len(curve)):
-        if errs[i] <= err < errs[i - 1]:
-            e0, e1 = math.log(errs[i - 1]), math.log(errs[i])
-            s0, s1 = math.log(secs[i - 1]), math.log(secs[i])
-            t = math.exp(s0 + (math.log(err) - e0) / (e1 - e0) * (s1 - s0))
-            return t, f"between {curve[i - 1]['resolution']} and {curve[i]['resolution']}"
-    return None, f"not reached by {curve[-1]['resolution']}"
-
-
 def compare(rows: list[dict]) -> list[dict]:
     """Print and return the solve-time ratios safeplan / hj-reachability at equal mean |dT|.
 
     Both directions: hj's time interpolated to each safeplan run's error, and safeplan's
     time interpolated to each hj grid's error (log-log, along each method's own curve).
     """
-    hj_rows = sorted(
-        (r for r in rows if r["method"] == "hj-reachability"), key=lambda r: r["nodes"]
-    )
-    sp_rows = sorted(
-        (r for r in rows if r["method"].startswith("safeplan") and r["scheme"] != "igame"),
-        key=lambda r: r["samples"],
-    )
+    hj_rows, sp_rows = hjpeers.peer_curves(rows, skip_schemes=("igame",))
     out: list[dict] = []
     if not hj_rows or not sp_rows:
         return out
@@ -232,50 +207,24 @@ def compare(rows: list[dict]) -> list[dict]:
         "Solve-time ratio safeplan / hj-reachability at equal mean abs dT (the other method's "
         "time\ninterpolated log-log along its own error curve; hj times exclude the JIT compile):"
     )
+    errors = "mean_abs_err"
     for r in sp_rows:
-        t_hj, how = time_at_error(hj_rows, r["mean_abs_err"])
-        ratio = None if t_hj is None else r["seconds"] / t_hj
-        t_hj_first, _ = time_at_error(hj_rows, r["mean_abs_err"], "first_call_secs")
-        ratio_first = None if t_hj_first is None else r["seconds"] / t_hj_first
-        out.append(
-            {
-                "at": f"safeplan {r['resolution']}",
-                "mean_abs_err": r["mean_abs_err"],
-                "safeplan_seconds": r["seconds"],
-                "hj_seconds": t_hj,
-                "hj_first_call_secs": t_hj_first,
-                "how": "hj " + how,
-                "ratio": ratio,
-                "ratio_vs_first_call": ratio_first,
-            }
-        )
-        bound = ">= " if how.startswith("already") else ""
-        tail = "-" if ratio is None else f"{bound}{ratio:,.0f}x"
-        out[-1]["ratio_is"] = "lower bound" if bound else "estimate"
+        entry, how, bound = hjpeers.ratio_at_equal_error(r, hj_rows, errors, {errors: r[errors]})
+        out.append(entry)
+        ratio_first = entry["ratio_vs_first_call"]
         print(
             f"  safeplan {r['resolution']:>8} (mean {r['mean_abs_err']:.4f}, {r['seconds']:.3f} s)"
-            f" vs hj {fmt(t_hj, '.4f')} s ({how}): ratio {tail}"
+            f" vs hj {fmt(entry['hj_seconds'], '.4f')} s ({how}): "
+            f"ratio {hjpeers.ratio_cell(entry['ratio'], bound, ',.0f')}"
             + ("" if ratio_first is None else f" ({ratio_first:.2f}x vs hj's compile + run)")
         )
     for h in hj_rows:
-        t_sp, how = time_at_error(sp_rows, h["mean_abs_err"])
-        ratio = None if t_sp is None else t_sp / h["seconds"]
-        out.append(
-            {
-                "at": f"hj {h['resolution']}",
-                "mean_abs_err": h["mean_abs_err"],
-                "safeplan_seconds": t_sp,
-                "hj_seconds": h["seconds"],
-                "how": "safeplan " + how,
-                "ratio": ratio,
-            }
-        )
-        bound = "<= " if how.startswith("already") else ""
-        tail = "-" if ratio is None else f"{bound}{ratio:,.0f}x"
-        out[-1]["ratio_is"] = "upper bound" if bound else "estimate"
+        entry, how, bound = hjpeers.ratio_at_equal_error(h, sp_rows, errors, {errors: h[errors]})
+        out.append(entry)
         print(
             f"  hj {h['resolution']:>14} (mean {h['mean_abs_err']:.4f}, {h['seconds']:.3f} s)"
-            f" vs safeplan {fmt(t_sp, '.3f')} s ({how}): ratio {tail}"
+            f" vs safeplan {fmt(entry['safeplan_seconds'], '.3f')} s ({how}): "
+            f"ratio {hjpeers.ratio_cell(entry['ratio'], bound, ',.0f')}"
         )
     return out
 
@@ -352,25 +301,23 @@ def main(argv: list[str] | None = None) -> int:
         ("mean dT", 8, ">"),
         ("unreach.", 8, ">"),
     ]
-    print("| " + " | ".join(f"{name:{al}{w}}" for name, w, al in columns) + " |")
-    print(
-        "|"
-        + "|".join(("-" * (w + 1) + ":") if al == ">" else "-" * (w + 2) for _, w, al in columns)
-        + "|"
+    hjpeers.print_columns(
+        columns,
+        (
+            [
+                row["method"],
+                row["resolution"],
+                f"{row['seconds']:.3f}",
+                fmt(row.get("first_call_secs"), ".2f"),
+                f"{row['query_secs']:.3f}",
+                fmt(row["mean_abs_err"], ".4f"),
+                fmt(row["max_abs_err"], ".4f"),
+                fmt(row["mean_signed_err"], "+.4f"),
+                f"{100 * row['unreachable_frac']:.2f}%",
+            ]
+            for row in rows
+        ),
     )
-    for row in rows:
-        cells = [
-            row["method"],
-            row["resolution"],
-            f"{row['seconds']:.3f}",
-            fmt(row.get("first_call_secs"), ".2f"),
-            f"{row['query_secs']:.3f}",
-            fmt(row["mean_abs_err"], ".4f"),
-            fmt(row["max_abs_err"], ".4f"),
-            fmt(row["mean_signed_err"], "+.4f"),
-            f"{100 * row['unreachable_frac']:.2f}%",
-        ]
-        print("| " + " | ".join(f"{c:{al}{w}}" for c, (_, w, al) in zip(cells, columns)) + " |")
     print(
         "solve s: hj = fastest run after JIT compile (1st call s = compile + run); safeplan = "
         "SolveReport.seconds.\nabs dT over the points the method calls reachable; "

@@ -419,34 +419,9 @@ def score(pred: np.ndarray, t_ref: np.ndarray, n_reach: int, common: np.ndarray)
     }
 
 
-def time_at_error(
-    curve: list[dict], err: float, key: str = "seconds", err_key: str = "mean_abs_err"
-) -> tuple[float | None, str]:
-    """Solve time at which a method's error curve reaches ``err`` (log-log interpolation).
-
-    ``curve`` is sorted from coarse to fine. Returns ``(seconds, how)``; ``None`` if the
-    curve never reaches ``err``.
-    """
-    errs = [c[err_key] for c in curve]
-    secs = [c[key] for c in curve]
-    if errs[0] <= err:
-        return secs[0], f"already at {curve[0]['resolution']} (upper bound)"
-    for i in range(1, len(curve)):
-        if errs[i] <= err < errs[i - 1]:
-            e0, e1 = math.log(errs[i - 1]), math.log(errs[i])
-            s0, s1 = math.log(secs[i - 1]), math.log(secs[i])
-            t = math.exp(s0 + (math.log(err) - e0) / (e1 - e0) * (s1 - s0))
-            return t, f"between {curve[i - 1]['resolution']} and {curve[i]['resolution']}"
-    return None, f"not reached by {curve[-1]['resolution']}"
-
-
 def compare(rows: list[dict], err_key: str, label: str) -> list[dict]:
     """Print and return safeplan / hj solve-time ratios at equal error ``err_key``."""
-    hj_rows = sorted(
-        (r for r in rows if r["method"] == "hj-reachability"), key=lambda r: r["nodes"]
-    )
-    sp_rows = sorted((r for r in rows if r["method"].startswith("safeplan")),
-                     key=lambda r: r["samples"])
+    hj_rows, sp_rows = hjpeers.peer_curves(rows)
     out: list[dict] = []
     if not hj_rows or not sp_rows:
         return out
@@ -456,30 +431,15 @@ def compare(rows: list[dict], err_key: str, label: str) -> list[dict]:
           "| ratio vs hj 1st call |")
     print("|---|---:|---:|---:|---:|---:|")
     for r in sp_rows:
-        t_hj, how = time_at_error(hj_rows, r[err_key], "seconds", err_key)
-        t_first, _ = time_at_error(hj_rows, r[err_key], "first_call_secs", err_key)
-        ratio = None if t_hj is None else r["seconds"] / t_hj
-        ratio_first = None if t_first is None else r["seconds"] / t_first
-        bound = ">= " if how.startswith("already") else ""
-        out.append({
-            "at": f"safeplan {r['resolution']}",
-            "error": r[err_key],
-            "error_key": err_key,
-            "safeplan_seconds": r["seconds"],
-            "hj_seconds": t_hj,
-            "hj_first_call_secs": t_first,
-            "how": "hj " + how,
-            "ratio": ratio,
-            "ratio_vs_first_call": ratio_first,
-            "ratio_is": "lower bound" if bound else "estimate",
-        })
+        entry, how, bound = hjpeers.ratio_at_equal_error(
+            r, hj_rows, err_key, {"error": r[err_key], "error_key": err_key}
+        )
+        out.append(entry)
         print(
             f"| {r['resolution']} | {r[err_key]:.4f} | {r['seconds']:.3f} | "
-            f"{fmt(t_hj, '.3f')} ({how}) | "
-            + ("-" if ratio is None else f"{bound}{ratio:.2f}x")
-            + " | "
-            + ("-" if ratio_first is None else f"{bound}{ratio_first:.2f}x")
-            + " |"
+            f"{fmt(entry['hj_seconds'], '.3f')} ({how}) | "
+            f"{hjpeers.ratio_cell(entry['ratio'], bound, '.2f')} | "
+            f"{hjpeers.ratio_cell(entry['ratio_vs_first_call'], bound, '.2f')} |"
         )
     return out
 
@@ -495,11 +455,8 @@ def print_table(rows: list[dict], n_reach: int, n_unreach: int) -> None:
         ("query s", 7, ">"), ("mean |dT|", 9, ">"), ("max |dT|", 8, ">"), ("mean dT", 8, ">"),
         ("common |dT|", 11, ">"), ("FN", 7, ">"), ("FP", 9, ">"), ("reach share", 11, ">"),
     ]
-    print("| " + " | ".join(f"{name:{al}{w}}" for name, w, al in columns) + " |")
-    print("|" + "|".join(("-" * (w + 1) + ":") if al == ">" else "-" * (w + 2)
-                         for _, w, al in columns) + "|")
-    for row in rows:
-        cells = [
+    hjpeers.print_columns(columns, (
+        [
             row["method"], row["resolution"], f"{row['seconds']:.3f}",
             fmt(row.get("first_call_secs"), ".2f"), f"{row['query_secs']:.3f}",
             fmt(row["mean_abs_err"], ".4f"), fmt(row["max_abs_err"], ".4f"),
@@ -507,7 +464,8 @@ def print_table(rows: list[dict], n_reach: int, n_unreach: int) -> None:
             f"{100 * row['false_negative_frac']:.1f}%", f"{row['false_positives']}/{n_unreach}",
             f"{100 * row['reach_share']:.1f}%",
         ]
-        print("| " + " | ".join(f"{c:{al}{w}}" for c, (_, w, al) in zip(cells, columns)) + " |")
+        for row in rows
+    ))
     print(
         f"|dT| and mean dT (T - T_ref, < 0: optimistic) over the {n_reach} reference-reachable "
         "states the row calls reachable;\ncommon |dT| over those every row calls reachable; "
