@@ -389,10 +389,26 @@ def safeplan_parts(problem: Problem):
     return world, dyn, goal
 
 
-def run_safeplan(problem: Problem, n: int, held: np.ndarray, pool: np.ndarray, repeat: int):
+def parse_options(items: list[str]) -> dict:
+    """``NAME=VALUE`` strings as Planner keyword options (numbers where they parse)."""
+    options: dict = {}
+    for item in items:
+        name, value = item.split("=", 1)
+        try:
+            options[name] = int(value)
+        except ValueError:
+            try:
+                options[name] = float(value)
+            except ValueError:
+                options[name] = value
+    return options
+
+
+def run_safeplan(problem: Problem, n: int, held: np.ndarray, pool: np.ndarray, repeat: int,
+                 options: dict | None = None):
     """Solve with safeplan at ``n`` samples in one epoch; times at the held-out states."""
     world, dyn, goal = safeplan_parts(problem)
-    row, planner = hjpeers.run_safeplan(world, dyn, goal, R, n, held, repeat)
+    row, planner = hjpeers.run_safeplan(world, dyn, goal, R, n, held, repeat, **(options or {}))
     row["reach_share"] = float(planner.in_kernel(pool).mean())
     return row
 
@@ -542,7 +558,7 @@ def run_problem(problem: Problem, args, hj_note: str | None) -> dict:
         del row["final_value"]
         rows.append(row)
     for n in problem.samples:
-        row = run_safeplan(problem, n, held, pool, args.repeat)
+        row = run_safeplan(problem, n, held, pool, args.repeat, parse_options(args.option))
         rows.append(row)
         print(f"  safeplan n={n}: {row['seconds']:.2f} s", flush=True)
 
@@ -584,6 +600,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--reference-only", action="store_true",
                         help="compute (or load) the reference runs into the cache and stop")
     parser.add_argument("--seed", type=int, default=0, help="seed of the pool (0)")
+    parser.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
+                        help="a safeplan Planner option, e.g. --option nearest_candidates=1")
     parser.add_argument("--repeat", type=int, default=2, help="timed repeats, fastest kept (2)")
     parser.add_argument("--hj-horizon", type=float, default=None,
                         help="T_max, seconds (3.0 for the unicycle, 5.0 for the double integrator)")
