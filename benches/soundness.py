@@ -16,6 +16,7 @@ per adversary, and the largest flown / certified time ratio::
     python benches/soundness.py                      # all systems, both worlds
     python benches/soundness.py --systems unicycle --worlds a --starts 50
     python benches/soundness.py --json soundness.json
+    python benches/soundness.py --systems unicycle --option nearest_candidates=1
 """
 
 from __future__ import annotations
@@ -72,11 +73,13 @@ def kernel_share(planner: sp.Planner, world: sp.World, goal: sp.Ball, seed: int 
     return float(planner.in_kernel(x).mean())
 
 
-def run(system: str, world_name: str, starts_count: int, n: int | None) -> dict:
+def run(system: str, world_name: str, starts_count: int, n: int | None,
+        options: dict | None = None) -> dict:
     make, bound, default_n = SYSTEMS[system]
     n = n or default_n
     world, goal = WORLDS[world_name]()
-    planner = sp.Planner(world, make(), goal, disturbance_bound=bound, seed=0, initial_samples=n)
+    planner = sp.Planner(world, make(), goal, disturbance_bound=bound, seed=0, initial_samples=n,
+                         **(options or {}))
     started = time.perf_counter()
     planner.solve(max_samples=n)
     solve_secs = time.perf_counter() - started
@@ -112,14 +115,20 @@ def main() -> None:
     ap.add_argument("--starts", type=int, default=200)
     ap.add_argument("--n", type=int, default=None, help="samples (default: the system's own)")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
+                    help="a Planner keyword option, e.g. --option nearest_candidates=1")
     args = ap.parse_args()
+    options = {}
+    for item in args.option:
+        name, value = item.split("=", 1)
+        options[name] = float(value) if "." in value else int(value)
     results = []
     print("| system | world | n | h s | kernel share | certified runs | failures | "
           "max flown/certified |")
     print("|---|---|---:|---:|---:|---:|---:|---:|")
     for system in args.systems:
         for world in args.worlds:
-            r = run(system, world, args.starts, args.n)
+            r = run(system, world, args.starts, args.n, options)
             results.append(r)
             print(f"| {system} | {world} | {r['samples']} | {r['step_secs']:.3f} | "
                   f"{r['kernel_share']:.3f} | {r['runs']} | {r['failures']} | "
