@@ -1379,6 +1379,20 @@ class Planner:
             ``states`` holds a value that is not a finite number.
         KeyboardInterrupt
             Ctrl-C, checked every 4096 states.
+
+        Notes
+        -----
+        What a finite time certifies: from ``x``, the robust feedback (:meth:`control`, applied
+        with the held-input rule of :class:`HoldRule` at a control period of at most
+        :attr:`step_secs`, as :meth:`rollout` does) reaches the goal within about ``T`` seconds
+        without touching an obstacle (with the world's robot radius) or leaving the state box,
+        whatever the disturbance does inside the planner's set, if the model ``g`` is exact. It is
+        the value of the sampled game, not a proof: between samples the values of the nearest
+        samples stand in (guarded beyond 2-D), so the claim converges with the samples, and
+        beyond 2-D a few states near the capture basin's edge can be certified wrongly and flown
+        times can exceed ``T`` by some percent. The measured evidence (certified starts flown
+        against constant, switching, obstacle-seeking and gradient adversaries; accuracy against
+        grid solvers) is in the README's "What a certificate means" and BENCHMARKS.md.
         """
     @overload
     def time_to_goal(self, states: Sequence[Sequence[float]]) -> NDArray[np.float64]: ...
@@ -1442,6 +1456,11 @@ class Planner:
             ``states`` holds a value that is not a finite number.
         KeyboardInterrupt
             Ctrl-C, checked every 4096 states.
+
+        Notes
+        -----
+        The capture basin is the set of states with a finite :meth:`time_to_goal`; see there for
+        what that certifies and how far the claim was measured to hold.
         """
     @overload
     def in_kernel(self, states: Sequence[Sequence[float]]) -> NDArray[np.bool_]: ...
@@ -1477,6 +1496,14 @@ class Planner:
             ``states`` holds a value that is not a finite number.
         KeyboardInterrupt
             Ctrl-C, checked every 4096 states.
+
+        Notes
+        -----
+        The input is certified for one step :attr:`step_secs` from ``x`` (against every
+        disturbance of the set) only where :meth:`time_to_goal` is finite; elsewhere it is the
+        input with the fewest unreachable outcomes, with no guarantee. Applied more often than
+        once per step, hold the last certified input where a state certifies none
+        (:class:`HoldRule`).
         """
     @property
     def samples(self) -> NDArray[np.float64]:
