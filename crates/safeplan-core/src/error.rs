@@ -39,6 +39,15 @@ pub enum Error {
         /// The offending state.
         state: Vec<f64>,
     },
+    /// A closed loop of a planner's feedback was asked to start where the planner certifies
+    /// nothing (infinite time to goal).
+    #[error("{}", uncertified_message(state, *index))]
+    UncertifiedStart {
+        /// The offending start.
+        state: Vec<f64>,
+        /// Its row among several starts.
+        index: Option<usize>,
+    },
     /// A query needs a solution the planner does not have yet.
     #[error("the planner has no solution yet: call solve() first")]
     NotSolved,
@@ -69,6 +78,11 @@ impl Error {
     pub fn dims(what: impl Into<String>, expected: impl Into<String>, got: impl Into<String>) -> Self {
         Error::DimensionMismatch { what: what.into(), expected: expected.into(), got: got.into() }
     }
+}
+
+fn uncertified_message(state: &[f64], index: Option<usize>) -> String {
+    let row = index.map_or(String::new(), |i| format!(" (row {i})"));
+    format!("start {state:?}{row} is not certified by the planner: its time to goal is infinite")
 }
 
 /// Checks that every value is finite, naming the argument in the error.

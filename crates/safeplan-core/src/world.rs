@@ -333,6 +333,33 @@ impl World {
         }
     }
 
+    /// The point nearest to `p` on the obstacles (closed solids: `p` itself inside one) or on
+    /// the boundary of the workspace box, whichever is nearer, and its distance from `p`.
+    /// Ties go to the obstacles, in their order, then to the lower axis and bound.
+    pub fn nearest_obstacle_or_boundary(&self, p: &[f64]) -> (Vec<f64>, f64) {
+        let k = self.dim();
+        let mut best: (Vec<f64>, f64) = (p[..k].to_vec(), f64::INFINITY);
+        let mut consider = |q: Vec<f64>| {
+            let d = dist(&q, &p[..k]);
+            if d < best.1 {
+                best = (q, d);
+            }
+        };
+        match &self.colliders {
+            Colliders::Two(c) => c.iter().for_each(|o| consider(o.closest_point(p))),
+            Colliders::Three(c) => c.iter().for_each(|o| consider(o.closest_point(p))),
+        }
+        let clamped: Vec<f64> = (0..k).map(|a| p[a].clamp(self.spec.lower[a], self.spec.upper[a])).collect();
+        for a in 0..k {
+            for bound in [self.spec.lower[a], self.spec.upper[a]] {
+                let mut q = clamped.clone();
+                q[a] = bound;
+                consider(q);
+            }
+        }
+        best
+    }
+
     /// Signed obstacle distance minus the robot radius: positive where the robot fits.
     pub fn clearance(&self, p: &[f64]) -> f64 {
         self.obstacle_distance(p) - self.spec.robot_radius

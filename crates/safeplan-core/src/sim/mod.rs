@@ -3,9 +3,10 @@
 //! collision, and stop at the goal, on collision, on leaving the state box, or at a time-out.
 //!
 //! The closed loop's one home: the integrator here, the true disturbance fields
-//! ([`fields`]), a planner's feedback with its hold rule ([`feedback`]) and its rollouts
+//! ([`fields`]), the adversary suite ([`adversary`]), a planner's feedback with its hold rule ([`feedback`]) and its rollouts
 //! ([`rollout`]). It uses the planner through its public queries only.
 
+pub mod adversary;
 pub mod feedback;
 pub mod fields;
 pub mod rollout;
@@ -112,6 +113,12 @@ pub struct Rollout {
     pub time_to_goal: f64,
     /// Least clearance seen along the run (every RK4 step).
     pub min_clearance: f64,
+    /// Whether the planner certified the start (finite time to goal there); `false` for runs
+    /// of another controller.
+    pub certified: bool,
+    /// The planner's time to goal at the start (∞ where it certifies none, and for runs of
+    /// another controller unless the caller sets it).
+    pub certified_time: f64,
 }
 
 /// The true disturbance of a rollout: `(t, position, d)` writes `d`.
@@ -145,7 +152,12 @@ pub fn simulate(
     }
     let mut x = start.to_vec();
     problem.wrap(&mut x);
-    let mut out = Rollout { time_to_goal: f64::INFINITY, min_clearance: problem.world.clearance(&x[..pd]), ..Default::default() };
+    let mut out = Rollout {
+        time_to_goal: f64::INFINITY,
+        certified_time: f64::INFINITY,
+        min_clearance: problem.world.clearance(&x[..pd]),
+        ..Default::default()
+    };
     if problem.goal.contains(&x[..pd]) {
         out.reached = true;
         out.time_to_goal = 0.0;

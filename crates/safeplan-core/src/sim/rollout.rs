@@ -1,8 +1,9 @@
 //! Rollouts of a planner's feedback against a true disturbance, one or many in parallel (the
-//! Monte Carlo evaluation).
+//! Monte Carlo evaluation), from starts the planner certifies unless the caller opts out.
 
 use rayon::prelude::*;
 
+use super::adversary::{Adversary, AdversaryKind};
 use super::feedback::Feedback;
 use super::fields::Field;
 use super::{simulate, Rollout, SimSettings};
@@ -16,39 +17,104 @@ pub enum RolloutDisturbance {
     Zero,
     /// A field over the positions.
     Field(Field),
-    /// The worst case for the planner's own values: norm `radius` against `∇T`, re-aimed at
-    /// every control period.
-    Adversarial {
-        /// Its norm.
-        radius: f64,
-    },
+    /// A member of the adversary suite ([`super::adversary`]); the gradient adversary is
+    /// re-aimed at every control period with the planner being flown.
+    Adversary(Adversary),
+}
+
+impl RolloutDisturbance {
+    /// The planner's own gradient adversary at the full bound (what `"adversarial"` names).
+    ///
+    /// # Errors
+    /// As [`Adversary::gradient`].
+    pub fn adversarial(planner: &Planner) -> Result<Self> {
+        Ok(RolloutDisturbance::Adversary(Adversary::gradient(planner, 1.0)?))
+    }
+}
+
+/// Whether a rollout may start where the planner certifies nothing.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Starts {
+    /// Only certified starts (finite time to goal); others are [`Error::UncertifiedStart`].
+    #[default]
+    Certified,
+    /// Any free start; the rollout records whether it was certified.
+    Any,
 }
 
 /// Drives the planner's robust feedback from `start` in closed loop (see [`simulate`]),
-/// holding the last certified input where the state certifies none (see [`Feedback`]).
+/// holding the last certified input where the state certifies none (see [`Feedback`]). The
+/// result records the start's certified time to goal.
 ///
 /// # Errors
-/// No solution yet, a start in collision, a field of the wrong dimension, bad settings.
-pub fn rollout(planner: &Planner, start: &[f64], disturbance: &RolloutDisturbance, settings: &SimSettings) -> Result<Rollout> {
+/// No solution yet, a start in collision, a start the planner does not certify (unless
+/// `starts` is [`Starts::Any`]), a disturbance of the wrong dimension, bad settings.
+pub fn rollout(
+    planner: &Planner,
+    start: &[f64],
+    disturbance: &RolloutDisturbance,
+    settings: &SimSettings,
+    starts: Starts,
+) -> Result<Rollout> {
+    let certified_time = certify(planner, start, starts, None)?;
+    let mut run = fly(planner, start, disturbance, settings)?;
+    run.certified = certified_time.is_finite();
+    run.certified_time = certified_time;
+    Ok(run)
+}
+
+/// The start's time to goal, or the error that refuses it.
+fn certify(planner: &Planner, start: &[f64], starts: Starts, index: Option<usize>) -> Result<f64> {
+    let problem = planner.problem();
+    let n = problem.state_dim();
+    if start.len() != n {
+        return Err(Error::dims("start", format!("length {n}"), format!("length {}", start.len())));
+    }
+    crate::error::ensure_finite("start", start)?;
+    if !problem.is_free(start) {
+        return Err(Error::StartInCollision { state: start.to_vec() });
+    }
+    let time = planner.time_to_goal(start)?[0];
+    if !time.is_finite() && starts == Starts::Certified {
+        return Err(Error::UncertifiedStart { state: start.to_vec(), index });
+    }
+    Ok(time)
+}
+
+fn fly(planner: &Planner, start: &[f64], disturbance: &RolloutDisturbance, settings: &SimSettings) -> Result<Rollout> {
     let mut feedback = Feedback::new(planner)?;
     let problem = planner.problem();
     let p = problem.dynamics.disturbance_dim();
-    if let RolloutDisturbance::Field(f) = disturbance {
-        if f.dim() != p {
+    match disturbance {
+        RolloutDisturbance::Field(f) if f.dim() != p => {
             return Err(Error::dims("disturbance field", format!("{p} components"), format!("{}", f.dim())));
         }
+        RolloutDisturbance::Adversary(a) if a.dim() != p || a.position_dim() != problem.position_dim() => {
+            return Err(Error::dims(
+                "adversary",
+                format!("{p} components over {} positions", problem.position_dim()),
+                format!("{} over {}", a.dim(), a.position_dim()),
+            ));
+        }
+        _ => {}
     }
+    let gradient = match disturbance {
+        RolloutDisturbance::Adversary(a) if matches!(a.kind(), AdversaryKind::Gradient) => Some(a),
+        _ => None,
+    };
     let held = std::cell::RefCell::new(vec![0.0; p]);
     let mut controller = |t: f64, x: &[f64]| -> Result<Vec<f64>> {
-        if let RolloutDisturbance::Adversarial { radius } = disturbance {
-            *held.borrow_mut() = adversarial(planner, x, *radius);
+        if let Some(a) = gradient {
+            a.gradient_at(planner, x, &mut held.borrow_mut())?;
         }
         feedback.control(t, x)
     };
-    let mut field = |_t: f64, pos: &[f64], d: &mut [f64]| match disturbance {
+    let mut field = |t: f64, pos: &[f64], d: &mut [f64]| match disturbance {
         RolloutDisturbance::Zero => d.iter_mut().for_each(|v| *v = 0.0),
         RolloutDisturbance::Field(f) => f.eval(pos, d),
-        RolloutDisturbance::Adversarial { .. } => d.copy_from_slice(&held.borrow()),
+        RolloutDisturbance::Adversary(_) if gradient.is_some() => d.copy_from_slice(&held.borrow()),
+        // Only the gradient adversary can fail to evaluate, and it is handled above.
+        RolloutDisturbance::Adversary(a) => a.eval(t, pos, d).unwrap_or_else(|_| d.iter_mut().for_each(|v| *v = 0.0)),
     };
     simulate(problem, start, settings, &mut controller, &mut field)
 }
@@ -58,48 +124,29 @@ pub fn rollout(planner: &Planner, start: &[f64], disturbance: &RolloutDisturbanc
 /// starts and does not depend on the number of threads.
 ///
 /// # Errors
-/// The first start that cannot be simulated (in collision, outside the state box, of the wrong
-/// dimension) or an unsolved planner.
-pub fn rollouts(planner: &Planner, starts: &[f64], disturbance: &RolloutDisturbance, settings: &SimSettings) -> Result<Vec<Rollout>> {
+/// The first start (in row order) that cannot be flown: in collision, outside the state box,
+/// not certified (unless `starts` is [`Starts::Any`]; the error names its row); starts not a
+/// whole number of states; an unsolved planner; as [`rollout`].
+pub fn rollouts(
+    planner: &Planner,
+    starts: &[f64],
+    disturbance: &RolloutDisturbance,
+    settings: &SimSettings,
+    allow: Starts,
+) -> Result<Vec<Rollout>> {
     let n = planner.problem().state_dim();
     if starts.len() % n != 0 {
         return Err(Error::dims("starts", format!("a multiple of {n} values"), format!("{} values", starts.len())));
     }
-    starts.par_chunks(n).map(|x| rollout(planner, x, disturbance, settings)).collect()
-}
-
-/// The disturbance of norm `radius` pushing against the steepest descent of T at `x`
-/// (along `Eᵀ ∇T`, by central differences over half a step's travel).
-fn adversarial(planner: &Planner, x: &[f64], radius: f64) -> Vec<f64> {
-    let problem = planner.problem();
-    let n = problem.state_dim();
-    let p = problem.dynamics.disturbance_dim();
-    let e = problem.dynamics.disturbance_matrix();
-    let step = planner.params().map_or(0.0, |params| params.step);
-    let delta = 0.5 * step * problem.speed_bound;
-    let mut probes = Vec::with_capacity(2 * n * n);
-    for i in 0..n {
-        for sign in [1.0, -1.0] {
-            let mut y = x.to_vec();
-            y[i] += sign * delta;
-            probes.extend(y);
-        }
-    }
-    let t = planner.time_to_goal(&probes).unwrap_or_default();
-    let grad: Vec<f64> = (0..n)
-        .map(|i| {
-            let (a, b) = (t[2 * i], t[2 * i + 1]);
-            if a.is_finite() && b.is_finite() {
-                (a - b) / (2.0 * delta)
-            } else {
-                0.0
-            }
+    let times = starts.chunks(n).enumerate().map(|(i, x)| certify(planner, x, allow, Some(i))).collect::<Result<Vec<f64>>>()?;
+    starts
+        .par_chunks(n)
+        .zip(times.par_iter())
+        .map(|(x, &time)| {
+            let mut run = fly(planner, x, disturbance, settings)?;
+            run.certified = time.is_finite();
+            run.certified_time = time;
+            Ok(run)
         })
-        .collect();
-    let mut d: Vec<f64> = (0..p).map(|j| (0..n).map(|i| e[i * p + j] * grad[i]).sum()).collect();
-    let norm = d.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if norm > 0.0 {
-        d.iter_mut().for_each(|v| *v *= radius / norm);
-    }
-    d
+        .collect()
 }
