@@ -15,6 +15,7 @@ Examples
 """
 
 from ._core import (
+    Adversary,
     Ball,
     Box,
     DisturbanceBoxes,
@@ -32,6 +33,7 @@ from ._core import (
     VortexField,
     World,
     __version__,
+    adversaries,
 )
 from .app.scenario import Scenario, default_scenario, load_scenario, parse_scenario
 from .controller import AnytimeController, Game
@@ -44,11 +46,13 @@ from .exceptions import (
     SafeplanError,
     ScenarioError,
     SingularDataError,
+    UncertifiedStartError,
 )
 from .residuals import residuals
 from .simulation import MonteCarloResult, monte_carlo, sample_starts, simulate
 
 __all__ = [
+    "Adversary",
     "AnytimeController",
     "Ball",
     "Box",
@@ -73,11 +77,13 @@ __all__ = [
     "SingleIntegrator",
     "SingularDataError",
     "SolveReport",
+    "UncertifiedStartError",
     "Unicycle",
     "UniformField",
     "VortexField",
     "World",
     "__version__",
+    "adversaries",
     "default_scenario",
     "load_scenario",
     "monte_carlo",

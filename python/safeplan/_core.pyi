@@ -40,10 +40,13 @@ __all__ = [
     "UniformField",
     "VortexField",
     "GridField",
+    "Adversary",
     "DisturbanceBoxes",
     "Lssvm",
+    "adversaries",
     "rollouts",
     "simulate",
+    "_adversary_from_bytes",
     "_dynamics_from_bytes",
     "_field_from_bytes",
     "_lssvm_from_bytes",
@@ -56,6 +59,7 @@ __version__: str
 _Shape: TypeAlias = Box | Ball | Polygon | Polyhedron
 _Dynamics: TypeAlias = SingleIntegrator | LinearDynamics | Unicycle | DoubleIntegrator
 _Field: TypeAlias = UniformField | VortexField | GridField
+_Disturbance: TypeAlias = _Field | Adversary | Literal["adversarial"] | None
 
 # ---------------------------------------------------------------------------------------
 # Shapes
@@ -565,14 +569,25 @@ class SingleIntegrator:
         """
     @property
     def periods(self) -> list[float | None]:
-        """The period of each state coordinate, ``None`` where it is not periodic."""
+        """The period of each state coordinate, ``None`` where it is not periodic.
+
+        A unicycle's heading has the period ``2 pi``; every other coordinate of the
+        built-in dynamics is not periodic.
+        """
     @property
     def control_authority(self) -> float | None:
-        """The largest disturbance the controls always overcome (``None`` if not known in
-        closed form, as for linear dynamics)."""
+        """The largest disturbance norm the controls can always overcome.
+
+        ``None`` where it is not known in closed form (linear dynamics). A disturbance
+        bound at or above it makes the goal unreachable from every state outside it.
+        """
     @property
     def control_authority_parameter(self) -> str | None:
-        """The name of the parameter that is the control authority (``None`` with it)."""
+        """The name of the parameter that sets :attr:`control_authority`.
+
+        For example ``"max_speed"`` for a single integrator; ``None`` where the control
+        authority is ``None``.
+        """
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
@@ -697,14 +712,25 @@ class LinearDynamics:
         """
     @property
     def periods(self) -> list[float | None]:
-        """The period of each state coordinate, ``None`` where it is not periodic."""
+        """The period of each state coordinate, ``None`` where it is not periodic.
+
+        A unicycle's heading has the period ``2 pi``; every other coordinate of the
+        built-in dynamics is not periodic.
+        """
     @property
     def control_authority(self) -> float | None:
-        """The largest disturbance the controls always overcome (``None`` if not known in
-        closed form, as for linear dynamics)."""
+        """The largest disturbance norm the controls can always overcome.
+
+        ``None`` where it is not known in closed form (linear dynamics). A disturbance
+        bound at or above it makes the goal unreachable from every state outside it.
+        """
     @property
     def control_authority_parameter(self) -> str | None:
-        """The name of the parameter that is the control authority (``None`` with it)."""
+        """The name of the parameter that sets :attr:`control_authority`.
+
+        For example ``"max_speed"`` for a single integrator; ``None`` where the control
+        authority is ``None``.
+        """
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
@@ -805,14 +831,25 @@ class Unicycle:
         """
     @property
     def periods(self) -> list[float | None]:
-        """The period of each state coordinate, ``None`` where it is not periodic."""
+        """The period of each state coordinate, ``None`` where it is not periodic.
+
+        A unicycle's heading has the period ``2 pi``; every other coordinate of the
+        built-in dynamics is not periodic.
+        """
     @property
     def control_authority(self) -> float | None:
-        """The largest disturbance the controls always overcome (``None`` if not known in
-        closed form, as for linear dynamics)."""
+        """The largest disturbance norm the controls can always overcome.
+
+        ``None`` where it is not known in closed form (linear dynamics). A disturbance
+        bound at or above it makes the goal unreachable from every state outside it.
+        """
     @property
     def control_authority_parameter(self) -> str | None:
-        """The name of the parameter that is the control authority (``None`` with it)."""
+        """The name of the parameter that sets :attr:`control_authority`.
+
+        For example ``"max_speed"`` for a single integrator; ``None`` where the control
+        authority is ``None``.
+        """
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
@@ -917,14 +954,25 @@ class DoubleIntegrator:
         """
     @property
     def periods(self) -> list[float | None]:
-        """The period of each state coordinate, ``None`` where it is not periodic."""
+        """The period of each state coordinate, ``None`` where it is not periodic.
+
+        A unicycle's heading has the period ``2 pi``; every other coordinate of the
+        built-in dynamics is not periodic.
+        """
     @property
     def control_authority(self) -> float | None:
-        """The largest disturbance the controls always overcome (``None`` if not known in
-        closed form, as for linear dynamics)."""
+        """The largest disturbance norm the controls can always overcome.
+
+        ``None`` where it is not known in closed form (linear dynamics). A disturbance
+        bound at or above it makes the goal unreachable from every state outside it.
+        """
     @property
     def control_authority_parameter(self) -> str | None:
-        """The name of the parameter that is the control authority (``None`` with it)."""
+        """The name of the parameter that sets :attr:`control_authority`.
+
+        For example ``"max_speed"`` for a single integrator; ``None`` where the control
+        authority is ``None``.
+        """
     @property
     def disturbance_matrix(self) -> NDArray[np.float64]:
         """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
@@ -1002,8 +1050,7 @@ class SolveReport:
 
     @property
     def status(self) -> Literal["converged", "time_limit", "unreachable"]:
-        """How the call ended (``"time_limit"`` in the progress reports of a callback:
-        the work so far stopped at the end of a slice).
+        """How the call ended.
 
         ``"converged"``
             All requested samples are in and their fixed point is solved.
@@ -1507,9 +1554,8 @@ class Planner:
     def report(self) -> SolveReport:
         """A report of the planner as it is, without solving.
 
-        Its ``status`` is ``"converged"`` once an epoch has completed and no later epoch
-        is in progress, ``"time_limit"`` otherwise; :meth:`solve`'s own report tells the
-        outcome of a call.
+        Its ``status`` is the one the last :meth:`solve` returned (``"time_limit"`` while an
+        epoch is unfinished); before any solve, ``"time_limit"``.
         """
     def derive(
         self,
@@ -1546,12 +1592,13 @@ class Planner:
     def rollout(
         self,
         start: ArrayLike,
-        disturbance: _Field | Literal["adversarial"] | None = None,
+        disturbance: _Disturbance = None,
         *,
         dt_secs: float | None = None,
         control_period_secs: float | None = None,
         sensor_period_secs: float | None = None,
         max_time_secs: float | None = None,
+        allow_uncertified: bool = False,
     ) -> Rollout:
         """Drive the robust feedback from ``start`` in closed loop.
 
@@ -1569,11 +1616,12 @@ class Planner:
         ----------
         start : array_like, shape (state_dim,)
             A free start state.
-        disturbance : UniformField, VortexField, GridField, "adversarial" or None
-            The true disturbance. ``"adversarial"`` pushes with norm
-            :attr:`disturbance_bound` against the steepest descent of the planner's own
-            time to goal (``E^T grad T``, central differences), re-aimed every control
-            period: the worst case the game guards against. ``None``: no disturbance.
+        disturbance : UniformField, VortexField, GridField, Adversary, "adversarial" or None
+            The true disturbance. An :class:`Adversary` is a member of the suite of
+            :func:`adversaries`. ``"adversarial"`` pushes with the set's full extent
+            (norm :attr:`disturbance_bound` for a ball) against the steepest descent of
+            the planner's own time to goal (``E^T grad T``, central differences),
+            re-aimed every control period. ``None``: no disturbance.
         dt_secs : float, optional
             RK4 step; default a tenth of the control period.
         control_period_secs : float, optional
@@ -1582,10 +1630,14 @@ class Planner:
             Recording period; default the control period.
         max_time_secs : float, optional
             Time-out; default 20 s.
+        allow_uncertified : bool, default False
+            Fly a start the planner does not certify (``time_to_goal(start)`` is ``inf``)
+            instead of raising; the result's :attr:`Rollout.certified` is then ``False``.
 
         Returns
         -------
         Rollout
+            With :attr:`Rollout.certified` and :attr:`Rollout.certified_time` of the start.
 
         Raises
         ------
@@ -1593,6 +1645,8 @@ class Planner:
             No epoch has completed yet.
         InvalidProblemError
             ``start`` is in collision or outside the state box.
+        UncertifiedStartError
+            The planner does not certify ``start`` and ``allow_uncertified`` is false.
         DimensionError
             ``start`` has the wrong length, or the field the wrong dimension.
         InvalidParameterError
@@ -1904,17 +1958,15 @@ class Lssvm:
 
 @final
 class HoldRule:
-    """The rule of a closed loop applied more often than its game's step: hold the last
-    certified input until the step it was certified for has elapsed (what
-    :meth:`Planner.rollout` applies, for controllers driven from Python)."""
+    """Holds the last certified input until the step it was certified for has elapsed."""
 
     def __init__(self) -> None: ...
     def apply(
         self, t: float, value: float, control: ArrayLike, step_secs: float
     ) -> NDArray[np.float64]:
-        """The input to apply at time ``t``: ``control`` where its guaranteed time to goal
-        ``value`` is finite (then remembered), else the last certified input while its step
-        ``step_secs`` has not elapsed, else ``control``."""
+        """The input to apply at `t` given the feedback's `control` there, its guaranteed time to
+        goal `value` and the certifying game's step `step_secs`.
+        """
     def reset(self) -> None:
         """Forgets the held input."""
 
@@ -1946,6 +1998,113 @@ class Rollout:
     @property
     def min_clearance(self) -> float:
         """Least clearance to the obstacles along the run (every RK4 step)."""
+    @property
+    def certified(self) -> bool:
+        """Whether the planner certified the start (a finite ``time_to_goal`` there).
+
+        ``False`` only for runs flown with ``allow_uncertified=True``, or of a controller
+        other than the planner's feedback from an uncertified start.
+        """
+    @property
+    def certified_time(self) -> float:
+        """The planner's ``time_to_goal`` at the start in seconds; ``inf`` if it certifies none."""
+
+@final
+class Adversary:
+    """One admissible disturbance of a planner's disturbance set, from :func:`adversaries`.
+
+    Every value it takes lies in the set it was built for: ``|d| <= scale * r`` for a ball
+    ``|d| <= r``; inside the box ``D(x)`` at the position (shrunk by ``scale`` about its
+    centre) for a :class:`DisturbanceBoxes` set. Pass it as the disturbance of
+    :meth:`Planner.rollout`, :func:`safeplan.simulate` or :func:`safeplan.monte_carlo`. It
+    pickles; the gradient member pickles its planner along.
+
+    Kinds (:attr:`kind`):
+
+    * ``"constant"``: one extreme direction everywhere (a ball's circumscribed-polygon vertex
+      or edge-midpoint direction, ``vertex-j`` / ``edge-j``; in other dimensions cube corners
+      and axes; a box's vertex ``j``, bit ``i`` of ``j`` picking the upper bound of
+      component ``i``).
+    * ``"obstacle_seeking"``: full extent toward the nearest point of the obstacles or of the
+      workspace boundary.
+    * ``"bang_bang"``: switching between two extreme directions (opposite, or perpendicular)
+      every period.
+    * ``"random"``: a fresh seeded value every period, uniform in the set or on its boundary.
+    * ``"gradient"``: full extent along ``E^T grad T`` of the planner's own time to goal,
+      re-aimed every control period (the ``"adversarial"`` disturbance, at ``scale``); in a
+      rollout it follows the planner being flown.
+    """
+
+    @property
+    def name(self) -> str:
+        """The member's name, unique within a suite (``"vertex-0"``, ``"gradient"``, ...)."""
+    @property
+    def kind(self) -> Literal["constant", "obstacle_seeking", "bang_bang", "random", "gradient"]:
+        """The kind: ``"constant"``, ``"obstacle_seeking"``, ``"bang_bang"``, ``"random"`` or
+        ``"gradient"``.
+        """
+    @property
+    def scale(self) -> float:
+        """Fraction of the set's extent used, in ``(0, 1]``."""
+    @property
+    def dim(self) -> int:
+        """Dimension ``p`` of the disturbance."""
+    def __call__(self, t: float, positions: ArrayLike) -> NDArray[np.float64]:
+        """Call self as a function."""
+    def __reduce__(
+        self,
+    ) -> tuple[Callable[[bytes, Planner | None], Adversary], tuple[bytes, Planner | None]]:
+        """Pickle support: ``(_adversary_from_bytes, (saved bytes, planner or None))``."""
+
+def adversaries(
+    planner: Planner,
+    *,
+    scale: float = 0.99,
+    period_secs: float | None = None,
+    seeds: Sequence[int] = (0, 1, 2),
+) -> list[Adversary]:
+    """The adversary suite against a planner's disturbance set.
+
+    Every member is admissible for the planner's set (see :class:`Adversary`); together they
+    are what a certificate (a finite :meth:`Planner.time_to_goal`) is judged against: from a
+    certified start the feedback must reach the goal without collision under each of them.
+    The list is deterministic, in this order with unique names: the constant extreme
+    directions (``vertex-j`` and ``edge-j`` for a ball in the plane, ``corner-j`` and
+    ``axis-j`` in other dimensions, ``vertex-j`` of a box set), ``obstacle-seeking`` (only when
+    the disturbance has the position's dimension), ``bang-bang`` (opposite directions) and
+    ``bang-bang-perpendicular``, ``random-s`` and ``random-boundary-s`` for each seed ``s``,
+    and ``gradient``.
+
+    Parameters
+    ----------
+    planner : Planner
+        A solved planner.
+    scale : float, default 0.99, keyword-only
+        Fraction of the set's extent used, in ``(0, 1]``.
+    period_secs : float, optional, keyword-only
+        Period of the switching and random members; default the planner's step ``h`` for
+        bang-bang and ``h / 2`` for the random members.
+    seeds : sequence of int, default (0, 1, 2), keyword-only
+        Seeds of the random members, distinct.
+
+    Returns
+    -------
+    list of Adversary
+
+    Raises
+    ------
+    NotFittedError
+        The planner has not been solved.
+    InvalidParameterError
+        ``scale`` outside ``(0, 1]``, a non-positive period, or repeated seeds.
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> suite = sp.adversaries(planner)  # doctest: +SKIP
+    >>> [a.name for a in suite][:2]  # doctest: +SKIP
+    ['vertex-0', 'vertex-1']
+    """
 
 def simulate(
     planner: Planner,
@@ -1957,6 +2116,7 @@ def simulate(
     control_period_secs: float | None = None,
     sensor_period_secs: float | None = None,
     max_time_secs: float | None = None,
+    allow_uncertified: bool = False,
 ) -> Rollout:
     """One closed-loop run in ``planner``'s problem (the engine of :func:`safeplan.simulate`).
 
@@ -1971,26 +2131,34 @@ def simulate(
         ``controller`` is given.
     start : array_like, shape (state_dim,)
         A free start state.
-    disturbance : None, "adversarial", UniformField, VortexField, GridField or callable
-        The true disturbance: ``None`` is zero; ``"adversarial"`` (the planner's feedback
-        only) as in :meth:`Planner.rollout`; a callable ``d(t, position)`` returning
-        ``(disturbance_dim,)`` values is the slow path.
+    disturbance : None, str, Adversary, UniformField, VortexField, GridField or callable
+        The true disturbance: ``None`` is zero; ``"adversarial"`` and the gradient
+        :class:`Adversary` (the planner's feedback only) as in :meth:`Planner.rollout`; a
+        callable ``d(t, position)`` returning ``(disturbance_dim,)`` values is the slow path.
     controller : callable, optional
         ``controller(t, state) -> control`` of shape ``(control_dim,)``, called once per
-        control period.
+        control period. Without it the planner's feedback is driven with the held-input
+        rule of :meth:`Planner.rollout`, whatever the disturbance.
     dt_secs, control_period_secs, sensor_period_secs : float, optional
         As in :meth:`Planner.rollout`.
     max_time_secs : float, default 20.0
         Time-out.
+    allow_uncertified : bool, default False
+        Drive the planner's feedback from a start it does not certify instead of raising
+        (no effect with ``controller``, which is never refused).
 
     Returns
     -------
     Rollout
+        With the start's :attr:`Rollout.certified` and :attr:`Rollout.certified_time`.
 
     Raises
     ------
     InvalidProblemError
         The start is in collision or outside the state box.
+    UncertifiedStartError
+        The planner's feedback is driven from a start it does not certify and
+        ``allow_uncertified`` is false.
     InvalidParameterError
         Invalid periods or an unknown kind of disturbance or controller.
     DimensionError
@@ -2008,6 +2176,7 @@ def rollouts(
     control_period_secs: float | None = None,
     sensor_period_secs: float | None = None,
     max_time_secs: float | None = None,
+    allow_uncertified: bool = False,
 ) -> list[Rollout]:
     """Runs of the planner's feedback from many starts, in parallel on all cores.
 
@@ -2020,12 +2189,14 @@ def rollouts(
         A solved planner.
     starts : array_like, shape (m, state_dim)
         Free start states, one per row.
-    disturbance : None, "adversarial", UniformField, VortexField or GridField
+    disturbance : None, "adversarial", Adversary, UniformField, VortexField or GridField
         The true disturbance, native only (see :meth:`Planner.rollout`).
     dt_secs, control_period_secs, sensor_period_secs : float, optional
         As in :meth:`Planner.rollout`.
     max_time_secs : float, default 20.0
         Time-out of each run.
+    allow_uncertified : bool, default False
+        Fly starts the planner does not certify instead of raising.
 
     Returns
     -------
@@ -2035,6 +2206,9 @@ def rollouts(
     ------
     InvalidProblemError
         A start is in collision or outside the state box.
+    UncertifiedStartError
+        A start is not certified and ``allow_uncertified`` is false; the message names the
+        first such row. Every start is checked before any is flown.
     InvalidParameterError
         Invalid periods or a disturbance that is not native.
     DimensionError
@@ -2073,6 +2247,9 @@ def _lssvm_from_bytes(bytes: bytes) -> Lssvm:
     InvalidParameterError
         ``bytes`` is not a saved estimator.
     """
+
+def _adversary_from_bytes(data: bytes, planner: Planner | None = None) -> Adversary:
+    """Rebuild an adversary from the bytes of its ``__reduce__`` (unpickling)."""
 
 def _field_from_bytes(data: bytes) -> _Field:
     """Rebuild a field from the bytes of its ``__reduce__`` (unpickling)."""

@@ -17,6 +17,7 @@ __all__ = [
     "SafeplanError",
     "ScenarioError",
     "SingularDataError",
+    "UncertifiedStartError",
 ]
 
 
@@ -79,4 +80,17 @@ class ScenarioError(SafeplanError, ValueError):
 
     Raised for TOML syntax errors, missing or unknown sections and keys, and
     values of the wrong type. The message names the file and the offending key.
+    """
+
+
+class UncertifiedStartError(SafeplanError, ValueError):
+    """A closed loop of a planner's feedback was asked to start where the planner certifies nothing.
+
+    A finite ``Planner.time_to_goal(start)`` is the planner's certificate that its
+    feedback reaches the goal from ``start`` without collision under every
+    disturbance of its set; a run from a start without one (``inf``) tests nothing
+    the planner claims. ``Planner.rollout``, ``simulate`` and ``monte_carlo`` raise
+    this error for such a start (the message names the row among several starts)
+    unless called with ``allow_uncertified=True``; the run's ``certified`` then
+    says which it was.
     """

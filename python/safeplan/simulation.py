@@ -33,6 +33,7 @@ def simulate(
     control_period_secs: float | None = None,
     sensor_period_secs: float | None = None,
     max_time_secs: float | None = None,
+    allow_uncertified: bool = False,
 ) -> _core.Rollout:
     """One closed-loop run.
 
@@ -51,10 +52,12 @@ def simulate(
         ``controller(t, state) -> control`` is called once per control period; then
         ``planner`` must give the problem (world, dynamics, goal).
     start : array_like, shape (state_dim,)
-    disturbance : None, "adversarial", UniformField, VortexField, GridField or callable
-        The true disturbance: ``None`` is zero; ``"adversarial"`` pushes against the
-        planner's steepest descent with the planner's bound (a Planner controller
-        only); a callable ``d(t, position) -> (disturbance_dim,)`` is the slow path.
+    disturbance : None, "adversarial", Adversary, UniformField, VortexField, GridField or callable
+        The true disturbance: ``None`` is zero; ``"adversarial"`` (and the gradient
+        :class:`Adversary`) pushes against the planner's steepest descent with the
+        planner's bound (a Planner controller only); the other members of
+        :func:`adversaries` work with any controller; a callable
+        ``d(t, position) -> (disturbance_dim,)`` is the slow path.
     planner : Planner, optional
         The problem for a callable controller (default: the controller's own).
     dt_secs, control_period_secs, sensor_period_secs : float, optional
@@ -62,17 +65,25 @@ def simulate(
         control period, RK4 step a tenth of the control period.
     max_time_secs : float, optional
         Time-out; default 20 s.
+    allow_uncertified : bool, default False
+        A :class:`Planner` controller: fly a start it does not certify
+        (``time_to_goal(start)`` is ``inf``) instead of raising. Other controllers
+        are never refused.
 
     Returns
     -------
     Rollout
         Times, states, controls; ``reached``, ``collided``, ``exited``,
-        ``time_to_goal`` and ``min_clearance``.
+        ``time_to_goal``, ``min_clearance``, and ``certified`` and
+        ``certified_time`` of the start (for the planner of the problem).
 
     Raises
     ------
     InvalidProblemError
         The start is in collision or outside the state box.
+    UncertifiedStartError
+        A :class:`Planner` controller does not certify the start and
+        ``allow_uncertified`` is false.
     InvalidParameterError
         Invalid periods, a disturbance of an unknown kind, or a controller that is
         not callable.
@@ -88,7 +99,9 @@ def simulate(
         max_time_secs=max_time_secs,
     )
     if isinstance(controller, _core.Planner):
-        return _core.simulate(controller, start, disturbance, **timing)
+        return _core.simulate(
+            controller, start, disturbance, allow_uncertified=allow_uncertified, **timing
+        )
     if isinstance(controller, AnytimeController):
         return controller.drive(start, disturbance, **timing)
     if not callable(controller):
@@ -165,6 +178,9 @@ class MonteCarloResult:
         Time of goal entry in seconds, ``inf`` where the goal was not reached.
     min_clearance : ndarray of shape (m,)
         Least clearance to the obstacles along each run.
+    certified_time : ndarray of shape (m,)
+        The planner's ``time_to_goal`` at each start (its certificate), ``inf``
+        where it certifies none (only with ``allow_uncertified=True``).
     """
 
     starts: NDArray[np.float64]
@@ -173,6 +189,7 @@ class MonteCarloResult:
     exited: NDArray[np.bool_]
     time_to_goal: NDArray[np.float64]
     min_clearance: NDArray[np.float64]
+    certified_time: NDArray[np.float64]
 
     @property
     def runs(self) -> int:
@@ -226,6 +243,8 @@ def monte_carlo(
     planner: _core.Planner,
     starts: ArrayLike,
     disturbance: Any = None,
+    *,
+    allow_uncertified: bool = False,
     **timing: Any,
 ) -> MonteCarloResult:
     """Rolls out a planner's feedback from every start, in parallel on all cores.
@@ -236,8 +255,11 @@ def monte_carlo(
         A solved planner.
     starts : array_like, shape (m, state_dim)
         E.g. from :func:`sample_starts`.
-    disturbance : None, "adversarial", UniformField, VortexField or GridField
-        Native fields only (Python callables would serialise on the GIL).
+    disturbance : None, "adversarial", Adversary, UniformField, VortexField or GridField
+        Native disturbances only (Python callables would serialise on the GIL); e.g.
+        each member of :func:`adversaries` in turn.
+    allow_uncertified : bool, default False
+        Fly starts the planner does not certify instead of raising.
     **timing
         ``dt_secs``, ``control_period_secs``, ``sensor_period_secs``,
         ``max_time_secs`` as in :func:`simulate`.
@@ -245,8 +267,17 @@ def monte_carlo(
     Returns
     -------
     MonteCarloResult
+
+    Raises
+    ------
+    UncertifiedStartError
+        A start is not certified (``planner.time_to_goal`` is ``inf`` there) and
+        ``allow_uncertified`` is false; the message names its row. No run is flown.
+    InvalidProblemError
+        A start is in collision or outside the state box.
     """
-    runs = _core.rollouts(planner, starts, disturbance, **timing)
+    runs = _core.rollouts(planner, starts, disturbance, allow_uncertified=allow_uncertified,
+                          **timing)
     return MonteCarloResult(
         starts=np.asarray(starts, dtype=np.float64),
         reached=np.array([r.reached for r in runs], dtype=bool),
@@ -254,6 +285,7 @@ def monte_carlo(
         exited=np.array([r.exited for r in runs], dtype=bool),
         time_to_goal=np.array([r.time_to_goal for r in runs]),
         min_clearance=np.array([r.min_clearance for r in runs]),
+        certified_time=np.array([r.certified_time for r in runs]),
     )
 
 

@@ -9,6 +9,7 @@ pyo3::import_exception!(safeplan.exceptions, InvalidParameterError);
 pyo3::import_exception!(safeplan.exceptions, InvalidProblemError);
 pyo3::import_exception!(safeplan.exceptions, NotFittedError);
 pyo3::import_exception!(safeplan.exceptions, SingularDataError);
+pyo3::import_exception!(safeplan.exceptions, UncertifiedStartError);
 
 /// Maps a core error to its Python exception, variant by variant.
 pub fn to_py(e: Error) -> PyErr {
@@ -19,6 +20,7 @@ pub fn to_py(e: Error) -> PyErr {
         Error::InvalidProblem(_) | Error::StartInCollision { .. } => InvalidProblemError::new_err(msg),
         Error::NotSolved | Error::NotFitted => NotFittedError::new_err(msg),
         Error::Singular(_) => SingularDataError::new_err(msg),
+        Error::UncertifiedStart { .. } => UncertifiedStartError::new_err(format!("{msg}; pass allow_uncertified=True to fly it anyway")),
         Error::ResourceLimit(_) => PyMemoryError::new_err(msg),
     }
 }

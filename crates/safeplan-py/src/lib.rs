@@ -1,5 +1,6 @@
 //! Python bindings of safeplan: conversion and glue only; the algorithms live in safeplan-core.
 
+mod adversary;
 mod convert;
 mod disturbance;
 mod dynamics;
@@ -46,6 +47,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyVortexField>()?;
     m.add_class::<sim::PyGridField>()?;
     m.add_class::<sim::PyRollout>()?;
+    m.add_class::<adversary::PyAdversary>()?;
     m.add_class::<feedback::PyHoldRule>()?;
     m.add_class::<disturbance::PyDisturbanceBoxes>()?;
     m.add_class::<estimator::PyLssvm>()?;
@@ -53,6 +55,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::rollouts, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_field_from_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(adversary::adversaries, m)?)?;
+    m.add_function(wrap_pyfunction!(adversary::_adversary_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(dynamics::_dynamics_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(planner::_planner_from_bytes, m)?)?;
     Ok(())

@@ -9,14 +9,14 @@ use pyo3::types::{PyDict, PyTuple};
 use safeplan_core::planner::{EpochParams, SolveReport};
 use safeplan_core::planner::{OptionValue, Planner, PlannerSettings, Status, SAMPLES_WITHOUT_LIMIT};
 use safeplan_core::sets::DisturbanceSet;
-use safeplan_core::sim::rollout::rollout;
+use safeplan_core::sim::rollout::{rollout, Starts};
 
 use crate::convert::{py_float, py_float_sig, states, to_matrix};
 use crate::disturbance::PyDisturbanceBoxes;
 use crate::dynamics::{dynamics_object, dynamics_of};
 use crate::errors::{IntoPy, InvalidParameterError};
 use crate::geometry::{region_of, shape_object, PyWorld};
-use crate::sim::{native_disturbance, sim_settings, PyRollout};
+use crate::sim::{native_disturbance, not_native, sim_settings, PyRollout};
 use pyo3::types::PyString;
 
 /// Length of one piece of work between checks for Ctrl-C.
@@ -647,11 +647,12 @@ impl PyPlanner {
     /// ----------
     /// start : array_like, shape (state_dim,)
     ///     A free start state.
-    /// disturbance : UniformField, VortexField, GridField, "adversarial" or None
-    ///     The true disturbance. ``"adversarial"`` pushes with norm
-    ///     :attr:`disturbance_bound` against the steepest descent of the planner's own
-    ///     time to goal (``E^T grad T``, central differences), re-aimed every control
-    ///     period: the worst case the game guards against. ``None``: no disturbance.
+    /// disturbance : UniformField, VortexField, GridField, Adversary, "adversarial" or None
+    ///     The true disturbance. An :class:`Adversary` is a member of the suite of
+    ///     :func:`adversaries`. ``"adversarial"`` pushes with the set's full extent
+    ///     (norm :attr:`disturbance_bound` for a ball) against the steepest descent of
+    ///     the planner's own time to goal (``E^T grad T``, central differences),
+    ///     re-aimed every control period. ``None``: no disturbance.
     /// dt_secs : float, optional
     ///     RK4 step; default a tenth of the control period.
     /// control_period_secs : float, optional
@@ -660,10 +661,14 @@ impl PyPlanner {
     ///     Recording period; default the control period.
     /// max_time_secs : float, optional
     ///     Time-out; default 20 s.
+    /// allow_uncertified : bool, default False
+    ///     Fly a start the planner does not certify (``time_to_goal(start)`` is ``inf``)
+    ///     instead of raising; the result's :attr:`Rollout.certified` is then ``False``.
     ///
     /// Returns
     /// -------
     /// Rollout
+    ///     With :attr:`Rollout.certified` and :attr:`Rollout.certified_time` of the start.
     ///
     /// Raises
     /// ------
@@ -671,11 +676,14 @@ impl PyPlanner {
     ///     No epoch has completed yet.
     /// InvalidProblemError
     ///     ``start`` is in collision or outside the state box.
+    /// UncertifiedStartError
+    ///     The planner does not certify ``start`` and ``allow_uncertified`` is false.
     /// DimensionError
     ///     ``start`` has the wrong length, or the field the wrong dimension.
     /// InvalidParameterError
     ///     Non-finite values, non-positive periods, or an unknown ``disturbance``.
-    #[pyo3(signature = (start, disturbance = None, *, dt_secs = None, control_period_secs = None, sensor_period_secs = None, max_time_secs = None))]
+    #[pyo3(signature = (start, disturbance = None, *, dt_secs = None, control_period_secs = None, sensor_period_secs = None, max_time_secs = None, allow_uncertified = false))]
+    #[allow(clippy::too_many_arguments)]
     fn rollout(
         &self,
         py: Python<'_>,
@@ -685,15 +693,15 @@ impl PyPlanner {
         control_period_secs: Option<f64>,
         sensor_period_secs: Option<f64>,
         max_time_secs: Option<f64>,
+        allow_uncertified: bool,
     ) -> PyResult<PyRollout> {
         let dim = self.inner.problem().state_dim();
         let start = crate::convert::vector(start, "start", Some(dim))?;
         let settings = sim_settings(&self.inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;
-        let disturbance = native_disturbance(disturbance, self.disturbance_bound()).ok_or_else(|| {
-            InvalidParameterError::new_err("disturbance must be None, 'adversarial', or a UniformField, VortexField or GridField")
-        })?;
+        let disturbance = native_disturbance(disturbance, &self.inner)?.ok_or_else(not_native)?;
         let inner = &self.inner;
-        let rollout = py.detach(|| rollout(inner, &start, &disturbance, &settings)).py()?;
+        let starts = if allow_uncertified { Starts::Any } else { Starts::Certified };
+        let rollout = py.detach(|| rollout(inner, &start, &disturbance, &settings, starts)).py()?;
         Ok(PyRollout { rollout, state_dim: dim, control_dim: self.inner.problem().dynamics.control_dim() })
     }
 

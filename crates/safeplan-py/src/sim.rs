@@ -282,15 +282,31 @@ impl PyRollout {
         self.rollout.min_clearance
     }
 
+    /// Whether the planner certified the start (a finite ``time_to_goal`` there).
+    ///
+    /// ``False`` only for runs flown with ``allow_uncertified=True``, or of a controller
+    /// other than the planner's feedback from an uncertified start.
+    #[getter]
+    fn certified(&self) -> bool {
+        self.rollout.certified
+    }
+
+    /// The planner's ``time_to_goal`` at the start in seconds; ``inf`` if it certifies none.
+    #[getter]
+    fn certified_time(&self) -> f64 {
+        self.rollout.certified_time
+    }
+
     fn __repr__(&self) -> String {
         let r = &self.rollout;
         format!(
-            "Rollout(reached={}, collided={}, exited={}, time_to_goal={}, min_clearance={}, states={})",
+            "Rollout(reached={}, collided={}, exited={}, time_to_goal={}, min_clearance={}, certified={}, states={})",
             py_bool(r.reached),
             py_bool(r.collided),
             py_bool(r.exited),
             py_float_sig(r.time_to_goal, 4),
             py_float_sig(r.min_clearance, 4),
+            py_bool(r.certified),
             shape_str(&[r.times.len(), self.state_dim])
         )
     }
@@ -308,11 +324,23 @@ pub fn sim_settings(
     SimTiming { dt_secs, control_period_secs, sensor_period_secs, max_time_secs }.settings(h).py()
 }
 
-/// A native disturbance: `None`, `"adversarial"` (of norm `radius`) or a field object.
-pub fn native_disturbance(obj: Option<&Bound<'_, PyAny>>, radius: f64) -> Option<RolloutDisturbance> {
-    match obj {
+/// A native disturbance: `None`, `"adversarial"` (the planner's gradient adversary at its
+/// full bound), an [`crate::adversary::PyAdversary`] or a field object; `Ok(None)` for
+/// anything else.
+pub fn native_disturbance(obj: Option<&Bound<'_, PyAny>>, planner: &Planner) -> PyResult<Option<RolloutDisturbance>> {
+    Ok(match obj {
         None => Some(RolloutDisturbance::Zero),
-        Some(o) if o.extract::<String>().is_ok_and(|s| s == "adversarial") => Some(RolloutDisturbance::Adversarial { radius }),
-        Some(o) => field_of(o).map(RolloutDisturbance::Field),
-    }
+        Some(o) if o.extract::<String>().is_ok_and(|s| s == "adversarial") => Some(RolloutDisturbance::adversarial(planner).py()?),
+        Some(o) => match o.cast::<crate::adversary::PyAdversary>() {
+            Ok(a) => Some(RolloutDisturbance::Adversary(a.get().adversary.clone())),
+            Err(_) => field_of(o).map(RolloutDisturbance::Field),
+        },
+    })
+}
+
+/// The error for a disturbance that is not native.
+pub fn not_native() -> PyErr {
+    crate::errors::InvalidParameterError::new_err(
+        "disturbance must be None, 'adversarial', an Adversary, or a UniformField, VortexField or GridField",
+    )
 }

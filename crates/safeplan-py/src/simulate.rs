@@ -6,14 +6,16 @@ use std::cell::RefCell;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use safeplan_core::planner::Planner;
-use safeplan_core::sim::rollout::{rollout, rollouts as core_rollouts, RolloutDisturbance};
+use safeplan_core::sim::adversary::AdversaryKind;
+use safeplan_core::sim::feedback::Feedback;
+use safeplan_core::sim::rollout::{certify, rollout, rollouts as core_rollouts, RolloutDisturbance, Starts};
 use safeplan_core::sim::{simulate as core_simulate, Rollout};
 use safeplan_core::Error;
 
 use crate::convert::{matrix, vector};
-use crate::errors::{IntoPy, InvalidParameterError};
+use crate::errors::{DimensionError, IntoPy, InvalidParameterError};
 use crate::planner::PyPlanner;
-use crate::sim::{native_disturbance, sim_settings, PyRollout};
+use crate::sim::{native_disturbance, not_native, sim_settings, PyRollout};
 
 /// Starts simulated between checks for Ctrl-C in `rollouts`.
 const ROLLOUT_CHUNK: usize = 32;
@@ -36,26 +38,34 @@ fn rollout_object(planner: &Planner, rollout: Rollout) -> PyRollout {
 ///     ``controller`` is given.
 /// start : array_like, shape (state_dim,)
 ///     A free start state.
-/// disturbance : None, "adversarial", UniformField, VortexField, GridField or callable
-///     The true disturbance: ``None`` is zero; ``"adversarial"`` (the planner's feedback
-///     only) as in :meth:`Planner.rollout`; a callable ``d(t, position)`` returning
-///     ``(disturbance_dim,)`` values is the slow path.
+/// disturbance : None, str, Adversary, UniformField, VortexField, GridField or callable
+///     The true disturbance: ``None`` is zero; ``"adversarial"`` and the gradient
+///     :class:`Adversary` (the planner's feedback only) as in :meth:`Planner.rollout`; a
+///     callable ``d(t, position)`` returning ``(disturbance_dim,)`` values is the slow path.
 /// controller : callable, optional
 ///     ``controller(t, state) -> control`` of shape ``(control_dim,)``, called once per
-///     control period.
+///     control period. Without it the planner's feedback is driven with the held-input
+///     rule of :meth:`Planner.rollout`, whatever the disturbance.
 /// dt_secs, control_period_secs, sensor_period_secs : float, optional
 ///     As in :meth:`Planner.rollout`.
 /// max_time_secs : float, default 20.0
 ///     Time-out.
+/// allow_uncertified : bool, default False
+///     Drive the planner's feedback from a start it does not certify instead of raising
+///     (no effect with ``controller``, which is never refused).
 ///
 /// Returns
 /// -------
 /// Rollout
+///     With the start's :attr:`Rollout.certified` and :attr:`Rollout.certified_time`.
 ///
 /// Raises
 /// ------
 /// InvalidProblemError
 ///     The start is in collision or outside the state box.
+/// UncertifiedStartError
+///     The planner's feedback is driven from a start it does not certify and
+///     ``allow_uncertified`` is false.
 /// InvalidParameterError
 ///     Invalid periods or an unknown kind of disturbance or controller.
 /// DimensionError
@@ -64,7 +74,7 @@ fn rollout_object(planner: &Planner, rollout: Rollout) -> PyRollout {
 ///     The planner has not been solved.
 #[pyfunction]
 #[pyo3(signature = (planner, start, disturbance = None, *, controller = None, dt_secs = None,
-    control_period_secs = None, sensor_period_secs = None, max_time_secs = None))]
+    control_period_secs = None, sensor_period_secs = None, max_time_secs = None, allow_uncertified = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate(
     py: Python<'_>,
@@ -76,18 +86,25 @@ pub fn simulate(
     control_period_secs: Option<f64>,
     sensor_period_secs: Option<f64>,
     max_time_secs: Option<f64>,
+    allow_uncertified: bool,
 ) -> PyResult<PyRollout> {
     let inner = &planner.inner;
     let problem = inner.problem();
     let start = vector(start, "start", Some(problem.state_dim()))?;
     let settings = sim_settings(inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;
-    let native = native_disturbance(disturbance, planner.disturbance_bound());
+    let native = native_disturbance(disturbance, inner)?;
+    let starts = if allow_uncertified || controller.is_some() { Starts::Any } else { Starts::Certified };
     if let (None, Some(d)) = (controller, &native) {
-        let rollout = py.detach(|| rollout(inner, &start, d, &settings)).py()?;
+        let rollout = py.detach(|| rollout(inner, &start, d, &settings, starts)).py()?;
         return Ok(rollout_object(inner, rollout));
     }
-    if matches!(native, Some(RolloutDisturbance::Adversarial { .. })) {
-        return Err(InvalidParameterError::new_err("the 'adversarial' disturbance needs the planner's own feedback (controller=None)"));
+    if let Some(RolloutDisturbance::Adversary(a)) = &native {
+        if matches!(a.kind(), AdversaryKind::Gradient) {
+            return Err(InvalidParameterError::new_err("the gradient adversary needs the planner's own feedback (controller=None)"));
+        }
+        if a.dim() != problem.dynamics.disturbance_dim() || a.position_dim() != problem.position_dim() {
+            return Err(DimensionError::new_err("the adversary was built for a problem of other dimensions"));
+        }
     }
     if let Some(c) = controller {
         if !c.is_callable() {
@@ -96,9 +113,12 @@ pub fn simulate(
     }
     if native.is_none() && !disturbance.is_some_and(|d| d.is_callable()) {
         return Err(InvalidParameterError::new_err(
-            "disturbance must be None, 'adversarial', a UniformField, VortexField or GridField, or a callable d(t, position)",
+            "disturbance must be None, 'adversarial', an Adversary, a UniformField, VortexField or GridField, or a callable d(t, position)",
         ));
     }
+    let certified_time = certify(inner, &start, starts, None).py()?;
+    // The planner's feedback applies the held-input rule of every native closed loop.
+    let mut feedback = Feedback::new(inner).py()?;
     // Python callbacks: run with the GIL held; the first exception they raise ends the run.
     let failure: RefCell<Option<PyErr>> = RefCell::new(None);
     let keep = |e: PyErr| {
@@ -109,7 +129,7 @@ pub fn simulate(
     let p = problem.dynamics.disturbance_dim();
     let mut control = |t: f64, x: &[f64]| -> safeplan_core::Result<Vec<f64>> {
         match controller {
-            None => inner.control(x),
+            None => feedback.control(t, x),
             Some(c) => {
                 let u = c.call1((t, PyArray1::from_slice(py, x))).map_err(keep)?;
                 let u = vector(&u, "controller(t, state)", Some(m)).map_err(keep)?;
@@ -119,7 +139,8 @@ pub fn simulate(
     };
     let mut field = |t: f64, pos: &[f64], d: &mut [f64]| match (&native, disturbance) {
         (Some(RolloutDisturbance::Field(f)), _) => f.eval(pos, d),
-        (Some(_), _) => d.iter_mut().for_each(|v| *v = 0.0),
+        (Some(RolloutDisturbance::Adversary(a)), _) => a.eval(t, pos, d).unwrap_or_else(|_| d.iter_mut().for_each(|v| *v = 0.0)),
+        (Some(RolloutDisturbance::Zero), _) => d.iter_mut().for_each(|v| *v = 0.0),
         (None, Some(f)) => {
             if failure.borrow().is_some() {
                 return d.iter_mut().for_each(|v| *v = 0.0);
@@ -139,7 +160,10 @@ pub fn simulate(
     if let Some(e) = failure.into_inner() {
         return Err(e);
     }
-    Ok(rollout_object(inner, result.py()?))
+    let mut run = result.py()?;
+    run.certified = certified_time.is_finite();
+    run.certified_time = certified_time;
+    Ok(rollout_object(inner, run))
 }
 
 /// Runs of the planner's feedback from many starts, in parallel on all cores.
@@ -153,12 +177,14 @@ pub fn simulate(
 ///     A solved planner.
 /// starts : array_like, shape (m, state_dim)
 ///     Free start states, one per row.
-/// disturbance : None, "adversarial", UniformField, VortexField or GridField
+/// disturbance : None, "adversarial", Adversary, UniformField, VortexField or GridField
 ///     The true disturbance, native only (see :meth:`Planner.rollout`).
 /// dt_secs, control_period_secs, sensor_period_secs : float, optional
 ///     As in :meth:`Planner.rollout`.
 /// max_time_secs : float, default 20.0
 ///     Time-out of each run.
+/// allow_uncertified : bool, default False
+///     Fly starts the planner does not certify instead of raising.
 ///
 /// Returns
 /// -------
@@ -168,6 +194,9 @@ pub fn simulate(
 /// ------
 /// InvalidProblemError
 ///     A start is in collision or outside the state box.
+/// UncertifiedStartError
+///     A start is not certified and ``allow_uncertified`` is false; the message names the
+///     first such row. Every start is checked before any is flown.
 /// InvalidParameterError
 ///     Invalid periods or a disturbance that is not native.
 /// DimensionError
@@ -176,7 +205,7 @@ pub fn simulate(
 ///     The planner has not been solved.
 #[pyfunction]
 #[pyo3(signature = (planner, starts, disturbance = None, *, dt_secs = None, control_period_secs = None,
-    sensor_period_secs = None, max_time_secs = None))]
+    sensor_period_secs = None, max_time_secs = None, allow_uncertified = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn rollouts(
     py: Python<'_>,
@@ -187,17 +216,21 @@ pub fn rollouts(
     control_period_secs: Option<f64>,
     sensor_period_secs: Option<f64>,
     max_time_secs: Option<f64>,
+    allow_uncertified: bool,
 ) -> PyResult<Vec<PyRollout>> {
     let inner = &planner.inner;
     let n = inner.problem().state_dim();
     let (data, _, _) = matrix(starts, "starts", Some(n))?;
     let settings = sim_settings(inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;
-    let d = native_disturbance(disturbance, planner.disturbance_bound()).ok_or_else(|| {
-        InvalidParameterError::new_err("disturbance must be None, 'adversarial', or a UniformField, VortexField or GridField")
-    })?;
+    let d = native_disturbance(disturbance, inner)?.ok_or_else(not_native)?;
+    let allow = if allow_uncertified { Starts::Any } else { Starts::Certified };
+    // Every start is checked before any is flown, so the error names the first bad row.
+    for (i, x) in data.chunks(n).enumerate() {
+        certify(inner, x, allow, Some(i)).py()?;
+    }
     let mut out = Vec::with_capacity(data.len() / n);
     for chunk in data.chunks(ROLLOUT_CHUNK * n) {
-        let runs = py.detach(|| core_rollouts(inner, chunk, &d, &settings)).py()?;
+        let runs = py.detach(|| core_rollouts(inner, chunk, &d, &settings, Starts::Any)).py()?;
         out.extend(runs.into_iter().map(|r| rollout_object(inner, r)));
         py.check_signals()?;
     }

@@ -173,7 +173,8 @@ def run_scenario(
     # Where the flown gain comes from: the prior game refined to the full sample budget.
     refined = [g for g in controller._games if g.kind == "prior" and g.converged(s.max_samples)]
     refined_time = (_number(refined[0].planner.rollout(start, s.field,
-                                                       max_time_secs=HORIZON_SECS).time_to_goal)
+                                                       max_time_secs=HORIZON_SECS,
+                                                       allow_uncertified=True).time_to_goal)
                     if refined else None)
     summary: dict[str, Any] = {
         "scenario": s.source,
@@ -217,8 +218,9 @@ def _evaluate(controller: AnytimeController, s: Any, count: int, sup: float) -> 
     reference.solve(max_samples=s.max_samples)
     starts = sample_starts(final, count, seed=s.seed + 1)
     mine: MonteCarloResult = monte_carlo(final, starts, s.field, max_time_secs=HORIZON_SECS)
+    # The reference game may not certify every start of the final one's basin: fly them all.
     theirs: MonteCarloResult = monte_carlo(reference, starts, s.field,
-                                           max_time_secs=HORIZON_SECS)
+                                           max_time_secs=HORIZON_SECS, allow_uncertified=True)
     both = mine.reached & theirs.reached
     ratio = (float(mine.time_to_goal[both].mean() / theirs.time_to_goal[both].mean())
              if both.any() else math.nan)

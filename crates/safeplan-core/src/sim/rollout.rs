@@ -63,8 +63,13 @@ pub fn rollout(
     Ok(run)
 }
 
-/// The start's time to goal, or the error that refuses it.
-fn certify(planner: &Planner, start: &[f64], starts: Starts, index: Option<usize>) -> Result<f64> {
+/// The planner's time to goal at `start`, or the error that refuses the start: not a free
+/// state of the right length, or (with [`Starts::Certified`]) not certified; `index` is the
+/// start's row among several, for the error.
+///
+/// # Errors
+/// As described, and an unsolved planner.
+pub fn certify(planner: &Planner, start: &[f64], starts: Starts, index: Option<usize>) -> Result<f64> {
     let problem = planner.problem();
     let n = problem.state_dim();
     if start.len() != n {
