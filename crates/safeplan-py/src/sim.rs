@@ -332,7 +332,7 @@ pub fn native_disturbance(obj: Option<&Bound<'_, PyAny>>, planner: &Planner) -> 
         None => Some(RolloutDisturbance::Zero),
         Some(o) if o.extract::<String>().is_ok_and(|s| s == "adversarial") => Some(RolloutDisturbance::adversarial(planner).py()?),
         Some(o) => match o.cast::<crate::adversary::PyAdversary>() {
-            Ok(a) => Some(RolloutDisturbance::Adversary(a.get().adversary.clone())),
+            Ok(a) => Some(RolloutDisturbance::Adversary(Box::new(a.get().adversary.clone()))),
             Err(_) => field_of(o).map(RolloutDisturbance::Field),
         },
     })

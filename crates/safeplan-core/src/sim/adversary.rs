@@ -129,7 +129,7 @@ impl Adversary {
                     let norm = v.iter().map(|a| a * a).sum::<f64>().sqrt();
                     if v.len() != dim {
                         Err(Error::dims("direction", format!("length {dim}"), format!("length {}", v.len())))
-                    } else if !((norm - 1.0).abs() < 1e-9) {
+                    } else if (norm - 1.0).abs() >= 1e-9 || !norm.is_finite() {
                         Err(Error::invalid("direction", format!("must be a unit vector, got norm {norm}")))
                     } else {
                         Ok(())
@@ -459,7 +459,7 @@ pub fn suite(planner: &Planner, options: &SuiteOptions) -> Result<Vec<Adversary>
                 out.push(make(format!("vertex-{j}"), AdversaryKind::Constant { aim: Aim::Vertex(j) })?);
             }
             let all = (1usize << p) - 1;
-            (Some((Aim::Vertex(0), Aim::Vertex(all))), (p >= 2).then(|| (Aim::Vertex(1), Aim::Vertex(2))))
+            (Some((Aim::Vertex(0), Aim::Vertex(all))), (p >= 2).then_some((Aim::Vertex(1), Aim::Vertex(2))))
         }
     };
     if p == world.dim() {

@@ -19,7 +19,7 @@ pub enum RolloutDisturbance {
     Field(Field),
     /// A member of the adversary suite ([`super::adversary`]); the gradient adversary is
     /// re-aimed at every control period with the planner being flown.
-    Adversary(Adversary),
+    Adversary(Box<Adversary>),
 }
 
 impl RolloutDisturbance {
@@ -28,7 +28,7 @@ impl RolloutDisturbance {
     /// # Errors
     /// As [`Adversary::gradient`].
     pub fn adversarial(planner: &Planner) -> Result<Self> {
-        Ok(RolloutDisturbance::Adversary(Adversary::gradient(planner, 1.0)?))
+        Ok(RolloutDisturbance::Adversary(Box::new(Adversary::gradient(planner, 1.0)?)))
     }
 }
 
@@ -104,7 +104,7 @@ fn fly(planner: &Planner, start: &[f64], disturbance: &RolloutDisturbance, setti
         _ => {}
     }
     let gradient = match disturbance {
-        RolloutDisturbance::Adversary(a) if matches!(a.kind(), AdversaryKind::Gradient) => Some(a),
+        RolloutDisturbance::Adversary(a) if matches!(a.kind(), AdversaryKind::Gradient) => Some(a.as_ref()),
         _ => None,
     };
     let held = std::cell::RefCell::new(vec![0.0; p]);
