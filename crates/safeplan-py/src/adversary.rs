@@ -186,7 +186,8 @@ pub fn _adversary_from_bytes(data: Vec<u8>, planner: Option<Py<PyPlanner>>) -> P
 /// >>> [a.name for a in suite][:2]  # doctest: +SKIP
 /// ['vertex-0', 'vertex-1']
 #[pyfunction]
-#[pyo3(signature = (planner, *, scale = DEFAULT_SCALE, period_secs = None, seeds = vec![0, 1, 2]))]
+#[pyo3(signature = (planner, *, scale = DEFAULT_SCALE, period_secs = None, seeds = vec![0, 1, 2]),
+    text_signature = "(planner, *, scale=0.99, period_secs=None, seeds=(0, 1, 2))")]
 pub fn adversaries(
     py: Python<'_>,
     planner: Bound<'_, PyPlanner>,
