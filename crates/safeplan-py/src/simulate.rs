@@ -100,7 +100,9 @@ pub fn simulate(
     }
     if let Some(RolloutDisturbance::Adversary(a)) = &native {
         if matches!(a.kind(), AdversaryKind::Gradient) {
-            return Err(InvalidParameterError::new_err("the gradient adversary needs the planner's own feedback (controller=None)"));
+            return Err(InvalidParameterError::new_err(
+                "the 'adversarial' disturbance (the gradient adversary) needs the planner's own feedback (controller=None)",
+            ));
         }
         if a.dim() != problem.dynamics.disturbance_dim() || a.position_dim() != problem.position_dim() {
             return Err(DimensionError::new_err("the adversary was built for a problem of other dimensions"));
