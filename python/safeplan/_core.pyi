@@ -1038,7 +1038,8 @@ class SolveReport:
 
     @property
     def status(self) -> Literal["converged", "time_limit", "unreachable"]:
-        """How the call ended.
+        """How the call ended (``"time_limit"`` in the progress reports of a callback:
+        the work so far stopped at the end of a slice).
 
         ``"converged"``
             All requested samples are in and their fixed point is solved.
