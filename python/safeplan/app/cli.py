@@ -11,6 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..controller import MAX_SAMPLES
+
 __all__ = ["main"]
 
 DEFAULT_OUT = "safeplan-demo"
@@ -35,7 +37,7 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument("--episodes", type=int, default=None, metavar="K",
                       help="number of episodes (default: the scenario's, 8)")
     demo.add_argument("--max-samples", type=int, default=None, metavar="N",
-                      help="sample budget of every game (default: the scenario's, 16000)")
+                      help=f"sample budget of every game (default: the scenario's, {MAX_SAMPLES})")
     demo.add_argument("--monte-carlo", type=int, default=None, metavar="M",
                       help="random starts of the final evaluation (default: 200; 0 skips it)")
 

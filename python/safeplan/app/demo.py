@@ -36,7 +36,8 @@ def run_demo(
     out_dir : str or path-like
     seed : int, default 0
     episodes, max_samples : int, optional
-        Override the scenario's values (8 episodes, 16000 samples per game).
+        Override the scenario's values (8 episodes,
+        :data:`safeplan.controller.MAX_SAMPLES` samples per game).
     monte_carlo_starts : int, optional
         Starts of the final evaluation (default 200).
     progress : bool, default True

@@ -64,7 +64,7 @@ required.
         Significance level of the estimator's confidence bands.
     ``seed`` : int >= 0, default 0
 ``[planner]`` (optional)
-    ``max_samples`` : int >= 10, default 16000
+    ``max_samples`` : int >= 10, default :data:`safeplan.controller.MAX_SAMPLES`
         Sample budget of every game.
     ``first_episode_samples`` : int in [10, max_samples], default 2000
         Samples of the first plan, made before any data.
@@ -86,6 +86,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _core
+from ..controller import MAX_SAMPLES
 from ..exceptions import SafeplanError, ScenarioError
 
 if sys.version_info >= (3, 11):
@@ -102,7 +103,7 @@ __all__ = [
 ]
 
 #: The embedded default scenario (benchmark B2 of docs/design.md with a vortex), as TOML text.
-DEFAULT_SCENARIO = """\
+DEFAULT_SCENARIO = f"""\
 # safeplan default scenario: the unit square with a wall rising from the bottom
 # edge, a disk goal behind it, a single integrator and a vortex disturbance.
 # Format: the docstring of safeplan.app.scenario (help(safeplan.app.scenario)).
@@ -112,7 +113,7 @@ lower = [0.0, 0.0]            # workspace box, lower corner
 upper = [1.0, 1.0]            # workspace box, upper corner
 robot_radius = 0.0            # a point robot
 obstacles = [
-  { type = "box", lower = [0.4, -0.1], upper = [0.6, 0.7] },   # the wall
+  {{ type = "box", lower = [0.4, -0.1], upper = [0.6, 0.7] }},   # the wall
 ]
 
 [goal]                        # in workspace (position) coordinates
@@ -140,7 +141,7 @@ alpha = 0.05                  # significance level of the estimator's confidence
 seed = 0                      # seeds the planners' samplers
 
 [planner]                     # optional
-max_samples = 16000           # sample budget of every game
+max_samples = {MAX_SAMPLES:<16}# sample budget of every game
 first_episode_samples = 2000  # samples of the first plan, before any data
 scheme = "nearest"            # any other key is a keyword option of safeplan.Planner
 """
@@ -165,7 +166,7 @@ _FIELD_KEYS = {
     "grid": (("lower", "upper", "values"), ()),
 }
 _RUN_DEFAULTS = {"episodes": 8, "alpha": 0.05, "seed": 0}
-_PLANNER_DEFAULTS = {"max_samples": 16000, "first_episode_samples": 2000}
+_PLANNER_DEFAULTS = {"max_samples": MAX_SAMPLES, "first_episode_samples": 2000}
 
 
 @dataclass(frozen=True, eq=False)
