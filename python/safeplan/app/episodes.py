@@ -24,12 +24,12 @@ from .. import _core
 from ..controller import AnytimeController
 from ..simulation import MonteCarloResult, monte_carlo, sample_starts
 
-__all__ = ["HORIZON_SECS", "MONTE_CARLO_STARTS", "run_scenario", "true_bound"]
+__all__ = ["MONTE_CARLO_STARTS", "run_scenario", "true_bound"]
 
 #: Random starts of the final Monte Carlo evaluation.
 MONTE_CARLO_STARTS = 200
-#: Episodes end after this long without reaching the goal.
-HORIZON_SECS = 20.0
+# Episodes and evaluation rollouts that do not reach the goal end at the native default
+# time-out (``max_time_secs`` of :func:`~safeplan.simulate`, stated once in the core).
 
 
 def _number(value: Any) -> float | None:
@@ -141,7 +141,7 @@ def run_scenario(
             bound = controller.active_bound
             planner = controller.active_planner
             guaranteed = float(planner.time_to_goal(start))
-            run = controller.drive(start, s.field, max_time_secs=HORIZON_SECS)
+            run = controller.drive(start, s.field)
             fallbacks = sum(e["event"] == "fallback" for e in controller.events[events_before:])
             used = [bound] + [e["to"] for e in controller.events[events_before:]
                               if e["event"] in ("switch", "fallback")]
@@ -173,7 +173,6 @@ def run_scenario(
     # Where the flown gain comes from: the prior game refined to the full sample budget.
     refined = [g for g in controller._games if g.kind == "prior" and g.converged(s.max_samples)]
     refined_time = (_number(refined[0].planner.rollout(start, s.field,
-                                                       max_time_secs=HORIZON_SECS,
                                                        allow_uncertified=True).time_to_goal)
                     if refined else None)
     summary: dict[str, Any] = {
@@ -217,10 +216,10 @@ def _evaluate(controller: AnytimeController, s: Any, count: int, sup: float) -> 
     reference = final.derive(disturbance_bound=sup) if controller.active_bound != sup else final
     reference.solve(max_samples=s.max_samples)
     starts = sample_starts(final, count, seed=s.seed + 1)
-    mine: MonteCarloResult = monte_carlo(final, starts, s.field, max_time_secs=HORIZON_SECS)
+    mine: MonteCarloResult = monte_carlo(final, starts, s.field)
     # The reference game may not certify every start of the final one's basin: fly them all.
     theirs: MonteCarloResult = monte_carlo(reference, starts, s.field,
-                                           max_time_secs=HORIZON_SECS, allow_uncertified=True)
+                                           allow_uncertified=True)
     both = mine.reached & theirs.reached
     ratio = (float(mine.time_to_goal[both].mean() / theirs.time_to_goal[both].mean())
              if both.any() else math.nan)
