@@ -32,7 +32,7 @@ def weak_with_strong_corner():
 def learned():
     """A controller that has learned the weak field along the path from START."""
     field = weak_with_strong_corner()
-    c = sp.AnytimeController(*problem(), conservative_bound=0.5, max_samples=8000)
+    c = sp.AnytimeController(*problem(), conservative_bound=0.5, max_samples=8000, sets="ball")
     for k in range(3):
         c.advance(samples=2000 if k == 0 else None)
         c.select(START)
@@ -78,11 +78,14 @@ def test_fallback_keeps_the_robot_safe_where_the_learned_bound_is_wrong(learned)
 def test_switch_only_to_converged_games_and_control_is_not_blocked():
     world, dyn, goal = problem()
     field = sp.UniformField([0.15, 0.0])
-    with sp.AnytimeController(world, dyn, goal, conservative_bound=0.5, max_samples=6000) as c:
+    with sp.AnytimeController(world, dyn, goal, conservative_bound=0.5, max_samples=6000,
+                              sets="ball") as c:
         with pytest.raises(sp.NotFittedError):
             c.control(START)
         c.advance(samples=1500)
         c.drive(START, field)
+        c.drive(START, field)  # one run gives fewer samples than a learned set needs (30)
+        assert c.n_observations >= 30
         # The refit and the next game run while control(x) keeps answering from the prior.
         worker = threading.Thread(target=c.advance, kwargs={"time_budget_secs": 30.0})
         worker.start()
@@ -100,8 +103,10 @@ def test_switch_only_to_converged_games_and_control_is_not_blocked():
         assert [g["converged"] for g in games] == [False, True, True]
         assert c.select(START) == games[2]["bound"] < 0.2
         # Until converged, the tighter game is never selected.
-        c2 = sp.AnytimeController(world, dyn, goal, conservative_bound=0.5, max_samples=6000)
+        c2 = sp.AnytimeController(world, dyn, goal, conservative_bound=0.5, max_samples=6000,
+                                  sets="ball")
         c2.advance(samples=1500)
+        c2.drive(START, field)
         c2.drive(START, field)
         c2.advance(time_budget_secs=0.0)  # starts the refit only
         assert c2.select(START) == 0.5
@@ -115,10 +120,23 @@ def test_state_dependent_boxes_games():
                               sets="boxes") as c:
         c.advance(samples=2000)
         c.drive(START, field)
+        c.drive(START, field)
         c.advance()
         kinds = [g["kind"] for g in c.bank]
         assert kinds == ["prior", "prior", "boxes"]
-        c.select(START)
+        # The learned set lies in the prior ball: its bound is R (the ball applies beyond the
+        # data), never the box corner R√2, and it is chosen over the prior at equal bound.
+        assert c.bank[2]["bound"] <= 0.5
+        assert c.select(START) == c.bank[2]["bound"] and c.bank[2]["active"]
+        prior, learned = c._games[1].planner, c._games[2].planner
+        # Beyond the data the learned game plays the prior's own polygon, so it equals the prior
+        # there; near the path the clipped polygon's vertices differ from the prior's and the
+        # discrete values need not be ordered (measured: 0.55 % of the samples up to 0.05 s
+        # slower, mean 0.98097 against 0.98107 s).
+        a, b = learned.sample_times, prior.sample_times
+        assert np.isfinite(a).sum() >= np.isfinite(b).sum()
+        fin = np.isfinite(a) & np.isfinite(b)
+        assert (a[fin] > b[fin] + 1e-12).mean() < 0.02 and a[fin].mean() <= b[fin].mean()
         run = c.drive(START, field)
         assert run.reached and not run.collided
 
@@ -166,3 +184,69 @@ def test_drive_holds_the_certified_input_between_certified_states():
             assert stateless.collided or stateless.exited
             run = c.drive(start)
             assert run.reached and not run.collided and not run.exited
+
+
+def wall_with_gap():
+    """A wall across the square with a gap of 0.12 at mid-height, the goal behind it."""
+    world = sp.World(lower=[0, 0], upper=[1, 1], obstacles=[
+        sp.Box(lower=[0.45, -0.1], upper=[0.55, 0.44]),
+        sp.Box(lower=[0.45, 0.56], upper=[0.55, 1.1]),
+    ])
+    return world, sp.SingleIntegrator(dim=2, max_speed=1.0), sp.Ball(center=[0.85, 0.5],
+                                                                     radius=0.08)
+
+
+def jet_through_the_gap():
+    """0.03 to the right everywhere, but 0.45 across the route in front of the gap."""
+    g = np.linspace(0, 1, 21)
+    x, y = np.meshgrid(g, g, indexing="ij")
+    values = np.zeros((21, 21, 2))
+    values[..., 0] = 0.03
+    jet = (x >= 0.3) & (x <= 0.5) & (y >= 0.3) & (y <= 0.7)
+    values[jet, 0] = 0.0
+    values[jet, 1] = 0.45
+    return sp.GridField([0, 0], [1, 1], values)
+
+
+def test_an_uncertified_start_is_refused_or_refined_never_flown_silently():
+    """The issue's case: at the first episode's 2000 samples the prior game (R = 0.5) does not
+    certify the start in front of the gap, and flying it anyway collides."""
+    field = jet_through_the_gap()
+    start = [0.1, 0.5]
+    with sp.AnytimeController(*wall_with_gap(), conservative_bound=0.5, max_samples=8000) as c:
+        raises_documented(lambda: c.drive(start), sp.NotFittedError, "advance")
+        c.advance(samples=2000)
+        assert c.certifying(start) == []
+        raises_documented(lambda: c.drive(start, field), sp.UncertifiedStartError,
+                          r"capture basin .* 2000 samples.*until_certified")
+        assert c.n_observations == 0  # nothing was flown
+        flown = c.drive(start, field, allow_uncertified=True)
+        assert not flown.certified and flown.collided  # what the loop did before
+        assert any(e["event"] == "uncertified_start" for e in c.events)
+        # Refining until the start is covered: the prior game at 4000 samples certifies it.
+        result = c.advance(until_certified=start)
+        assert result["certified"] and c.why_uncertified(start) is None
+        assert c.certifying(start)[0]["samples"] == 4000
+        run = c.drive(start, field)
+        assert run.certified and run.reached and not run.collided
+    # A cap below what is needed refines and reports failure instead.
+    with sp.AnytimeController(*wall_with_gap(), conservative_bound=0.5, max_samples=8000) as c:
+        c.advance(samples=500)
+        assert not c.advance(until_certified=start, samples=2000)["certified"]
+        assert "2000 samples" in c.why_uncertified(start)
+
+
+def test_learned_sets_never_exceed_the_prior_bound():
+    """The learned game's bound is at most R: 0.5 (not the box corner 0.707), and a valid
+    prior R = 0.75 is no longer rejected as a bound of 1.06 above the control authority."""
+    field = jet_through_the_gap()
+    for prior in (0.5, 0.75):
+        with sp.AnytimeController(*problem(), conservative_bound=prior, max_samples=3000,
+                                  sets="boxes") as c:
+            c.advance(samples=3000)
+            c.drive(START, field)
+            c.drive([0.1, 0.3], field)
+            c.advance()
+            learned = [g for g in c.bank if g["kind"] == "boxes"]
+            assert learned and learned[0]["bound"] <= prior
+            assert learned[0]["converged"]

@@ -180,26 +180,35 @@ def field_fit():
 
 def test_disturbance_boxes_use_the_prior_away_from_data(field_fit):
     est = field_fit
-    assert est.coverage_radius() == pytest.approx(0.05)  # a quarter of the bandwidth
-    pts = np.array([[0.5, 0.5], [0.5, 0.53], [0.5, 0.9], [0.05, 0.05]])
+    # A quarter of the bandwidth (0.05), capped at three median data spacings (0.9 / 199).
+    assert est.coverage_radius() == pytest.approx(3 * 0.9 / 199)
+    pts = np.array([[0.5, 0.5], [0.5, 0.51], [0.5, 0.53], [0.5, 0.9], [0.05, 0.05]])
     lo, hi, covered = est.disturbance_boxes(pts, prior_bound=0.5)
+    assert covered.tolist() == [True, True, False, False, False]
+    lo, hi, covered = est.disturbance_boxes(pts[[0, 2, 3, 4]], prior_bound=0.5,
+                                            coverage_radius=0.05)
+    pts = pts[[0, 2, 3, 4]]
     assert covered.tolist() == [True, True, False, False]
     assert (lo[2:] == -0.5).all() and (hi[2:] == 0.5).all()
-    # Near the data the box holds the true value and is much tighter than the prior.
+    # Near the data the box holds the true value and is much tighter than the prior (1.0 wide);
+    # calibrated on leave-one-out residuals it covers observations, not only the mean: about
+    # ±3 noise sd (0.02) here, measured 0.13 wide.
     truth = np.array([0.1, -0.05])
     assert ((lo[:2] <= truth) & (truth <= hi[:2])).all()
-    assert (hi[:2] - lo[:2]).max() < 0.1
+    assert (hi[:2] - lo[:2]).max() < 0.15
     # Off the data the box widens by L·δ (the Lipschitz margin), L from the fit's slope.
     slope = est.lipschitz()
     assert slope.shape == (2,) and (slope >= 0).all()
-    wide_lo, wide_hi, _ = est.disturbance_boxes(pts[:2], prior_bound=0.5, lipschitz=1.0)
-    band_lo, band_hi, _ = est.disturbance_boxes(pts[:2], prior_bound=0.5, lipschitz=0.0)
+    wide_lo, wide_hi, _ = est.disturbance_boxes(pts[:2], prior_bound=0.5, lipschitz=1.0,
+                                                coverage_radius=0.05)
+    band_lo, band_hi, _ = est.disturbance_boxes(pts[:2], prior_bound=0.5, lipschitz=0.0,
+                                                coverage_radius=0.05)
     data = np.column_stack([np.linspace(0.05, 0.95, 200), np.full(200, 0.5)])
     delta = np.linalg.norm(pts[:2, None, :] - data[None], axis=2).min(axis=1)
     assert delta[1] == pytest.approx(0.03, abs=1e-3)
     assert np.allclose(band_lo - wide_lo, delta[:, None]) and np.allclose(wide_hi - band_hi,
                                                                           delta[:, None])
-    r = est.disturbance_bound(pts, prior_bound=0.5)
+    r = est.disturbance_bound(pts, prior_bound=0.5, coverage_radius=0.05)
     assert np.hypot(0.1, 0.05) < r < 0.2
     assert est.disturbance_bound(pts[2:], prior_bound=0.5) == 0.5  # nothing covered
 
@@ -230,6 +239,14 @@ def test_disturbance_field_is_conservative_and_drives_a_planner(
     wide.solve(max_samples=2000)
     t, t_prior = planner.time_to_goal([0.1, 0.1]), wide.time_to_goal([0.1, 0.1])
     assert np.isfinite(t) and t <= t_prior + 1e-12
+    # The learned set lies in the prior ball (box ∩ ball, the ball beyond the data): its bound
+    # is at most R and it is never slower than the prior ball's game on the same samples.
+    assert boxes.prior_bound == 0.3 and boxes.sup_norm <= 0.3
+    assert not boxes.contains([0.9, 0.9], [0.25, 0.25]) and boxes.contains([0.9, 0.9], [0.2, 0.2])
+    ball = sp.Planner(default_world, sp.SingleIntegrator(dim=2, max_speed=1.0), default_goal,
+                      disturbance_bound=0.3, seed=0)
+    ball.solve(max_samples=2000)
+    assert t <= ball.time_to_goal([0.1, 0.1]) + 1e-12
     assert pickle.loads(pickle.dumps(boxes)).bounds([0.4, 0.5])[0].tolist() == boxes.bounds(
         [0.4, 0.5])[0].tolist()
     raises_documented(

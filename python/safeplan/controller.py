@@ -9,6 +9,19 @@ game only once that game has converged and covers the current state, and falls
 back to a more conservative game (ultimately the prior's) as soon as a residual
 observed during a run exceeds the active game's set.
 
+A run never starts from a state no usable game certifies: :meth:`AnytimeController.drive`
+raises :class:`~safeplan.UncertifiedStartError` there (or, with
+``allow_uncertified=True``, flies and marks the rollout uncertified), and
+:meth:`AnytimeController.advance` with ``until_certified=start`` refines the
+prior game until it certifies the start.
+
+The learned sets (``sets="boxes"``, the default) are sound by construction and
+never looser than the prior: where data cover a state, the calibrated confidence
+region widened by a Lipschitz margin, intersected with the prior ball; the prior
+ball beyond (:meth:`Estimator.disturbance_field`). ``sets="ball"`` is the
+paper's mode, a global ball ``|d| ≤ r`` with ``r`` learned on the visited
+states: it holds only if the data cover the space, and is kept for reproduction.
+
 Planner and estimator run concurrently: the estimator refits in its own thread
 (its work releases the GIL) while :meth:`AnytimeController.advance` solves games,
 and :meth:`AnytimeController.control` reads converged games only, so it is never
@@ -28,7 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .estimator import Estimator
-from .exceptions import InvalidParameterError, NotFittedError
+from .exceptions import InvalidParameterError, NotFittedError, UncertifiedStartError
 from .residuals import residuals
 
 __all__ = ["AnytimeController", "Game"]
@@ -47,9 +60,10 @@ class Game:
     Attributes
     ----------
     bound : float
-        Its disturbance bound: the radius of a ball game; for a game on learned
-        boxes, the largest corner norm over the data-covered grid nodes (the prior
-        box applies elsewhere).
+        Its disturbance bound ``sup_x max_{d ∈ D(x)} |d|``: the radius of a ball
+        game; for a game on learned sets, the ``sup_norm`` of its
+        :class:`DisturbanceBoxes` (never above the prior ``R``, whose ball applies
+        beyond the data).
     kind : {"prior", "ball", "boxes"}
     planner : Planner
     boxes : DisturbanceBoxes or None
@@ -109,12 +123,13 @@ class Game:
         -------
         bool
             ``|d| <= bound + tol`` for a ball game; for a "boxes" game, ``d`` within the
-            box at ``position`` widened by ``tol``.
+            box at ``position`` widened by ``tol`` and ``|d| <= R + tol``.
         """
         if self.boxes is None:
             return float(np.linalg.norm(d)) <= self.bound + tol
         lo, hi = self.boxes.bounds(position)
-        return bool(((lo - tol <= d) & (d <= hi + tol)).all())
+        in_ball = float(np.linalg.norm(d)) <= (self.boxes.prior_bound or math.inf) + tol
+        return bool(((lo - tol <= d) & (d <= hi + tol)).all()) and in_ball
 
 
 class AnytimeController:
@@ -131,10 +146,14 @@ class AnytimeController:
         Sample budget of every game; a game has converged when solved at it.
     alpha : float, default 0.05
         Significance level of the estimator's simultaneous confidence bands.
-    sets : {"ball", "boxes"}, default "ball"
-        The games added from data: balls ``|d| ≤ r`` with ``r`` the estimator's
-        bound over the data-covered states (the paper's), or state-dependent boxes
-        (the confidence box where there is data, the prior box elsewhere).
+    sets : {"boxes", "ball"}, default "boxes"
+        The games added from data. ``"boxes"``: state-dependent learned sets, the
+        calibrated confidence box widened by a Lipschitz margin where data cover the
+        state, intersected with the prior ball, and the prior ball elsewhere
+        (:meth:`Estimator.disturbance_field`): never looser than the prior.
+        ``"ball"``: the paper's mode, balls ``|d| ≤ r`` with ``r`` the estimator's
+        bound over the visited states, played everywhere: conditional on the data
+        covering the space (far from the data it is an extrapolation).
     min_improvement : float, default 0.1
         A new ball game is added only if its bound is below ``1 − min_improvement``
         times the tightest valid one.
@@ -165,7 +184,7 @@ class AnytimeController:
         conservative_bound: float,
         max_samples: int = MAX_SAMPLES,
         alpha: float = 0.05,
-        sets: str = "ball",
+        sets: str = "boxes",
         min_improvement: float = 0.1,
         violation_tolerance: float = 0.01,
         max_fit_samples: int = 1500,
@@ -174,7 +193,7 @@ class AnytimeController:
         **planner_options: Any,
     ) -> None:
         if sets not in ("ball", "boxes"):
-            raise InvalidParameterError(f"sets must be 'ball' or 'boxes', got {sets!r}")
+            raise InvalidParameterError(f"sets must be 'boxes' or 'ball', got {sets!r}")
         for name, value, lo, hi in (
             ("alpha", alpha, 0.0, 1.0),
             ("min_improvement", min_improvement, 0.0, 1.0),
@@ -345,20 +364,26 @@ class AnytimeController:
 
     # -- control ------------------------------------------------------------------------------
 
+    @staticmethod
+    def _tightness(g: Game) -> tuple[float, bool, float]:
+        """Order of the bank, tightest first: by bound; at equal bound a learned set (inside
+        the prior ball) before a ball, and a newer game (more data, finer plan) first."""
+        return (g.bound, g.kind != "boxes", -g.created)
+
     def _select(self, state: NDArray[np.float64]) -> Game:
         """Switches down to the tightest converged valid game that covers the state."""
         active = self._active
-        coarse = not active.converged(self.max_samples)
         tighter = [
             g
             for g in self._games
-            if (g.bound < active.bound or (coarse and g is not active and g.bound == active.bound))
+            if g is not active
+            and self._tightness(g) < self._tightness(active)
             and not g.falsified
             and g.converged(self.max_samples)
             and bool(g.planner.in_kernel(state))
         ]
         if tighter:
-            best = min(tighter, key=lambda g: g.bound)
+            best = min(tighter, key=self._tightness)
             self.events.append({"event": "switch", "from": active.bound, "to": best.bound,
                                 "samples": best.samples})
             self._active = best
@@ -368,7 +393,9 @@ class AnytimeController:
         """Applies the switching rule at ``state``; returns the bound of the game in use.
 
         The rule moves to the tightest converged, unfalsified game whose capture basin
-        contains the state (a coarse plan in use also gives way to its refined copy).
+        contains the state: the smallest bound; at equal bound a learned set before a
+        ball and a newer game before an older one (so a coarse plan in use gives way to
+        its refined copy).
 
         Parameters
         ----------
@@ -405,22 +432,86 @@ class AnytimeController:
             raise NotFittedError("no game is solved yet: call advance() first")
         return game.planner.control(x)
 
-    def drive(self, start: ArrayLike, disturbance: Any = None, **timing: Any) -> _core.Rollout:
+    def certifying(self, state: ArrayLike) -> list[dict[str, Any]]:
+        """The usable games that certify ``state`` (a finite time to goal there).
+
+        A game is usable when it has completed an epoch and is not falsified.
+
+        Parameters
+        ----------
+        state : array_like, shape (state_dim,)
+
+        Returns
+        -------
+        list of dict
+            ``bound``, ``kind``, ``samples`` and ``time_to_goal`` of each, most
+            conservative first; empty when no usable game certifies the state.
+        """
+        x = np.asarray(state, dtype=np.float64)
+        out = []
+        for g in sorted(self._games, key=lambda g: (g.kind != "prior", -g.bound)):
+            if g.samples == 0 or g.falsified:
+                continue
+            t = float(g.planner.time_to_goal(x))
+            if math.isfinite(t):
+                out.append({"bound": g.bound, "kind": g.kind, "samples": g.samples,
+                            "time_to_goal": t})
+        return out
+
+    def why_uncertified(self, state: ArrayLike) -> str | None:
+        """Why no usable game certifies ``state``, or ``None`` if one does.
+
+        Parameters
+        ----------
+        state : array_like, shape (state_dim,)
+
+        Returns
+        -------
+        str or None
+            A sentence naming the games tried and what to do.
+        """
+        x = np.asarray(state, dtype=np.float64)
+        if self.certifying(x):
+            return None
+        solved = [g for g in self._games if g.samples > 0 and not g.falsified]
+        if not solved:
+            return "no game is solved yet: call advance() first"
+        if not bool(self.world.is_free(x[None, : self._position_dim])[0]):
+            return f"the start {x.tolist()} is not free (in an obstacle or outside the world)"
+        tried = ", ".join(f"{g.kind} game (bound {g.bound:.3g}, {g.samples} samples)"
+                          for g in solved)
+        most = max(g.samples for g in solved)
+        hint = (f"refine with advance(until_certified=start) (more than {most} samples)"
+                if most < self.max_samples else
+                f"even at the full budget of {self.max_samples} samples; the start may lie "
+                "outside the capture basin of the prior game (a larger max_samples can "
+                "still certify states near the basin's edge)")
+        return (f"the start {x.tolist()} is outside the capture basin of every usable game "
+                f"({tried}): {hint}")
+
+    def drive(
+        self, start: ArrayLike, disturbance: Any = None, *, allow_uncertified: bool = False,
+        **timing: Any,
+    ) -> _core.Rollout:
         """One closed-loop run with the switching and fallback rules applied online.
 
-        The residual of each sensor sample is checked as soon as the next one
-        arrives; the run's residuals are added to the data at the end. Where the
-        game in use certifies no input at a state (``time_to_goal`` is ``inf``, which
-        can happen between certified states), the last certified input is held until
-        the step it was certified for has elapsed, as :meth:`Planner.rollout` does.
+        The run starts only from a state that a usable game certifies (a finite
+        ``time_to_goal``). The residual of each sensor sample is checked as soon as
+        the next one arrives; the run's residuals are added to the data at the end.
+        Where the game in use certifies no input at a state (``time_to_goal`` is
+        ``inf``, which can happen between certified states), the last certified
+        input is held until the step it was certified for has elapsed, as
+        :meth:`Planner.rollout` does.
 
         Parameters
         ----------
         start : array_like, shape (state_dim,)
-            A free start state. It is not checked against the capture basins: from a
-            state outside every game's basin the feedback is a best effort.
+            A free start state inside the capture basin of a usable game.
         disturbance : None, UniformField, VortexField, GridField or callable
             The true disturbance (see :func:`safeplan.simulate`).
+        allow_uncertified : bool, default False
+            Fly from an uncertified start anyway (the feedback is then a best
+            effort); the result's :attr:`Rollout.certified` is ``False``.
         **timing
             ``dt_secs``, ``control_period_secs``, ``sensor_period_secs`` and
             ``max_time_secs`` as in :meth:`Planner.rollout`.
@@ -429,7 +520,35 @@ class AnytimeController:
         -------
         Rollout
             The run; its residuals have been added to the data.
+
+        Raises
+        ------
+        UncertifiedStartError
+            No usable game certifies ``start`` and ``allow_uncertified`` is false;
+            the message says why (see :meth:`why_uncertified`) and how to refine.
+        NotFittedError
+            Before the prior game has completed its first epoch.
         """
+        x0 = np.asarray(start, dtype=np.float64)
+        if self._games[0].samples == 0 and not any(g.samples for g in self._games):
+            raise NotFittedError("no game is solved yet: call advance() first")
+        reason = self.why_uncertified(x0)
+        if reason is not None and not allow_uncertified:
+            raise UncertifiedStartError(f"{reason}; pass allow_uncertified=True to fly it anyway")
+        if reason is not None:
+            self.events.append({"event": "uncertified_start", "start": x0.tolist(),
+                                "reason": reason})
+        else:
+            self._select(x0)
+            if not math.isfinite(float(self._active.planner.time_to_goal(x0))):
+                # The game in use does not certify the start: the most conservative that does.
+                best = next(g for g in sorted(self._games, key=lambda g: (g.kind != "prior",
+                                                                         -g.bound))
+                            if g.samples and not g.falsified
+                            and math.isfinite(float(g.planner.time_to_goal(x0))))
+                self.events.append({"event": "switch", "from": self._active.bound,
+                                    "to": best.bound, "samples": best.samples})
+                self._active = best
         history: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = []
         hold = _core.HoldRule()
 
@@ -446,14 +565,15 @@ class AnytimeController:
             return u
 
         planner = self._active.planner
-        run = _core.simulate(planner, start, disturbance, controller=policy, **timing)
+        run = _core.simulate(planner, x0, disturbance, controller=policy, **timing)
         self.observe_rollout(run)
         return run
 
     # -- work ---------------------------------------------------------------------------------
 
     def advance(
-        self, time_budget_secs: float | None = None, *, samples: int | None = None
+        self, time_budget_secs: float | None = None, *, samples: int | None = None,
+        until_certified: ArrayLike | None = None,
     ) -> dict[str, Any]:
         """Works on the bank, within a time budget, while the estimator refits.
 
@@ -472,12 +592,17 @@ class AnytimeController:
             until a refined copy on the same samples, solved to ``max_samples`` by
             later calls, has converged; games added from data are always solved to
             ``max_samples`` (only converged games are switched to).
+        until_certified : array_like of shape (state_dim,), optional
+            A start to certify: grow the prior game (doubling its samples, up to
+            ``samples`` or else ``max_samples``) only until a usable game certifies
+            this state, then return. ``certified`` in the result says whether one
+            does.
 
         Returns
         -------
         dict
-            ``bank`` (as :attr:`bank`), ``active_bound`` and ``fitting`` (whether a
-            refit is still running).
+            ``bank`` (as :attr:`bank`), ``active_bound``, ``fitting`` (whether a
+            refit is still running) and, with ``until_certified``, ``certified``.
         """
         if time_budget_secs is None:
             deadline = math.inf
@@ -496,6 +621,9 @@ class AnytimeController:
         if self._fit is None and self.n_observations > self._fitted_on:
             self._start_fit()
         prior = self._games[0]
+        if until_certified is not None:
+            return self._refine_until(np.asarray(until_certified, dtype=np.float64),
+                                      prior_target, deadline)
         if samples is not None:
             # Only the first plan, coarse, to act on at once.
             if prior.samples < prior_target and not prior.retired:
@@ -535,6 +663,25 @@ class AnytimeController:
             self._harvest()
         return {"bank": self.bank, "active_bound": self.active_bound,
                 "fitting": self._fit is not None}
+
+    def _refine_until(self, start: NDArray[np.float64], cap: int, deadline: float) -> dict[str, Any]:
+        """Grows the prior game in use, doubling its samples up to ``cap``, until a usable
+        game certifies ``start`` or the deadline passes."""
+        game = next((g for g in self._games if g.kind == "prior" and not g.retired),
+                    self._games[0])
+        while not self.certifying(start) and time.monotonic() < deadline:
+            if game.samples >= cap:
+                break
+            target = cap if game.samples == 0 else min(cap, 2 * game.samples)
+            if game.samples == 0:
+                target = min(cap, 1000)
+            self._solve(game, target, deadline)
+            if game.samples < target and game.status not in ("converged", "unreachable"):
+                break  # out of time
+        certified = bool(self.certifying(start))
+        self.events.append({"event": "refined", "samples": game.samples, "certified": certified})
+        return {"bank": self.bank, "active_bound": self.active_bound,
+                "fitting": self._fit is not None, "certified": certified}
 
     @staticmethod
     def _solve(game: Game, target: int, deadline: float) -> None:
@@ -597,12 +744,12 @@ class AnytimeController:
             planner = parent.planner.derive(disturbance_bound=r)
             self._games.append(Game(r, "ball", planner))
         else:
-            boxes = est.disturbance_field(lo, hi, (SET_GRID,) * len(lo), R, self.alpha)
-            low, high, covered = est.disturbance_boxes(nodes, R, self.alpha)
+            # The learned set: box ∩ prior ball where data cover, the prior ball elsewhere.
+            _, _, covered = est.disturbance_boxes(nodes, R, self.alpha)
             if not covered.any():
                 return
-            corner = np.maximum(np.abs(low[covered]), np.abs(high[covered]))
-            bound = float(np.sqrt((corner**2).sum(axis=1)).max())
+            boxes = est.disturbance_field(lo, hi, (SET_GRID,) * len(lo), R, self.alpha)
+            bound = float(boxes.sup_norm)
             base = max((g for g in valid if g.kind == "prior"), key=lambda g: g.samples)
             self._games.append(Game(bound, "boxes", base.planner.derive(disturbance=boxes),
                                     boxes=boxes))

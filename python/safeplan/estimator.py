@@ -5,28 +5,32 @@
 scikit-learn: the numerical work is the native ``Lssvm`` of ``safeplan._core``,
 run with the GIL released.
 
-The data-coverage rule
-----------------------
+The learned-set rule
+--------------------
 The intervals are only meaningful at the data: they bound the error of the
 estimate where it was fitted, not the change of the disturbance between data
-points (with the nearly noise-free residuals of a simulation they are a few
-1e-4 wide, while the field a few centimetres off a driven path may differ by
-0.05). So the disturbance sets handed to the planner are built as follows.
+points, and where the model is wrong (steps, spikes, outliers, heavy tails)
+they under-cover even there. So the disturbance sets handed to the planner are
+built by a rule that lives in the native core (``learned_set`` in
+docs/design.md), sound by construction and never looser than the prior
+``|d| ≤ R``:
 
 * A point ``x`` is *covered* when its distance ``δ(x)`` to the nearest
-  training input is at most ``coverage_radius``, by default a quarter of the
-  fitted bandwidth ``σ`` (kernel weight ``exp(-1/16) ≈ 0.94`` of the nearest
-  sample).
-* At a covered point the box is the simultaneous confidence box widened by
-  ``L_j δ(x)`` per component, ``L_j`` a Lipschitz constant of the disturbance
-  (by default twice the largest gradient norm of the fit at the training
-  inputs), then clipped to the prior ``[-R, R]``.
-* Elsewhere the box is the prior ``[-R, R]``.
+  training input is at most the coverage radius
+  ``min(σ/4, 3 s̄)``: a quarter of the smallest fitted bandwidth ``σ``, but
+  at most three median data spacings ``s̄``, so that a wide bandwidth the
+  data cannot confirm does not spread the coverage over the workspace.
+* At a covered point, per component, the set is the simultaneous confidence
+  band, widened to the conformal quantile of the closed-form leave-one-out
+  residuals (validated on data the fit did not see) and to the worst
+  leave-one-out error of the data within the coverage radius, widened by
+  ``L_j δ(x)`` (``L_j`` a Lipschitz constant, by default twice the fit's
+  largest gradient at the data), *intersected with the prior ball*.
+* Elsewhere the set is the prior ball ``|d| ≤ R`` itself (not its box).
+* With fewer than ``MIN_SAMPLES`` (30) samples no point is covered.
 
-The rule is a modelling assumption (the disturbance varies no faster than
-``L``), not a theorem; :class:`safeplan.AnytimeController` therefore also
-watches the residuals of every run and falls back to the prior when one leaves
-the set.
+The Lipschitz margin is a modelling assumption (the disturbance varies no
+faster than ``L``), not a theorem.
 """
 
 from __future__ import annotations
@@ -53,10 +57,8 @@ _PARAMS = (
     "bandwidth_range",
 )
 
-#: Fraction of the fitted bandwidth within which a point counts as covered by data.
-COVERAGE_FRACTION = 0.25
-#: Safety factor on the fit's largest gradient, the default Lipschitz constant of the sets.
-LIPSCHITZ_FACTOR = 2.0
+#: Fewest samples from which a learned set is built (the native rule's default).
+MIN_SAMPLES = 30
 
 
 def _as_float_array(value: Any, name: str) -> NDArray[np.float64]:
@@ -554,15 +556,70 @@ class Estimator:
 
     # -- disturbance sets for the planner ------------------------------------------
 
+    def set_calibration(
+        self,
+        alpha: float = 0.05,
+        coverage_radius: float | None = None,
+        lipschitz: ArrayLike | None = None,
+        calibrate: bool = True,
+    ) -> dict[str, Any]:
+        """The learned-set rule's per-fit quantities (the module's rule).
+
+        Parameters
+        ----------
+        alpha : float, default 0.05
+            Significance level of the conformal quantile.
+        coverage_radius : float, optional
+            Overrides the rule's radius.
+        lipschitz : float or array_like of shape (n_outputs,), optional
+            Overrides the rule's Lipschitz constants.
+        calibrate : bool, default True
+            ``False``: no conformal calibration (the paper's band; for comparison).
+
+        Returns
+        -------
+        dict
+            ``coverage_radius`` (0 when refused), ``lipschitz`` (per output),
+            ``conformal`` (the conformal factors per output, ``None`` uncalibrated),
+            ``samples`` and ``refused`` (why no point is covered, or ``None``).
+        """
+        model = self._fitted_model()
+        return dict(model.set_calibration(**self._set_options(alpha, coverage_radius,
+                                                               lipschitz, calibrate)))
+
+    def _set_options(
+        self, alpha: float, coverage_radius: float | None, lipschitz: ArrayLike | None,
+        calibrate: bool,
+    ) -> dict[str, Any]:
+        alpha = _check_alpha(alpha)
+        radius = None
+        if coverage_radius is not None:
+            radius = float(coverage_radius)
+            if not (np.isfinite(radius) and radius >= 0):
+                raise InvalidParameterError(
+                    f"coverage_radius must be finite and ≥ 0, got {coverage_radius}"
+                )
+        slope = None
+        if lipschitz is not None:
+            arr = np.broadcast_to(np.asarray(lipschitz, dtype=np.float64), (self.n_outputs_,))
+            if not (np.isfinite(arr).all() and (arr >= 0).all()):
+                raise InvalidParameterError(f"lipschitz must be finite and ≥ 0, got {lipschitz}")
+            slope = [float(v) for v in arr]
+        return {"alpha": alpha, "coverage_radius": radius, "lipschitz": slope,
+                "calibrate": bool(calibrate)}
+
     def coverage_radius(self) -> float:
-        """The default data-coverage radius: a quarter of the (smallest) fitted bandwidth.
+        """The data-coverage radius of the learned-set rule.
+
+        ``min(σ/4, 3 s̄)`` with ``σ`` the smallest fitted bandwidth and ``s̄`` the
+        median distance between a training input and its nearest other one; 0 with
+        fewer than ``MIN_SAMPLES`` samples.
 
         Returns
         -------
         float
         """
-        self._fitted_model()
-        return COVERAGE_FRACTION * float(np.min(self.bandwidth_))
+        return float(self.set_calibration()["coverage_radius"])
 
     def covered(self, X: ArrayLike, coverage_radius: float | None = None) -> NDArray[np.bool_]:
         """Whether each point lies within ``coverage_radius`` of a training input.
@@ -571,23 +628,15 @@ class Estimator:
         ----------
         X : array_like, shape (m, n_features)
         coverage_radius : float, optional
-            Default :meth:`coverage_radius` (a quarter of the fitted bandwidth).
+            Default :meth:`coverage_radius`.
 
         Returns
         -------
         ndarray of bool, shape (m,)
         """
         x = self._points(X)
-        radius = self._radius(coverage_radius)
+        radius = float(self.set_calibration(coverage_radius=coverage_radius)["coverage_radius"])
         return self._model.nearest_data_distance(x)[:, 0] <= radius
-
-    def _radius(self, coverage_radius: float | None) -> float:
-        if coverage_radius is None:
-            return self.coverage_radius()
-        r = float(coverage_radius)
-        if not (np.isfinite(r) and r >= 0):
-            raise InvalidParameterError(f"coverage_radius must be finite and ≥ 0, got {r}")
-        return r
 
     def lipschitz(self) -> NDArray[np.float64]:
         """The default Lipschitz constants ``L_j`` of the sets, shape (n_outputs,).
@@ -595,16 +644,7 @@ class Estimator:
         Twice the largest gradient norm of each output's fit over the training inputs
         (central differences).
         """
-        model = self._fitted_model()
-        x = model.training_inputs()
-        step = 1e-4 * max(1.0, float(np.ptp(x)))
-        grad2 = np.zeros((len(x), self.n_outputs_))
-        for k in range(x.shape[1]):
-            e = np.zeros(x.shape[1])
-            e[k] = step
-            g = (model.predict(x + e) - model.predict(x - e)) / (2 * step)
-            grad2 += g**2
-        return LIPSCHITZ_FACTOR * np.sqrt(grad2.max(axis=0))
+        return np.asarray(self.set_calibration()["lipschitz"], dtype=np.float64)
 
     def disturbance_boxes(
         self,
@@ -613,13 +653,15 @@ class Estimator:
         alpha: float = 0.05,
         coverage_radius: float | None = None,
         lipschitz: ArrayLike | None = None,
+        calibrate: bool = True,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
-        """Per-point disturbance boxes for the planner, by the module's coverage rule.
+        """Per-point learned sets, by the module's rule, as boxes to intersect with the ball.
 
-        Where ``x`` is covered the box is the simultaneous confidence box over all
-        covered points among ``X``, widened by ``L_j δ(x)`` (``δ`` the distance to the
-        nearest training input) and clipped to the prior ``[-R, R]`` per component;
-        elsewhere it is the prior box ``[-R, R]``.
+        Where ``x`` is covered the box is the simultaneous confidence band over the
+        covered points among ``X``, widened by the leave-one-out calibration and by
+        ``L_j δ(x)`` and clipped to ``[-R, R]``; elsewhere (and where the data
+        contradict the prior) it is ``[-R, R]``. The set is the box intersected with
+        the ball ``|d| ≤ R`` (see :meth:`disturbance_field`).
 
         Parameters
         ----------
@@ -627,11 +669,13 @@ class Estimator:
         prior_bound : float
             The conservative prior ``R ≥ 0`` with ``|d| ≤ R``.
         alpha : float, default 0.05
-            Significance level of the simultaneous band.
+            Significance level of the simultaneous band and the calibration.
         coverage_radius : float, optional
-            Default a quarter of the fitted bandwidth.
+            Default :meth:`coverage_radius`.
         lipschitz : float or array_like of shape (n_outputs,), optional
             ``L_j``; default :meth:`lipschitz`.
+        calibrate : bool, default True
+            ``False``: the uncalibrated band (the paper's; for comparison only).
 
         Returns
         -------
@@ -641,25 +685,11 @@ class Estimator:
         r = float(prior_bound)
         if not (np.isfinite(r) and r >= 0):
             raise InvalidParameterError(f"prior_bound must be finite and ≥ 0, got {prior_bound}")
-        alpha = _check_alpha(alpha)
         x = self._points(X)
-        radius = self._radius(coverage_radius)
-        if lipschitz is None:
-            slope = self.lipschitz()
-        else:
-            slope = np.broadcast_to(np.asarray(lipschitz, dtype=np.float64), (self.n_outputs_,))
-            if not (np.isfinite(slope).all() and (slope >= 0).all()):
-                raise InvalidParameterError(f"lipschitz must be finite and ≥ 0, got {lipschitz}")
-        dist = self._model.nearest_data_distance(x)[:, 0]
-        covered = dist <= radius
-        lo = np.full((x.shape[0], self.n_outputs_), -r)
-        hi = np.full((x.shape[0], self.n_outputs_), r)
-        if covered.any():
-            clo, chi = self._model.confidence_interval(x[covered], alpha, True)
-            widen = dist[covered, None] * slope[None, :]
-            lo[covered] = np.clip(clo - widen, -r, r)
-            hi[covered] = np.clip(chi + widen, -r, r)
-        return lo, hi, covered
+        lo, hi, covered, _ = self._model.learned_sets(
+            x, r, **self._set_options(alpha, coverage_radius, lipschitz, calibrate)
+        )
+        return lo, hi, np.asarray(covered, dtype=bool)
 
     def disturbance_bound(
         self,
@@ -673,9 +703,9 @@ class Estimator:
 
         The largest Euclidean norm of a corner of :meth:`disturbance_boxes` over
         the covered points, at most ``prior_bound``; ``prior_bound`` when no point
-        is covered. It certifies ``|d| ≤ r`` only where there is data: a game
-        planned with it must fall back to the prior when the robot meets a larger
-        disturbance (as :class:`safeplan.AnytimeController` does).
+        is covered. It certifies ``|d| ≤ r`` only at the covered points: a ball
+        game planned with it everywhere (the paper's mode) is conditional on the
+        data covering the space.
 
         Parameters
         ----------
@@ -703,22 +733,25 @@ class Estimator:
         alpha: float = 0.05,
         coverage_radius: float | None = None,
         lipschitz: ArrayLike | None = None,
+        calibrate: bool = True,
     ) -> _core.DisturbanceBoxes:
-        """A state-dependent disturbance set for :class:`safeplan.Planner`.
+        """The learned set for :class:`safeplan.Planner`, on a grid, inside the prior ball.
 
         Evaluates :meth:`disturbance_boxes` at the nodes of a regular grid over
         ``[lower, upper]`` (the estimator's inputs must be these position
-        coordinates) and widens each node's box to the hull of its own and its
-        grid neighbours' boxes, so that the multilinear interpolation the planner
-        uses contains the box of every node of the cell. Choose the grid step
-        well below the bandwidth.
+        coordinates), widens each node's box to the hull of its own and its grid
+        neighbours' boxes, so that the multilinear interpolation the planner uses
+        contains the box of every node of the cell, and intersects the field with
+        the prior ball: its ``sup_norm`` never exceeds ``prior_bound``, beyond the
+        data the set is the ball, and the planner's robust max runs over the
+        vertices of box ∩ ball. Choose the grid step well below the coverage radius.
 
         Parameters
         ----------
         lower, upper : array_like, shape (n_features,)
         shape : tuple of int
             Grid points per axis (at least 2 each).
-        prior_bound, alpha, coverage_radius, lipschitz
+        prior_bound, alpha, coverage_radius, lipschitz, calibrate
             As in :meth:`disturbance_boxes`.
 
         Returns
@@ -726,7 +759,7 @@ class Estimator:
         DisturbanceBoxes
             Pass it as ``Planner(..., disturbance=...)``.
         """
-        self._fitted_model()
+        model = self._fitted_model()
         lo_c = np.asarray(lower, dtype=np.float64).ravel()
         hi_c = np.asarray(upper, dtype=np.float64).ravel()
         shape = tuple(int(s) for s in shape)
@@ -738,22 +771,11 @@ class Estimator:
             )
         if any(s < 2 for s in shape):
             raise InvalidParameterError(f"shape needs at least 2 points per axis, got {shape}")
-        axes = [np.linspace(a, b, s) for a, b, s in zip(lo_c, hi_c, shape)]
-        nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, k)
-        lo, hi, _ = self.disturbance_boxes(nodes, prior_bound, alpha, coverage_radius, lipschitz)
-        q = self.n_outputs_
-        lo = lo.reshape(*shape, q)
-        hi = hi.reshape(*shape, q)
-        wide_lo, wide_hi = lo, hi
-        for axis in range(k):
-            # Axis by axis from the already widened boxes: the hull over all 3^k neighbours.
-            lo, hi = wide_lo, wide_hi
-            wide_lo, wide_hi = lo.copy(), hi.copy()
-            for shift in (1, -1):
-                src = [slice(None)] * (k + 1)
-                dst = [slice(None)] * (k + 1)
-                src[axis] = slice(0, -1) if shift == 1 else slice(1, None)
-                dst[axis] = slice(1, None) if shift == 1 else slice(0, -1)
-                wide_lo[tuple(dst)] = np.minimum(wide_lo[tuple(dst)], lo[tuple(src)])
-                wide_hi[tuple(dst)] = np.maximum(wide_hi[tuple(dst)], hi[tuple(src)])
-        return _core.DisturbanceBoxes(lo_c, hi_c, wide_lo, wide_hi)
+        r = float(prior_bound)
+        if not (np.isfinite(r) and r >= 0):
+            raise InvalidParameterError(f"prior_bound must be finite and ≥ 0, got {prior_bound}")
+        boxes, _, _ = model.learned_field(
+            lo_c, hi_c, list(shape), r,
+            **self._set_options(alpha, coverage_radius, lipschitz, calibrate),
+        )
+        return boxes

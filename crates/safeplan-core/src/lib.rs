@@ -14,6 +14,7 @@
 pub mod dynamics;
 pub mod error;
 pub mod estimator;
+pub mod learned_set;
 pub mod planner;
 pub mod problem;
 pub mod sets;

@@ -324,9 +324,20 @@ pub fn grid_cell(p: f64, lower: f64, upper: f64, points: usize) -> (usize, f64) 
     (i, t - i as f64)
 }
 
+/// The prior ball `|d| ≤ radius` a [`GridBoxField`] is intersected with, and the directions of the
+/// polygon that stands for the ball in the plane's robust max (as for [`DisturbanceSet::Ball`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BallClip {
+    /// The prior bound R.
+    pub radius: f64,
+    /// Sides of the polygon circumscribing the ball (2-D disturbances; at least 3).
+    pub directions: usize,
+}
+
 /// A per-state box of disturbances on a regular grid over the position coordinates: the form in
 /// which the estimator's confidence boxes reach the planner. Bilinear (multilinear) inside the
-/// grid and clamped outside it.
+/// grid and clamped outside it, optionally intersected with a prior ball ([`BallClip`]): then
+/// `D(x) = [low(x), high(x)] ∩ {|d| ≤ R}` at every position, never looser than the prior.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GridBoxField {
     /// Lower corner of the grid (position coordinates).
@@ -341,6 +352,8 @@ pub struct GridBoxField {
     pub high: Vec<f64>,
     /// Disturbance dimension P.
     pub dim: usize,
+    /// The prior ball the boxes are intersected with (`None`: the boxes alone).
+    pub ball: Option<BallClip>,
 }
 
 impl GridBoxField {
@@ -362,7 +375,7 @@ impl GridBoxField {
         if low.iter().zip(&high).any(|(l, h)| l > h) {
             return Err(Error::invalid("grid box field", "low must not exceed high"));
         }
-        Ok(GridBoxField { lower, upper, shape, low, high, dim })
+        Ok(GridBoxField { lower, upper, shape, low, high, dim, ball: None })
     }
 
     /// The box at position `p`, written into `lo` and `hi`.
@@ -393,15 +406,214 @@ impl GridBoxField {
         }
     }
 
-    /// `sup |d|` over the field.
+    /// The field intersected with the prior ball `|d| ≤ radius`, whose polygon in the plane has
+    /// `directions` sides.
+    ///
+    /// # Errors
+    /// A radius that is not finite and ≥ 0, fewer than 3 directions, or a node box that misses
+    /// the ball (then the intersection is empty there: the data contradict the prior).
+    pub fn with_ball(mut self, radius: f64, directions: usize) -> Result<Self> {
+        if !(radius.is_finite() && radius >= 0.0) {
+            return Err(Error::invalid("prior_bound", format!("must be finite and ≥ 0, got {radius}")));
+        }
+        if directions < 3 {
+            return Err(Error::invalid("disturbance_directions", format!("must be at least 3, got {directions}")));
+        }
+        let nodes = self.low.len() / self.dim.max(1);
+        for n in 0..nodes {
+            let (lo, hi) = (&self.low[n * self.dim..(n + 1) * self.dim], &self.high[n * self.dim..(n + 1) * self.dim]);
+            if nearest_to_origin_norm(lo, hi) > radius * (1.0 + 1e-12) + 1e-15 {
+                return Err(Error::invalid(
+                    "grid box field",
+                    format!("the box at node {n} misses the prior ball |d| ≤ {radius}: the data contradict the prior"),
+                ));
+            }
+        }
+        self.ball = Some(BallClip { radius, directions });
+        Ok(self)
+    }
+
+    /// `sup |d|` over the field: the largest corner norm of the node boxes (a multilinear
+    /// interpolation's corners are convex combinations of theirs), at most the prior radius when
+    /// the field is intersected with a ball.
     pub fn sup_norm(&self) -> f64 {
         let nodes = self.low.len() / self.dim.max(1);
-        (0..nodes)
+        let corners = (0..nodes)
             .map(|n| {
                 (0..self.dim).map(|j| self.low[n * self.dim + j].abs().max(self.high[n * self.dim + j].abs()).powi(2)).sum::<f64>().sqrt()
             })
-            .fold(0.0, f64::max)
+            .fold(0.0, f64::max);
+        match self.ball {
+            Some(b) => corners.min(b.radius),
+            None => corners,
+        }
     }
+
+    /// `sup` of `|d|` over the polytope the planner plays against (see
+    /// [`GridBoxField::extreme_points`]): the corner bound, or, with a ball, at most the radius
+    /// of the ball's circumscribing polygon (2-D) or cube (other dimensions).
+    pub fn polytope_sup_norm(&self) -> f64 {
+        let nodes = self.low.len() / self.dim.max(1);
+        let corners = (0..nodes)
+            .map(|n| {
+                (0..self.dim).map(|j| self.low[n * self.dim + j].abs().max(self.high[n * self.dim + j].abs()).powi(2)).sum::<f64>().sqrt()
+            })
+            .fold(0.0, f64::max);
+        match self.ball {
+            Some(b) if self.dim == 2 => corners.min(b.radius / (std::f64::consts::PI / b.directions as f64).cos()),
+            Some(b) => corners.min(b.radius * (self.dim as f64).sqrt()),
+            None => corners,
+        }
+    }
+
+    /// Number of points [`GridBoxField::extreme_points`] writes.
+    pub fn count(&self) -> usize {
+        match self.ball {
+            // A box clipped by the polygon's half-planes: at most one vertex more per side.
+            Some(b) if self.dim == 2 => 4 + b.directions + 1,
+            _ => (1usize << self.dim) + 1,
+        }
+    }
+
+    /// Whether `d` lies in the set at `position` (with a relative slack of `1e-9`).
+    pub fn contains(&self, position: &[f64], d: &[f64]) -> bool {
+        let mut lo = vec![0.0; self.dim];
+        let mut hi = vec![0.0; self.dim];
+        self.bounds(position, &mut lo, &mut hi);
+        let tol = 1e-9 * (1.0 + self.sup_norm());
+        let in_box = (0..self.dim).all(|i| d[i] >= lo[i] - tol && d[i] <= hi[i] + tol);
+        in_box && self.ball.is_none_or(|b| norm(d) <= b.radius + tol)
+    }
+
+    /// Moves `d`, a point of the box at `position`, into the set: along the segment to the box's
+    /// point nearest the origin until `|d| ≤ R` (a point of the box ∩ ball). Unchanged without
+    /// a ball or inside it.
+    pub fn clip_into(&self, position: &[f64], d: &mut [f64]) {
+        let Some(b) = self.ball else { return };
+        let r = b.radius;
+        if norm(d) <= r {
+            return;
+        }
+        let mut lo = vec![0.0; self.dim];
+        let mut hi = vec![0.0; self.dim];
+        self.bounds(position, &mut lo, &mut hi);
+        let c: Vec<f64> = (0..self.dim).map(|i| 0.0f64.clamp(lo[i], hi[i])).collect();
+        // |c + t (d − c)| = r for t in [0, 1]: the larger root of a quadratic (|c| ≤ r < |d|).
+        let e: Vec<f64> = (0..self.dim).map(|i| d[i] - c[i]).collect();
+        let (qa, qb, qc) = (
+            e.iter().map(|v| v * v).sum::<f64>(),
+            2.0 * c.iter().zip(&e).map(|(a, b)| a * b).sum::<f64>(),
+            c.iter().map(|v| v * v).sum::<f64>() - r * r,
+        );
+        let t = if qa > 0.0 { ((-qb + (qb * qb - 4.0 * qa * qc).max(0.0).sqrt()) / (2.0 * qa)).clamp(0.0, 1.0) } else { 0.0 };
+        for i in 0..self.dim {
+            d[i] = c[i] + t * e[i];
+        }
+    }
+
+    /// The extreme points of a convex polytope containing `D(position)`, then its centre, written
+    /// into `out` ([`GridBoxField::count`] points of `dim` values each).
+    ///
+    /// Without a ball: the `2^P` box vertices. With a ball and `P = 2`: the vertices of the ball's
+    /// circumscribing polygon (the prior game's) clipped by the box (the last repeated to the
+    /// fixed count), so the robust max runs over the intersection, not its bounding box, and
+    /// where the box holds the whole ball the points are the prior game's; in other dimensions,
+    /// the vertices of the box clipped to the ball's bounding cube (the prior's there). The
+    /// centre (last) is a point of the set: the vertices' mean.
+    pub fn extreme_points(&self, position: &[f64], out: &mut Vec<f64>) {
+        let p = self.dim;
+        let mut lo = vec![0.0; p];
+        let mut hi = vec![0.0; p];
+        self.bounds(position, &mut lo, &mut hi);
+        out.clear();
+        match self.ball {
+            Some(b) if p == 2 => {
+                let poly = clip_ball_polygon_by_box([lo[0], lo[1]], [hi[0], hi[1]], b.radius, b.directions);
+                let k = self.count() - 1;
+                debug_assert!(!poly.is_empty() && poly.len() <= k);
+                let mut mean = [0.0; 2];
+                for v in &poly {
+                    mean[0] += v[0] / poly.len() as f64;
+                    mean[1] += v[1] / poly.len() as f64;
+                }
+                for j in 0..k {
+                    let v = poly[j.min(poly.len() - 1)];
+                    out.extend_from_slice(&v);
+                }
+                out.extend_from_slice(&mean);
+            }
+            ball => {
+                if let Some(b) = ball {
+                    for i in 0..p {
+                        // The cube [-R, R]^P contains the ball; an empty clip (box beyond the
+                        // cube) collapses to the cube's face.
+                        hi[i] = hi[i].min(b.radius).max(-b.radius);
+                        lo[i] = lo[i].max(-b.radius).min(hi[i]);
+                    }
+                }
+                for c in 0..(1usize << p) {
+                    for i in 0..p {
+                        out.push(if (c >> i) & 1 == 1 { hi[i] } else { lo[i] });
+                    }
+                }
+                for i in 0..p {
+                    out.push(0.5 * (lo[i] + hi[i]));
+                }
+            }
+        }
+    }
+}
+
+/// Norm of the point of the box `[lo, hi]` nearest the origin.
+fn nearest_to_origin_norm(lo: &[f64], hi: &[f64]) -> f64 {
+    lo.iter().zip(hi).map(|(l, h)| 0.0f64.clamp(*l, *h).powi(2)).sum::<f64>().sqrt()
+}
+
+/// The regular polygon with `k` sides circumscribing the ball of radius `r` (the prior game's
+/// polygon, the same points as [`DisturbanceSet::extreme_points`] gives for the ball) clipped by
+/// those sides of the box `[lo, hi]` that cut into the ball (Sutherland–Hodgman), as a vertex
+/// list. It contains box ∩ ball, lies in the prior's polygon, and *is* the prior's polygon where
+/// the box contains the ball; a box that misses the polygon gives the box's point nearest the
+/// origin.
+pub fn clip_ball_polygon_by_box(lo: [f64; 2], hi: [f64; 2], r: f64, k: usize) -> Vec<[f64; 2]> {
+    let rr = r / (std::f64::consts::PI / k as f64).cos();
+    let mut poly: Vec<[f64; 2]> = (0..k)
+        .map(|j| {
+            let a = std::f64::consts::TAU * j as f64 / k as f64;
+            [rr * a.cos(), rr * a.sin()]
+        })
+        .collect();
+    let mut next = Vec::with_capacity(k + 4);
+    // Half-planes s · d[axis] ≤ s · bound, kept only where they cut into the ball.
+    let sides = [(0, 1.0, hi[0]), (1, 1.0, hi[1]), (0, -1.0, lo[0]), (1, -1.0, lo[1])];
+    for (axis, sign, bound) in sides {
+        if sign * bound >= r {
+            continue;
+        }
+        let side = |v: &[f64; 2]| sign * (v[axis] - bound);
+        next.clear();
+        for i in 0..poly.len() {
+            let (cur, nxt) = (poly[i], poly[(i + 1) % poly.len()]);
+            let (sc, sn) = (side(&cur), side(&nxt));
+            if sc <= 0.0 {
+                next.push(cur);
+            }
+            if (sc < 0.0 && sn > 0.0) || (sc > 0.0 && sn < 0.0) {
+                let t = sc / (sc - sn);
+                let mut v = [cur[0] + t * (nxt[0] - cur[0]), cur[1] + t * (nxt[1] - cur[1])];
+                v[axis] = bound;
+                next.push(v);
+            }
+        }
+        std::mem::swap(&mut poly, &mut next);
+        if poly.is_empty() {
+            break;
+        }
+    }
+    if poly.is_empty() {
+        poly.push([0.0f64.clamp(lo[0], hi[0]), 0.0f64.clamp(lo[1], hi[1])]);
+    }
+    poly
 }
 
 /// The disturbance set `D(x)` the game is played against.
@@ -431,12 +643,13 @@ impl DisturbanceSet {
                     (1usize << p) + 1
                 }
             }
-            DisturbanceSet::Grid(_) => (1usize << p) + 1,
+            DisturbanceSet::Grid(g) => g.count(),
         }
     }
 
     /// The set's own bound `sup_x max_{d ∈ D(x)} |d|`: the radius of a ball, the largest
-    /// corner norm of a grid of boxes. What is compared with the control authority and reported
+    /// corner norm of a grid of boxes (at most the prior radius of a field intersected with a
+    /// ball). What is compared with the control authority and reported
     /// as the disturbance bound (unlike [`DisturbanceSet::sup_norm`], which bounds the polytope
     /// the game actually plays against).
     pub fn bound(&self) -> f64 {
@@ -457,7 +670,7 @@ impl DisturbanceSet {
                     radius * (p as f64).sqrt()
                 }
             }
-            DisturbanceSet::Grid(g) => g.sup_norm(),
+            DisturbanceSet::Grid(g) => g.polytope_sup_norm(),
         }
     }
 
@@ -491,17 +704,8 @@ impl DisturbanceSet {
                 out.extend(std::iter::repeat_n(0.0, p));
             }
             DisturbanceSet::Grid(g) => {
-                let mut lo = vec![0.0; p];
-                let mut hi = vec![0.0; p];
-                g.bounds(position, &mut lo, &mut hi);
-                for c in 0..(1usize << p) {
-                    for i in 0..p {
-                        out.push(if (c >> i) & 1 == 1 { hi[i] } else { lo[i] });
-                    }
-                }
-                for i in 0..p {
-                    out.push(0.5 * (lo[i] + hi[i]));
-                }
+                debug_assert_eq!(g.dim, p);
+                g.extreme_points(position, out);
             }
         }
     }

@@ -6,7 +6,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use safeplan_core::estimator::{Estimator, EstimatorSettings, FittedEstimator, IntervalVariance, PilotBandwidth};
 
-use crate::convert::{matrix, to_matrix, MatrixPair, Reduced};
+use safeplan_core::learned_set::{self, Calibration, LearnedSetSettings};
+
+use crate::convert::{matrix, to_matrix, vector, MatrixPair, Reduced};
+use crate::disturbance::PyDisturbanceBoxes;
 use crate::errors::{IntoPy, InvalidParameterError};
 
 /// Query points per piece of work between checks for Ctrl-C.
@@ -35,6 +38,30 @@ fn pilot_bandwidth(name: &str) -> PyResult<PilotBandwidth> {
         "match" => Ok(PilotBandwidth::MatchMain),
         other => Err(InvalidParameterError::new_err(format!("pilot must be 'tuned' or 'match', got {other:?}"))),
     }
+}
+
+/// The set rule's settings from the keyword arguments of the `learned_*` methods.
+fn set_settings(
+    alpha: f64,
+    coverage_radius: Option<f64>,
+    lipschitz: Option<Vec<f64>>,
+    calibrate: bool,
+    min_samples: usize,
+) -> PyResult<LearnedSetSettings> {
+    let settings = LearnedSetSettings { alpha, coverage_radius, lipschitz, calibrate, min_samples, ..Default::default() };
+    settings.validate().py()?;
+    Ok(settings)
+}
+
+/// A calibration as a dict.
+fn calibration_dict<'py>(py: Python<'py>, cal: &Calibration) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("coverage_radius", cal.coverage_radius)?;
+    d.set_item("lipschitz", cal.lipschitz.clone())?;
+    d.set_item("conformal", cal.conformal.clone())?;
+    d.set_item("samples", cal.samples)?;
+    d.set_item("refused", cal.refused.clone())?;
+    Ok(d)
 }
 
 fn range(value: Option<(f64, f64)>) -> Option<[f64; 2]> {
@@ -191,6 +218,79 @@ impl PyLssvm {
         let inner = &self.inner;
         let rows = py.detach(|| inner.smoother_rows(&data, output)).py()?;
         to_matrix(py, rows, self.inner.n_samples())
+    }
+
+    /// The learned-set rule's calibration (see :meth:`safeplan.Estimator.set_calibration`).
+    #[pyo3(signature = (*, alpha, coverage_radius = None, lipschitz = None, calibrate = true, min_samples = learned_set::MIN_SAMPLES))]
+    fn set_calibration<'py>(
+        &self,
+        py: Python<'py>,
+        alpha: f64,
+        coverage_radius: Option<f64>,
+        lipschitz: Option<Vec<f64>>,
+        calibrate: bool,
+        min_samples: usize,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let settings = set_settings(alpha, coverage_radius, lipschitz, calibrate, min_samples)?;
+        let inner = &self.inner;
+        let cal = py.detach(|| learned_set::calibrate(inner, &settings)).py()?;
+        calibration_dict(py, &cal)
+    }
+
+    /// Learned sets at points: ``(low, high, covered, calibration)`` (see
+    /// :meth:`safeplan.Estimator.disturbance_boxes`).
+    #[pyo3(signature = (x, prior_bound, *, alpha, coverage_radius = None, lipschitz = None, calibrate = true, min_samples = learned_set::MIN_SAMPLES))]
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn learned_sets<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        prior_bound: f64,
+        alpha: f64,
+        coverage_radius: Option<f64>,
+        lipschitz: Option<Vec<f64>>,
+        calibrate: bool,
+        min_samples: usize,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Vec<bool>, Bound<'py, PyDict>)> {
+        let settings = set_settings(alpha, coverage_radius, lipschitz, calibrate, min_samples)?;
+        let (data, _, _) = matrix(x, "X", Some(self.inner.input_dim()))?;
+        let inner = &self.inner;
+        let (sets, cal) = py
+            .detach(|| {
+                let cal = learned_set::calibrate(inner, &settings)?;
+                learned_set::node_sets(inner, &cal, &data, prior_bound, alpha).map(|s| (s, cal))
+            })
+            .py()?;
+        let q = self.inner.output_dim();
+        Ok((to_matrix(py, sets.low, q)?, to_matrix(py, sets.high, q)?, sets.covered, calibration_dict(py, &cal)?))
+    }
+
+    /// The learned set on a grid: ``(boxes, covered, calibration)`` (see
+    /// :meth:`safeplan.Estimator.disturbance_field`).
+    #[pyo3(signature = (lower, upper, shape, prior_bound, *, alpha, coverage_radius = None, lipschitz = None, calibrate = true, min_samples = learned_set::MIN_SAMPLES))]
+    #[allow(clippy::too_many_arguments)]
+    fn learned_field<'py>(
+        &self,
+        py: Python<'py>,
+        lower: &Bound<'py, PyAny>,
+        upper: &Bound<'py, PyAny>,
+        shape: Vec<usize>,
+        prior_bound: f64,
+        alpha: f64,
+        coverage_radius: Option<f64>,
+        lipschitz: Option<Vec<f64>>,
+        calibrate: bool,
+        min_samples: usize,
+    ) -> PyResult<(PyDisturbanceBoxes, Vec<bool>, Bound<'py, PyDict>)> {
+        let settings = set_settings(alpha, coverage_radius, lipschitz, calibrate, min_samples)?;
+        let k = self.inner.input_dim();
+        let lo = vector(lower, "lower", Some(k))?;
+        let hi = vector(upper, "upper", Some(k))?;
+        let inner = &self.inner;
+        // The planner's polygon for the ball is set from its own settings when the set is used.
+        let set = py.detach(|| learned_set::learned_field(inner, &lo, &hi, &shape, prior_bound, 8, &settings)).py()?;
+        let cal = calibration_dict(py, &set.calibration)?;
+        Ok((PyDisturbanceBoxes { field: set.field }, set.covered, cal))
     }
 
     /// Closed-form leave-one-out residuals, shape ``(n, q)``.

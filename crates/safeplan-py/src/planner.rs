@@ -396,7 +396,7 @@ impl PyPlanner {
             (Some(_), Some(_)) => {
                 return Err(InvalidParameterError::new_err("give disturbance_bound or disturbance, not both"));
             }
-            (None, Some(boxes)) => DisturbanceSet::Grid(boxes.field.clone()),
+            (None, Some(boxes)) => boxes.set_for(settings.disturbance_directions),
             (r, None) => DisturbanceSet::Ball { radius: r.unwrap_or(0.0), directions: settings.disturbance_directions },
         };
         Ok(PyPlanner { inner: Planner::new(world.world.clone(), dynamics, goal, disturbance, settings, seed).py()? })
@@ -769,7 +769,7 @@ impl PyPlanner {
         let directions = self.inner.settings().disturbance_directions;
         let set = match (disturbance_bound, disturbance) {
             (Some(r), None) => DisturbanceSet::Ball { radius: r, directions },
-            (None, Some(boxes)) => DisturbanceSet::Grid(boxes.field.clone()),
+            (None, Some(boxes)) => boxes.set_for(directions),
             _ => return Err(InvalidParameterError::new_err("give exactly one of disturbance_bound and disturbance")),
         };
         Ok(PyPlanner { inner: self.inner.derive(set).py()? })

@@ -13,8 +13,9 @@ use crate::problem::Problem;
 /// Prefix of a saved planner: a magic word and the format's version, bumped whenever [`Saved`]
 /// (or what it holds, such as [`PlannerSettings`]) changes shape, so that old bytes are refused
 /// with a clear error instead of being misread (postcard records no field names). Version 3:
-/// the settings beside the problem, and the last status.
-const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x04";
+/// the settings beside the problem, and the last status. Version 5: a grid of boxes may be
+/// intersected with the prior ball (`GridBoxField::ball`).
+const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x05";
 
 /// The saved form of a planner.
 #[derive(Serialize, Deserialize)]

@@ -291,9 +291,20 @@ impl Adversary {
                     } else {
                         0.0
                     };
-                    out[i] = c + self.scale * half * side;
+                    out[i] = c + half * side;
                 }
+                self.scaled_into(g, position, &lo, &hi, out);
             }
+        }
+    }
+
+    /// Moves a point of the box at `position` into the set (box ∩ prior ball, see
+    /// [`crate::sets::GridBoxField::clip_into`]), then scales it about the box's centre.
+    fn scaled_into(&self, g: &crate::sets::GridBoxField, position: &[f64], lo: &[f64], hi: &[f64], out: &mut [f64]) {
+        g.clip_into(position, &mut out[..self.dim]);
+        for i in 0..self.dim {
+            let c = 0.5 * (lo[i] + hi[i]);
+            out[i] = c + self.scale * (out[i] - c);
         }
     }
 
@@ -310,10 +321,9 @@ impl Adversary {
             (Aim::Vertex(j), DisturbanceSet::Grid(g)) => {
                 let (lo, hi) = self.bounds(g, position);
                 for i in 0..self.dim {
-                    let c = 0.5 * (lo[i] + hi[i]);
-                    let v = if (j >> i) & 1 == 1 { hi[i] } else { lo[i] };
-                    out[i] = c + self.scale * (v - c);
+                    out[i] = if (j >> i) & 1 == 1 { hi[i] } else { lo[i] };
                 }
+                self.scaled_into(g, position, &lo, &hi, out);
             }
             // Excluded by the constructor.
             _ => out[..self.dim].iter_mut().for_each(|v| *v = 0.0),
@@ -345,10 +355,10 @@ impl Adversary {
                 let (lo, hi) = self.bounds(g, position);
                 let vertex: usize = rng.random_range(0..(1usize << self.dim));
                 for i in 0..self.dim {
-                    let c = 0.5 * (lo[i] + hi[i]);
                     let f = if boundary { f64::from(u8::from((vertex >> i) & 1 == 1)) } else { rng.random::<f64>() };
-                    out[i] = c + self.scale * (lo[i] + f * (hi[i] - lo[i]) - c);
+                    out[i] = lo[i] + f * (hi[i] - lo[i]);
                 }
+                self.scaled_into(g, position, &lo, &hi, out);
             }
         }
     }
@@ -523,11 +533,7 @@ mod tests {
     fn admissible(set: &DisturbanceSet, x: &[f64], d: &[f64]) -> bool {
         match set {
             DisturbanceSet::Ball { radius, .. } => d.iter().map(|v| v * v).sum::<f64>().sqrt() <= radius * (1.0 + 1e-12),
-            DisturbanceSet::Grid(g) => {
-                let (mut lo, mut hi) = (vec![0.0; 2], vec![0.0; 2]);
-                g.bounds(x, &mut lo, &mut hi);
-                (0..2).all(|i| d[i] >= lo[i] - 1e-12 && d[i] <= hi[i] + 1e-12)
-            }
+            DisturbanceSet::Grid(g) => g.contains(x, d),
         }
     }
 
