@@ -1853,12 +1853,15 @@ class GridField:
 
 @final
 class DisturbanceBoxes:
-    """A state-dependent disturbance set ``D(x) = [low(x), high(x)]`` (a box per position).
+    """A state-dependent disturbance set ``D(x) = [low(x), high(x)] ∩ {|d| <= R}``.
 
     Boxes are given at the nodes of a regular grid over ``[lower, upper]`` (the position
-    coordinates), interpolated multilinearly in between and clamped outside the grid. Pass
-    it to :class:`Planner` as ``disturbance=``; :meth:`Estimator.disturbance_field` builds
-    one from learned confidence boxes.
+    coordinates), interpolated multilinearly in between and clamped outside the grid, and,
+    with ``prior_bound=R``, intersected with the prior ball at every position: the set is
+    then never looser than the prior, and the planner's robust max runs over the vertices of
+    the intersection (in the plane, the box clipped by the polygon that stands for the ball
+    in the prior's game), not over the box's corners. Pass it to :class:`Planner` as
+    ``disturbance=``; :meth:`Estimator.disturbance_field` builds one from learned sets.
 
     Parameters
     ----------
@@ -1867,17 +1870,25 @@ class DisturbanceBoxes:
     low, high : array_like, shape (n_1, ..., n_k, p)
         The box at each grid node, ``low <= high``; ``n_i >= 2``; ``p`` the dynamics'
         ``disturbance_dim``.
+    prior_bound : float, optional
+        The prior ``R``: intersect every box with ``|d| <= R``.
 
     Raises
     ------
     DimensionError
         Shapes that do not match or fewer than two nodes along an axis.
     InvalidParameterError
-        Non-finite values, ``low > high`` or ``lower >= upper`` on an axis.
+        Non-finite values, ``low > high``, ``lower >= upper`` on an axis, a negative
+        ``prior_bound``, or a node box that misses the prior ball.
     """
 
     def __new__(
-        cls, lower: ArrayLike, upper: ArrayLike, low: ArrayLike, high: ArrayLike
+        cls,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        low: ArrayLike,
+        high: ArrayLike,
+        prior_bound: float | None = None,
     ) -> Self: ...
     def bounds(self, position: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The box ``(low, high)`` at one position.
@@ -1900,9 +1911,35 @@ class DisturbanceBoxes:
         InvalidParameterError
             ``position`` holds a value that is not a finite number.
         """
+    def contains(self, position: ArrayLike, d: ArrayLike) -> bool:
+        """Whether ``d`` lies in the set at ``position`` (box and ball, relative slack 1e-9).
+
+        Parameters
+        ----------
+        position : array_like, shape (k,)
+            A position, ``k`` the grid's dimension.
+        d : array_like, shape (p,)
+            A disturbance.
+
+        Returns
+        -------
+        bool
+
+        Raises
+        ------
+        DimensionError
+            ``position`` or ``d`` of the wrong length.
+        InvalidParameterError
+            A value that is not a finite number.
+        """
     @property
     def sup_norm(self) -> float:
-        """``sup_x max_{d in D(x)} |d|``: the largest corner norm over the grid nodes."""
+        """``sup_x max_{d in D(x)} |d|``: the largest corner norm over the grid nodes, at most
+        :attr:`prior_bound`.
+        """
+    @property
+    def prior_bound(self) -> float | None:
+        """The prior ``R`` the boxes are intersected with (``None``: the boxes alone)."""
     @property
     def shape(self) -> list[int]:
         """Grid nodes per axis."""
@@ -1910,7 +1947,7 @@ class DisturbanceBoxes:
     def dim(self) -> int:
         """Dimension ``p`` of the disturbance."""
     def __reduce__(self) -> tuple[type[DisturbanceBoxes], tuple[Any, ...]]:
-        """Pickle support: ``(DisturbanceBoxes, (lower, upper, low, high))``."""
+        """Pickle support: ``(DisturbanceBoxes, (lower, upper, low, high, prior_bound))``."""
 
 @final
 class Lssvm:
@@ -1955,6 +1992,46 @@ class Lssvm:
         """Prediction band ``(lower, upper)``, each ``(m, q)``."""
     def smoother_rows(self, x: ArrayLike, output: int) -> NDArray[np.float64]:
         """Smoother rows ``l(x)`` of one output, shape ``(m, n)``."""
+    def set_calibration(
+        self,
+        *,
+        alpha: float,
+        coverage_radius: float | None = None,
+        lipschitz: list[float] | None = None,
+        calibrate: bool = True,
+        min_samples: int = 30,
+    ) -> dict[str, Any]:
+        """The learned-set rule's calibration (see :meth:`safeplan.Estimator.set_calibration`)."""
+    def learned_sets(
+        self,
+        x: ArrayLike,
+        prior_bound: float,
+        *,
+        alpha: float,
+        coverage_radius: float | None = None,
+        lipschitz: list[float] | None = None,
+        calibrate: bool = True,
+        min_samples: int = 30,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], list[bool], dict[str, Any]]:
+        """Learned sets at points: ``(low, high, covered, calibration)`` (see
+        :meth:`safeplan.Estimator.disturbance_boxes`).
+        """
+    def learned_field(
+        self,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        shape: list[int],
+        prior_bound: float,
+        *,
+        alpha: float,
+        coverage_radius: float | None = None,
+        lipschitz: list[float] | None = None,
+        calibrate: bool = True,
+        min_samples: int = 30,
+    ) -> tuple[DisturbanceBoxes, list[bool], dict[str, Any]]:
+        """The learned set on a grid: ``(boxes, covered, calibration)`` (see
+        :meth:`safeplan.Estimator.disturbance_field`).
+        """
     def loo_residuals(self) -> NDArray[np.float64]:
         """Closed-form leave-one-out residuals, shape ``(n, q)``."""
     def fitted_values(self) -> NDArray[np.float64]:

@@ -40,6 +40,9 @@ fn pilot_bandwidth(name: &str) -> PyResult<PilotBandwidth> {
     }
 }
 
+// The signatures' default `min_samples = 30` is the core's.
+const _: () = assert!(learned_set::MIN_SAMPLES == 30);
+
 /// The set rule's settings from the keyword arguments of the `learned_*` methods.
 fn set_settings(
     alpha: f64,
@@ -221,7 +224,7 @@ impl PyLssvm {
     }
 
     /// The learned-set rule's calibration (see :meth:`safeplan.Estimator.set_calibration`).
-    #[pyo3(signature = (*, alpha, coverage_radius = None, lipschitz = None, calibrate = true, min_samples = learned_set::MIN_SAMPLES))]
+    #[pyo3(signature = (*, alpha, coverage_radius = None, lipschitz = None, calibrate = true, min_samples = 30))]
     fn set_calibration<'py>(
         &self,
         py: Python<'py>,
@@ -239,7 +242,7 @@ impl PyLssvm {
 
     /// Learned sets at points: ``(low, high, covered, calibration)`` (see
     /// :meth:`safeplan.Estimator.disturbance_boxes`).
-    #[pyo3(signature = (x, prior_bound, *, alpha, coverage_radius = None, lipschitz = None, calibrate = true, min_samples = learned_set::MIN_SAMPLES))]
+    #[pyo3(signature = (x, prior_bound, *, alpha, coverage_radius = None, lipschitz = None, calibrate = true, min_samples = 30))]
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
     fn learned_sets<'py>(
         &self,
@@ -267,7 +270,7 @@ impl PyLssvm {
 
     /// The learned set on a grid: ``(boxes, covered, calibration)`` (see
     /// :meth:`safeplan.Estimator.disturbance_field`).
-    #[pyo3(signature = (lower, upper, shape, prior_bound, *, alpha, coverage_radius = None, lipschitz = None, calibrate = true, min_samples = learned_set::MIN_SAMPLES))]
+    #[pyo3(signature = (lower, upper, shape, prior_bound, *, alpha, coverage_radius = None, lipschitz = None, calibrate = true, min_samples = 30))]
     #[allow(clippy::too_many_arguments)]
     fn learned_field<'py>(
         &self,
