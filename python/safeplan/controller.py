@@ -365,25 +365,27 @@ class AnytimeController:
     # -- control ------------------------------------------------------------------------------
 
     @staticmethod
-    def _tightness(g: Game) -> tuple[float, bool, float]:
-        """Order of the bank, tightest first: by bound; at equal bound a learned set (inside
-        the prior ball) before a ball, and a newer game (more data, finer plan) first."""
-        return (g.bound, g.kind != "boxes", -g.created)
+    def _tightness(g: Game, state: NDArray[np.float64]) -> tuple[float, bool, float, float]:
+        """Order of the bank at a state, tightest first: by bound; at equal bound (learned sets
+        all have the prior's bound beyond the data) a current game before a retired coarse
+        plan, then the smaller certified time at the state, then the newer game."""
+        return (g.bound, g.retired, float(g.planner.time_to_goal(state)), -g.created)
 
     def _select(self, state: NDArray[np.float64]) -> Game:
         """Switches down to the tightest converged valid game that covers the state."""
         active = self._active
+        here = self._tightness(active, state)
         tighter = [
-            g
+            (key, g)
             for g in self._games
             if g is not active
-            and self._tightness(g) < self._tightness(active)
             and not g.falsified
             and g.converged(self.max_samples)
             and bool(g.planner.in_kernel(state))
+            and (key := self._tightness(g, state)) < here
         ]
         if tighter:
-            best = min(tighter, key=self._tightness)
+            best = min(tighter, key=lambda item: item[0])[1]
             self.events.append({"event": "switch", "from": active.bound, "to": best.bound,
                                 "samples": best.samples})
             self._active = best
@@ -393,9 +395,10 @@ class AnytimeController:
         """Applies the switching rule at ``state``; returns the bound of the game in use.
 
         The rule moves to the tightest converged, unfalsified game whose capture basin
-        contains the state: the smallest bound; at equal bound a learned set before a
-        ball and a newer game before an older one (so a coarse plan in use gives way to
-        its refined copy).
+        contains the state: the smallest bound; at equal bound (learned sets have the
+        prior's bound beyond the data) a current game before a retired coarse plan (so a
+        coarse plan in use gives way to its refined copy), then the smaller certified time
+        at the state.
 
         Parameters
         ----------

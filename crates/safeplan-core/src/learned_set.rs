@@ -14,9 +14,11 @@
 //! prediction scale, `q̂_j` the split-free conformal quantile of the scores `|r_ij| / s_j(X_i)` at
 //! level `1 − α` (the `⌈(n + 1)(1 − α)⌉`-th smallest: intervals validated on data they were not
 //! fitted to, widened where they undercover), the last term the worst leave-one-out error of the
-//! data within the coverage radius `ρ` (local undercoverage widens the set there: steps, spikes,
-//! outliers), and `L_j` a Lipschitz constant of the disturbance (by default twice the fit's
-//! largest gradient at the data).
+//! data within the coverage radius `ρ` and their spread about `c(x)` (local undercoverage widens
+//! the set there), and `L_j` a Lipschitz constant of the disturbance (by default twice the fit's
+//! largest gradient at the data). Where a sample within `2ρ` has a leave-one-out score above
+//! `refuse_factor · q̂_j` (the model is wrong there: a step, a spike, an outlier), the position is
+//! refused: its set is the prior ball.
 //!
 //! The coverage radius is `min(coverage_fraction · σ, spacing_factor · s̄)`, `σ` the smallest
 //! fitted bandwidth and `s̄` the median distance of a training input to the nearest other
@@ -56,6 +58,10 @@ pub struct LearnedSetSettings {
     /// Conformal calibration and local widening from the leave-one-out residuals. Default `true`;
     /// `false` gives the uncalibrated band of the paper (for comparison only).
     pub calibrate: bool,
+    /// A training sample whose leave-one-out score exceeds this many conformal factors marks the
+    /// model as wrong near it (a step, a spike, an outlier): positions within twice the coverage
+    /// radius of it are refused (the prior ball). Default 2.
+    pub refuse_factor: f64,
 }
 
 /// The default [`LearnedSetSettings::min_samples`]: below it the calibrated sets under-cover
@@ -73,6 +79,7 @@ impl Default for LearnedSetSettings {
             lipschitz: None,
             min_samples: MIN_SAMPLES,
             calibrate: true,
+            refuse_factor: 2.0,
         }
     }
 }
@@ -90,6 +97,7 @@ impl LearnedSetSettings {
             ("coverage_fraction", self.coverage_fraction),
             ("spacing_factor", self.spacing_factor),
             ("lipschitz_factor", self.lipschitz_factor),
+            ("refuse_factor", self.refuse_factor),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::invalid(name, format!("must be finite and ≥ 0, got {v}")));
@@ -122,6 +130,9 @@ pub struct Calibration {
     pub samples: usize,
     /// Why no position is covered, if none can be (too few samples).
     pub refused: Option<String>,
+    /// Per training sample, whether its leave-one-out score exceeds `refuse_factor` conformal
+    /// factors (empty when uncalibrated).
+    pub suspect: Vec<bool>,
 }
 
 /// Node sets: per point a box (before the ball), and whether the data cover the point.
@@ -163,6 +174,7 @@ pub fn calibrate(est: &FittedEstimator, settings: &LearnedSetSettings) -> Result
             conformal: None,
             samples: n,
             refused: Some(format!("{n} samples, fewer than the {min_required} a learned set needs")),
+            suspect: Vec::new(),
         });
     }
     let coverage_radius = match settings.coverage_radius {
@@ -189,24 +201,25 @@ pub fn calibrate(est: &FittedEstimator, settings: &LearnedSetSettings) -> Result
             (settings.coverage_fraction * sigma).min(settings.spacing_factor * spacing)
         }
     };
-    let conformal = if settings.calibrate {
+    let (conformal, suspect) = if settings.calibrate {
         let loo = est.loo_residuals();
         let se = est.standard_error(x)?;
         let noise = est.noise_variance(x)?;
         let k = conformal_rank(n, settings.alpha);
-        Some(
-            (0..q)
-                .map(|j| {
-                    let mut scores: Vec<f64> = (0..n).map(|i| loo[i * q + j].abs() / scale(se[i * q + j], noise[i * q + j])).collect();
-                    scores.sort_by(f64::total_cmp);
-                    scores[k - 1]
-                })
-                .collect(),
-        )
+        let score = |i: usize, j: usize| loo[i * q + j].abs() / scale(se[i * q + j], noise[i * q + j]);
+        let factors: Vec<f64> = (0..q)
+            .map(|j| {
+                let mut scores: Vec<f64> = (0..n).map(|i| score(i, j)).collect();
+                scores.sort_by(f64::total_cmp);
+                scores[k - 1]
+            })
+            .collect();
+        let suspect = (0..n).map(|i| (0..q).any(|j| score(i, j) > settings.refuse_factor * factors[j])).collect();
+        (Some(factors), suspect)
     } else {
-        None
+        (None, Vec::new())
     };
-    Ok(Calibration { coverage_radius, lipschitz, conformal, samples: n, refused: None })
+    Ok(Calibration { coverage_radius, lipschitz, conformal, samples: n, refused: None, suspect })
 }
 
 /// The prediction scale `√(se² + σ̂²)`, floored away from zero.
@@ -286,17 +299,22 @@ pub fn node_sets(est: &FittedEstimator, cal: &Calibration, points: &[f64], prior
         Some(_) => (est.standard_error(&xc)?, est.noise_variance(&xc)?),
         None => (Vec::new(), Vec::new()),
     };
-    let loo = if cal.conformal.is_some() { est.loo_residuals() } else { Vec::new() };
+    let (loo, y) = if cal.conformal.is_some() { (est.loo_residuals(), training_outputs(est)) } else { (Vec::new(), Vec::new()) };
     let x = est.training_inputs();
     for (c, &i) in idx.iter().enumerate() {
         let z = &points[i * p..(i + 1) * p];
-        // The worst leave-one-out error of the data near the point.
+        // The worst leave-one-out error of the data near the point, and their spread about the
+        // centre here: a step or spike between data points shows in both.
         let mut local = vec![0.0f64; q];
+        let mut refuse = false;
         if cal.conformal.is_some() {
             for t in 0..n {
-                if crate::sets::dist(&x[t * p..(t + 1) * p], z) <= cal.coverage_radius {
+                let dt = crate::sets::dist(&x[t * p..(t + 1) * p], z);
+                refuse |= cal.suspect[t] && dt <= 2.0 * cal.coverage_radius;
+                if dt <= cal.coverage_radius {
                     for j in 0..q {
-                        local[j] = local[j].max(loo[t * q + j].abs());
+                        let centre = 0.5 * (clo[c * q + j] + chi[c * q + j]);
+                        local[j] = local[j].max(loo[t * q + j].abs()).max((y[t * q + j] - centre).abs());
                     }
                 }
             }
@@ -321,7 +339,10 @@ pub fn node_sets(est: &FittedEstimator, cal: &Calibration, points: &[f64], prior
             low[i * q + j] = lo.min(hi);
             high[i * q + j] = hi.max(lo);
         }
-        if fits_ball.sqrt() > r || (0..q).any(|j| low[i * q + j] > high[i * q + j] || centre_outside(clo[c * q + j], chi[c * q + j], r)) {
+        if refuse
+            || fits_ball.sqrt() > r
+            || (0..q).any(|j| low[i * q + j] > high[i * q + j] || centre_outside(clo[c * q + j], chi[c * q + j], r))
+        {
             covered[i] = false;
             for j in 0..q {
                 low[i * q + j] = -r;
@@ -331,6 +352,15 @@ pub fn node_sets(est: &FittedEstimator, cal: &Calibration, points: &[f64], prior
     }
     debug_assert_eq!(mc, idx.len());
     Ok(NodeSets { low, high, covered })
+}
+
+/// The training outputs `Y = d̂(X) + α/γ` (the fit's residuals are `α/γ`), row-major `n × q`.
+fn training_outputs(est: &FittedEstimator) -> Vec<f64> {
+    let q = est.output_dim();
+    let gamma = est.regularization();
+    let fitted = est.fitted_values();
+    let alpha = est.alpha();
+    (0..fitted.len()).map(|t| fitted[t] + alpha[t] / gamma[t % q]).collect()
 }
 
 /// Whether a band lies wholly outside `[-r, r]` (the clip would invert it).
@@ -542,6 +572,16 @@ mod tests {
         }
         assert!(set.field.sup_norm() <= r);
         assert!(set_d.bound() <= r);
+    }
+
+    #[test]
+    fn training_outputs_are_recovered() {
+        let n = 50;
+        let x: Vec<f64> = (0..n).flat_map(|i| [0.02 * i as f64, 0.5]).collect();
+        let y: Vec<f64> = (0..n).flat_map(|i| [(0.3 * i as f64).sin() * 0.2, 0.01 * ((i * 7) % 5) as f64]).collect();
+        let est = Estimator::fit(&x, n, 2, &y, 2, &EstimatorSettings::default()).unwrap();
+        let back = training_outputs(&est);
+        assert!(back.iter().zip(&y).all(|(a, b)| (a - b).abs() < 1e-6), "{:?}", &back[..4]);
     }
 
     #[test]

@@ -64,6 +64,7 @@ fn calibration_dict<'py>(py: Python<'py>, cal: &Calibration) -> PyResult<Bound<'
     d.set_item("conformal", cal.conformal.clone())?;
     d.set_item("samples", cal.samples)?;
     d.set_item("refused", cal.refused.clone())?;
+    d.set_item("suspect", cal.suspect.iter().filter(|s| **s).count())?;
     Ok(d)
 }
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from .. import _core
 from ..controller import AnytimeController
+from ..exceptions import UncertifiedStartError
 from ..simulation import MonteCarloResult, monte_carlo, sample_starts
 
 __all__ = ["MONTE_CARLO_STARTS", "run_scenario", "true_bound"]
@@ -108,10 +109,18 @@ def run_scenario(
     dict
         The contents of ``summary.json``: ``episodes`` (one dict per episode with
         ``disturbance_bound``, ``reached``, ``collided``, ``time_to_goal`` (flown),
-        ``guaranteed_time``, ``min_clearance``, ``samples``, ``fallbacks``), ``bank``
+        ``guaranteed_time``, ``min_clearance``, ``samples``, ``fallbacks``,
+        ``refined_to_certify``: whether the start had to be refined into a capture basin
+        first), ``bank``
         (the bounds of the final bank), ``collisions``, ``true_bound``,
         ``monte_carlo``, ``seconds`` and the scenario's description. Non-finite
         numbers are ``None``.
+
+    Raises
+    ------
+    UncertifiedStartError
+        The start lies outside the capture basin of every game even after refining
+        the prior game to the full sample budget; the message says why.
     """
     from tqdm.auto import tqdm  # type: ignore[import-untyped]
 
@@ -120,9 +129,12 @@ def run_scenario(
     out.mkdir(parents=True, exist_ok=True)
     s = scenario
     sup = true_bound(s.field, s.world)
+    # The episodes fly the paper's mode, a global learned ball, which holds only where the data
+    # cover the states flown (the route, here); the sound learned sets are the controller's
+    # default (sets="boxes").
     controller = AnytimeController(
         s.world, s.dynamics, s.goal, conservative_bound=s.conservative_bound,
-        max_samples=s.max_samples, alpha=s.alpha, seed=s.seed, **s.planner_options,
+        max_samples=s.max_samples, alpha=s.alpha, sets="ball", seed=s.seed, **s.planner_options,
     )
     episodes: list[dict[str, Any]] = []
     runs: list[_core.Rollout] = []
@@ -136,6 +148,16 @@ def run_scenario(
     try:
         for k in range(s.episodes):
             controller.advance(samples=s.first_episode_samples if k == 0 else None)
+            reason = controller.why_uncertified(start)
+            refined = reason is not None
+            if refined:
+                # Never fly an uncertified start: refine the prior game until it covers it.
+                if progress:
+                    tqdm.write(f"episode {k + 1}: {reason}; refining")
+                controller.advance(until_certified=start)
+                reason = controller.why_uncertified(start)
+                if reason is not None:
+                    raise UncertifiedStartError(f"{s.source}: episode {k + 1}: {reason}")
             controller.select(start)
             events_before = len(controller.events)
             bound = controller.active_bound
@@ -160,6 +182,7 @@ def run_scenario(
                 "guaranteed_time": _number(guaranteed),
                 "min_clearance": float(run.min_clearance),
                 "fallbacks": int(fallbacks),
+                "refined_to_certify": refined,
             })
             bar.update()
             if progress:
