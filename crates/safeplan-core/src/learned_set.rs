@@ -64,8 +64,9 @@ pub struct LearnedSetSettings {
     pub refuse_factor: f64,
 }
 
-/// The default [`LearnedSetSettings::min_samples`]: below it the calibrated sets under-cover
-/// smooth truths (BENCHMARKS.md, "Learned sets").
+/// The default [`LearnedSetSettings::min_samples`]. The conformal quantile needs 19 samples at
+/// α = 0.05; measured on a smooth truth, one campaign in 20 misses at 20 samples, none from 25
+/// (BENCHMARKS.md, "Learned sets"); 30 keeps a margin.
 pub const MIN_SAMPLES: usize = 30;
 
 impl Default for LearnedSetSettings {
