@@ -117,3 +117,35 @@ def test_unknown_option_exits_with_usage_error():
     with pytest.raises(SystemExit) as exc:
         main(["demo", "--no-such-option"])
     assert exc.value.code == 2
+
+
+def gap_scenario(max_samples):
+    """The default scenario behind a wall with a 0.12 gap, started in front of the gap."""
+    text = DEFAULT_SCENARIO.replace(
+        '{ type = "box", lower = [0.4, -0.1], upper = [0.6, 0.7] },   # the wall',
+        '{ type = "box", lower = [0.45, -0.1], upper = [0.55, 0.44] },\n'
+        '  { type = "box", lower = [0.45, 0.56], upper = [0.55, 1.1] },',
+    )
+    text = text.replace("center = [0.8, 0.8]\nradius = 0.1", "center = [0.85, 0.5]\nradius = 0.08")
+    text = text.replace("state = [0.1, 0.1]", "state = [0.1, 0.5]")
+    text = text.replace("episodes = 8", "episodes = 1")
+    text = text.replace("max_samples = ", f"max_samples = {max_samples} #")
+    assert "0.56" in text and f"max_samples = {max_samples}" in text
+    return text
+
+
+def test_run_says_why_a_start_is_not_certified(tmp_path, capsys):
+    """2000 samples do not certify the start in front of the gap: the run stops with the reason
+    rather than fly it; with a budget of 4000 it refines, says so, and flies certified."""
+    path = tmp_path / "gap.toml"
+    path.write_text(gap_scenario(2000))
+    assert main(["run", str(path), "--out", str(tmp_path / "a"), "--monte-carlo", "0"]) == 1
+    err = capsys.readouterr().err
+    assert "capture basin" in err and "2000 samples" in err and "gap.toml" in err
+    path.write_text(gap_scenario(4000))
+    assert main(["run", str(path), "--out", str(tmp_path / "b"), "--monte-carlo", "0"]) == 0
+    printed = capsys.readouterr().out
+    assert "capture basin" in printed and "refining" in printed
+    summary = json.loads((tmp_path / "b" / "summary.json").read_text())
+    episode = summary["episodes"][0]
+    assert episode["refined_to_certify"] and episode["reached"] and not episode["collided"]

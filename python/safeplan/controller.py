@@ -667,7 +667,9 @@ class AnytimeController:
         return {"bank": self.bank, "active_bound": self.active_bound,
                 "fitting": self._fit is not None}
 
-    def _refine_until(self, start: NDArray[np.float64], cap: int, deadline: float) -> dict[str, Any]:
+    def _refine_until(
+        self, start: NDArray[np.float64], cap: int, deadline: float
+    ) -> dict[str, Any]:
         """Grows the prior game in use, doubling its samples up to ``cap``, until a usable
         game certifies ``start`` or the deadline passes."""
         game = next((g for g in self._games if g.kind == "prior" and not g.retired),
