@@ -281,3 +281,19 @@ def test_singular_system_is_reported():
     y = [0.0, 0.1, 1.0, 0.9, 0.0, 0.1]
     raises_documented(lambda: sp.Estimator(regularization=1e14, bandwidth=1e-3).fit(x, y),
                       sp.SingularDataError, "ill-conditioned")
+
+
+def test_python_defaults_are_the_native_ones_and_documented():
+    """The constructor's defaults come from the core, and the docstring states the same values."""
+    import ast
+    import inspect
+    import re
+
+    native = sp._core.Lssvm.defaults()
+    sig = inspect.signature(sp.Estimator)
+    doc = sp.Estimator.__doc__
+    for name, value in native.items():
+        assert sig.parameters[name].default == value, name
+        stated = re.search(rf"^\s*{name} : .*, default (.+)$", doc, re.M)
+        assert stated is not None, name
+        assert ast.literal_eval(stated.group(1).strip()) == value, name

@@ -1927,14 +1927,24 @@ class Lssvm:
         *,
         regularization: float | None = None,
         bandwidth: float | None = None,
-        heteroscedastic: bool = True,
-        share_hyperparameters: bool = True,
-        interval_variance: str = "corrected",
-        pilot: str = "tuned",
+        heteroscedastic: bool | None = None,
+        share_hyperparameters: bool | None = None,
+        interval_variance: str | None = None,
+        pilot: str | None = None,
         regularization_range: tuple[float, float] | None = None,
         bandwidth_range: tuple[float, float] | None = None,
     ) -> Lssvm:
         """Fit; see :meth:`safeplan.Estimator.fit` for the parameters and errors."""
+    @staticmethod
+    def defaults() -> dict[str, Any]:
+        """The defaults of the fit's options, by the name :class:`safeplan.Estimator` gives them.
+
+        Returns
+        -------
+        dict
+            ``heteroscedastic``, ``share_hyperparameters``, ``interval_variance``, ``pilot``,
+            ``regularization_range`` and ``bandwidth_range`` (``None``: from the data).
+        """
     def predict(self, x: ArrayLike) -> NDArray[np.float64]:
         """``d̂(x)``, shape ``(m, q)``."""
     def bias_correction(self, x: ArrayLike) -> NDArray[np.float64]:

@@ -53,6 +53,9 @@ _PARAMS = (
     "bandwidth_range",
 )
 
+#: The native defaults of the fit's options (the one place they are set is the core).
+_DEFAULTS = _core.Lssvm.defaults()
+
 #: Fraction of the fitted bandwidth within which a point counts as covered by data.
 COVERAGE_FRACTION = 0.25
 #: Safety factor on the fit's largest gradient, the default Lipschitz constant of the sets.
@@ -191,12 +194,12 @@ class Estimator:
         regularization: float | None = None,
         bandwidth: float | None = None,
         *,
-        heteroscedastic: bool = True,
-        share_hyperparameters: bool = True,
-        interval_variance: str = "corrected",
-        pilot: str = "tuned",
-        regularization_range: tuple[float, float] = (1e-3, 1e10),
-        bandwidth_range: tuple[float, float] | None = None,
+        heteroscedastic: bool = _DEFAULTS["heteroscedastic"],
+        share_hyperparameters: bool = _DEFAULTS["share_hyperparameters"],
+        interval_variance: str = _DEFAULTS["interval_variance"],
+        pilot: str = _DEFAULTS["pilot"],
+        regularization_range: tuple[float, float] = _DEFAULTS["regularization_range"],
+        bandwidth_range: tuple[float, float] | None = _DEFAULTS["bandwidth_range"],
     ) -> None:
         self.regularization = regularization
         self.bandwidth = bandwidth

@@ -7,7 +7,7 @@ use pyo3::types::{PyDict, PyTuple};
 use safeplan_core::estimator::{Estimator, EstimatorSettings, FittedEstimator, IntervalVariance, PilotBandwidth};
 
 use crate::convert::{matrix, to_matrix, MatrixPair, Reduced};
-use crate::errors::{IntoPy, InvalidParameterError};
+use crate::errors::IntoPy;
 
 /// Query points per piece of work between checks for Ctrl-C.
 const QUERY_CHUNK: usize = 2048;
@@ -19,22 +19,6 @@ const QUERY_CHUNK: usize = 2048;
 #[pyclass(module = "safeplan._core", name = "Lssvm", frozen)]
 pub struct PyLssvm {
     inner: FittedEstimator,
-}
-
-fn interval_variance(name: &str) -> PyResult<IntervalVariance> {
-    match name {
-        "corrected" => Ok(IntervalVariance::CorrectedCentre),
-        "smoother" => Ok(IntervalVariance::Smoother),
-        other => Err(InvalidParameterError::new_err(format!("interval_variance must be 'corrected' or 'smoother', got {other:?}"))),
-    }
-}
-
-fn pilot_bandwidth(name: &str) -> PyResult<PilotBandwidth> {
-    match name {
-        "tuned" => Ok(PilotBandwidth::Tuned),
-        "match" => Ok(PilotBandwidth::MatchMain),
-        other => Err(InvalidParameterError::new_err(format!("pilot must be 'tuned' or 'match', got {other:?}"))),
-    }
 }
 
 fn range(value: Option<(f64, f64)>) -> Option<[f64; 2]> {
@@ -94,8 +78,8 @@ impl PyLssvm {
 impl PyLssvm {
     /// Fit; see :meth:`safeplan.Estimator.fit` for the parameters and errors.
     #[staticmethod]
-    #[pyo3(signature = (x, y, *, regularization = None, bandwidth = None, heteroscedastic = true,
-        share_hyperparameters = true, interval_variance = "corrected", pilot = "tuned",
+    #[pyo3(signature = (x, y, *, regularization = None, bandwidth = None, heteroscedastic = None,
+        share_hyperparameters = None, interval_variance = None, pilot = None,
         regularization_range = None, bandwidth_range = None))]
     #[allow(clippy::too_many_arguments)]
     fn fit(
@@ -104,10 +88,10 @@ impl PyLssvm {
         y: &Bound<'_, PyAny>,
         regularization: Option<f64>,
         bandwidth: Option<f64>,
-        heteroscedastic: bool,
-        share_hyperparameters: bool,
-        interval_variance: &str,
-        pilot: &str,
+        heteroscedastic: Option<bool>,
+        share_hyperparameters: Option<bool>,
+        interval_variance: Option<&str>,
+        pilot: Option<&str>,
         regularization_range: Option<(f64, f64)>,
         bandwidth_range: Option<(f64, f64)>,
     ) -> PyResult<Self> {
@@ -115,10 +99,10 @@ impl PyLssvm {
         let settings = EstimatorSettings {
             regularization,
             bandwidth,
-            heteroscedastic,
-            share_hyperparameters,
-            interval_variance: self::interval_variance(interval_variance)?,
-            pilot_bandwidth: pilot_bandwidth(pilot)?,
+            heteroscedastic: heteroscedastic.unwrap_or(defaults.heteroscedastic),
+            share_hyperparameters: share_hyperparameters.unwrap_or(defaults.share_hyperparameters),
+            interval_variance: interval_variance.map_or(Ok(defaults.interval_variance), IntervalVariance::parse).py()?,
+            pilot_bandwidth: pilot.map_or(Ok(defaults.pilot_bandwidth), PilotBandwidth::parse).py()?,
             regularization_range: range(regularization_range).unwrap_or(defaults.regularization_range),
             bandwidth_range: range(bandwidth_range),
         };
@@ -129,6 +113,26 @@ impl PyLssvm {
         }
         let inner = py.detach(|| Estimator::fit(&xd, n, p, &yd, q, &settings)).py()?;
         Ok(PyLssvm { inner })
+    }
+
+    /// The defaults of the fit's options, by the name :class:`safeplan.Estimator` gives them.
+    ///
+    /// Returns
+    /// -------
+    /// dict
+    ///     ``heteroscedastic``, ``share_hyperparameters``, ``interval_variance``, ``pilot``,
+    ///     ``regularization_range`` and ``bandwidth_range`` (``None``: from the data).
+    #[staticmethod]
+    fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        let d = EstimatorSettings::default();
+        let out = PyDict::new(py);
+        out.set_item("heteroscedastic", d.heteroscedastic)?;
+        out.set_item("share_hyperparameters", d.share_hyperparameters)?;
+        out.set_item("interval_variance", d.interval_variance.name())?;
+        out.set_item("pilot", d.pilot_bandwidth.name())?;
+        out.set_item("regularization_range", (d.regularization_range[0], d.regularization_range[1]))?;
+        out.set_item("bandwidth_range", d.bandwidth_range.map(|r| (r[0], r[1])))?;
+        Ok(out)
     }
 
     /// ``d̂(x)``, shape ``(m, q)``.

@@ -43,6 +43,54 @@ pub enum PilotBandwidth {
     MatchMain,
 }
 
+impl IntervalVariance {
+    /// Every variant, with the name Python and scenario files give it.
+    pub const NAMED: [(&'static str, IntervalVariance); 2] =
+        [("corrected", IntervalVariance::CorrectedCentre), ("smoother", IntervalVariance::Smoother)];
+
+    /// The name of this variant (`"corrected"` or `"smoother"`).
+    pub fn name(self) -> &'static str {
+        named(&Self::NAMED, self)
+    }
+
+    /// The variant of a name.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for any other name.
+    pub fn parse(name: &str) -> Result<Self> {
+        parse("interval_variance", &Self::NAMED, name)
+    }
+}
+
+impl PilotBandwidth {
+    /// Every variant, with the name Python and scenario files give it.
+    pub const NAMED: [(&'static str, PilotBandwidth); 2] = [("tuned", PilotBandwidth::Tuned), ("match", PilotBandwidth::MatchMain)];
+
+    /// The name of this variant (`"tuned"` or `"match"`).
+    pub fn name(self) -> &'static str {
+        named(&Self::NAMED, self)
+    }
+
+    /// The variant of a name.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for any other name.
+    pub fn parse(name: &str) -> Result<Self> {
+        parse("pilot", &Self::NAMED, name)
+    }
+}
+
+fn named<T: PartialEq + Copy>(table: &[(&'static str, T)], value: T) -> &'static str {
+    table.iter().find(|(_, v)| *v == value).map_or("", |(n, _)| n)
+}
+
+fn parse<T: Copy>(parameter: &str, table: &[(&'static str, T)], name: &str) -> Result<T> {
+    table.iter().find(|(n, _)| *n == name).map(|(_, v)| *v).ok_or_else(|| {
+        let names: Vec<String> = table.iter().map(|(n, _)| format!("'{n}'")).collect();
+        Error::invalid(parameter, format!("must be {}, got {name:?}", names.join(" or ")))
+    })
+}
+
 /// Settings of [`crate::estimator::Estimator::fit`].
 ///
 /// The RBF kernel is `K(x, z) = exp(−‖x − z‖² / σ²)`, `σ` the *bandwidth* (LS-SVMlab 1.8 writes
@@ -166,5 +214,18 @@ mod tests {
         for s in bad {
             assert!(matches!(s.validate(), Err(Error::InvalidParameter { .. })));
         }
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for (name, v) in IntervalVariance::NAMED {
+            assert_eq!(IntervalVariance::parse(name).unwrap(), v);
+            assert_eq!(v.name(), name);
+        }
+        for (name, v) in PilotBandwidth::NAMED {
+            assert_eq!(PilotBandwidth::parse(name).unwrap(), v);
+            assert_eq!(v.name(), name);
+        }
+        assert!(matches!(PilotBandwidth::parse("Tuned"), Err(Error::InvalidParameter { .. })));
     }
 }

@@ -16,23 +16,21 @@ use serde::{Deserialize, Serialize};
 use crate::error::{ensure_finite, Error, Result};
 use crate::problem::Problem;
 
-/// Settings of a rollout.
+/// The time-out of a rollout when the caller gives none, in seconds.
+pub const DEFAULT_MAX_TIME_SECS: f64 = 20.0;
+
+/// Settings of a rollout, every field given. There is no `Default`: the defaults depend on the
+/// time step of the game that is driven, and [`SimTiming::settings`] is their one home.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SimSettings {
-    /// RK4 step (default 0.002 s).
+    /// RK4 step.
     pub dt_secs: f64,
-    /// How long each control is held (default 0.05 s).
+    /// How long each control is held.
     pub control_period_secs: f64,
-    /// Sampling period of the recorded states (default 0.05 s).
+    /// Sampling period of the recorded states.
     pub sensor_period_secs: f64,
-    /// Time-out (default 20 s).
+    /// Time-out.
     pub max_time_secs: f64,
-}
-
-impl Default for SimSettings {
-    fn default() -> Self {
-        SimSettings { dt_secs: 0.002, control_period_secs: 0.05, sensor_period_secs: 0.05, max_time_secs: 20.0 }
-    }
 }
 
 /// The timing of a run as a caller gives it: each field `None` takes its default, derived
@@ -45,7 +43,7 @@ pub struct SimTiming {
     pub control_period_secs: Option<f64>,
     /// Sampling period of the recorded states (default the control period).
     pub sensor_period_secs: Option<f64>,
-    /// Time-out (default that of [`SimSettings::default`], 20 s).
+    /// Time-out (default [`DEFAULT_MAX_TIME_SECS`], 20 s).
     pub max_time_secs: Option<f64>,
 }
 
@@ -60,7 +58,7 @@ impl SimTiming {
             dt_secs: self.dt_secs.unwrap_or(control / 10.0),
             control_period_secs: control,
             sensor_period_secs: self.sensor_period_secs.unwrap_or(control),
-            max_time_secs: self.max_time_secs.unwrap_or(SimSettings::default().max_time_secs),
+            max_time_secs: self.max_time_secs.unwrap_or(DEFAULT_MAX_TIME_SECS),
         };
         settings.validate()?;
         Ok(settings)
