@@ -34,6 +34,11 @@ pub struct Problem {
     pub path_accel: f64,
     /// Weights of the state metric ([`Dynamics::metric_weights`]).
     pub metric: Vec<f64>,
+    /// The largest disturbance norm of the set ([`DisturbanceSet::bound`]).
+    pub disturbance_norm: f64,
+    /// The largest distance the robot may need to stop moving towards a surface
+    /// ([`Dynamics::max_stopping_distance`]); 0 for systems that stop at once.
+    pub max_stopping_distance: f64,
     /// Characteristic length `L`: the workspace's largest side.
     pub length_scale: f64,
     /// Characteristic speed `v` ([`Dynamics::nominal_speed`]); `L / v` is the time scale of
@@ -93,6 +98,7 @@ impl Problem {
         let lipschitz = dynamics.lipschitz();
         let path_accel = dynamics.path_acceleration(sup, speed_bound);
         let metric = dynamics.metric_weights();
+        let max_stopping_distance = dynamics.max_stopping_distance(true_sup);
         let length_scale = (0..world.dim()).map(|i| world.upper()[i] - world.lower()[i]).fold(0.0, f64::max);
         let nominal = dynamics.nominal_speed();
         let speed_scale = if nominal > 0.0 { nominal } else { speed_bound };
@@ -108,6 +114,8 @@ impl Problem {
             lipschitz,
             path_accel,
             metric,
+            disturbance_norm: true_sup,
+            max_stopping_distance,
             length_scale,
             speed_scale,
         })
@@ -137,6 +145,22 @@ impl Problem {
     /// Whether a state is free: inside the state box with a free position.
     pub fn is_free(&self, x: &[f64]) -> bool {
         self.in_state_box(x) && self.world.is_free(&x[..self.position_dim()])
+    }
+
+    /// Whether the robot at the free state `x` approaches an obstacle or the workspace's edge
+    /// closer than it can stop moving towards it ([`Dynamics::stopping_distance`] against the
+    /// set's largest disturbance): then every control ends in collision or outside under a
+    /// constant push, for a flat surface exactly and for a curved one conservatively. The
+    /// planner treats such states as lost, which a nearest sample a dispersion away need not
+    /// reveal.
+    pub fn cannot_stop(&self, x: &[f64]) -> bool {
+        if self.max_stopping_distance <= 0.0 {
+            return false;
+        }
+        let pd = self.position_dim();
+        self.world.any_barrier(&x[..pd], self.max_stopping_distance, |toward, clearance| {
+            clearance < self.dynamics.stopping_distance(x, toward, self.disturbance_norm)
+        })
     }
 
     /// Wraps the periodic coordinates of `x` into their range.

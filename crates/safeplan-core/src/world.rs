@@ -360,6 +360,45 @@ impl World {
         best
     }
 
+    /// Whether `hit` holds for one of the surfaces the robot at the free position `p` must not
+    /// cross: each obstacle nearer than `within` (the unit direction from `p` to its nearest
+    /// point, and the clearance there: distance minus the robot radius) and each face of the
+    /// workspace box nearer than `within` (its outward normal and the distance to it).
+    pub fn any_barrier(&self, p: &[f64], within: f64, mut hit: impl FnMut(&[f64], f64) -> bool) -> bool {
+        let k = self.dim();
+        let r = self.spec.robot_radius;
+        let mut toward = [0.0; 3];
+        let mut obstacle = |q: Vec<f64>| {
+            let d = dist(&q, &p[..k]);
+            if d - r >= within || d == 0.0 {
+                return false;
+            }
+            for a in 0..k {
+                toward[a] = (q[a] - p[a]) / d;
+            }
+            hit(&toward[..k], d - r)
+        };
+        let near_obstacle = match &self.colliders {
+            Colliders::Two(c) => c.iter().any(|o| o.distance(p) - r < within && obstacle(o.closest_point(p))),
+            Colliders::Three(c) => c.iter().any(|o| o.distance(p) - r < within && obstacle(o.closest_point(p))),
+        };
+        if near_obstacle {
+            return true;
+        }
+        for a in 0..k {
+            for (side, gap) in [(-1.0, p[a] - self.spec.lower[a]), (1.0, self.spec.upper[a] - p[a])] {
+                if gap < within {
+                    let mut normal = [0.0; 3];
+                    normal[a] = side;
+                    if hit(&normal[..k], gap) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// Signed obstacle distance minus the robot radius: positive where the robot fits.
     pub fn clearance(&self, p: &[f64]) -> f64 {
         self.obstacle_distance(p) - self.spec.robot_radius

@@ -14,7 +14,7 @@ use crate::problem::Problem;
 /// (or what it holds, such as [`PlannerSettings`]) changes shape, so that old bytes are refused
 /// with a clear error instead of being misread (postcard records no field names). Version 3:
 /// the settings beside the problem, and the last status.
-const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x04";
+const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x05";
 
 /// The saved form of a planner.
 #[derive(Serialize, Deserialize)]

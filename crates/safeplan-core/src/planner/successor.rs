@@ -169,6 +169,9 @@ pub fn branch(
     s.end.clear();
     s.end.extend_from_slice(&path[(pieces - 1) * n..pieces * n]);
     problem.wrap(&mut s.end);
+    if problem.cannot_stop(&s.end) {
+        return Outcome::Dead;
+    }
     let end_clear = prev_clear.unwrap_or_else(|| problem.world.clearance(&s.end[..pd]));
     targets(problem, settings, params, samples, end_clear, None, s)
 }
