@@ -387,47 +387,60 @@ impl Dynamics {
 
     /// How far the robot at state `x` still moves along the unit position direction `toward`
     /// before it can stop moving that way, under the best control and a disturbance of norm
-    /// `disturbance_sup` pushing it on: a double integrator approaching at `v_n = v · toward > 0`
-    /// brakes over `v_n² / (2 (a − r))`; a unicycle, which cannot stop, turns away at its full
-    /// rate until its heading's component along `toward` is `−r / v` (the disturbance then no
-    /// longer gains), moving `(v/ω)(√(1 − (r/v)²) − sin β) + (r/ω)(β* − β)` on the way, `β` the
-    /// angle between heading and `toward`, `β* = π/2 + asin(r/v)`. Systems whose control sets the
-    /// velocity (single integrator, linear) stop at once: 0. Infinite when the disturbance
+    /// `disturbance_sup` pushing it on, and how long that manoeuvre takes: a double integrator
+    /// approaching at `v_n = v · toward > 0` brakes over `v_n² / (2 (a − r))` in `v_n / (a − r)`;
+    /// a unicycle, which cannot stop, turns away at its full rate until its heading's component
+    /// along `toward` is `−r / v` (the disturbance then no longer gains), moving
+    /// `(v/ω)(√(1 − (r/v)²) − sin β) + (r/ω)(β* − β)` in `(β* − β)/ω`, `β` the angle between
+    /// heading and `toward`, `β* = π/2 + asin(r/v)`. Systems whose control sets the velocity
+    /// (single integrator, linear) stop at once: `(0, 0)`. Infinite when the disturbance
     /// overcomes the control.
     ///
     /// For a plane of normal `toward` this is exact: closer to it than this, every control crosses
     /// it under the constant push `r · toward`. For any other obstacle it is conservative (the
     /// obstacle lies beyond the plane through its nearest point).
-    pub fn stopping_distance(&self, x: &[f64], toward: &[f64], disturbance_sup: f64) -> f64 {
+    pub fn stopping(&self, x: &[f64], toward: &[f64], disturbance_sup: f64) -> (f64, f64) {
         match self {
-            Dynamics::SingleIntegrator { .. } | Dynamics::Linear { .. } => 0.0,
+            Dynamics::SingleIntegrator { .. } | Dynamics::Linear { .. } => (0.0, 0.0),
             Dynamics::DoubleIntegrator { dim, max_accel, .. } => {
                 let approach: f64 = (0..*dim).map(|i| x[dim + i] * toward[i]).sum();
                 let brake = max_accel - disturbance_sup;
                 match (approach > 0.0, brake > 0.0) {
-                    (false, _) => 0.0,
-                    (true, false) => f64::INFINITY,
-                    (true, true) => approach * approach / (2.0 * brake),
+                    (false, _) => (0.0, 0.0),
+                    (true, false) => (f64::INFINITY, f64::INFINITY),
+                    (true, true) => (approach * approach / (2.0 * brake), approach / brake),
                 }
             }
             Dynamics::Unicycle { speed, max_turn_rate } => {
                 let ratio = disturbance_sup / speed;
                 if ratio >= 1.0 {
-                    return f64::INFINITY;
+                    return (f64::INFINITY, f64::INFINITY);
                 }
                 let cos_beta = (x[2].cos() * toward[0] + x[2].sin() * toward[1]).clamp(-1.0, 1.0);
                 let beta = cos_beta.acos();
                 let beta_safe = std::f64::consts::FRAC_PI_2 + ratio.asin();
                 if beta >= beta_safe {
-                    return 0.0;
+                    return (0.0, 0.0);
                 }
                 let radius = speed / max_turn_rate;
-                radius * ((1.0 - ratio * ratio).sqrt() - beta.sin()) + disturbance_sup / max_turn_rate * (beta_safe - beta)
+                let turn = beta_safe - beta;
+                (radius * ((1.0 - ratio * ratio).sqrt() - beta.sin()) + disturbance_sup / max_turn_rate * turn, turn / max_turn_rate)
             }
         }
     }
 
-    /// The largest [`Dynamics::stopping_distance`] over the state box, for a quick test that no
+    /// A bound on the position's speed inside the state box, under disturbances of norm at most
+    /// `disturbance_sup`.
+    pub fn position_speed_bound(&self, world: &World, disturbance_sup: f64) -> f64 {
+        match self {
+            Dynamics::SingleIntegrator { max_speed, .. } => max_speed + disturbance_sup,
+            Dynamics::Unicycle { speed, .. } => speed + disturbance_sup,
+            Dynamics::DoubleIntegrator { dim, max_speed, .. } => (*dim as f64).sqrt() * max_speed,
+            Dynamics::Linear { .. } => self.speed_bound(world, disturbance_sup),
+        }
+    }
+
+    /// The largest distance of [`Dynamics::stopping`] over the state box, for a quick test that no
     /// obstacle is near enough to matter.
     pub fn max_stopping_distance(&self, disturbance_sup: f64) -> f64 {
         match self {
@@ -436,9 +449,9 @@ impl Dynamics {
                 let mut x = vec![*max_speed; 2 * dim];
                 x[..*dim].fill(0.0);
                 let toward = vec![1.0 / (*dim as f64).sqrt(); *dim];
-                self.stopping_distance(&x, &toward, disturbance_sup)
+                self.stopping(&x, &toward, disturbance_sup).0
             }
-            Dynamics::Unicycle { .. } => self.stopping_distance(&[0.0, 0.0, 0.0], &[1.0, 0.0], disturbance_sup),
+            Dynamics::Unicycle { .. } => self.stopping(&[0.0, 0.0, 0.0], &[1.0, 0.0], disturbance_sup).0,
         }
     }
 

@@ -39,6 +39,8 @@ pub struct Problem {
     /// The largest distance the robot may need to stop moving towards a surface
     /// ([`Dynamics::max_stopping_distance`]); 0 for systems that stop at once.
     pub max_stopping_distance: f64,
+    /// A bound on the position's speed ([`Dynamics::position_speed_bound`]).
+    pub position_speed_bound: f64,
     /// Characteristic length `L`: the workspace's largest side.
     pub length_scale: f64,
     /// Characteristic speed `v` ([`Dynamics::nominal_speed`]); `L / v` is the time scale of
@@ -99,6 +101,7 @@ impl Problem {
         let path_accel = dynamics.path_acceleration(sup, speed_bound);
         let metric = dynamics.metric_weights();
         let max_stopping_distance = dynamics.max_stopping_distance(true_sup);
+        let position_speed_bound = dynamics.position_speed_bound(&world, sup);
         let length_scale = (0..world.dim()).map(|i| world.upper()[i] - world.lower()[i]).fold(0.0, f64::max);
         let nominal = dynamics.nominal_speed();
         let speed_scale = if nominal > 0.0 { nominal } else { speed_bound };
@@ -116,6 +119,7 @@ impl Problem {
             metric,
             disturbance_norm: true_sup,
             max_stopping_distance,
+            position_speed_bound,
             length_scale,
             speed_scale,
         })
@@ -147,19 +151,23 @@ impl Problem {
         self.in_state_box(x) && self.world.is_free(&x[..self.position_dim()])
     }
 
-    /// Whether the robot at the free state `x` approaches an obstacle or the workspace's edge
-    /// closer than it can stop moving towards it ([`Dynamics::stopping_distance`] against the
-    /// set's largest disturbance): then every control ends in collision or outside under a
-    /// constant push, for a flat surface exactly and for a curved one conservatively. The
-    /// planner treats such states as lost, which a nearest sample a dispersion away need not
-    /// reveal.
+    /// Whether the robot at the free state `x` is lost: it approaches an obstacle or the
+    /// workspace's edge closer than it can stop moving towards it ([`Dynamics::stopping`]
+    /// against the set's largest disturbance), and the goal is farther than it can travel
+    /// during that manoeuvre (entering the goal first ends the game). Every control then ends in
+    /// collision or outside under a constant push, for a flat surface exactly and for a curved
+    /// one conservatively. The planner treats such successors as lost, which the values of
+    /// nearest samples a dispersion away need not reveal.
     pub fn cannot_stop(&self, x: &[f64]) -> bool {
         if self.max_stopping_distance <= 0.0 {
             return false;
         }
         let pd = self.position_dim();
-        self.world.any_barrier(&x[..pd], self.max_stopping_distance, |toward, clearance| {
-            clearance < self.dynamics.stopping_distance(x, toward, self.disturbance_norm)
+        let p = &x[..pd];
+        let goal_gap = self.goal.distance(p);
+        self.world.any_barrier(p, self.max_stopping_distance, |toward, clearance| {
+            let (distance, secs) = self.dynamics.stopping(x, toward, self.disturbance_norm);
+            clearance < distance && goal_gap > self.position_speed_bound * secs
         })
     }
 

@@ -10,8 +10,11 @@ use safeplan_core::world::World;
 const R: f64 = 0.12;
 
 fn problem(dynamics: Dynamics) -> Problem {
+    problem_with_goal(dynamics, Region::new_ball(vec![0.2, 1.0], 0.1).unwrap())
+}
+
+fn problem_with_goal(dynamics: Dynamics, goal: Region) -> Problem {
     let world = World::new(vec![0.0, 0.0], vec![2.0, 2.0], vec![], 0.0).unwrap();
-    let goal = Region::new_ball(vec![0.2, 1.0], 0.1).unwrap();
     Problem::new(world, dynamics, goal, DisturbanceSet::Ball { radius: R, directions: 8 }).unwrap()
 }
 
@@ -92,4 +95,13 @@ fn a_unicycle_is_lost_when_turning_away_at_full_rate_cannot_keep_it_off_the_wall
 fn a_single_integrator_stops_at_once() {
     let p = problem(Dynamics::single_integrator(2, 1.0).unwrap());
     assert!(!p.cannot_stop(&[1.999, 1.0]));
+}
+
+#[test]
+fn a_goal_reached_before_the_wall_ends_the_game() {
+    let dynamics = Dynamics::double_integrator(2, 1.0, 0.6).unwrap();
+    let x = [1.85, 1.0, 0.55, 0.0];
+    assert!(problem(dynamics.clone()).cannot_stop(&x));
+    let by_the_wall = problem_with_goal(dynamics, Region::new_ball(vec![1.95, 1.0], 0.04).unwrap());
+    assert!(!by_the_wall.cannot_stop(&x));
 }
