@@ -362,3 +362,18 @@ def ratio_at_equal_error(
 def ratio_cell(ratio: float | None, bound: str, spec: str) -> str:
     """A ratio as printed in the tables: ``-`` if unknown, else ``bound``, the number, ``x``."""
     return "-" if ratio is None else f"{bound}{ratio:{spec}}x"
+
+
+def parse_options(items: list[str]) -> dict:
+    """``NAME=VALUE`` strings as Planner keyword options (numbers where they parse)."""
+    options: dict = {}
+    for item in items:
+        name, value = item.split("=", 1)
+        try:
+            options[name] = int(value)
+        except ValueError:
+            try:
+                options[name] = float(value)
+            except ValueError:
+                options[name] = value
+    return options

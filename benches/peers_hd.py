@@ -92,7 +92,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
 import hjpeers  # noqa: E402
-from hjpeers import fmt, hj_available, load_average  # noqa: E402
+from hjpeers import fmt, hj_available, load_average, parse_options  # noqa: E402
 
 import safeplan as sp  # noqa: E402
 
@@ -387,21 +387,6 @@ def safeplan_parts(problem: Problem):
     else:
         dyn = sp.DoubleIntegrator(dim=2, max_accel=MAX_ACCEL, max_speed=MAX_SPEED)
     return world, dyn, goal
-
-
-def parse_options(items: list[str]) -> dict:
-    """``NAME=VALUE`` strings as Planner keyword options (numbers where they parse)."""
-    options: dict = {}
-    for item in items:
-        name, value = item.split("=", 1)
-        try:
-            options[name] = int(value)
-        except ValueError:
-            try:
-                options[name] = float(value)
-            except ValueError:
-                options[name] = value
-    return options
 
 
 def run_safeplan(problem: Problem, n: int, held: np.ndarray, pool: np.ndarray, repeat: int,

@@ -18,6 +18,8 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
 
 import groundtruth as gt  # noqa: E402
+from hjpeers import parse_options  # noqa: E402
+
 import safeplan as sp  # noqa: E402
 
 GOAL = ((0.8, 0.8), 0.1)
@@ -61,10 +63,7 @@ def main() -> None:
         help="a Planner keyword option, e.g. --option theta=1.0 --option max_inputs=16",
     )
     args = ap.parse_args()
-    options = {}
-    for item in args.option:
-        name, value = item.split("=", 1)
-        options[name] = float(value) if "." in value else int(value)
+    options = parse_options(args.option)
     rng = np.random.default_rng(1)
     p2 = b2_points(rng)
     t2 = gt.b2_time(p2, r=args.r)

@@ -28,6 +28,7 @@ import time
 import numpy as np
 
 import safeplan as sp
+from hjpeers import parse_options
 
 
 def world_a() -> tuple[sp.World, sp.Ball]:
@@ -118,10 +119,7 @@ def main() -> None:
     ap.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
                     help="a Planner keyword option, e.g. --option nearest_candidates=1")
     args = ap.parse_args()
-    options = {}
-    for item in args.option:
-        name, value = item.split("=", 1)
-        options[name] = float(value) if "." in value else int(value)
+    options = parse_options(args.option)
     results = []
     print("| system | world | n | h s | kernel share | certified runs | failures | "
           "max flown/certified |")
