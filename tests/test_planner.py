@@ -813,8 +813,8 @@ def test_single_state_and_empty_queries():
 
 @pytest.mark.parametrize(("dynamics", "in_goal", "start", "speed_limit", "control_norm"), [
     (sp.Unicycle(speed=1.0, max_turn_rate=2.0), [0.8, 0.8, 0.0], [0.3, 0.9, 0.0], 1.0 + 0.1, 2.0),
-    # (The double integrator's default guard of 5 makes its kernel at 3000 samples small:
-    # 0.19 of the samples against 0.51 unguarded; (0.1, 0.1) at rest is outside it.)
+    # (The double integrator's kernel at 3000 samples with the default guard of 3: 0.47 of the
+    # samples, 0.19 guarded by 5; (0.1, 0.1) at rest is outside it.)
     (sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0), [0.8, 0.8, 0.0, 0.0],
      [0.2, 0.8, 0.3, 0.0], math.sqrt(2), 1.0),
 ], ids=["unicycle", "double-integrator"])

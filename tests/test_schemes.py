@@ -278,8 +278,8 @@ HIGHER = {
     # 198 of 200: 2 leave the workspace)
     "unicycle": (lambda: sp.Unicycle(speed=1.0, max_turn_rate=2.0),
                  [0, 0, -np.pi], [1, 1, np.pi], 16_000),
-    # state (p, v), |v_i| <= max_speed; n = 8000, the default guard of 5 nearest samples
-    # (reached, of 200: 199; unguarded 196, see below)
+    # state (p, v), |v_i| <= max_speed; n = 8000, the default guard of 3 nearest samples
+    # (reached, of 200: 200)
     "double-integrator": (lambda: sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0),
                           [0, 0, -1, -1], [1, 1, 1, 1], 8000),
 }
@@ -307,8 +307,8 @@ def higher_runs(name):
     ("unicycle", 43.7e6),
     # Measured solve 1.9-2.3 s, dispersion 0.305, h = 0.453 s, 22.7 MB with 32 inputs; 29.1 MB
     # with the 41 of the double integrator's input set (32 accelerations, the centre and a
-    # half-radius ring of 8).
-    ("double-integrator", 29.1e6),
+    # half-radius ring of 8) guarded by 5, 22.2 MB guarded by 3.
+    ("double-integrator", 22.2e6),
 ])
 def test_higher_dimensional_solve(name, measured_bytes):
     planner, _, _ = higher_runs(name)
@@ -328,12 +328,13 @@ def test_unicycle_closed_loop():
 
 def test_double_integrator_closed_loop():
     planner, _, runs = higher_runs("double-integrator")
-    # The default guard for a 4-D state: a successor is unreachable if any of its 5 nearest
+    # The default guard beyond 2-D: a successor is unreachable if any of its 3 nearest
     # visible samples is.
-    assert planner.nearest_candidates == 5
-    # Measured 20 of 20 reach, no collision or exit, with and without the adversary. Over 200
-    # starts 199 reach both ways; the other starts at y = 0.9998, 0.0002 from the top wall,
-    # moving up at 0.021: it cannot brake in time (the true kernel boundary).
+    assert planner.nearest_candidates == 3
+    # Measured 20 of 20 reach, no collision or exit, with and without the adversary; over 200
+    # starts 200 both ways. (One of them, 0.0002 below the top wall moving up at 0.021, exited
+    # while the box check of a step's first piece skipped the bulge at its start: braking, its
+    # arc peaks above the wall between the piece's ends.)
     _assert_all_reach(runs[None])
     _assert_all_reach(runs["adversarial"])
 
@@ -358,28 +359,30 @@ def test_rollout_holds_the_certified_input_between_certified_states(start):
 def test_guarded_planner_pickles_with_its_guard():
     planner, starts, _ = higher_runs("double-integrator")
     copy = pickle.loads(pickle.dumps(planner))
-    assert copy.nearest_candidates == 5
+    assert copy.nearest_candidates == 3
     np.testing.assert_array_equal(copy.sample_times, planner.sample_times)
     np.testing.assert_array_equal(copy.time_to_goal(starts), planner.time_to_goal(starts))
     np.testing.assert_array_equal(copy.control(starts), planner.control(starts))
 
 
-def test_double_integrator_unguarded_nearest_rule_claims_unsafe_states():
-    # Why the 4-D default is guarded: with the nearest sample alone the same planner reaches
-    # from 19 of the 20 starts (196 of 200; 1 collision, 3 exits). The failing start
-    # (0.2301, 0.7872, -0.1566, 0.6491) braking at 1 - r = 0.9 stops only at
-    # y = 0.787 + 0.649**2 / 1.8 = 1.021 > 1: truly outside the kernel, claimed inside. The
-    # nearest-sample rule maps a successor that cannot stop to a sample a little farther from
-    # the wall and slower, and the min over 32 inputs picks the most favourable such error.
+def test_double_integrator_state_that_cannot_brake_is_not_certified_even_unguarded():
+    # Before the rule for successors that cannot stop, the nearest sample alone certified this
+    # start (19 of 20 starts reached, 196 of 200): (0.2301, 0.7872, -0.1566, 0.6491) braking at
+    # the full 1 - r = 0.9 against the push (0, r) stops only above the top wall, so it is truly
+    # outside the kernel. Its successors' nearest samples, a little farther from the wall and
+    # slower, were certified and the min over the inputs picked that error. Now the branch is
+    # lost whatever the guard.
+    bad = np.array([0.2301, 0.7872, -0.1566, 0.6491])
+    r = 0.1
+    assert bad[1] + bad[3] ** 2 / (2 * (1.0 - r)) > 1.0  # the independent truth: it cannot stop
     dynamics, lower, upper, n = HIGHER["double-integrator"]
-    planner = sp.Planner(b2_world(), dynamics(), goal(), disturbance_bound=0.1, seed=0,
+    planner = sp.Planner(b2_world(), dynamics(), goal(), disturbance_bound=r, seed=0,
                          initial_samples=n, nearest_candidates=1)
     planner.solve(max_samples=n)
     assert planner.nearest_candidates == 1
-    bad = np.array([0.2301, 0.7872, -0.1566, 0.6491])
-    assert planner.in_kernel(bad[None])[0]
-    run = planner.rollout(bad, None)
-    assert run.exited and not run.reached
+    assert not planner.in_kernel(bad[None])[0]
+    run = planner.rollout(bad, sp.UniformField([0.0, 0.99 * r]), allow_uncertified=True)
+    assert not run.reached and not run.certified
     guarded, _, _ = higher_runs("double-integrator")
     assert not guarded.in_kernel(bad[None])[0]
 

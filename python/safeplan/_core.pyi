@@ -1191,14 +1191,13 @@ class Planner:
             With ``"nearest"``, how many nearest samples visible from a successor point guard
             its value: the successor is worth its nearest visible sample's value, and is
             unreachable if any of these samples is. ``None`` picks by the state's dimension: 1
-            (the nearest alone) for 2-D states, 3 for 3-D, 5 above (1 with ``rebuild_growth >
-            1``, which patches the nearest sample alone). Beyond 2-D the samples are sparse and
-            the nearest sample of a successor that cannot turn or stop before a wall is often a
-            safer one a little farther away, so the unguarded kernel claims a few states that
-            are not safe (the unicycle failed 5 of 3 600 certified runs against constant and
-            obstacle-seeking disturbances unguarded, 0 guarded by 3; the planar double
-            integrator reached the goal from 196 of 200 kernel starts unguarded, 199 guarded
-            by 5); in 2-D a guard only adds false negatives at the kernel boundary
+            (the nearest alone) for 2-D states, 3 above (1 with ``rebuild_growth > 1``, which
+            patches the nearest sample alone). Beyond 2-D the samples are sparse, and the
+            nearest sample of a successor is often a safer state a little farther away: against
+            the adversary suite in two worlds (10 400 certified runs per system) the unicycle
+            failed 5 runs unguarded and none guarded by 3, the planar double integrator none
+            guarded by 3 (its successors that cannot brake before a wall are lost whatever the
+            guard); in 2-D a guard only adds false negatives at the kernel boundary
             (BENCHMARKS.md). In ``[1, 64]``;
             above 1 it is solved by sweeps (not ``solver="knuth"``) and needs ``rebuild_growth =
             1``.
@@ -1550,7 +1549,7 @@ class Planner:
     @property
     def nearest_candidates(self) -> int:
         """The nearest rule's guard in use: the option, or the default for this state's
-        dimension (1 in 2-D, 3 in 3-D, 5 above); 1 for the other schemes."""
+        dimension (1 in 2-D, 3 above); 1 for the other schemes."""
     @property
     def seed(self) -> int:
         """The seed of every random choice (sampler shift or draws), as given."""

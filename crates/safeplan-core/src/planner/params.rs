@@ -394,18 +394,17 @@ impl PlannerSettings {
     }
 
     /// The guard of the nearest rule when `nearest_candidates` is not given: 1 (the nearest
-    /// sample alone) for 2-D states, 3 for 3-D, 5 above. Measured: on B3 (2-D) a guard of 2
-    /// already claims 6.4 % of the truly reachable states unreachable (1: 0 %) at the same
-    /// accuracy; the unicycle (3-D, turn rate 3, `|d| ≤ 0.15`, n = 16 000, two worlds with a
-    /// robot radius) failed 5 of 3 600 certified runs against constant and obstacle-seeking
-    /// disturbances unguarded and 0 guarded by 3 (kernel share 0.160 → 0.128 and 0.121 → 0.110);
-    /// the planar double integrator (4-D) reached from 196 of 200 kernel starts unguarded,
-    /// 199 guarded by 5 (BENCHMARKS.md, "Higher dimensions" and "Soundness").
+    /// sample alone) for 2-D states, 3 above. Measured: on B3 (2-D) a guard of 2 already claims
+    /// 6.4 % of the truly reachable states unreachable (1: 0 %) at the same accuracy; against
+    /// the adversary suite in two worlds with a robot radius (10 400 certified runs per system,
+    /// with the rule for successors that cannot stop), the unicycle (turn rate 3, `|d| ≤ 0.15`,
+    /// n = 16 000) failed 5 runs unguarded and none guarded by 3, the planar double integrator
+    /// (`|d| ≤ 0.12`, n = 12 000) none guarded by 3 or 5, with a kernel 14–26 % larger by 3
+    /// (BENCHMARKS.md, "Soundness against the adversary suite").
     pub fn default_nearest_candidates(state_dim: usize) -> usize {
         match state_dim {
             0..=2 => 1,
-            3 => 3,
-            _ => 5,
+            _ => 3,
         }
     }
 

@@ -88,8 +88,9 @@ pub fn swept_free(
     let origin = &x[..pd];
     let reach = s.fan.chunks_exact(pd).map(|q| crate::sets::dist(q, origin)).fold(0.0, f64::max);
     if free_radius > reach + pad {
-        // Everything swept lies in a free ball around x; the workspace box is convex.
-        return s.fan.chunks_exact(pd).all(|q| problem.world.in_bounds_by(q, pad));
+        // Everything swept lies in a free ball around x; the workspace box is convex, and the
+        // hulls of the pieces (the first from x) lie in it if their points do, by the bulge.
+        return problem.world.in_bounds_by(origin, pad) && s.fan.chunks_exact(pd).all(|q| problem.world.in_bounds_by(q, pad));
     }
     for k in 0..pieces {
         s.hull.clear();
@@ -156,7 +157,9 @@ pub fn branch(
             return Outcome::Dead;
         }
         let inner = free_radius - crate::sets::dist(to, origin);
-        if inner > pad && problem.world.in_bounds_by(to, pad) {
+        // Both ends of the chord inside the box shrunk by the bulge: the curved piece is inside
+        // the (convex) box. The first piece starts at x, which nothing else has checked.
+        if inner > pad && problem.world.in_bounds_by(to, pad) && (k > 0 || problem.world.in_bounds_by(from, pad)) {
             prev_clear = Some(inner);
             continue;
         }
