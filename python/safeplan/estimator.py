@@ -60,6 +60,9 @@ _PARAMS = (
 #: Fewest samples from which a learned set is built (the native rule's default).
 MIN_SAMPLES = 30
 
+#: The native defaults of the fit's options (the one place they are set is the core).
+_DEFAULTS = _core.Lssvm.defaults()
+
 
 def _as_float_array(value: Any, name: str) -> NDArray[np.float64]:
     """Converts input data the way scikit-learn does, with safeplan's exception types."""
@@ -193,12 +196,12 @@ class Estimator:
         regularization: float | None = None,
         bandwidth: float | None = None,
         *,
-        heteroscedastic: bool = True,
-        share_hyperparameters: bool = True,
-        interval_variance: str = "corrected",
-        pilot: str = "tuned",
-        regularization_range: tuple[float, float] = (1e-3, 1e10),
-        bandwidth_range: tuple[float, float] | None = None,
+        heteroscedastic: bool = _DEFAULTS["heteroscedastic"],
+        share_hyperparameters: bool = _DEFAULTS["share_hyperparameters"],
+        interval_variance: str = _DEFAULTS["interval_variance"],
+        pilot: str = _DEFAULTS["pilot"],
+        regularization_range: tuple[float, float] = _DEFAULTS["regularization_range"],
+        bandwidth_range: tuple[float, float] | None = _DEFAULTS["bandwidth_range"],
     ) -> None:
         self.regularization = regularization
         self.bandwidth = bandwidth
