@@ -511,6 +511,17 @@ def test_zero_time_limit_gives_time_limit_and_no_solution():
     np.testing.assert_array_equal(planner.sample_times, reference.sample_times)
 
 
+@pytest.mark.parametrize("limit", [1.8e19, 1e20, 1e300, sys.float_info.max])
+def test_a_time_limit_beyond_the_clock_is_no_limit(limit):
+    # These budgets overflow a Duration or an Instant; they once panicked in the binding.
+    planner = new_planner()
+    report = planner.solve(max_samples=1500, time_limit_secs=limit)
+    assert (report.status, report.samples) == ("converged", 1500)
+    reference = new_planner()
+    reference.solve(max_samples=1500)
+    np.testing.assert_array_equal(planner.sample_times, reference.sample_times)
+
+
 def test_the_stored_report_says_what_the_last_solve_said():
     planner = new_planner()
     assert planner.report.status == "time_limit"  # nothing solved yet

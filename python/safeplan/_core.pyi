@@ -1310,7 +1310,8 @@ class Planner:
             grow until the time runs out (up to ``2**26``), and the status is
             ``"time_limit"``.
         time_limit_secs : float, optional
-            Wall-clock budget of this call in seconds, finite and ``>= 0``.
+            Wall-clock budget of this call in seconds, finite and ``>= 0``; a budget
+            longer than the system clock can count (about ``9e18`` s) is no limit.
         callback : callable, optional
             Called as ``callback(report)`` with a :class:`SolveReport` about every
             0.2 s (between pieces of work of about 50 ms, once at least 0.2 s have

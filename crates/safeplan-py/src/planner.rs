@@ -418,7 +418,8 @@ impl PyPlanner {
     ///     grow until the time runs out (up to ``2**26``), and the status is
     ///     ``"time_limit"``.
     /// time_limit_secs : float, optional
-    ///     Wall-clock budget of this call in seconds, finite and ``>= 0``.
+    ///     Wall-clock budget of this call in seconds, finite and ``>= 0``; a budget
+    ///     longer than the system clock can count (about ``9e18`` s) is no limit.
     /// callback : callable, optional
     ///     Called as ``callback(report)`` with a :class:`SolveReport` about every
     ///     0.2 s (between pieces of work of about 50 ms, once at least 0.2 s have
@@ -484,7 +485,9 @@ impl PyPlanner {
                 return Err(InvalidParameterError::new_err("callback must be callable"));
             }
         }
-        let end = time_limit_secs.map(|t| Instant::now() + Duration::from_secs_f64(t));
+        // A budget beyond what a clock can hold (about 5.8e11 years for `Duration`, less for an
+        // `Instant` on some platforms) is no limit at all: saturate instead of panicking.
+        let end = time_limit_secs.and_then(deadline_after);
         let mut last_callback = Instant::now();
         loop {
             let slice = Instant::now() + SLICE;
@@ -925,4 +928,10 @@ impl PyPlanner {
 #[pyfunction]
 pub fn _planner_from_bytes(data: &[u8]) -> PyResult<PyPlanner> {
     Ok(PyPlanner { inner: Planner::from_bytes(data).py()? })
+}
+
+/// The instant `secs` seconds from now, or `None` when it lies beyond what the clock can
+/// represent (finite, `>= 0` checked by the caller): such a budget is no limit.
+fn deadline_after(secs: f64) -> Option<Instant> {
+    Duration::try_from_secs_f64(secs).ok().and_then(|d| Instant::now().checked_add(d))
 }
