@@ -117,3 +117,36 @@ def test_unknown_option_exits_with_usage_error():
     with pytest.raises(SystemExit) as exc:
         main(["demo", "--no-such-option"])
     assert exc.value.code == 2
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag", "message"),
+    [
+        (["demo", "--episodes", "0"], "--episodes", "must be at least 1, got 0"),
+        (["demo", "--episodes", "-3"], "--episodes", "must be at least 1, got -3"),
+        (["demo", "--episodes", "2.5"], "--episodes", "must be an integer, got '2.5'"),
+        (["demo", "--monte-carlo", "-5"], "--monte-carlo", "must be at least 0, got -5"),
+        (["demo", "--max-samples", "9"], "--max-samples", "must be at least 10, got 9"),
+        (["demo", "--max-samples", "1e4"], "--max-samples", "must be an integer, got '1e4'"),
+        (["demo", "--seed", "-1"], "--seed", "must be at least 0, got -1"),
+        (["demo", "--seed", str(2**64)], "--seed", f"must be at most {2**64 - 1}, got {2**64}"),
+        (["run", "x.toml", "--monte-carlo", "-1"], "--monte-carlo", "must be at least 0, got -1"),
+        (["run", "x.toml", "--monte-carlo", "many"], "--monte-carlo", "must be an integer, got 'many'"),
+    ],
+)
+def test_numeric_flags_out_of_range_are_one_line_usage_errors(argv, flag, message, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    lines = [line for line in err.splitlines() if "error:" in line]
+    assert lines == [f"safeplan {argv[0]}: error: argument {flag}: {message}"]
+
+
+def test_numeric_flags_at_their_limits_are_accepted():
+    from safeplan.app.cli import _parser
+
+    args = _parser().parse_args(["demo", "--episodes", "1", "--monte-carlo", "0",
+                                 "--max-samples", "10", "--seed", str(2**64 - 1)])
+    assert (args.episodes, args.monte_carlo, args.max_samples, args.seed) == (1, 0, 10, 2**64 - 1)

@@ -17,6 +17,27 @@ __all__ = ["main"]
 
 DEFAULT_OUT = "safeplan-demo"
 
+#: Largest ``--seed``: the planners' seeds are unsigned 64-bit integers.
+MAX_SEED = 2**64 - 1
+
+
+def _count(minimum: int, maximum: int | None = None):
+    """An argparse ``type=``: an integer in ``[minimum, maximum]``, else a one-line usage error."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"must be at most {maximum}, got {value}")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -33,12 +54,14 @@ def _parser() -> argparse.ArgumentParser:
                     "disturbance.png, episodes.png and report.md.")
     demo.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                       help=f"output folder (default: ./{DEFAULT_OUT})")
-    demo.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default: 0)")
-    demo.add_argument("--episodes", type=int, default=None, metavar="K",
-                      help="number of episodes (default: the scenario's, 8)")
-    demo.add_argument("--max-samples", type=int, default=None, metavar="N",
-                      help=f"sample budget of every game (default: the scenario's, {MAX_SAMPLES})")
-    demo.add_argument("--monte-carlo", type=int, default=None, metavar="M",
+    demo.add_argument("--seed", type=_count(0, MAX_SEED), default=0, metavar="S",
+                      help="random seed, 0 to 2**64 - 1 (default: 0)")
+    demo.add_argument("--episodes", type=_count(1), default=None, metavar="K",
+                      help="number of episodes, at least 1 (default: the scenario's, 8)")
+    demo.add_argument("--max-samples", type=_count(10), default=None, metavar="N",
+                      help=f"sample budget of every game, at least 10 (default: the scenario's, "
+                           f"{MAX_SAMPLES})")
+    demo.add_argument("--monte-carlo", type=_count(0), default=None, metavar="M",
                       help="random starts of the final evaluation (default: 200; 0 skips it)")
 
     run = commands.add_parser("run", help="run a scenario file",
@@ -47,7 +70,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file")
     run.add_argument("--out", default=None, metavar="DIR",
                      help="output folder (default: ./<scenario name>-out)")
-    run.add_argument("--monte-carlo", type=int, default=None, metavar="M",
+    run.add_argument("--monte-carlo", type=_count(0), default=None, metavar="M",
                      help="random starts of the final evaluation (default: 200; 0 skips it)")
     return parser
 
@@ -64,7 +87,11 @@ def main(argv=None) -> int:
     -------
     int
         Exit code: 0 on success, 1 when safeplan rejects the input (a
-        malformed scenario, an unreadable file), 2 for a usage error.
+        malformed scenario, an unreadable file), 2 for a usage error. An
+        unknown flag or a number out of its range (``--episodes`` at least 1,
+        ``--max-samples`` at least 10, ``--monte-carlo`` at least 0, ``--seed``
+        in ``[0, 2**64 - 1]``) is a usage error that argparse reports on one
+        line after the usage, exiting with ``SystemExit(2)``.
     """
     parser = _parser()
     args = parser.parse_args(argv)

@@ -37,7 +37,9 @@ def run_demo(
     seed : int, default 0
     episodes, max_samples : int, optional
         Override the scenario's values (8 episodes,
-        :data:`safeplan.controller.MAX_SAMPLES` samples per game).
+        :data:`safeplan.controller.MAX_SAMPLES` samples per game). A
+        ``max_samples`` below the first plan's 2000 samples lowers that plan to
+        ``max_samples``.
     monte_carlo_starts : int, optional
         Starts of the final evaluation (default 200).
     progress : bool, default True
@@ -51,6 +53,9 @@ def run_demo(
     if episodes is not None:
         scenario = dataclasses.replace(scenario, episodes=int(episodes))
     if max_samples is not None:
-        scenario = dataclasses.replace(scenario, max_samples=int(max_samples))
+        # A scenario's first plan never exceeds its budget (the file format's rule).
+        first = min(scenario.first_episode_samples, int(max_samples))
+        scenario = dataclasses.replace(scenario, max_samples=int(max_samples),
+                                       first_episode_samples=first)
     starts = MONTE_CARLO_STARTS if monte_carlo_starts is None else int(monte_carlo_starts)
     return run_scenario(scenario, out_dir, progress=progress, monte_carlo_starts=starts)
