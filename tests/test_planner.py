@@ -652,6 +652,29 @@ def test_pickle_round_trip_of_an_unsolved_planner():
     np.testing.assert_array_equal(back.sample_times, reference.sample_times)
 
 
+def _flips(data, count, seed):
+    """``count`` copies of ``data``, each with one random byte changed (seeded)."""
+    rng = np.random.default_rng(seed)
+    for i, mask in zip(rng.integers(0, len(data), count), rng.integers(1, 256, count)):
+        yield int(i), data[:i] + bytes([data[i] ^ int(mask)]) + data[i + 1:]
+
+
+def test_every_byte_flip_of_a_saved_planner_is_refused():
+    # Once all 200 of 200 random flips loaded silently (values overwritten, kernels grown).
+    planner = solved("B2", "nearest", 8000)
+    loader, (data,) = planner.__reduce__()
+    assert np.array_equal(loader(data).sample_times, planner.sample_times)
+    accepted = []
+    for i, bad in _flips(data, 200, seed=13):
+        try:
+            loader(bad)
+        except sp.InvalidParameterError as err:
+            assert "could not restore saved state" in str(err)
+        else:
+            accepted.append(i)
+    assert accepted == []
+
+
 @pytest.mark.parametrize("first_budget", [
     {"max_samples": 1500},                   # between epochs
     {"max_samples": 3000, "time_limit_secs": 0.1},  # possibly in the middle of an epoch

@@ -2297,7 +2297,9 @@ def _planner_from_bytes(data: bytes) -> Planner:
     Raises
     ------
     InvalidParameterError
-        ``data`` is not a saved planner.
+        ``data`` is not a planner saved by this version of safeplan, is damaged (its
+        checksum does not match) or is inconsistent (a problem, samples, parameters or
+        times that a solve cannot have produced).
     """
 
 def _lssvm_from_bytes(bytes: bytes) -> Lssvm:
@@ -2306,7 +2308,9 @@ def _lssvm_from_bytes(bytes: bytes) -> Lssvm:
     Raises
     ------
     InvalidParameterError
-        ``bytes`` is not a saved estimator.
+        ``bytes`` is not an estimator saved by this version of safeplan, is damaged (its
+        checksum does not match) or is inconsistent (arrays, numbers or a fit that a fit
+        cannot have produced).
     """
 
 def _adversary_from_bytes(data: bytes, planner: Planner | None = None) -> Adversary:

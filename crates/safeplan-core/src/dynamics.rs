@@ -145,6 +145,27 @@ impl Dynamics {
         Ok(Dynamics::DoubleIntegrator { dim, max_accel, max_speed })
     }
 
+    /// The same dynamics through its constructor, which validates every field (for dynamics
+    /// read from bytes).
+    ///
+    /// # Errors
+    /// As the constructor of the variant.
+    pub fn rebuilt(&self) -> Result<Self> {
+        match self {
+            Dynamics::SingleIntegrator { dim, max_speed } => Dynamics::single_integrator(*dim, *max_speed),
+            Dynamics::Linear { a, b, offset, e, n, m, p, control_set } => {
+                let region = match control_set {
+                    ControlSet::Ball { center, radius } => crate::sets::Region::new_ball(center.clone(), *radius)?,
+                    ControlSet::Box { lower, upper } => crate::sets::Region::new_box(lower.clone(), upper.clone())?,
+                };
+                let control_set = ControlSet::from_region(&region)?;
+                Dynamics::linear(a.clone(), *n, b.clone(), *m, offset.clone(), Some((e.clone(), *p)), control_set)
+            }
+            Dynamics::Unicycle { speed, max_turn_rate } => Dynamics::unicycle(*speed, *max_turn_rate),
+            Dynamics::DoubleIntegrator { dim, max_accel, max_speed } => Dynamics::double_integrator(*dim, *max_accel, *max_speed),
+        }
+    }
+
     /// Dimension of the state.
     pub fn state_dim(&self) -> usize {
         match self {

@@ -9,11 +9,13 @@
 //! control and disturbance sets); [`world`] (workspace and collisions); [`dynamics`];
 //! [`problem`] (the game: world, dynamics, goal, disturbance set); [`planner`] (its sampled
 //! solution and feedback); [`sim`] (the closed loop: integrator, true fields, feedback,
-//! rollouts). The [`estimator`] of the disturbance stands apart: it uses [`error`] only.
+//! rollouts). The [`estimator`] of the disturbance stands apart: it uses [`error`] only. Saved
+//! planners and estimators share one envelope (`integrity`: a format tag and a CRC-32).
 
 pub mod dynamics;
 pub mod error;
 pub mod estimator;
+mod integrity;
 pub mod planner;
 pub mod problem;
 pub mod sets;

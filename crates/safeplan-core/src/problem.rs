@@ -134,6 +134,29 @@ impl Problem {
         (0..self.state_dim()).all(|i| self.periodic[i].is_some() || (x[i] >= self.lower[i] && x[i] <= self.upper[i]))
     }
 
+    /// Checks a problem read from bytes: its parts validated again (the dynamics through their
+    /// constructors, [`Problem::new`] for the rest) must give back the same problem, derived
+    /// constants included.
+    ///
+    /// # Errors
+    /// [`Error::Corrupt`] naming what fails.
+    pub fn check_rebuilds(&self) -> Result<()> {
+        let corrupt = |e: Error| Error::Corrupt(format!("inconsistent problem: {e}"));
+        let dynamics = self.dynamics.rebuilt().map_err(corrupt)?;
+        let disturbance = match &self.disturbance {
+            DisturbanceSet::Grid(g) => DisturbanceSet::Grid(
+                crate::sets::GridBoxField::new(g.lower.clone(), g.upper.clone(), g.shape.clone(), g.low.clone(), g.high.clone(), g.dim)
+                    .map_err(corrupt)?,
+            ),
+            ball => ball.clone(),
+        };
+        let rebuilt = Problem::new(self.world.clone(), dynamics, self.goal.region().clone(), disturbance).map_err(corrupt)?;
+        if postcard::to_allocvec(&rebuilt).ok() != postcard::to_allocvec(self).ok() {
+            return Err(Error::Corrupt("inconsistent problem: its derived constants do not follow from its parts".into()));
+        }
+        Ok(())
+    }
+
     /// Whether a state is free: inside the state box with a free position.
     pub fn is_free(&self, x: &[f64]) -> bool {
         self.in_state_box(x) && self.world.is_free(&x[..self.position_dim()])

@@ -267,7 +267,9 @@ impl PyLssvm {
 /// Raises
 /// ------
 /// InvalidParameterError
-///     ``bytes`` is not a saved estimator.
+///     ``bytes`` is not an estimator saved by this version of safeplan, is damaged (its
+///     checksum does not match) or is inconsistent (arrays, numbers or a fit that a fit
+///     cannot have produced).
 #[pyfunction]
 pub fn _lssvm_from_bytes(bytes: Vec<u8>) -> PyResult<PyLssvm> {
     Ok(PyLssvm { inner: FittedEstimator::from_bytes(&bytes).py()? })

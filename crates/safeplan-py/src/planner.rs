@@ -924,7 +924,9 @@ impl PyPlanner {
 /// Raises
 /// ------
 /// InvalidParameterError
-///     ``data`` is not a saved planner.
+///     ``data`` is not a planner saved by this version of safeplan, is damaged (its
+///     checksum does not match) or is inconsistent (a problem, samples, parameters or
+///     times that a solve cannot have produced).
 #[pyfunction]
 pub fn _planner_from_bytes(data: &[u8]) -> PyResult<PyPlanner> {
     Ok(PyPlanner { inner: Planner::from_bytes(data).py()? })

@@ -152,7 +152,71 @@ pub(crate) fn sample_variance(v: &[f64]) -> f64 {
     v.iter().map(|t| (t - mean) * (t - mean)).sum::<f64>() / (n - 1.0).max(1.0)
 }
 
+/// Relative tolerance of [`Group::reproduces_fit`]: honest fits (exact and low-rank paths,
+/// `n` from 60 to 2000, `γ` up to `1e10`) were measured below `2e-16`; the low-rank path's
+/// refinement accepts corrections up to `1e-9` of a column when it stalls.
+const FIT_CHECK_TOL: f64 = 1e-9;
+
+/// Training rows at which [`Group::reproduces_fit`] checks a loaded fit.
+const CHECKED_ROWS: usize = 16;
+
+/// Whether every value is finite.
+fn finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl Lssvm {
+    /// Whether every stored number is finite and the scales `γ`, `σ²` positive (a check of
+    /// loaded models).
+    fn values_finite(&self) -> bool {
+        self.gamma.is_finite()
+            && self.gamma > 0.0
+            && self.sigma2.is_finite()
+            && self.sigma2 > 0.0
+            && finite(&self.alpha)
+            && finite(&self.b)
+            && self.smoother.as_ref().is_none_or(|s| finite(&s.packed) && finite(&s.eta_over_c) && s.gamma.is_finite())
+    }
+}
+
 impl Group {
+    /// Whether every stored number is finite, every scale positive and every variance `≥ 0`
+    /// (a check of loaded estimators).
+    pub fn values_finite(&self) -> bool {
+        let noise = match &self.noise {
+            Noise::Homoscedastic { variance } => variance.iter().all(|v| v.is_finite() && *v >= 0.0),
+            Noise::Heteroscedastic { model } => model.values_finite(),
+        };
+        noise
+            && self.main.values_finite()
+            && self.pilot.values_finite()
+            && finite(&self.fitted)
+            && finite(&self.smoothed_pilot_alpha)
+            && finite(&self.smoothed_pilot_b)
+            && self.noise_train.iter().all(|v| v.is_finite() && *v >= 0.0)
+            && self.noise_floor.iter().all(|v| v.is_finite() && *v > 0.0)
+    }
+
+    /// Whether the main fit's kernel expansion `Σ_j α_j K(x_i, x_j) + b` equals the stored
+    /// fitted value `y_i − α_i/γ` at [`CHECKED_ROWS`] training inputs spread over the set, to
+    /// [`FIT_CHECK_TOL`] of the magnitude of the terms summed (`Σ_j |α_j| + |b| + |fitted_i|`,
+    /// since `|K| ≤ 1`): the LS-SVM equations the fit solved, which a changed coefficient,
+    /// bandwidth or input breaks. `O(CHECKED_ROWS · n · p)`.
+    pub fn reproduces_fit(&self, x: &[f64], p: usize) -> bool {
+        let (n, k) = (self.main.n, self.main.k);
+        let rows: Vec<usize> = even_subsample(n, CHECKED_ROWS);
+        let xq: Vec<f64> = rows.iter().flat_map(|&i| x[i * p..(i + 1) * p].iter().copied()).collect();
+        let kq = kernel::cross_gram(x, n, &xq, rows.len(), p, self.main.kernel, self.main.sigma2);
+        let pred = self.main.predict_from(kq.as_ref());
+        (0..k).all(|c| {
+            let mass: f64 = self.main.alpha[c * n..(c + 1) * n].iter().map(|a| a.abs()).sum::<f64>() + self.main.b[c].abs();
+            rows.iter().enumerate().all(|(r, &i)| {
+                let stored = self.fitted[c * n + i];
+                (pred[c * rows.len() + r] - stored).abs() <= FIT_CHECK_TOL * (mass + stored.abs())
+            })
+        })
+    }
+
     /// Fits one group of outputs: the main LS-SVM at `main`, the fourth-order pilot at `pilot`
     /// (both with smoother data), the main system once more on the pilot's training values (for
     /// the bias; the same factorisation solves `[Y | m̃]`), and the noise model.

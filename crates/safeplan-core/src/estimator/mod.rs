@@ -89,8 +89,8 @@ pub const MAX_SAMPLES: usize = 10_000;
 /// The first bytes of a saved estimator ([`FittedEstimator::to_bytes`]): a magic word and a
 /// version. Bump the last byte whenever [`FittedEstimator`] (or what it holds) changes shape, so
 /// that old bytes are refused with a clear error instead of being misread (postcard records no
-/// field names).
-const SAVED_FORMAT: &[u8; 8] = b"spestm\x00\x01";
+/// field names). Version 2: a CRC-32 at the end (`crate::integrity`).
+const SAVED_FORMAT: &[u8; 8] = b"spestm\x00\x02";
 
 /// Queries are evaluated in chunks of this many points (bounds the `n × m` work matrices).
 const QUERY_CHUNK: usize = 512;
@@ -545,27 +545,28 @@ impl FittedEstimator {
     /// Saves the fitted estimator (postcard); [`FittedEstimator::from_bytes`] restores it
     /// bit for bit.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut bytes = SAVED_FORMAT.to_vec();
-        bytes.extend(postcard::to_allocvec(self).expect("plain vectors and numbers always serialise"));
-        bytes
+        crate::integrity::seal(SAVED_FORMAT, &postcard::to_allocvec(self).expect("plain vectors and numbers always serialise"))
     }
 
     /// Restores an estimator saved by [`FittedEstimator::to_bytes`].
     ///
     /// # Errors
-    /// [`Error::Corrupt`] for bytes that are not a saved estimator or whose arrays are
-    /// inconsistent.
+    /// [`Error::Corrupt`] for bytes that are not a saved estimator, whose checksum does not
+    /// match (a damaged file), or whose contents are inconsistent
+    /// ([`FittedEstimator::check_consistency`]).
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
-        let body = bytes.strip_prefix(SAVED_FORMAT.as_slice()).ok_or_else(|| {
-            Error::Corrupt("not an estimator saved in this format (saved by another version of safeplan, or not an estimator)".into())
-        })?;
-        let e: FittedEstimator = postcard::from_bytes(body).map_err(|e| Error::Corrupt(e.to_string()))?;
+        let body = crate::integrity::open(SAVED_FORMAT, bytes, "an estimator")?;
+        let e: FittedEstimator =
+            postcard::from_bytes(body).map_err(|e| Error::Corrupt(format!("the saved estimator cannot be read: {e}")))?;
         e.check_consistency()?;
         Ok(e)
     }
 
     /// Checks that every stored array has the size the dimensions imply (so that a corrupted
-    /// saved state cannot make a later query index out of bounds).
+    /// saved state cannot make a later query index out of bounds), that the settings are valid,
+    /// every number finite and every scale positive, and that the main fit reproduces its stored
+    /// fitted values at a few training inputs (the kernel expansion `Σ α_j K(x_i, x_j) + b`
+    /// against `y_i − α_i/γ`, to `1e-9` of the magnitude of its terms).
     ///
     /// # Errors
     /// [`Error::Corrupt`] naming the first inconsistency.
@@ -574,6 +575,12 @@ impl FittedEstimator {
         let (n, p, q) = (self.n, self.p, self.q);
         if n < 3 || p == 0 || q == 0 || n > MAX_SAMPLES || self.x.len() != n * p {
             return bad("dimensions");
+        }
+        if self.settings.validate().is_err() {
+            return bad("settings");
+        }
+        if !self.x.iter().all(|v| v.is_finite()) {
+            return bad("training inputs not finite");
         }
         if self.map.len() != q {
             return bad("output map");
@@ -626,10 +633,17 @@ impl FittedEstimator {
                 seen[j] = true;
             }
         }
-        if seen.iter().all(|&s| s) {
-            Ok(())
-        } else {
-            bad("output map")
+        if !seen.iter().all(|&s| s) {
+            return bad("output map");
         }
+        for g in &self.groups {
+            if !g.values_finite() {
+                return bad("a stored value is not finite or a scale not positive");
+            }
+            if !g.reproduces_fit(&self.x, p) {
+                return bad("the main fit does not reproduce its fitted values");
+            }
+        }
+        Ok(())
     }
 }

@@ -44,6 +44,16 @@ pub struct Sampler {
 }
 
 impl Sampler {
+    /// Whether this sampler (read from a saved planner) is of `kind` over `[lower, upper]`, with
+    /// a Halton shift in `[0, 1)`.
+    pub fn matches(&self, kind: SamplerKind, lower: &[f64], upper: &[f64]) -> bool {
+        self.kind == kind
+            && self.lower == lower
+            && self.upper == upper
+            && self.shift.len() == lower.len()
+            && self.shift.iter().all(|s| (0.0..1.0).contains(s))
+    }
+
     /// A sampler of the box `[lower, upper]` seeded by `seed`.
     pub fn new(kind: SamplerKind, lower: Vec<f64>, upper: Vec<f64>, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);

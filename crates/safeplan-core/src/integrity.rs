@@ -1,0 +1,65 @@
+//! The envelope of every saved object: a format tag, the payload and a CRC-32 of both, so that a
+//! damaged file is refused instead of read as another planner or estimator.
+//!
+//! Layout: `tag (8 bytes) | payload | crc32(tag | payload) (4 bytes, little-endian)`. CRC-32
+//! detects every error burst of up to 32 bits, so every change of one byte (and of up to four
+//! consecutive bytes) is refused; a checksum is no defence against deliberate forgery, which the
+//! structural checks of each loader narrow but cannot exclude.
+
+use crate::error::{Error, Result};
+
+/// Bytes of the checksum at the end of a sealed payload.
+const CHECKSUM_BYTES: usize = 4;
+
+/// `tag | payload | crc32(tag | payload)`.
+pub(crate) fn seal(tag: &[u8; 8], payload: &[u8]) -> Vec<u8> {
+    let mut bytes = Vec::with_capacity(tag.len() + payload.len() + CHECKSUM_BYTES);
+    bytes.extend_from_slice(tag);
+    bytes.extend_from_slice(payload);
+    let crc = crc32fast::hash(&bytes);
+    bytes.extend_from_slice(&crc.to_le_bytes());
+    bytes
+}
+
+/// The payload of bytes made by [`seal`] with `tag`.
+///
+/// # Errors
+/// [`Error::Corrupt`] when the bytes do not start with `tag` (another format or another kind of
+/// object, named `what` in the message) or when the checksum does not match.
+pub(crate) fn open<'a>(tag: &[u8; 8], bytes: &'a [u8], what: &str) -> Result<&'a [u8]> {
+    if !bytes.starts_with(tag) {
+        return Err(Error::Corrupt(format!("not {what} saved in this format (saved by another version of safeplan, or not {what})")));
+    }
+    if bytes.len() < tag.len() + CHECKSUM_BYTES {
+        return Err(Error::Corrupt(format!("the saved {what} is truncated")));
+    }
+    let (body, crc) = bytes.split_at(bytes.len() - CHECKSUM_BYTES);
+    let stored = u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]);
+    if crc32fast::hash(body) != stored {
+        return Err(Error::Corrupt(format!("the saved {what} is damaged: its checksum does not match its contents")));
+    }
+    Ok(&body[tag.len()..])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_one_byte_change_is_refused() {
+        let tag = b"sptest\x00\x01";
+        let payload: Vec<u8> = (0..300u32).map(|i| (i * 37 % 251) as u8).collect();
+        let sealed = seal(tag, &payload);
+        assert_eq!(open(tag, &sealed, "a test object").unwrap(), payload.as_slice());
+        for i in 0..sealed.len() {
+            for flip in [0x01u8, 0x80, 0xff] {
+                let mut bad = sealed.clone();
+                bad[i] ^= flip;
+                assert!(matches!(open(tag, &bad, "a test object"), Err(Error::Corrupt(_))), "byte {i} ^ {flip:#x} accepted");
+            }
+        }
+        assert!(open(tag, &sealed[..sealed.len() - 1], "a test object").is_err());
+        assert!(open(tag, &sealed[..10], "a test object").is_err());
+        assert!(open(b"sptest\x00\x02", &sealed, "a test object").is_err());
+    }
+}
