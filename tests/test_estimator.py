@@ -84,6 +84,71 @@ def test_pickle_round_trips_exactly(sinc_fit):
     assert again.bandwidth_ == est.bandwidth_
 
 
+def test_every_byte_flip_of_a_saved_estimator_is_refused(sinc_fit):
+    est, x, _ = sinc_fit
+    loader, (data,) = est._model.__reduce__()
+    assert np.array_equal(loader(data).predict(x), est._model.predict(x))
+    rng = np.random.default_rng(29)
+    accepted = []
+    for i, mask in zip(rng.integers(0, len(data), 200), rng.integers(1, 256, 200)):
+        bad = data[:i] + bytes([data[i] ^ int(mask)]) + data[i + 1:]
+        try:
+            loader(bad)
+        except sp.InvalidParameterError as err:
+            assert "could not restore saved state" in str(err)
+        else:
+            accepted.append(int(i))
+    assert accepted == []
+    with pytest.raises(sp.InvalidParameterError, match="checksum does not match"):
+        loader(data[:30] + bytes([data[30] ^ 0x40]) + data[31:])
+
+
+_INTERRUPTED_FIT = """
+import pickle, sys, time
+import numpy as np
+import safeplan as sp
+
+rng = np.random.default_rng(0)
+small = sp.Estimator().fit(rng.uniform(-1, 1, (40, 2)), rng.standard_normal(40))
+before = pickle.dumps(small)
+x = rng.uniform(-1, 1, ({n}, 2))
+y = np.sin(3 * x[:, 0]) * x[:, 1] + 0.1 * rng.standard_normal({n})
+print("fitting", flush=True)
+try:
+    small.fit(x, y)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+else:
+    print("finished", flush=True)
+assert pickle.dumps(small) == before, "the estimator changed"
+assert small.n_features_in_ == 2 and small.dual_coef_.shape == (40,)
+print("unchanged", flush=True)
+"""
+
+
+def test_ctrl_c_interrupts_a_long_fit_and_leaves_the_estimator_as_it_was():
+    # Before: 10.8 s from Ctrl-C to the exception at n = 1500 (none within 90 s at n = 4000).
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    with subprocess.Popen([sys.executable, "-c", _INTERRUPTED_FIT.format(n=1500)],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as child:
+        try:
+            assert child.stdout.readline().strip() == "fitting"
+            time.sleep(1.0)  # well inside the tuning (the whole fit takes seconds)
+            sent = time.perf_counter()
+            child.send_signal(signal.SIGINT)
+            assert child.stdout.readline().strip() == "interrupted"
+            latency = time.perf_counter() - sent
+            assert child.stdout.readline().strip() == "unchanged", child.stderr.read()
+        finally:
+            child.kill()
+    # Measured 0.05-0.06 s (the wait for the fit checks for Ctrl-C every 50 ms).
+    assert latency < 0.5
+
+
 def test_shapes_one_and_many_outputs():
     rng = np.random.default_rng(1)
     x = rng.uniform(0, 1, (120, 2))

@@ -1918,7 +1918,9 @@ class Lssvm:
     """The native LS-SVM fit behind :class:`safeplan.Estimator` (use that instead).
 
     All arrays are 2-D: points ``(m, p)`` in, values ``(m, q)`` out. The work runs with
-    the GIL released and answers Ctrl-C between chunks of 2048 points.
+    the GIL released and answers Ctrl-C between chunks of 2048 points; ``fit`` runs on a
+    worker thread and answers Ctrl-C within about 50 ms, the worker stopping at its next
+    check (within one eigendecomposition) and its result dropped.
     """
 
     @staticmethod

@@ -301,6 +301,10 @@ class Estimator:
             tiny bandwidth, or a huge ``γ``).
         MemoryError
             More than 10 000 samples (the fit needs ``O(n²)`` memory).
+        KeyboardInterrupt
+            Ctrl-C, within about 50 ms; the estimator is left as it was (the
+            work in progress stops at its next check, within one
+            eigendecomposition of the tuning, and is dropped).
         """
         if y is None:
             raise InvalidParameterError(

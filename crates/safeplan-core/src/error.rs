@@ -60,6 +60,10 @@ pub enum Error {
     /// The problem is too large for the chosen representation.
     #[error("resource limit: {0}")]
     ResourceLimit(String),
+    /// Long work was stopped by its caller (a cancellation check returned true) before it
+    /// finished; nothing was changed.
+    #[error("interrupted before the work finished")]
+    Interrupted,
     /// A saved state could not be read back.
     #[error("could not restore saved state: {0}")]
     Corrupt(String),

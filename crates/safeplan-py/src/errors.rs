@@ -1,6 +1,6 @@
 //! The one place where core errors become Python exceptions (classes of `safeplan.exceptions`).
 
-use pyo3::exceptions::PyMemoryError;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError};
 use pyo3::PyErr;
 use safeplan_core::Error;
 
@@ -22,6 +22,7 @@ pub fn to_py(e: Error) -> PyErr {
         Error::Singular(_) => SingularDataError::new_err(msg),
         Error::UncertifiedStart { .. } => UncertifiedStartError::new_err(format!("{msg}; pass allow_uncertified=True to fly it anyway")),
         Error::ResourceLimit(_) => PyMemoryError::new_err(msg),
+        Error::Interrupted => PyKeyboardInterrupt::new_err(msg),
     }
 }
 

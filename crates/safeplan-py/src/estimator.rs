@@ -1,6 +1,10 @@
 //! `Lssvm`: the fitted LS-SVM disturbance model of the core, behind `safeplan.Estimator`
 //! (which adds scikit-learn's conventions in Python). Work runs with the GIL released.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::Duration;
+
 use numpy::PyArray2;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -9,13 +13,18 @@ use safeplan_core::estimator::{Estimator, EstimatorSettings, FittedEstimator, In
 use crate::convert::{matrix, to_matrix, MatrixPair, Reduced};
 use crate::errors::{IntoPy, InvalidParameterError};
 
+/// How often a running fit checks for Ctrl-C.
+const SIGNAL_EVERY: Duration = Duration::from_millis(50);
+
 /// Query points per piece of work between checks for Ctrl-C.
 const QUERY_CHUNK: usize = 2048;
 
 /// The native LS-SVM fit behind :class:`safeplan.Estimator` (use that instead).
 ///
 /// All arrays are 2-D: points ``(m, p)`` in, values ``(m, q)`` out. The work runs with
-/// the GIL released and answers Ctrl-C between chunks of 2048 points.
+/// the GIL released and answers Ctrl-C between chunks of 2048 points; ``fit`` runs on a
+/// worker thread and answers Ctrl-C within about 50 ms, the worker stopping at its next
+/// check (within one eigendecomposition) and its result dropped.
 #[pyclass(module = "safeplan._core", name = "Lssvm", frozen)]
 pub struct PyLssvm {
     inner: FittedEstimator,
@@ -127,7 +136,7 @@ impl PyLssvm {
         if ny != n {
             return Err(crate::errors::DimensionError::new_err(format!("X and y must have the same number of samples, got {n} and {ny}")));
         }
-        let inner = py.detach(|| Estimator::fit(&xd, n, p, &yd, q, &settings)).py()?;
+        let inner = fit_interruptibly(py, xd, n, p, yd, q, settings)?;
         Ok(PyLssvm { inner })
     }
 
@@ -259,6 +268,49 @@ impl PyLssvm {
 
     fn __repr__(&self) -> String {
         format!("Lssvm(n={}, p={}, q={})", self.inner.n_samples(), self.inner.input_dim(), self.inner.output_dim())
+    }
+}
+
+/// Runs the core's fit on a worker thread and answers Ctrl-C every [`SIGNAL_EVERY`] while it
+/// runs: the first signal returns `KeyboardInterrupt` at once and tells the worker to stop at its
+/// next check (between eigendecompositions and factorisations), whose result is then dropped.
+fn fit_interruptibly(
+    py: Python<'_>,
+    x: Vec<f64>,
+    n: usize,
+    p: usize,
+    y: Vec<f64>,
+    q: usize,
+    settings: EstimatorSettings,
+) -> PyResult<FittedEstimator> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let (sender, receiver) = mpsc::channel();
+    let flag = Arc::clone(&stop);
+    std::thread::Builder::new()
+        .name("safeplan-fit".into())
+        .spawn(move || {
+            let stopped = || flag.load(Ordering::Relaxed);
+            // The receiver is gone when the caller was interrupted: nothing to deliver.
+            let _ = sender.send(Estimator::fit_with_stop(&x, n, p, &y, q, &settings, &stopped));
+        })
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(format!("could not start the fit's thread: {e}")))?;
+    let mut receiver = receiver;
+    loop {
+        // The receiver is not `Sync`: it travels into the GIL-free wait and back.
+        let (got, back) = py.detach(move || (receiver.recv_timeout(SIGNAL_EVERY), receiver));
+        receiver = back;
+        match got {
+            Ok(result) => return result.py(),
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                if let Err(e) = py.check_signals() {
+                    stop.store(true, Ordering::Relaxed);
+                    return Err(e);
+                }
+            }
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(pyo3::exceptions::PyRuntimeError::new_err("the fit's thread ended without a result (a bug: please report it)"));
+            }
+        }
     }
 }
 

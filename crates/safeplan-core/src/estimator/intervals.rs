@@ -21,7 +21,7 @@ use super::fit::{Lssvm, System};
 use super::kernel::{self, KernelKind};
 use super::settings::IntervalVariance;
 use super::smoother::{Form, Unpacked};
-use super::tuning::{self, Axis, Choice, Cost, Target};
+use super::tuning::{self, Axis, Choice, Cost, Stop, Target};
 use crate::error::Result;
 
 /// Floor of the heteroscedastic denominator `1 + S(x)ᵀ diag(LLᵀ − L − Lᵀ)`.
@@ -234,7 +234,9 @@ impl Group {
         main_choice: Choice,
         pilot_choice: Choice,
         noise: NoiseSpec,
+        stop: Stop<'_>,
     ) -> Result<Group> {
+        tuning::check(stop)?;
         let k = outputs.len();
         let (main_g, main_s2) = (main_choice.gamma, main_choice.sigma2);
         let (pilot_g, pilot_s2) = (pilot_choice.gamma, pilot_choice.sigma2);
@@ -271,6 +273,7 @@ impl Group {
             }
         };
         drop(pilot_f);
+        tuning::check(stop)?;
         let pilot_train = pilot.fitted(&yg);
         let mut rhs = yg.clone();
         rhs.extend_from_slice(&pilot_train);
@@ -286,6 +289,7 @@ impl Group {
             }
         };
         drop(main_f);
+        tuning::check(stop)?;
         let smoothed_pilot_alpha = both.alpha[n * k..].to_vec();
         let smoothed_pilot_b = both.b[k..].to_vec();
         let main_fit = Lssvm { alpha: both.alpha[..n * k].to_vec(), b: both.b[..k].to_vec(), k, ..both };
@@ -318,7 +322,8 @@ impl Group {
                     Axis::Range(nn2.log10(), (10.0 * diam2).log10().max(nn2.log10()))
                 });
                 let t = Target { y: &ts, k: k + 1, weights, cost: Cost::Mae };
-                let mut c = tuning::tune(&d2s, ns, p, KernelKind::Rbf, &t, gamma, sigma2)?;
+                let mut c = tuning::tune(&d2s, ns, p, KernelKind::Rbf, &t, gamma, sigma2, stop)?;
+                tuning::check(stop)?;
                 drop(d2s);
                 c.gamma *= ns as f64 / n as f64;
                 let sys = System { d2, n, dim: p, kernel: KernelKind::Rbf, gamma: c.gamma, sigma2: c.sigma2 };

@@ -78,6 +78,7 @@ pub use settings::{EstimatorSettings, IntervalVariance, PilotBandwidth};
 use crate::error::{ensure_finite, Error, Result};
 use fit::Lssvm;
 use intervals::{Group, Noise, NoiseSpec};
+pub use tuning::Stop;
 use tuning::{Axis, Cost, Target};
 
 /// Largest training set accepted. Fitting costs `O(n³)` time; measured peak memory is about
@@ -131,6 +132,24 @@ impl Estimator {
     /// * [`Error::Singular`] when `Ω + I/γ` is not numerically positive definite (a too large
     ///   `γ`, or a tiny bandwidth with duplicated inputs).
     pub fn fit(x: &[f64], n: usize, p: usize, y: &[f64], q: usize, settings: &EstimatorSettings) -> Result<FittedEstimator> {
+        Estimator::fit_with_stop(x, n, p, y, q, settings, &|| false)
+    }
+
+    /// [`Estimator::fit`] that polls `stop` between its pieces of work (each at most one
+    /// `n × n` eigendecomposition of the tuning or one factorisation of a fit; seconds at
+    /// `n` in the thousands) and gives up once it returns `true`.
+    ///
+    /// # Errors
+    /// As [`Estimator::fit`], and [`Error::Interrupted`] when `stop` returned `true`.
+    pub fn fit_with_stop(
+        x: &[f64],
+        n: usize,
+        p: usize,
+        y: &[f64],
+        q: usize,
+        settings: &EstimatorSettings,
+        stop: Stop<'_>,
+    ) -> Result<FittedEstimator> {
         settings.validate()?;
         if n < 3 {
             return Err(Error::dims("x", "at least 3 samples", format!("n = {n}")));
@@ -150,7 +169,9 @@ impl Estimator {
         ensure_finite("x", x)?;
         ensure_finite("y", y)?;
 
+        tuning::check(stop)?;
         let d2 = kernel::pairwise_sq_dists(x, n, p);
+        tuning::check(stop)?;
         let lg = |v: f64| v.log10();
         let main_fixed = settings.regularization.is_some() && settings.bandwidth.is_some();
         // The default bandwidth range (an O(n²) pass over the distances) only serves a search:
@@ -179,11 +200,11 @@ impl Estimator {
             // Each output's LOO error counts relative to its variance (constant outputs count 1).
             let weights: Vec<f64> = var.iter().map(|&v| if v > 0.0 { 1.0 / v } else { 1.0 }).collect();
             let target = Target { y: &yg, k, weights, cost: Cost::Mse };
-            let main_choice = tuning::tune(&d2, n, p, KernelKind::Rbf, &target, main_gamma, main_sigma2)?;
+            let main_choice = tuning::tune(&d2, n, p, KernelKind::Rbf, &target, main_gamma, main_sigma2, stop)?;
             // With the main fit's (γ, σ) both given, the pilot matches them: tuning it would cost
             // twenty eigendecompositions, far more than the fixed fit itself.
             let pilot_choice = match settings.pilot_bandwidth {
-                PilotBandwidth::Tuned if !main_fixed => tuning::tune(&d2, n, p, KernelKind::Rbf4, &target, gamma_range, range)?,
+                PilotBandwidth::Tuned if !main_fixed => tuning::tune(&d2, n, p, KernelKind::Rbf4, &target, gamma_range, range, stop)?,
                 PilotBandwidth::Tuned | PilotBandwidth::MatchMain => tuning::Choice { score: f64::NAN, ..main_choice },
             };
             let noise = if settings.heteroscedastic {
@@ -191,7 +212,7 @@ impl Estimator {
             } else {
                 NoiseSpec::Homoscedastic
             };
-            groups.push(Group::build(&d2, n, p, outputs, yg, main_choice, pilot_choice, noise)?);
+            groups.push(Group::build(&d2, n, p, outputs, yg, main_choice, pilot_choice, noise, stop)?);
         }
         let mut map = vec![(0, 0); q];
         for (g, group) in groups.iter().enumerate() {

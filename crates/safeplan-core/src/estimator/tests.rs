@@ -239,6 +239,58 @@ fn estimator_round_trips_exactly_through_bytes() {
 }
 
 #[test]
+fn estimator_loads_refuse_damage_and_forgery() {
+    let (x, y) = planar(60, 7);
+    let est = Estimator::fit(&x, 60, 2, &y, 2, &EstimatorSettings::default()).unwrap();
+    let bytes = est.to_bytes();
+    // Damage: the checksum refuses every one-byte change.
+    for i in (0..bytes.len()).step_by(bytes.len() / 400 + 1) {
+        let mut bad = bytes.clone();
+        bad[i] ^= 0x04;
+        assert!(matches!(FittedEstimator::from_bytes(&bad), Err(Error::Corrupt(_))), "byte {i} flipped was accepted");
+    }
+    // Forgery (a correct checksum over changed contents): the structural checks.
+    let forged = |e: &FittedEstimator| crate::integrity::seal(SAVED_FORMAT, &postcard::to_allocvec(e).unwrap());
+    assert_eq!(FittedEstimator::from_bytes(&forged(&est)).unwrap(), est);
+    let changes: Vec<(&str, Box<dyn Fn(&mut FittedEstimator)>)> = vec![
+        ("a support value", Box::new(|e| e.groups[0].main.alpha[3] += 0.5)),
+        ("the bandwidth", Box::new(|e| e.groups[0].main.sigma2 *= 1.5)),
+        ("an input", Box::new(|e| e.x[0] += 0.3)),
+        ("a NaN bias", Box::new(|e| e.groups[0].main.b[0] = f64::NAN)),
+        ("a negative noise variance", Box::new(|e| e.groups[0].noise_train[5] = -1.0)),
+        ("a zero regularisation", Box::new(|e| e.groups[0].pilot.gamma = 0.0)),
+        ("an infinite smoother entry", Box::new(|e| e.groups[0].main.smoother.as_mut().unwrap().packed[2] = f64::INFINITY)),
+    ];
+    for (what, change) in changes {
+        let mut e = est.clone();
+        change(&mut e);
+        assert!(matches!(FittedEstimator::from_bytes(&forged(&e)), Err(Error::Corrupt(_))), "{what} changed was accepted");
+    }
+}
+
+#[test]
+fn estimator_fit_stops_when_asked_and_reports_it() {
+    let (x, y) = planar(300, 8);
+    let calls = std::sync::atomic::AtomicUsize::new(0);
+    // Stop at the first check, or after a few: never a fit, always Interrupted.
+    for after in [0, 3, 10] {
+        calls.store(0, std::sync::atomic::Ordering::Relaxed);
+        let stop = || calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed) >= after;
+        let r = Estimator::fit_with_stop(&x, 300, 2, &y, 2, &EstimatorSettings::default(), &stop);
+        assert!(matches!(r, Err(Error::Interrupted)), "stopped after {after} checks: {:?}", r.map(|_| ()));
+    }
+    // A fit that is never stopped checks often (between eigendecompositions) and equals the plain fit.
+    calls.store(0, std::sync::atomic::Ordering::Relaxed);
+    let counted = || {
+        calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        false
+    };
+    let est = Estimator::fit_with_stop(&x, 300, 2, &y, 2, &EstimatorSettings::default(), &counted).unwrap();
+    assert!(calls.load(std::sync::atomic::Ordering::Relaxed) > 20, "only {} checks", calls.load(std::sync::atomic::Ordering::Relaxed));
+    assert_eq!(est, Estimator::fit(&x, 300, 2, &y, 2, &EstimatorSettings::default()).unwrap());
+}
+
+#[test]
 fn estimator_corrected_centre_variance_uses_the_centre_weights() {
     // At fixed hyper-parameters the interval centre predict − bias is linear in Y; its weights,
     // found by perturbing each observation, must give Σ w² = the CorrectedCentre variance at
@@ -261,7 +313,7 @@ fn centre_weights_match_the_variance(tol: f64) {
     let parts = |y: &[f64], kind: IntervalVariance| {
         let main = tuning::Choice { gamma: 20.0, sigma2: 0.5, score: f64::NAN };
         let pilot = tuning::Choice { gamma: 300.0, sigma2: 0.8, score: f64::NAN };
-        let mut g = Group::build(&d2, n, 1, vec![0], y.to_vec(), main, pilot, NoiseSpec::Homoscedastic).unwrap();
+        let mut g = Group::build(&d2, n, 1, vec![0], y.to_vec(), main, pilot, NoiseSpec::Homoscedastic, &|| false).unwrap();
         g.noise_train = vec![1.0; n];
         let p = g.parts(&x, 1, &xq, false, &g.prepare(kind).unwrap());
         let centre: Vec<f64> = p.fit.iter().zip(&p.bias).map(|(f, b)| f - b).collect();

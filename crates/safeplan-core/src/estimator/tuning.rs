@@ -330,6 +330,7 @@ pub(crate) fn tune(
     target: &Target<'_>,
     log_gamma: Axis,
     log_sigma2: Axis,
+    stop: Stop<'_>,
 ) -> Result<Choice> {
     if let (Axis::Fixed(g), Axis::Fixed(s)) = (log_gamma, log_sigma2) {
         return Ok(Choice { gamma: 10f64.powf(g), sigma2: 10f64.powf(s), score: f64::NAN });
@@ -341,6 +342,7 @@ pub(crate) fn tune(
     });
     // All evaluations at one bandwidth, and the best score among them.
     let profile = |ls: f64| -> Result<(f64, Vec<Eval>)> {
+        check(stop)?;
         let sp = Spectral::new(d2, n, dim, kernel, 10f64.powf(ls), y, gamma_max)?;
         let mut log = Vec::new();
         sp.search_gamma(ls, log_gamma, target, &mut log);
@@ -380,6 +382,19 @@ pub(crate) fn tune(
         return Err(Error::Singular("leave-one-out tuning found no (γ, σ) with a finite error: the data are degenerate".into()));
     }
     Ok(Choice { gamma: 10f64.powf(best.lg), sigma2: 10f64.powf(best.ls), score: best.score })
+}
+
+/// A cancellation check, polled between the pieces of a fit (each at most one `n × n`
+/// eigendecomposition or factorisation): `true` stops the work with [`Error::Interrupted`].
+pub type Stop<'a> = &'a (dyn Fn() -> bool + Sync);
+
+/// [`Error::Interrupted`] once `stop()` says so.
+pub(crate) fn check(stop: Stop<'_>) -> Result<()> {
+    if stop() {
+        Err(Error::Interrupted)
+    } else {
+        Ok(())
+    }
 }
 
 /// Points `lo, lo + step, …` up to and including `hi` (at least `lo` and `hi`).
