@@ -65,6 +65,54 @@ def test_callback_errors_propagate(planner):
         sp.simulate(planner, [0.1, 0.1], bad_field)
 
 
+class _Stop(Exception):
+    pass
+
+
+@pytest.mark.parametrize("failing", ["controller", "disturbance"])
+def test_a_callback_exception_ends_the_run_at_once(planner, failing):
+    # Once the run went on with d = 0 after a failed disturbance call and raised at the end.
+    calls = {"controller": 0, "disturbance": 0}
+    error = _Stop("third call")
+
+    def count(kind):
+        calls[kind] += 1
+        if kind == failing and calls[kind] == 3:
+            raise error
+
+    def controller(t, x):
+        count("controller")
+        return planner.control(x)
+
+    def field(t, position):
+        count("disturbance")
+        return FIELD(position[None])[0]
+
+    with pytest.raises(_Stop) as info:
+        sp.simulate(controller, [0.1, 0.1], field, planner=planner)
+    assert info.value is error
+    # Nothing is called after the failing call: the disturbance is evaluated four times per
+    # RK4 step and the controller once per control period (ten steps).
+    if failing == "disturbance":
+        assert calls == {"controller": 1, "disturbance": 3}
+    else:
+        assert calls == {"controller": 3, "disturbance": 2 * 10 * 4}
+
+
+def test_a_python_controller_beyond_the_control_set_is_clipped(planner):
+    # The single integrator's controls are the unit ball: (3, 4) saturates to (0.6, 0.8).
+    run = sp.simulate(lambda t, x: np.array([3.0, 4.0]), [0.1, 0.1], planner=planner,
+                      max_time_secs=0.2)
+    np.testing.assert_allclose(run.controls, np.tile([0.6, 0.8], (len(run.times), 1)),
+                               rtol=0, atol=1e-15)
+    speed = np.linalg.norm(np.diff(run.states, axis=0), axis=1) / np.diff(run.times)
+    np.testing.assert_allclose(speed, 1.0, rtol=1e-9)
+    # Controls inside the set are used as given, bit for bit.
+    inside = sp.simulate(lambda t, x: np.array([0.3, -0.2]), [0.1, 0.1], planner=planner,
+                         max_time_secs=0.2)
+    assert np.array_equal(inside.controls, np.tile([0.3, -0.2], (len(inside.times), 1)))
+
+
 @pytest.mark.parametrize(
     ("call", "cls", "fragment"),
     [

@@ -2185,7 +2185,7 @@ def simulate(
 
     ``controller(t, state)`` replaces the planner's feedback when given. Native runs
     release the GIL; Python callbacks hold it, and the first exception one raises ends the
-    run and propagates.
+    run at once and propagates (no later callback is made).
 
     Parameters
     ----------
@@ -2200,8 +2200,11 @@ def simulate(
         callable ``d(t, position)`` returning ``(disturbance_dim,)`` values is the slow path.
     controller : callable, optional
         ``controller(t, state) -> control`` of shape ``(control_dim,)``, called once per
-        control period. Without it the planner's feedback is driven with the held-input
-        rule of :meth:`Planner.rollout`, whatever the disturbance.
+        control period; a control outside the dynamics' control set is clipped to it (the
+        nearest point of a ball, each coordinate clamped into a box), as an actuator
+        saturates, and the run records the clipped control. Without it the planner's
+        feedback is driven with the held-input rule of :meth:`Planner.rollout`, whatever
+        the disturbance.
     dt_secs, control_period_secs, sensor_period_secs : float, optional
         As in :meth:`Planner.rollout`.
     max_time_secs : float, default 20.0

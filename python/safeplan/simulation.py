@@ -50,7 +50,10 @@ def simulate(
         :class:`AnytimeController` drives its current game and watches the run for
         residuals above its bound (falling back at once). A callable
         ``controller(t, state) -> control`` is called once per control period; then
-        ``planner`` must give the problem (world, dynamics, goal).
+        ``planner`` must give the problem (world, dynamics, goal). Its controls
+        outside the dynamics' control set are clipped to it (the nearest point of
+        a ball, each coordinate clamped into a box), as an actuator saturates;
+        the run records the clipped controls.
     start : array_like, shape (state_dim,)
     disturbance : None, "adversarial", Adversary, UniformField, VortexField, GridField or callable
         The true disturbance: ``None`` is zero; ``"adversarial"`` (and the gradient
@@ -89,6 +92,9 @@ def simulate(
         not callable.
     NotFittedError
         The planner has not been solved.
+    Exception
+        Whatever a callable controller or disturbance raises: the first exception
+        ends the run at once (no further call is made) and propagates unchanged.
     """
     from .controller import AnytimeController
 

@@ -238,6 +238,21 @@ impl ControlSet {
         }
     }
 
+    /// Clips `u` into the set: the nearest point of a ball (`u` pulled radially towards the
+    /// centre), each coordinate clamped into a box. A no-op for `u` in the set.
+    pub fn clip(&self, u: &mut [f64]) {
+        match self {
+            ControlSet::Ball { center, radius } => {
+                let r = norm(&u.iter().zip(center).map(|(a, c)| a - c).collect::<Vec<_>>());
+                if r > *radius {
+                    let s = radius / r;
+                    u.iter_mut().zip(center).for_each(|(a, c)| *a = c + (*a - c) * s);
+                }
+            }
+            ControlSet::Box { lower, upper } => u.iter_mut().zip(lower.iter().zip(upper)).for_each(|(a, (l, h))| *a = a.clamp(*l, *h)),
+        }
+    }
+
     /// Dimension of a control.
     pub fn dim(&self) -> usize {
         match self {

@@ -29,7 +29,7 @@ fn rollout_object(planner: &Planner, rollout: Rollout) -> PyRollout {
 ///
 /// ``controller(t, state)`` replaces the planner's feedback when given. Native runs
 /// release the GIL; Python callbacks hold it, and the first exception one raises ends the
-/// run and propagates.
+/// run at once and propagates (no later callback is made).
 ///
 /// Parameters
 /// ----------
@@ -44,8 +44,11 @@ fn rollout_object(planner: &Planner, rollout: Rollout) -> PyRollout {
 ///     callable ``d(t, position)`` returning ``(disturbance_dim,)`` values is the slow path.
 /// controller : callable, optional
 ///     ``controller(t, state) -> control`` of shape ``(control_dim,)``, called once per
-///     control period. Without it the planner's feedback is driven with the held-input
-///     rule of :meth:`Planner.rollout`, whatever the disturbance.
+///     control period; a control outside the dynamics' control set is clipped to it (the
+///     nearest point of a ball, each coordinate clamped into a box), as an actuator
+///     saturates, and the run records the clipped control. Without it the planner's
+///     feedback is driven with the held-input rule of :meth:`Planner.rollout`, whatever
+///     the disturbance.
 /// dt_secs, control_period_secs, sensor_period_secs : float, optional
 ///     As in :meth:`Planner.rollout`.
 /// max_time_secs : float, default 20.0
@@ -129,34 +132,31 @@ pub fn simulate(
     };
     let m = problem.dynamics.control_dim();
     let p = problem.dynamics.disturbance_dim();
+    let control_set = problem.dynamics.control_set();
     let mut control = |t: f64, x: &[f64]| -> safeplan_core::Result<Vec<f64>> {
         match controller {
             None => feedback.control(t, x),
             Some(c) => {
                 let u = c.call1((t, PyArray1::from_slice(py, x))).map_err(keep)?;
-                let u = vector(&u, "controller(t, state)", Some(m)).map_err(keep)?;
+                let mut u = vector(&u, "controller(t, state)", Some(m)).map_err(keep)?;
+                // An actuator saturates: inputs beyond the control set are clipped to it.
+                control_set.clip(&mut u);
                 Ok(u)
             }
         }
     };
-    let mut field = |t: f64, pos: &[f64], d: &mut [f64]| match (&native, disturbance) {
-        (Some(RolloutDisturbance::Field(f)), _) => f.eval(pos, d),
-        (Some(RolloutDisturbance::Adversary(a)), _) => a.eval(t, pos, d).unwrap_or_else(|_| d.iter_mut().for_each(|v| *v = 0.0)),
-        (Some(RolloutDisturbance::Zero), _) => d.iter_mut().for_each(|v| *v = 0.0),
-        (None, Some(f)) => {
-            if failure.borrow().is_some() {
-                return d.iter_mut().for_each(|v| *v = 0.0);
+    let mut field = |t: f64, pos: &[f64], d: &mut [f64]| -> safeplan_core::Result<()> {
+        match (&native, disturbance) {
+            (Some(RolloutDisturbance::Field(f)), _) => f.eval(pos, d),
+            (Some(RolloutDisturbance::Adversary(a)), _) => a.eval(t, pos, d).unwrap_or_else(|_| d.iter_mut().for_each(|v| *v = 0.0)),
+            (Some(RolloutDisturbance::Zero), _) => d.iter_mut().for_each(|v| *v = 0.0),
+            (None, Some(f)) => {
+                let value = f.call1((t, PyArray1::from_slice(py, pos))).and_then(|v| vector(&v, "disturbance(t, position)", Some(p)));
+                d.copy_from_slice(&value.map_err(keep)?);
             }
-            let value = f.call1((t, PyArray1::from_slice(py, pos))).and_then(|v| vector(&v, "disturbance(t, position)", Some(p)));
-            match value {
-                Ok(v) => d.copy_from_slice(&v),
-                Err(e) => {
-                    failure.borrow_mut().get_or_insert(e);
-                    d.iter_mut().for_each(|v| *v = 0.0);
-                }
-            }
+            (None, None) => unreachable!("checked above"),
         }
-        (None, None) => unreachable!("checked above"),
+        Ok(())
     };
     let result = core_simulate(problem, &start, &settings, &mut control, &mut field);
     if let Some(e) = failure.into_inner() {

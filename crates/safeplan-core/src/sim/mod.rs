@@ -121,8 +121,9 @@ pub struct Rollout {
     pub certified_time: f64,
 }
 
-/// The true disturbance of a rollout: `(t, position, d)` writes `d`.
-pub type DisturbanceFn<'a> = dyn FnMut(f64, &[f64], &mut [f64]) + 'a;
+/// The true disturbance of a rollout: `(t, position, d)` writes `d`; an error ends the run at
+/// once and is what [`simulate`] returns.
+pub type DisturbanceFn<'a> = dyn FnMut(f64, &[f64], &mut [f64]) -> Result<()> + 'a;
 
 /// The controller of a rollout: `(t, state)` gives the control.
 pub type ControllerFn<'a> = dyn FnMut(f64, &[f64]) -> Result<Vec<f64>> + 'a;
@@ -131,7 +132,8 @@ pub type ControllerFn<'a> = dyn FnMut(f64, &[f64]) -> Result<Vec<f64>> + 'a;
 /// period), `disturbance(t, x, d)` the true disturbance at the RK4 stages.
 ///
 /// # Errors
-/// A start in collision or outside the state box, invalid settings, or a controller error.
+/// A start in collision or outside the state box, invalid settings, or the first error of the
+/// controller or the disturbance (the run stops there).
 pub fn simulate(
     problem: &Problem,
     start: &[f64],
@@ -172,9 +174,10 @@ pub fn simulate(
     let total = (settings.max_time_secs / dt).ceil() as usize;
     let mut u = Vec::new();
     let mut d = vec![0.0; p];
-    let mut rate = |t: f64, y: &[f64], u: &[f64], k: &mut [f64]| {
-        disturbance(t, &y[..pd], &mut d);
+    let mut rate = |t: f64, y: &[f64], u: &[f64], k: &mut [f64]| -> Result<()> {
+        disturbance(t, &y[..pd], &mut d)?;
         problem.dynamics.rate(y, u, &d, k);
+        Ok(())
     };
     let (mut k1, mut k2, mut k3, mut k4) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut y = vec![0.0; n];
@@ -189,13 +192,13 @@ pub fn simulate(
             out.states.extend_from_slice(&x);
             out.controls.extend_from_slice(&u);
         }
-        rate(t, &x, &u, &mut k1);
+        rate(t, &x, &u, &mut k1)?;
         (0..n).for_each(|i| y[i] = x[i] + 0.5 * dt * k1[i]);
-        rate(t + 0.5 * dt, &y, &u, &mut k2);
+        rate(t + 0.5 * dt, &y, &u, &mut k2)?;
         (0..n).for_each(|i| y[i] = x[i] + 0.5 * dt * k2[i]);
-        rate(t + 0.5 * dt, &y, &u, &mut k3);
+        rate(t + 0.5 * dt, &y, &u, &mut k3)?;
         (0..n).for_each(|i| y[i] = x[i] + dt * k3[i]);
-        rate(t + dt, &y, &u, &mut k4);
+        rate(t + dt, &y, &u, &mut k4)?;
         (0..n).for_each(|i| next[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
         let (from, to) = (&x[..pd], &next[..pd]);
         if let Some(s) = problem.goal.first_entry(from, to) {

@@ -114,12 +114,15 @@ fn fly(planner: &Planner, start: &[f64], disturbance: &RolloutDisturbance, setti
         }
         feedback.control(t, x)
     };
-    let mut field = |t: f64, pos: &[f64], d: &mut [f64]| match disturbance {
-        RolloutDisturbance::Zero => d.iter_mut().for_each(|v| *v = 0.0),
-        RolloutDisturbance::Field(f) => f.eval(pos, d),
-        RolloutDisturbance::Adversary(_) if gradient.is_some() => d.copy_from_slice(&held.borrow()),
-        // Only the gradient adversary can fail to evaluate, and it is handled above.
-        RolloutDisturbance::Adversary(a) => a.eval(t, pos, d).unwrap_or_else(|_| d.iter_mut().for_each(|v| *v = 0.0)),
+    let mut field = |t: f64, pos: &[f64], d: &mut [f64]| -> Result<()> {
+        match disturbance {
+            RolloutDisturbance::Zero => d.iter_mut().for_each(|v| *v = 0.0),
+            RolloutDisturbance::Field(f) => f.eval(pos, d),
+            RolloutDisturbance::Adversary(_) if gradient.is_some() => d.copy_from_slice(&held.borrow()),
+            // Only the gradient adversary can fail to evaluate, and it is handled above.
+            RolloutDisturbance::Adversary(a) => a.eval(t, pos, d).unwrap_or_else(|_| d.iter_mut().for_each(|v| *v = 0.0)),
+        }
+        Ok(())
     };
     simulate(problem, start, settings, &mut controller, &mut field)
 }
