@@ -800,7 +800,25 @@ BAD_INPUT = [
      sp.InvalidParameterError, "could not restore saved state"),
     ("unpickle-other-format", lambda: sp._core._planner_from_bytes(_other_format_bytes()),
      sp.InvalidParameterError, "saved by another version of safeplan"),
+    ("unpickle-damaged", lambda: sp._core._planner_from_bytes(_damaged_bytes()),
+     sp.InvalidParameterError, "checksum does not match"),
+    ("unpickle-truncated", lambda: sp._core._planner_from_bytes(_damaged_bytes()[:-9]),
+     sp.InvalidParameterError, "could not restore saved state"),
+    ("complex-states", lambda: _solved_planner().time_to_goal([[0.1 + 1e-3j, 0.1]]),
+     sp.InvalidParameterError, "states must hold real numbers, got complex values"),
+    ("complex-start", lambda: _solved_planner().rollout(np.array([0.1, 0.1], complex)),
+     sp.InvalidParameterError, "must hold real numbers"),
 ]
+
+
+def _solved_planner():
+    return solved("B2", "nearest", 2000)
+
+
+def _damaged_bytes():
+    """A saved planner with one byte of its payload changed."""
+    _, (data,) = new_planner().__reduce__()
+    return data[:20] + bytes([data[20] ^ 0x01]) + data[21:]
 
 
 def _other_format_bytes():

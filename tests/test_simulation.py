@@ -117,6 +117,8 @@ def test_a_python_controller_beyond_the_control_set_is_clipped(planner):
     ("call", "cls", "fragment"),
     [
         (lambda p: sp.simulate(p, [0.5, 0.3]), sp.InvalidProblemError, "collision"),
+        (lambda p: sp.simulate(lambda t, x: np.array([0.1 + 1j, 0.0]), [0.1, 0.1], planner=p),
+         sp.InvalidParameterError, "must hold real numbers"),
         (lambda p: sp.simulate(p, [0.1, 0.1], "gale"), sp.InvalidParameterError, "disturbance"),
         (lambda p: sp.simulate(lambda t, x: x, [0.1, 0.1], "adversarial", planner=p),
          sp.InvalidParameterError, "adversarial"),

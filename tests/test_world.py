@@ -472,7 +472,51 @@ BAD_INPUT = [
      sp.DimensionError, r"got \(2, 3\)"),
     ("contains-nan", lambda: sp.Box(lower=[0, 0], upper=[1, 1]).contains([[NAN, 0]]),
      sp.InvalidParameterError, "points must be finite"),
+    # Complex input was once read as its real part.
+    ("world-complex", lambda: sp.World(lower=np.array([0, 0], complex), upper=[1, 1]),
+     sp.InvalidParameterError, "lower must hold real numbers, got complex values"),
+    ("world-complex-list", lambda: sp.World(lower=[0, 0], upper=[1, 1 + 2j]),
+     sp.InvalidParameterError, "upper must hold real numbers"),
+    ("box-complex", lambda: sp.Box(lower=[0, 0], upper=np.array([1, 1], np.complex64)),
+     sp.InvalidParameterError, "upper must hold real numbers"),
+    ("clearance-complex", lambda: sp.World(lower=[0, 0], upper=[1, 1]).clearance([[0.5j, 0.5]]),
+     sp.InvalidParameterError, "must hold real numbers"),
+    # Magnitudes where squared distances overflow, or positions lose their precision: at 1e300
+    # the planner once counted points as in the goal that Ball.contains reported outside.
+    ("world-huge", lambda: sp.World(lower=[0, 0], upper=[1e300, 1e300]),
+     sp.InvalidParameterError, r"within ±1e150, got 1e300"),
+    ("world-far-away", lambda: sp.World(lower=[1e151, 0], upper=[2e151, 1]),
+     sp.InvalidParameterError, "within ±1e150"),
+    ("world-unresolved", lambda: sp.World(lower=[1e12, 0], upper=[1e12 + 1e-3, 1]),
+     sp.InvalidParameterError, "lose their precision"),
+    ("obstacle-huge", lambda: sp.World(lower=[0, 0], upper=[1, 1],
+                                       obstacles=[sp.Ball(center=[0.5, 0.5], radius=1e200)]),
+     sp.InvalidParameterError, "obstacle 0"),
+    ("robot-huge", lambda: sp.World(lower=[0, 0], upper=[1, 1], robot_radius=1e160),
+     sp.InvalidParameterError, "robot_radius"),
+    ("goal-huge", lambda: sp.Planner(sp.World(lower=[0, 0], upper=[1, 1]), sp.SingleIntegrator(),
+                                     sp.Ball(center=[0.5, 0.5], radius=1e300)),
+     sp.InvalidParameterError, "goal"),
 ]
+
+
+def test_largest_accepted_world_answers_like_its_shapes():
+    # At the documented limit the planner's goal and the shapes' answers agree.
+    s = 1e150
+    world = sp.World(lower=[0, 0], upper=[s, s])
+    goal = sp.Ball(center=[0.8 * s, 0.8 * s], radius=0.1 * s)
+    planner = sp.Planner(world, sp.SingleIntegrator(max_speed=s), goal, seed=0)
+    planner.solve(max_samples=1000)
+    rng = np.random.default_rng(5)
+    points = rng.uniform(0, s, (2000, 2))
+    inside = goal.contains(points)
+    times = planner.time_to_goal(points)
+    assert inside.any() and not inside.all()
+    assert np.all((times == 0) == inside)
+    # Points far outside the state box are outside, not in the goal.
+    far = np.array([[1e300, 1e300], [-1e300, 0.5 * s], [0.8 * s, 1e300]])
+    assert np.all(np.isinf(planner.time_to_goal(far)))
+    assert not goal.contains(far).any()
 
 
 @pytest.mark.parametrize(("call", "cls", "fragment"), [b[1:] for b in BAD_INPUT],

@@ -41,10 +41,12 @@ class DimensionError(SafeplanError, ValueError):
 class InvalidParameterError(SafeplanError, ValueError):
     """A parameter has a value outside its domain.
 
-    Raised for NaN or infinite numbers, negative radii, speeds or bounds,
-    inverted boxes (``lower > upper``), unknown option names or scheme names,
-    and numbers out of their documented range (e.g. ``alpha`` outside
-    ``(0, 1)``).
+    Raised for NaN or infinite numbers, complex numbers where real ones are
+    expected, negative radii, speeds or bounds, inverted boxes
+    (``lower > upper``), unknown option names or scheme names, numbers out of
+    their documented range (e.g. ``alpha`` outside ``(0, 1)``, world
+    coordinates beyond ``±1e150``), and saved planners or estimators that are
+    damaged (their checksum does not match) or inconsistent.
     """
 
 

@@ -45,8 +45,8 @@ impl Problem {
     /// Validates and assembles a problem.
     ///
     /// # Errors
-    /// Dynamics that do not fit the world; a goal of the wrong dimension,
-    /// outside the workspace or inside obstacles; a disturbance set of the wrong dimension, or so
+    /// Dynamics that do not fit the world; a goal of the wrong dimension, with numbers beyond
+    /// [`crate::world::MAX_COORDINATE`], outside the workspace or inside obstacles; a disturbance set of the wrong dimension, or so
     /// large that the controls can nowhere overcome it.
     pub fn new(world: World, dynamics: Dynamics, goal: Region, disturbance: DisturbanceSet) -> Result<Self> {
         dynamics.check_world(&world)?;
@@ -57,6 +57,7 @@ impl Problem {
                 format!("a {}-D {}", goal.dim(), goal.kind()),
             ));
         }
+        crate::world::check_magnitude("goal", &goal)?;
         let goal = GoalRegion::new(goal)?;
         check_goal_reachable_region(&world, &goal)?;
         let p = dynamics.disturbance_dim();

@@ -123,6 +123,18 @@ impl Region {
         Ok(Region::Polyhedron { vertices })
     }
 
+    /// The largest magnitude of a number describing the region (a coordinate of a corner,
+    /// centre or vertex, or the radius).
+    pub fn magnitude(&self) -> f64 {
+        let top = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |m, x| m.max(x.abs()));
+        match self {
+            Region::Box { lower, upper } => top(&mut lower.iter().chain(upper).copied()),
+            Region::Ball { center, radius } => top(&mut center.iter().copied().chain([*radius])),
+            Region::Polygon { vertices } => top(&mut vertices.iter().flatten().copied()),
+            Region::Polyhedron { vertices } => top(&mut vertices.iter().flatten().copied()),
+        }
+    }
+
     /// Dimension of the ambient space.
     pub fn dim(&self) -> usize {
         match self {

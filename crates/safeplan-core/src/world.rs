@@ -233,12 +233,37 @@ impl TryFrom<WorldSpec> for World {
     }
 }
 
+/// Largest magnitude of a number describing a world (a coordinate of the workspace or of an
+/// obstacle, the robot radius) or a goal: beyond it squared distances overflow and the
+/// geometry's answers stop meaning anything (at `1e300` a point a `Ball` reports outside was
+/// in the goal for the planner).
+pub const MAX_COORDINATE: f64 = 1e150;
+
+/// Smallest side of the workspace relative to the largest magnitude of its corners: below it the
+/// positions inside are resolved to less than about `2e-7` of the side (`f64` round-off,
+/// `2.2e-16`, over this ratio).
+pub const MIN_RELATIVE_EXTENT: f64 = 1e-9;
+
+/// Checks that the numbers of `region` (named `what`) lie within [`MAX_COORDINATE`].
+///
+/// # Errors
+/// [`Error::InvalidParameter`] naming `what` and the magnitude.
+pub(crate) fn check_magnitude(what: &str, region: &Region) -> Result<()> {
+    let m = region.magnitude();
+    if m > MAX_COORDINATE {
+        return Err(Error::invalid(what, format!("coordinates and radii must lie within ±{MAX_COORDINATE:e}, got {m:e}")));
+    }
+    Ok(())
+}
+
 impl World {
     /// A validated world.
     ///
     /// # Errors
     /// A dimension other than 2 or 3, an inverted or non-finite box, a negative robot radius,
-    /// obstacles of another dimension, or an empty free set (checked on a coarse grid).
+    /// obstacles of another dimension, numbers beyond [`MAX_COORDINATE`], sides below
+    /// [`MIN_RELATIVE_EXTENT`] of the corners' magnitude, or an empty free set (checked on a
+    /// coarse grid).
     pub fn new(lower: Vec<f64>, upper: Vec<f64>, obstacles: Vec<Region>, robot_radius: f64) -> Result<Self> {
         World::from_spec(WorldSpec { lower, upper, obstacles, robot_radius })
     }
@@ -255,10 +280,28 @@ impl World {
         if !(spec.robot_radius.is_finite() && spec.robot_radius >= 0.0) {
             return Err(Error::invalid("robot_radius", format!("must be finite and ≥ 0, got {}", spec.robot_radius)));
         }
+        let scale = spec.lower.iter().chain(&spec.upper).fold(0.0f64, |m, v| m.max(v.abs()));
+        if scale > MAX_COORDINATE {
+            return Err(Error::invalid("world", format!("the workspace's corners must lie within ±{MAX_COORDINATE:e}, got {scale:e}")));
+        }
+        if let Some(i) = (0..dim).find(|&i| spec.upper[i] - spec.lower[i] < MIN_RELATIVE_EXTENT * scale) {
+            return Err(Error::invalid(
+                "world",
+                format!(
+                    "the workspace's side {:e} along axis {i} is below {MIN_RELATIVE_EXTENT:e} of its corners' magnitude {scale:e}: \
+                     positions there lose their precision (move the origin nearer)",
+                    spec.upper[i] - spec.lower[i]
+                ),
+            ));
+        }
+        if spec.robot_radius > MAX_COORDINATE {
+            return Err(Error::invalid("robot_radius", format!("must be at most {MAX_COORDINATE:e}, got {:e}", spec.robot_radius)));
+        }
         for (k, o) in spec.obstacles.iter().enumerate() {
             if o.dim() != dim {
                 return Err(Error::dims(format!("obstacle {k}"), format!("{dim}-D coordinates"), format!("a {}-D {}", o.dim(), o.kind())));
             }
+            check_magnitude(&format!("obstacle {k}"), o)?;
         }
         let colliders = Colliders::build(dim, &spec.obstacles)?;
         let world = World { spec, colliders };

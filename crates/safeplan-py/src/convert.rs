@@ -22,10 +22,15 @@ pub fn shape_str(shape: &[usize]) -> String {
     }
 }
 
-/// Reads any array-like of numbers as float64, naming the argument in errors.
+/// Reads any array-like of real numbers as float64, naming the argument in errors (complex
+/// values are refused, not truncated to their real part).
 pub fn array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Array> {
     let py = obj.py();
     let np = py.import("numpy")?;
+    // float64 conversion would keep the real part of complex numbers (with a mere warning).
+    if np.call_method1("iscomplexobj", (obj,))?.is_truthy()? {
+        return Err(InvalidParameterError::new_err(format!("{name} must hold real numbers, got complex values")));
+    }
     let converted = np
         .call_method1("asarray", (obj, "float64"))
         .map_err(|e| InvalidParameterError::new_err(format!("{name} must be an array of numbers: {}", e.value(py))))?;

@@ -465,8 +465,11 @@ pub fn shape_object(py: Python<'_>, region: &Region) -> PyResult<Py<PyAny>> {
 ///     ``lower`` has a length other than 2 or 3, ``upper`` has another length, or an
 ///     obstacle has another dimension than the world.
 /// InvalidParameterError
-///     A value is not a finite number, ``lower[i] >= upper[i]``, ``robot_radius < 0``,
-///     or an obstacle is not a shape object.
+///     A value is not a finite real number, ``lower[i] >= upper[i]``,
+///     ``robot_radius < 0``, or an obstacle is not a shape object; a number of the
+///     workspace, an obstacle or the robot radius beyond ``±1e150`` (squared distances
+///     would overflow), or a side of the workspace below ``1e-9`` times its corners'
+///     largest magnitude (positions would lose their precision).
 /// InvalidProblemError
 ///     The obstacles, grown by the robot radius, leave no free space (checked at the
 ///     cell centres of a grid of 200 cells per axis in 2-D, 40 in 3-D).
