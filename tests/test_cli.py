@@ -131,7 +131,8 @@ def test_unknown_option_exits_with_usage_error():
         (["demo", "--seed", "-1"], "--seed", "must be at least 0, got -1"),
         (["demo", "--seed", str(2**64)], "--seed", f"must be at most {2**64 - 1}, got {2**64}"),
         (["run", "x.toml", "--monte-carlo", "-1"], "--monte-carlo", "must be at least 0, got -1"),
-        (["run", "x.toml", "--monte-carlo", "many"], "--monte-carlo", "must be an integer, got 'many'"),
+        (["run", "x.toml", "--monte-carlo", "many"], "--monte-carlo",
+         "must be an integer, got 'many'"),
     ],
 )
 def test_numeric_flags_out_of_range_are_one_line_usage_errors(argv, flag, message, capsys):
