@@ -205,3 +205,16 @@ BAD_PARAMETERS = [
                          ids=[b[0] for b in BAD_PARAMETERS])
 def test_bad_parameters_raise_the_documented_class(call, cls, fragment):
     raises_documented(call, cls, fragment)
+
+
+def test_a_huge_turn_rate_solves_within_its_time_limit():
+    # A turn rate of 1e300 once asked for 2**64 pieces per step and never returned.
+    world = sp.World(lower=[0, 0], upper=[1, 1])
+    planner = sp.Planner(world, sp.Unicycle(speed=0.5, max_turn_rate=1e300),
+                         sp.Ball(center=[0.8, 0.8], radius=0.1), seed=0)
+    report = planner.solve(max_samples=1000, time_limit_secs=30.0)
+    # The arcs' padding (their deviation from the checked chords) blocks every motion: the
+    # planner finishes and certifies the goal alone, conservatively.
+    assert report.samples == 1000 and report.status == "unreachable"
+    times = planner.time_to_goal([[0.8, 0.8, 0.0], [0.1, 0.1, 0.0]])
+    assert times[0] == 0.0 and times[1] == np.inf

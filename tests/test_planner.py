@@ -763,7 +763,13 @@ BAD_INPUT = [
     ("theta-nan", _planner(theta=NAN),
      sp.InvalidParameterError, "theta: must be finite and > 0, got NaN"),
     ("growth-one", _planner(epoch_growth=1.0),
-     sp.InvalidParameterError, "epoch_growth: must be finite and > 1, got 1"),
+     sp.InvalidParameterError, "epoch_growth: must be finite and ≥ 1.001, got 1"),
+    # Growth by less than a sample per epoch once hung the search for the next epoch size.
+    ("growth-tiny", _planner(epoch_growth=1 + 1e-15),
+     sp.InvalidParameterError, "epoch_growth: must be finite and ≥ 1.001, got 1.000000000000001"),
+    # A probe grid of 2**62 points was one piece of work that never ended.
+    ("max-probes-huge", _planner(max_probes=2**62),
+     sp.InvalidParameterError, "max_probes ≤ 100000000"),
     ("initial-samples-3", _planner(initial_samples=3),
      sp.InvalidParameterError, "initial_samples: must be at least 10, got 3"),
     ("initial-samples-float", _planner(initial_samples=2.5),

@@ -1182,7 +1182,7 @@ class Planner:
         initial_samples : int, default 1000
             Samples of the first epoch, ``>= 10``.
         epoch_growth : float, default 1.5
-            Factor by which each epoch grows the sample set, finite and ``> 1``.
+            Factor by which each epoch grows the sample set, finite and ``>= 1.001``.
         rebuild_growth : float, default 1.0
             With ``"nearest"``, rebuild the successor graph (new dispersion bound, time
             step and inputs) only when the samples have grown by this factor since the last
@@ -1218,7 +1218,8 @@ class Planner:
         probes_per_sample : float, default 16.0
             Dispersion probes per sample for the bound ``zeta``, finite and ``> 0``.
         max_probes : int, default 2_000_000
-            Cap on the dispersion probes, ``>= 100``.
+            Cap on the dispersion probes, in ``[100, 100_000_000]`` (the probes of an
+            epoch are one piece of work, which Ctrl-C does not interrupt).
         max_sweeps : int, default 100_000
             Sweeps per epoch before ``solver="sweeps"`` stops short of convergence,
             ``>= 1``.

@@ -8,6 +8,9 @@ use crate::error::{ensure_finite, ensure_len, Error, Result};
 use crate::sets::{norm, ControlSet};
 use crate::world::World;
 
+/// Most pieces a step's motion is checked in ([`Dynamics::stepper`]).
+pub const MAX_SUBSTEPS: usize = 256;
+
 /// The known part of the dynamics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Dynamics {
@@ -468,7 +471,10 @@ impl Dynamics {
                     4
                 }
             }
-            Dynamics::Unicycle { max_turn_rate, .. } => ((max_turn_rate * h / 0.2).ceil() as usize).max(1),
+            // At most MAX_SUBSTEPS pieces: each check is widened by the arc's deviation from its
+            // chord (`a τ²/8`), so fewer pieces stay sound, only more conservative; without the
+            // cap a huge turn rate asked for 2^64 pieces per branch.
+            Dynamics::Unicycle { max_turn_rate, .. } => ((max_turn_rate * h / 0.2).ceil() as usize).clamp(1, MAX_SUBSTEPS),
             Dynamics::DoubleIntegrator { .. } => 4,
         };
         let tau = h / substeps as f64;

@@ -24,7 +24,7 @@ mod successor;
 use std::time::Instant;
 
 pub use graph::Graph;
-pub use params::{EpochParams, OptionValue, PlannerSettings, Scheme, SolverKind, OPTION_NAMES};
+pub use params::{EpochParams, OptionValue, PlannerSettings, Scheme, SolverKind, MAX_PROBES, MIN_EPOCH_GROWTH, OPTION_NAMES};
 pub use query::QueryScratch;
 pub use report::{EpochStats, SolveReport, Status};
 pub use sampling::SamplerKind;

@@ -7,6 +7,12 @@ use super::sampling::SamplerKind;
 use crate::error::{Error, Result};
 use crate::problem::Problem;
 
+/// Smallest [`PlannerSettings::epoch_growth`].
+pub const MIN_EPOCH_GROWTH: f64 = 1.001;
+
+/// Largest [`PlannerSettings::max_probes`].
+pub const MAX_PROBES: usize = 100_000_000;
+
 /// The successor rule and goal treatment of the game's Bellman step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Scheme {
@@ -119,7 +125,8 @@ pub struct PlannerSettings {
     pub theta: f64,
     /// Samples of the first epoch (default 1000).
     pub initial_samples: usize,
-    /// Factor by which each epoch grows the sample set (default 1.5; > 1).
+    /// Factor by which each epoch grows the sample set (default 1.5; at least
+    /// [`MIN_EPOCH_GROWTH`]).
     pub epoch_growth: f64,
     /// Nearest rule: factor of growth after which an epoch recomputes its parameters
     /// (dispersion bound, h, inputs) and builds its successor graph from scratch (default 1:
@@ -153,7 +160,8 @@ pub struct PlannerSettings {
     pub disturbance_directions: usize,
     /// Dispersion probes per sample (default 16).
     pub probes_per_sample: f64,
-    /// Cap on the dispersion probes (default 2 000 000).
+    /// Cap on the dispersion probes (default 2 000 000; at most [`MAX_PROBES`]: the probes of
+    /// one epoch are computed in one piece of work, which Ctrl-C does not interrupt).
     pub max_probes: usize,
     /// Sweeps per epoch before giving up on convergence (default 100 000).
     pub max_sweeps: usize,
@@ -323,8 +331,10 @@ impl PlannerSettings {
         if self.initial_samples < 10 {
             return Err(Error::invalid("initial_samples", format!("must be at least 10, got {}", self.initial_samples)));
         }
-        if !(self.epoch_growth.is_finite() && self.epoch_growth > 1.0) {
-            return Err(Error::invalid("epoch_growth", format!("must be finite and > 1, got {}", self.epoch_growth)));
+        // Below 1.001 the epoch sizes grow by less than a sample per epoch (the search for the
+        // next size took billions of steps at 1 + 1e-15).
+        if !(self.epoch_growth.is_finite() && self.epoch_growth >= MIN_EPOCH_GROWTH) {
+            return Err(Error::invalid("epoch_growth", format!("must be finite and ≥ {MIN_EPOCH_GROWTH}, got {}", self.epoch_growth)));
         }
         if !(self.rebuild_growth.is_finite() && self.rebuild_growth >= 1.0) {
             return Err(Error::invalid("rebuild_growth", format!("must be finite and ≥ 1, got {}", self.rebuild_growth)));
@@ -361,8 +371,14 @@ impl PlannerSettings {
         if !(3..=256).contains(&self.disturbance_directions) {
             return Err(Error::invalid("disturbance_directions", format!("must be in [3, 256], got {}", self.disturbance_directions)));
         }
-        if !(self.probes_per_sample.is_finite() && self.probes_per_sample > 0.0) || self.max_probes < 100 {
-            return Err(Error::invalid("probes_per_sample/max_probes", "need probes_per_sample > 0 and max_probes ≥ 100"));
+        if !(self.probes_per_sample.is_finite() && self.probes_per_sample > 0.0) || !(100..=MAX_PROBES).contains(&self.max_probes) {
+            return Err(Error::invalid(
+                "probes_per_sample/max_probes",
+                format!(
+                    "need probes_per_sample > 0 and 100 ≤ max_probes ≤ {MAX_PROBES}, got {:?} and {}",
+                    self.probes_per_sample, self.max_probes
+                ),
+            ));
         }
         if self.solver == SolverKind::Knuth && self.scheme.interpolates() {
             return Err(Error::invalid(
