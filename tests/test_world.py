@@ -472,6 +472,8 @@ BAD_INPUT = [
      sp.DimensionError, r"got \(2, 3\)"),
     ("contains-nan", lambda: sp.Box(lower=[0, 0], upper=[1, 1]).contains([[NAN, 0]]),
      sp.InvalidParameterError, "points must be finite"),
+    ("world-ragged", lambda: sp.World(lower=[[0, 0], [1]], upper=[1, 1]),
+     sp.InvalidParameterError, "lower must be an array of numbers"),
     # Complex input was once read as its real part.
     ("world-complex", lambda: sp.World(lower=np.array([0, 0], complex), upper=[1, 1]),
      sp.InvalidParameterError, "lower must hold real numbers, got complex values"),

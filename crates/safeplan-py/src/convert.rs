@@ -28,7 +28,8 @@ pub fn array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Array> {
     let py = obj.py();
     let np = py.import("numpy")?;
     // float64 conversion would keep the real part of complex numbers (with a mere warning).
-    if np.call_method1("iscomplexobj", (obj,))?.is_truthy()? {
+    // Input numpy cannot read at all (ragged lists) fails in the conversion below instead.
+    if np.call_method1("iscomplexobj", (obj,)).and_then(|r| r.is_truthy()).unwrap_or(false) {
         return Err(InvalidParameterError::new_err(format!("{name} must hold real numbers, got complex values")));
     }
     let converted = np
