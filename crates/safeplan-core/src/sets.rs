@@ -261,7 +261,7 @@ impl ControlSet {
                     u.iter_mut().zip(center).for_each(|(a, c)| *a = c + (*a - c) * s);
                 }
             }
-            ControlSet::Box { lower, upper } => u.iter_mut().zip(lower.iter().zip(upper)).for_each(|(a, (l, h))| *a = a.clamp(*l, *h)),
+            ControlSet::Box { lower, upper } => u.iter_mut().zip(lower.iter().zip(upper)).for_each(|(a, (l, h))| *a = a.max(*l).min(*h)),
         }
     }
 
