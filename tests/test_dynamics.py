@@ -218,3 +218,27 @@ def test_a_huge_turn_rate_solves_within_its_time_limit():
     assert report.samples == 1000 and report.status == "unreachable"
     times = planner.time_to_goal([[0.8, 0.8, 0.0], [0.1, 0.1, 0.0]])
     assert times[0] == 0.0 and times[1] == np.inf
+
+
+@pytest.mark.parametrize("obj", [
+    sp.Unicycle(speed=0.5, max_turn_rate=2.0),
+    sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=0.6),
+    sp.GridField(lower=[0, 0], upper=[1, 1], values=np.arange(18.0).reshape(3, 3, 2)),
+    sp.VortexField(center=[0.5, 0.5], strength=0.2, core_radius=0.1),
+], ids=["unicycle", "double-integrator", "grid-field", "vortex-field"])
+def test_damaged_pickles_of_dynamics_and_fields_load_validated_or_not_at_all(obj):
+    # Decoded but unvalidated, a damaged grid once held fewer values than its shape (a panic on
+    # evaluation) and a damaged unicycle a negative speed.
+    loader, (data,) = obj.__reduce__()
+    rng = np.random.default_rng(3)
+    for i, mask in zip(rng.integers(0, len(data), 300), rng.integers(1, 256, 300)):
+        bad = data[:i] + bytes([data[i] ^ int(mask)]) + data[i + 1:]
+        try:
+            back = loader(bad)
+        except (sp.InvalidParameterError, sp.DimensionError):
+            continue
+        assert repr(back)
+        if isinstance(back, (sp.GridField, sp.VortexField, sp.UniformField)):
+            assert np.all(np.isfinite(back(np.array([[0.3, 0.7], [5.0, -5.0]]))))
+        else:
+            assert back.state_dim >= 2

@@ -2296,8 +2296,9 @@ def _dynamics_from_bytes(data: bytes) -> _Dynamics:
 
     Raises
     ------
-    InvalidParameterError
-        ``data`` is not a saved dynamics object.
+    InvalidParameterError, DimensionError
+        ``data`` is not a saved dynamics object, or decodes to numbers its constructor
+        refuses.
     """
 
 def _planner_from_bytes(data: bytes) -> Planner:
@@ -2326,4 +2327,10 @@ def _adversary_from_bytes(data: bytes, planner: Planner | None = None) -> Advers
     """Rebuild an adversary from the bytes of its ``__reduce__`` (unpickling)."""
 
 def _field_from_bytes(data: bytes) -> _Field:
-    """Rebuild a field from the bytes of its ``__reduce__`` (unpickling)."""
+    """Rebuild a field from the bytes of its ``__reduce__`` (unpickling).
+
+    Raises
+    ------
+    InvalidParameterError, DimensionError
+        ``data`` is not a saved field, or decodes to numbers its constructor refuses.
+    """

@@ -445,11 +445,14 @@ pub fn dynamics_object(py: Python<'_>, d: &Dynamics) -> PyResult<Py<PyAny>> {
 ///
 /// Raises
 /// ------
-/// InvalidParameterError
-///     ``data`` is not a saved dynamics object.
+/// InvalidParameterError, DimensionError
+///     ``data`` is not a saved dynamics object, or decodes to numbers its constructor
+///     refuses.
 #[pyfunction]
 pub fn _dynamics_from_bytes(py: Python<'_>, data: Vec<u8>) -> PyResult<Py<PyAny>> {
     let d: Dynamics =
         postcard::from_bytes(&data).map_err(|e| InvalidParameterError::new_err(format!("not a saved dynamics object: {e}")))?;
+    // Bytes that decode are not yet valid dynamics (a negative speed, mismatched matrices).
+    let d = d.rebuilt().py()?;
     dynamics_object(py, &d)
 }

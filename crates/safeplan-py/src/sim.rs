@@ -213,10 +213,17 @@ pub fn field_of(obj: &Bound<'_, PyAny>) -> Option<Field> {
 }
 
 /// Rebuild a field from the bytes of its ``__reduce__`` (unpickling).
+///
+/// Raises
+/// ------
+/// InvalidParameterError, DimensionError
+///     ``data`` is not a saved field, or decodes to numbers its constructor refuses.
 #[pyfunction]
 pub fn _field_from_bytes(py: Python<'_>, data: Vec<u8>) -> PyResult<Py<PyAny>> {
     let field: Field =
         postcard::from_bytes(&data).map_err(|e| crate::errors::InvalidParameterError::new_err(format!("not a saved field: {e}")))?;
+    // Bytes that decode are not yet a valid field: a damaged one could index out of its grid.
+    let field = field.rebuilt().py()?;
     Ok(match field {
         Field::Uniform { .. } => Py::new(py, PyUniformField { field })?.into_any(),
         Field::Vortex { .. } => Py::new(py, PyVortexField { field })?.into_any(),

@@ -40,6 +40,24 @@ pub enum Field {
 }
 
 impl Field {
+    /// The same field validated again, as its constructor would (for fields read from bytes).
+    ///
+    /// # Errors
+    /// As [`Field::vortex`] and [`Field::grid`]; a uniform value that is empty or not finite.
+    pub fn rebuilt(&self) -> Result<Self> {
+        match self {
+            Field::Uniform { value } => {
+                if value.is_empty() {
+                    return Err(Error::dims("uniform value", "at least one component", "none"));
+                }
+                ensure_finite("uniform value", value)?;
+                Ok(self.clone())
+            }
+            Field::Vortex { center, strength, core_radius } => Field::vortex(*center, *strength, *core_radius),
+            Field::Grid { lower, upper, shape, values, dim } => Field::grid(*lower, *upper, *shape, values.clone(), *dim),
+        }
+    }
+
     /// A validated vortex.
     ///
     /// # Errors
@@ -73,7 +91,7 @@ impl Field {
                 format!("({}, {}, {dim})", shape[0], shape[1]),
             ));
         }
-        ensure_len("grid values", &values, shape[0] * shape[1] * dim)?;
+        ensure_len("grid values", &values, shape[0].saturating_mul(shape[1]).saturating_mul(dim))?;
         ensure_finite("grid values", &values)?;
         Ok(Field::Grid { lower, upper, shape, values, dim })
     }
