@@ -252,7 +252,8 @@ fn estimator_loads_refuse_damage_and_forgery() {
     // Forgery (a correct checksum over changed contents): the structural checks.
     let forged = |e: &FittedEstimator| crate::integrity::seal(SAVED_FORMAT, &postcard::to_allocvec(e).unwrap());
     assert_eq!(FittedEstimator::from_bytes(&forged(&est)).unwrap(), est);
-    let changes: Vec<(&str, Box<dyn Fn(&mut FittedEstimator)>)> = vec![
+    type Change = Box<dyn Fn(&mut FittedEstimator)>;
+    let changes: Vec<(&str, Change)> = vec![
         ("a support value", Box::new(|e| e.groups[0].main.alpha[3] += 0.5)),
         ("the bandwidth", Box::new(|e| e.groups[0].main.sigma2 *= 1.5)),
         ("an input", Box::new(|e| e.x[0] += 0.3)),

@@ -371,7 +371,8 @@ impl PlannerSettings {
         if !(3..=256).contains(&self.disturbance_directions) {
             return Err(Error::invalid("disturbance_directions", format!("must be in [3, 256], got {}", self.disturbance_directions)));
         }
-        if !(self.probes_per_sample.is_finite() && self.probes_per_sample > 0.0) || !(100..=MAX_PROBES).contains(&self.max_probes) {
+        let probes_ok = self.probes_per_sample.is_finite() && self.probes_per_sample > 0.0;
+        if !(probes_ok && (100..=MAX_PROBES).contains(&self.max_probes)) {
             return Err(Error::invalid(
                 "probes_per_sample/max_probes",
                 format!(
