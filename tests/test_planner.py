@@ -511,6 +511,17 @@ def test_zero_time_limit_gives_time_limit_and_no_solution():
     np.testing.assert_array_equal(planner.sample_times, reference.sample_times)
 
 
+@pytest.mark.parametrize("limit", [1.8e19, 1e20, 1e300, sys.float_info.max])
+def test_a_time_limit_beyond_the_clock_is_no_limit(limit):
+    # These budgets overflow a Duration or an Instant; they once panicked in the binding.
+    planner = new_planner()
+    report = planner.solve(max_samples=1500, time_limit_secs=limit)
+    assert (report.status, report.samples) == ("converged", 1500)
+    reference = new_planner()
+    reference.solve(max_samples=1500)
+    np.testing.assert_array_equal(planner.sample_times, reference.sample_times)
+
+
 def test_the_stored_report_says_what_the_last_solve_said():
     planner = new_planner()
     assert planner.report.status == "time_limit"  # nothing solved yet
@@ -641,6 +652,29 @@ def test_pickle_round_trip_of_an_unsolved_planner():
     np.testing.assert_array_equal(back.sample_times, reference.sample_times)
 
 
+def _flips(data, count, seed):
+    """``count`` copies of ``data``, each with one random byte changed (seeded)."""
+    rng = np.random.default_rng(seed)
+    for i, mask in zip(rng.integers(0, len(data), count), rng.integers(1, 256, count)):
+        yield int(i), data[:i] + bytes([data[i] ^ int(mask)]) + data[i + 1:]
+
+
+def test_every_byte_flip_of_a_saved_planner_is_refused():
+    # Once all 200 of 200 random flips loaded silently (values overwritten, kernels grown).
+    planner = solved("B2", "nearest", 8000)
+    loader, (data,) = planner.__reduce__()
+    assert np.array_equal(loader(data).sample_times, planner.sample_times)
+    accepted = []
+    for i, bad in _flips(data, 200, seed=13):
+        try:
+            loader(bad)
+        except sp.InvalidParameterError as err:
+            assert "could not restore saved state" in str(err)
+        else:
+            accepted.append(i)
+    assert accepted == []
+
+
 @pytest.mark.parametrize("first_budget", [
     {"max_samples": 1500},                   # between epochs
     {"max_samples": 3000, "time_limit_secs": 0.1},  # possibly in the middle of an epoch
@@ -729,7 +763,13 @@ BAD_INPUT = [
     ("theta-nan", _planner(theta=NAN),
      sp.InvalidParameterError, "theta: must be finite and > 0, got NaN"),
     ("growth-one", _planner(epoch_growth=1.0),
-     sp.InvalidParameterError, "epoch_growth: must be finite and > 1, got 1"),
+     sp.InvalidParameterError, "epoch_growth: must be finite and ≥ 1.001, got 1"),
+    # Growth by less than a sample per epoch once hung the search for the next epoch size.
+    ("growth-tiny", _planner(epoch_growth=1 + 1e-15),
+     sp.InvalidParameterError, "epoch_growth: must be finite and ≥ 1.001, got 1.000000000000001"),
+    # A probe grid of 2**62 points was one piece of work that never ended.
+    ("max-probes-huge", _planner(max_probes=2**62),
+     sp.InvalidParameterError, "max_probes ≤ 100000000"),
     ("initial-samples-3", _planner(initial_samples=3),
      sp.InvalidParameterError, "initial_samples: must be at least 10, got 3"),
     ("initial-samples-float", _planner(initial_samples=2.5),
@@ -766,7 +806,25 @@ BAD_INPUT = [
      sp.InvalidParameterError, "could not restore saved state"),
     ("unpickle-other-format", lambda: sp._core._planner_from_bytes(_other_format_bytes()),
      sp.InvalidParameterError, "saved by another version of safeplan"),
+    ("unpickle-damaged", lambda: sp._core._planner_from_bytes(_damaged_bytes()),
+     sp.InvalidParameterError, "checksum does not match"),
+    ("unpickle-truncated", lambda: sp._core._planner_from_bytes(_damaged_bytes()[:-9]),
+     sp.InvalidParameterError, "could not restore saved state"),
+    ("complex-states", lambda: _solved_planner().time_to_goal([[0.1 + 1e-3j, 0.1]]),
+     sp.InvalidParameterError, "states must hold real numbers, got complex values"),
+    ("complex-start", lambda: _solved_planner().rollout(np.array([0.1, 0.1], complex)),
+     sp.InvalidParameterError, "must hold real numbers"),
 ]
+
+
+def _solved_planner():
+    return solved("B2", "nearest", 2000)
+
+
+def _damaged_bytes():
+    """A saved planner with one byte of its payload changed."""
+    _, (data,) = new_planner().__reduce__()
+    return data[:20] + bytes([data[20] ^ 0x01]) + data[21:]
 
 
 def _other_format_bytes():

@@ -341,8 +341,11 @@ class World:
         ``lower`` has a length other than 2 or 3, ``upper`` has another length, or an
         obstacle has another dimension than the world.
     InvalidParameterError
-        A value is not a finite number, ``lower[i] >= upper[i]``, ``robot_radius < 0``,
-        or an obstacle is not a shape object.
+        A value is not a finite real number, ``lower[i] >= upper[i]``,
+        ``robot_radius < 0``, or an obstacle is not a shape object; a number of the
+        workspace, an obstacle or the robot radius beyond ``±1e150`` (squared distances
+        would overflow), or a side of the workspace below ``1e-9`` times its corners'
+        largest magnitude (positions would lose their precision).
     InvalidProblemError
         The obstacles, grown by the robot radius, leave no free space (checked at the
         cell centres of a grid of 200 cells per axis in 2-D, 40 in 3-D).
@@ -1179,7 +1182,7 @@ class Planner:
         initial_samples : int, default 1000
             Samples of the first epoch, ``>= 10``.
         epoch_growth : float, default 1.5
-            Factor by which each epoch grows the sample set, finite and ``> 1``.
+            Factor by which each epoch grows the sample set, finite and ``>= 1.001``.
         rebuild_growth : float, default 1.0
             With ``"nearest"``, rebuild the successor graph (new dispersion bound, time
             step and inputs) only when the samples have grown by this factor since the last
@@ -1214,7 +1217,8 @@ class Planner:
         probes_per_sample : float, default 16.0
             Dispersion probes per sample for the bound ``zeta``, finite and ``> 0``.
         max_probes : int, default 2_000_000
-            Cap on the dispersion probes, ``>= 100``.
+            Cap on the dispersion probes, in ``[100, 100_000_000]`` (the probes of an
+            epoch are one piece of work, which Ctrl-C does not interrupt).
         max_sweeps : int, default 100_000
             Sweeps per epoch before ``solver="sweeps"`` stops short of convergence,
             ``>= 1``.
@@ -1309,7 +1313,8 @@ class Planner:
             grow until the time runs out (up to ``2**26``), and the status is
             ``"time_limit"``.
         time_limit_secs : float, optional
-            Wall-clock budget of this call in seconds, finite and ``>= 0``.
+            Wall-clock budget of this call in seconds, finite and ``>= 0``; a budget
+            longer than the system clock can count (about ``9e18`` s) is no limit.
         callback : callable, optional
             Called as ``callback(report)`` with a :class:`SolveReport` about every
             0.2 s (between pieces of work of about 50 ms, once at least 0.2 s have
@@ -1953,7 +1958,9 @@ class Lssvm:
     """The native LS-SVM fit behind :class:`safeplan.Estimator` (use that instead).
 
     All arrays are 2-D: points ``(m, p)`` in, values ``(m, q)`` out. The work runs with
-    the GIL released and answers Ctrl-C between chunks of 2048 points.
+    the GIL released and answers Ctrl-C between chunks of 2048 points; ``fit`` runs on a
+    worker thread and answers Ctrl-C within about 50 ms, the worker stopping at its next
+    check (within one eigendecomposition) and its result dropped.
     """
 
     @staticmethod
@@ -2268,7 +2275,7 @@ def simulate(
 
     ``controller(t, state)`` replaces the planner's feedback when given. Native runs
     release the GIL; Python callbacks hold it, and the first exception one raises ends the
-    run and propagates.
+    run at once and propagates (no later callback is made).
 
     Parameters
     ----------
@@ -2283,8 +2290,11 @@ def simulate(
         callable ``d(t, position)`` returning ``(disturbance_dim,)`` values is the slow path.
     controller : callable, optional
         ``controller(t, state) -> control`` of shape ``(control_dim,)``, called once per
-        control period. Without it the planner's feedback is driven with the held-input
-        rule of :meth:`Planner.rollout`, whatever the disturbance.
+        control period; a control outside the dynamics' control set is clipped to it (the
+        nearest point of a ball, each coordinate clamped into a box), as an actuator
+        saturates, and the run records the clipped control. Without it the planner's
+        feedback is driven with the held-input rule of :meth:`Planner.rollout`, whatever
+        the disturbance.
     dt_secs, control_period_secs, sensor_period_secs : float, optional
         As in :meth:`Planner.rollout`.
     max_time_secs : float, default 20.0
@@ -2372,8 +2382,9 @@ def _dynamics_from_bytes(data: bytes) -> _Dynamics:
 
     Raises
     ------
-    InvalidParameterError
-        ``data`` is not a saved dynamics object.
+    InvalidParameterError, DimensionError
+        ``data`` is not a saved dynamics object, or decodes to numbers its constructor
+        refuses.
     """
 
 def _planner_from_bytes(data: bytes) -> Planner:
@@ -2382,7 +2393,9 @@ def _planner_from_bytes(data: bytes) -> Planner:
     Raises
     ------
     InvalidParameterError
-        ``data`` is not a saved planner.
+        ``data`` is not a planner saved by this version of safeplan, is damaged (its
+        checksum does not match) or is inconsistent (a problem, samples, parameters or
+        times that a solve cannot have produced).
     """
 
 def _lssvm_from_bytes(bytes: bytes) -> Lssvm:
@@ -2391,11 +2404,19 @@ def _lssvm_from_bytes(bytes: bytes) -> Lssvm:
     Raises
     ------
     InvalidParameterError
-        ``bytes`` is not a saved estimator.
+        ``bytes`` is not an estimator saved by this version of safeplan, is damaged (its
+        checksum does not match) or is inconsistent (arrays, numbers or a fit that a fit
+        cannot have produced).
     """
 
 def _adversary_from_bytes(data: bytes, planner: Planner | None = None) -> Adversary:
     """Rebuild an adversary from the bytes of its ``__reduce__`` (unpickling)."""
 
 def _field_from_bytes(data: bytes) -> _Field:
-    """Rebuild a field from the bytes of its ``__reduce__`` (unpickling)."""
+    """Rebuild a field from the bytes of its ``__reduce__`` (unpickling).
+
+    Raises
+    ------
+    InvalidParameterError, DimensionError
+        ``data`` is not a saved field, or decodes to numbers its constructor refuses.
+    """

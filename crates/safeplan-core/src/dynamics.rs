@@ -8,6 +8,9 @@ use crate::error::{ensure_finite, ensure_len, Error, Result};
 use crate::sets::{norm, ControlSet};
 use crate::world::World;
 
+/// Most pieces a step's motion is checked in ([`Dynamics::stepper`]).
+pub const MAX_SUBSTEPS: usize = 256;
+
 /// The known part of the dynamics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Dynamics {
@@ -143,6 +146,27 @@ impl Dynamics {
         positive("max_accel", max_accel)?;
         positive("max_speed", max_speed)?;
         Ok(Dynamics::DoubleIntegrator { dim, max_accel, max_speed })
+    }
+
+    /// The same dynamics through its constructor, which validates every field (for dynamics
+    /// read from bytes).
+    ///
+    /// # Errors
+    /// As the constructor of the variant.
+    pub fn rebuilt(&self) -> Result<Self> {
+        match self {
+            Dynamics::SingleIntegrator { dim, max_speed } => Dynamics::single_integrator(*dim, *max_speed),
+            Dynamics::Linear { a, b, offset, e, n, m, p, control_set } => {
+                let region = match control_set {
+                    ControlSet::Ball { center, radius } => crate::sets::Region::new_ball(center.clone(), *radius)?,
+                    ControlSet::Box { lower, upper } => crate::sets::Region::new_box(lower.clone(), upper.clone())?,
+                };
+                let control_set = ControlSet::from_region(&region)?;
+                Dynamics::linear(a.clone(), *n, b.clone(), *m, offset.clone(), Some((e.clone(), *p)), control_set)
+            }
+            Dynamics::Unicycle { speed, max_turn_rate } => Dynamics::unicycle(*speed, *max_turn_rate),
+            Dynamics::DoubleIntegrator { dim, max_accel, max_speed } => Dynamics::double_integrator(*dim, *max_accel, *max_speed),
+        }
     }
 
     /// Dimension of the state.
@@ -517,7 +541,10 @@ impl Dynamics {
                     4
                 }
             }
-            Dynamics::Unicycle { max_turn_rate, .. } => ((max_turn_rate * h / 0.2).ceil() as usize).max(1),
+            // At most MAX_SUBSTEPS pieces: each check is widened by the arc's deviation from its
+            // chord (`a τ²/8`), so fewer pieces stay sound, only more conservative; without the
+            // cap a huge turn rate asked for 2^64 pieces per branch.
+            Dynamics::Unicycle { max_turn_rate, .. } => ((max_turn_rate * h / 0.2).ceil() as usize).clamp(1, MAX_SUBSTEPS),
             Dynamics::DoubleIntegrator { .. } => 4,
         };
         let tau = h / substeps as f64;

@@ -52,8 +52,8 @@ impl Problem {
     /// Validates and assembles a problem.
     ///
     /// # Errors
-    /// Dynamics that do not fit the world; a goal of the wrong dimension,
-    /// outside the workspace or inside obstacles; a disturbance set of the wrong dimension, or so
+    /// Dynamics that do not fit the world; a goal of the wrong dimension, with numbers beyond
+    /// [`crate::world::MAX_COORDINATE`], outside the workspace or inside obstacles; a disturbance set of the wrong dimension, or so
     /// large that the controls can nowhere overcome it.
     pub fn new(world: World, dynamics: Dynamics, goal: Region, disturbance: DisturbanceSet) -> Result<Self> {
         dynamics.check_world(&world)?;
@@ -64,6 +64,7 @@ impl Problem {
                 format!("a {}-D {}", goal.dim(), goal.kind()),
             ));
         }
+        crate::world::check_magnitude("goal", &goal)?;
         let goal = GoalRegion::new(goal)?;
         check_goal_reachable_region(&world, &goal)?;
         let p = dynamics.disturbance_dim();
@@ -144,6 +145,29 @@ impl Problem {
     /// Whether a state is inside the state box (periodic coordinates always are).
     pub fn in_state_box(&self, x: &[f64]) -> bool {
         (0..self.state_dim()).all(|i| self.periodic[i].is_some() || (x[i] >= self.lower[i] && x[i] <= self.upper[i]))
+    }
+
+    /// Checks a problem read from bytes: its parts validated again (the dynamics through their
+    /// constructors, [`Problem::new`] for the rest) must give back the same problem, derived
+    /// constants included.
+    ///
+    /// # Errors
+    /// [`Error::Corrupt`] naming what fails.
+    pub fn check_rebuilds(&self) -> Result<()> {
+        let corrupt = |e: Error| Error::Corrupt(format!("inconsistent problem: {e}"));
+        let dynamics = self.dynamics.rebuilt().map_err(corrupt)?;
+        let disturbance = match &self.disturbance {
+            DisturbanceSet::Grid(g) => DisturbanceSet::Grid(
+                crate::sets::GridBoxField::new(g.lower.clone(), g.upper.clone(), g.shape.clone(), g.low.clone(), g.high.clone(), g.dim)
+                    .map_err(corrupt)?,
+            ),
+            ball => ball.clone(),
+        };
+        let rebuilt = Problem::new(self.world.clone(), dynamics, self.goal.region().clone(), disturbance).map_err(corrupt)?;
+        if postcard::to_allocvec(&rebuilt).ok() != postcard::to_allocvec(self).ok() {
+            return Err(Error::Corrupt("inconsistent problem: its derived constants do not follow from its parts".into()));
+        }
+        Ok(())
     }
 
     /// Whether a state is free: inside the state box with a free position.

@@ -123,6 +123,18 @@ impl Region {
         Ok(Region::Polyhedron { vertices })
     }
 
+    /// The largest magnitude of a number describing the region (a coordinate of a corner,
+    /// centre or vertex, or the radius).
+    pub fn magnitude(&self) -> f64 {
+        let top = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |m, x| m.max(x.abs()));
+        match self {
+            Region::Box { lower, upper } => top(&mut lower.iter().chain(upper).copied()),
+            Region::Ball { center, radius } => top(&mut center.iter().copied().chain([*radius])),
+            Region::Polygon { vertices } => top(&mut vertices.iter().flatten().copied()),
+            Region::Polyhedron { vertices } => top(&mut vertices.iter().flatten().copied()),
+        }
+    }
+
     /// Dimension of the ambient space.
     pub fn dim(&self) -> usize {
         match self {
@@ -235,6 +247,21 @@ impl ControlSet {
             }
             Region::Box { lower, upper } => Ok(ControlSet::Box { lower: lower.clone(), upper: upper.clone() }),
             other => Err(Error::invalid("control_set", format!("must be a Ball or a Box, got a {}", other.kind()))),
+        }
+    }
+
+    /// Clips `u` into the set: the nearest point of a ball (`u` pulled radially towards the
+    /// centre), each coordinate clamped into a box. A no-op for `u` in the set.
+    pub fn clip(&self, u: &mut [f64]) {
+        match self {
+            ControlSet::Ball { center, radius } => {
+                let r = norm(&u.iter().zip(center).map(|(a, c)| a - c).collect::<Vec<_>>());
+                if r > *radius {
+                    let s = radius / r;
+                    u.iter_mut().zip(center).for_each(|(a, c)| *a = c + (*a - c) * s);
+                }
+            }
+            ControlSet::Box { lower, upper } => u.iter_mut().zip(lower.iter().zip(upper)).for_each(|(a, (l, h))| *a = a.max(*l).min(*h)),
         }
     }
 

@@ -241,7 +241,7 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///     initial_samples : int, default 1000
 ///         Samples of the first epoch, ``>= 10``.
 ///     epoch_growth : float, default 1.5
-///         Factor by which each epoch grows the sample set, finite and ``> 1``.
+///         Factor by which each epoch grows the sample set, finite and ``>= 1.001``.
 ///     rebuild_growth : float, default 1.0
 ///         With ``"nearest"``, rebuild the successor graph (new dispersion bound, time
 ///         step and inputs) only when the samples have grown by this factor since the last
@@ -276,7 +276,8 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///     probes_per_sample : float, default 16.0
 ///         Dispersion probes per sample for the bound ``zeta``, finite and ``> 0``.
 ///     max_probes : int, default 2_000_000
-///         Cap on the dispersion probes, ``>= 100``.
+///         Cap on the dispersion probes, in ``[100, 100_000_000]`` (the probes of an
+///         epoch are one piece of work, which Ctrl-C does not interrupt).
 ///     max_sweeps : int, default 100_000
 ///         Sweeps per epoch before ``solver="sweeps"`` stops short of convergence,
 ///         ``>= 1``.
@@ -417,7 +418,8 @@ impl PyPlanner {
     ///     grow until the time runs out (up to ``2**26``), and the status is
     ///     ``"time_limit"``.
     /// time_limit_secs : float, optional
-    ///     Wall-clock budget of this call in seconds, finite and ``>= 0``.
+    ///     Wall-clock budget of this call in seconds, finite and ``>= 0``; a budget
+    ///     longer than the system clock can count (about ``9e18`` s) is no limit.
     /// callback : callable, optional
     ///     Called as ``callback(report)`` with a :class:`SolveReport` about every
     ///     0.2 s (between pieces of work of about 50 ms, once at least 0.2 s have
@@ -483,7 +485,9 @@ impl PyPlanner {
                 return Err(InvalidParameterError::new_err("callback must be callable"));
             }
         }
-        let end = time_limit_secs.map(|t| Instant::now() + Duration::from_secs_f64(t));
+        // A budget beyond what a clock can hold (about 5.8e11 years for `Duration`, less for an
+        // `Instant` on some platforms) is no limit at all: saturate instead of panicking.
+        let end = time_limit_secs.and_then(deadline_after);
         let mut last_callback = Instant::now();
         loop {
             let slice = Instant::now() + SLICE;
@@ -920,8 +924,16 @@ impl PyPlanner {
 /// Raises
 /// ------
 /// InvalidParameterError
-///     ``data`` is not a saved planner.
+///     ``data`` is not a planner saved by this version of safeplan, is damaged (its
+///     checksum does not match) or is inconsistent (a problem, samples, parameters or
+///     times that a solve cannot have produced).
 #[pyfunction]
 pub fn _planner_from_bytes(data: &[u8]) -> PyResult<PyPlanner> {
     Ok(PyPlanner { inner: Planner::from_bytes(data).py()? })
+}
+
+/// The instant `secs` seconds from now, or `None` when it lies beyond what the clock can
+/// represent (finite, `>= 0` checked by the caller): such a budget is no limit.
+fn deadline_after(secs: f64) -> Option<Instant> {
+    Duration::try_from_secs_f64(secs).ok().and_then(|d| Instant::now().checked_add(d))
 }
