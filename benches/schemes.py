@@ -17,9 +17,9 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
 
-import groundtruth as gt  # noqa: E402
 from hjpeers import parse_options  # noqa: E402
 
+import groundtruth as gt  # noqa: E402
 import safeplan as sp  # noqa: E402
 
 GOAL = ((0.8, 0.8), 0.1)

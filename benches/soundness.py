@@ -26,9 +26,9 @@ import json
 import time
 
 import numpy as np
+from hjpeers import parse_options
 
 import safeplan as sp
-from hjpeers import parse_options
 
 
 def world_a() -> tuple[sp.World, sp.Ball]:

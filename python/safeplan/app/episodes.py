@@ -194,10 +194,10 @@ def run_scenario(
 
     evaluation = _evaluate(controller, s, monte_carlo_starts, sup)
     # Where the flown gain comes from: the prior game refined to the full sample budget.
-    refined = [g for g in controller._games if g.kind == "prior" and g.converged(s.max_samples)]
-    refined_time = (_number(refined[0].planner.rollout(start, s.field,
-                                                       allow_uncertified=True).time_to_goal)
-                    if refined else None)
+    finest = [g for g in controller._games if g.kind == "prior" and g.converged(s.max_samples)]
+    refined_time = (_number(finest[0].planner.rollout(start, s.field,
+                                                      allow_uncertified=True).time_to_goal)
+                    if finest else None)
     summary: dict[str, Any] = {
         "scenario": s.source,
         "seed": s.seed,
