@@ -14,6 +14,7 @@ from safeplan import exceptions
     ("NotFittedError", (ValueError, AttributeError)),
     ("SingularDataError", (ValueError,)),
     ("ScenarioError", (ValueError,)),
+    ("PlannerBusyError", (RuntimeError,)),
 ])
 def test_bases(name, builtins):
     cls = getattr(exceptions, name)

@@ -1245,15 +1245,21 @@ class Planner:
     Notes
     -----
     The long calls release the GIL and check for Ctrl-C between pieces of work of about
-    50 ms (``solve``) or 4096 states (the queries); the queries use every core. While
-    ``solve`` runs, the planner is borrowed exclusively: any use of it from another
-    thread, or from ``solve``'s callback, raises ``RuntimeError`` ("Already mutably
-    borrowed"), and ``solve`` during a query raises ``RuntimeError`` ("Already
-    borrowed"). Queries may run concurrently with each other.
+    50 ms (``solve``) or 4096 states (the queries); the queries use every core.
+
+    The planner can be read at any moment, from any thread: while ``solve`` runs (in
+    another thread, or from its callback), every query, property, :meth:`rollout`,
+    :meth:`derive` and pickling reads the last completed epoch, as they do between
+    solves, and answers without waiting for the solve (the solve publishes each epoch as
+    it completes; a query already running finishes on the epoch it began with). Before
+    the first epoch completes, the queries raise ``NotFittedError`` as on a planner never
+    solved. One solve at a time: ``solve`` while another ``solve`` of the same planner
+    runs (in another thread, or from the callback) raises :class:`PlannerBusyError`.
 
     Pickling saves the problem, the settings, the seed, the samples and the last
     completed solution; an epoch in progress is redone after loading, with the same
-    result.
+    result (pickled during a solve, the planner is saved as it was when its epoch in
+    progress began).
 
     Examples
     --------
@@ -1319,9 +1325,10 @@ class Planner:
             Called as ``callback(report)`` with a :class:`SolveReport` about every
             0.2 s (between pieces of work of about 50 ms, once at least 0.2 s have
             passed since the call began or since the last callback) and once at the end
-            with the returned report, in the calling thread with the GIL held. It must
-            not use the planner (that raises ``RuntimeError``); an exception it raises
-            stops the solve and propagates, keeping the work done.
+            with the returned report, in the calling thread with the GIL held. It may
+            query the planner (which reads the last completed epoch, as queries from
+            other threads do) but not solve it (:class:`PlannerBusyError`); an exception
+            it raises stops the solve and propagates, keeping the work done.
 
         Returns
         -------
@@ -1337,6 +1344,9 @@ class Planner:
             callable.
         InvalidProblemError
             The free space is too small to sample (almost every state collides).
+        PlannerBusyError
+            This planner is already solving, in another thread or in the call whose
+            callback this is: one solve at a time (queries may run meanwhile).
         MemoryError
             An epoch's successor graph exceeds ``2**31`` entries.
         KeyboardInterrupt
@@ -1581,7 +1591,8 @@ class Planner:
         """A report of the planner as it is, without solving.
 
         Its ``status`` is the one the last :meth:`solve` returned (``"time_limit"`` before any
-        solve)."""
+        solve). During a solve, the report of its latest piece of work (about 50 ms old at
+        most), whose ``samples`` are those of the last completed epoch, which queries read."""
     def derive(
         self,
         *,
@@ -1592,7 +1603,8 @@ class Planner:
 
         Same world, dynamics, goal, options and seed; the new planner takes over every
         sample drawn so far (no re-sampling, no repeated collision checks), so the two
-        games are solved on the same states. With a nested set (a smaller ball, or boxes
+        games are solved on the same states (during a solve, the samples of the last
+        completed epoch). With a nested set (a smaller ball, or boxes
         inside this planner's set) its time to goal is at most this one's at every shared
         sample once both are solved at the same size. The new planner starts unsolved.
 

@@ -14,6 +14,7 @@ __all__ = [
     "InvalidParameterError",
     "InvalidProblemError",
     "NotFittedError",
+    "PlannerBusyError",
     "SafeplanError",
     "ScenarioError",
     "SingularDataError",
@@ -65,6 +66,16 @@ class NotFittedError(SafeplanError, ValueError, AttributeError):
 
     Derives from :class:`AttributeError` as well, following scikit-learn, so
     that ``hasattr(est, "bandwidth_")`` is ``False`` on an unfitted estimator.
+    """
+
+
+class PlannerBusyError(SafeplanError, RuntimeError):
+    """``Planner.solve`` was called on a planner that is already solving.
+
+    One solve at a time: a second ``solve`` of the same planner, from another
+    thread or from the first solve's progress callback, raises this error at
+    once (the running solve goes on). Queries are never refused: during a solve
+    they read the last completed epoch. Derives from :class:`RuntimeError`.
     """
 
 

@@ -300,3 +300,48 @@ fn a_derived_game_solves_the_shared_samples_in_one_epoch_and_is_faster() {
     // Nested sets: the smaller disturbance is faster at every shared sample.
     assert!(child.sample_times().iter().zip(parent.sample_times()).all(|(c, p)| c <= p));
 }
+
+#[test]
+fn a_snapshot_taken_mid_epoch_reads_and_continues_as_the_last_completed_epoch() {
+    // Solve in 5 ms slices; at every slice, a snapshot must answer every query as the planner
+    // itself does (the last completed epoch), and solving a snapshot on must reach what one
+    // uninterrupted solve reaches (it resumes from the start of the epoch in progress).
+    let pts = grid_points(6);
+    let mut whole = planner(b2_world(), Scheme::Nearest, patching(), 9);
+    whole.solve(5063, None, &|| false).unwrap();
+    let mut p = planner(b2_world(), Scheme::Nearest, patching(), 9);
+    assert!(matches!(p.snapshot().time_to_goal(&pts), Err(safeplan_core::Error::NotSolved)));
+    let mut mid_epoch = 0;
+    let mut snapshots = Vec::new();
+    loop {
+        let r = p.solve(5063, Some(Instant::now() + Duration::from_millis(5)), &|| false).unwrap();
+        let s = p.snapshot();
+        assert!(!s.has_pending_work());
+        assert_eq!(s.report().samples, r.samples);
+        assert_eq!(s.samples(), p.samples());
+        assert_eq!(s.sample_times(), p.sample_times());
+        if p.params().is_some() {
+            assert_eq!(s.time_to_goal(&pts).unwrap(), p.time_to_goal(&pts).unwrap());
+            assert_eq!(s.control(&pts).unwrap(), p.control(&pts).unwrap());
+        }
+        if p.has_pending_work() && p.params().is_some() {
+            mid_epoch += 1;
+            if snapshots.len() < 2 {
+                snapshots.push(s);
+            }
+        }
+        if r.status != safeplan_core::planner::Status::TimeLimit {
+            break;
+        }
+    }
+    assert!(mid_epoch >= 3, "only {mid_epoch} snapshots were taken in the middle of an epoch");
+    for mut s in snapshots {
+        // Saved and loaded, and solved on: the same answer as the uninterrupted solve.
+        let mut back = Planner::from_bytes(&s.to_bytes()).unwrap();
+        s.solve(5063, None, &|| false).unwrap();
+        back.solve(5063, None, &|| false).unwrap();
+        assert_eq!(s.samples(), whole.samples());
+        assert_eq!(s.sample_times(), whole.sample_times());
+        assert_eq!(back.sample_times(), whole.sample_times());
+    }
+}

@@ -97,13 +97,13 @@ impl PyAdversary {
         let mut out = vec![0.0; m * p];
         if matches!(self.adversary.kind(), AdversaryKind::Gradient) {
             let planner = self.planner.as_ref().ok_or_else(|| InvalidParameterError::new_err("this gradient adversary has no planner"))?;
-            let planner = planner.bind(py).borrow();
-            let n = planner.inner.problem().state_dim();
+            let planner = planner.get().view();
+            let n = planner.problem().state_dim();
             if k != n {
                 return Err(DimensionError::new_err(format!("positions must have shape (m, {n}) (whole states), got ({m}, {k})")));
             }
             for (row, o) in data.chunks(k).zip(out.chunks_mut(p)) {
-                self.adversary.gradient_at(&planner.inner, row, o).py()?;
+                self.adversary.gradient_at(&planner, row, o).py()?;
             }
         } else {
             let pd = self.adversary.position_dim();
@@ -195,7 +195,7 @@ pub fn adversaries(
     period_secs: Option<f64>,
     seeds: Vec<u64>,
 ) -> PyResult<Vec<PyAdversary>> {
-    let members = suite(&planner.borrow().inner, &SuiteOptions { scale, period_secs, seeds }).py()?;
+    let members = suite(&planner.get().view(), &SuiteOptions { scale, period_secs, seeds }).py()?;
     let handle = planner.unbind();
     Ok(members
         .into_iter()

@@ -8,6 +8,7 @@ pyo3::import_exception!(safeplan.exceptions, DimensionError);
 pyo3::import_exception!(safeplan.exceptions, InvalidParameterError);
 pyo3::import_exception!(safeplan.exceptions, InvalidProblemError);
 pyo3::import_exception!(safeplan.exceptions, NotFittedError);
+pyo3::import_exception!(safeplan.exceptions, PlannerBusyError);
 pyo3::import_exception!(safeplan.exceptions, SingularDataError);
 pyo3::import_exception!(safeplan.exceptions, UncertifiedStartError);
 

@@ -1,6 +1,13 @@
 //! `Planner` and `SolveReport`: the anytime game solver, with the GIL released during work,
 //! Ctrl-C answered between chunks of about 50 ms, and pickling through the core's saved form.
+//!
+//! A `Planner` holds its solving state apart from what it can be read by: `solve` locks the
+//! former for the whole call, and publishes a snapshot of the planner as of its last completed
+//! epoch ([`Planner::snapshot`]) whenever an epoch completes. Every other method reads the
+//! snapshot, so queries from other threads or from `solve`'s callback answer at once, from the
+//! last completed epoch, and never wait for the solve.
 
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError, TryLockError};
 use std::time::{Duration, Instant};
 
 use numpy::{PyArray1, PyArray2};
@@ -14,7 +21,7 @@ use safeplan_core::sim::rollout::{rollout, Starts};
 use crate::convert::{py_float, py_float_sig, states, to_matrix};
 use crate::disturbance::PyDisturbanceBoxes;
 use crate::dynamics::{dynamics_object, dynamics_of};
-use crate::errors::{IntoPy, InvalidParameterError};
+use crate::errors::{IntoPy, InvalidParameterError, PlannerBusyError};
 use crate::geometry::{region_of, shape_object, PyWorld};
 use crate::sim::{native_disturbance, not_native, sim_settings, PyRollout};
 use pyo3::types::PyString;
@@ -304,15 +311,21 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 /// Notes
 /// -----
 /// The long calls release the GIL and check for Ctrl-C between pieces of work of about
-/// 50 ms (``solve``) or 4096 states (the queries); the queries use every core. While
-/// ``solve`` runs, the planner is borrowed exclusively: any use of it from another
-/// thread, or from ``solve``'s callback, raises ``RuntimeError`` ("Already mutably
-/// borrowed"), and ``solve`` during a query raises ``RuntimeError`` ("Already
-/// borrowed"). Queries may run concurrently with each other.
+/// 50 ms (``solve``) or 4096 states (the queries); the queries use every core.
+///
+/// The planner can be read at any moment, from any thread: while ``solve`` runs (in
+/// another thread, or from its callback), every query, property, :meth:`rollout`,
+/// :meth:`derive` and pickling reads the last completed epoch, as they do between
+/// solves, and answers without waiting for the solve (the solve publishes each epoch as
+/// it completes; a query already running finishes on the epoch it began with). Before
+/// the first epoch completes, the queries raise ``NotFittedError`` as on a planner never
+/// solved. One solve at a time: ``solve`` while another ``solve`` of the same planner
+/// runs (in another thread, or from the callback) raises :class:`PlannerBusyError`.
 ///
 /// Pickling saves the problem, the settings, the seed, the samples and the last
 /// completed solution; an epoch in progress is redone after loading, with the same
-/// result.
+/// result (pickled during a solve, the planner is saved as it was when its epoch in
+/// progress began).
 ///
 /// Examples
 /// --------
@@ -337,34 +350,85 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 /// >>> import pickle
 /// >>> pickle.loads(pickle.dumps(planner)).time_to_goal([0.1, 0.1]) == t
 /// True
-#[pyclass(module = "safeplan._core", name = "Planner")]
+#[pyclass(module = "safeplan._core", name = "Planner", frozen)]
 pub struct PyPlanner {
-    pub(crate) inner: Planner,
+    /// The solving state, locked by `solve` for the whole call (never waited for: a second
+    /// `solve` is refused, everything else reads `readable`).
+    solver: Mutex<Planner>,
+    /// What every other method reads, locked only to clone or replace it.
+    readable: Mutex<Readable>,
+}
+
+/// The planner as of its last completed epoch and the report of the latest slice of work.
+struct Readable {
+    planner: Arc<Planner>,
+    report: SolveReport,
+}
+
+/// Locks `m`; a panic while it was held (none is expected) leaves data that is still whole.
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 impl PyPlanner {
+    fn from_planner(planner: Planner) -> Self {
+        let readable = Readable { report: planner.report(), planner: Arc::new(planner.snapshot()) };
+        PyPlanner { solver: Mutex::new(planner), readable: Mutex::new(readable) }
+    }
+
+    /// The planner as of its last completed epoch, for reading (shared, never waited for long).
+    pub(crate) fn view(&self) -> Arc<Planner> {
+        Arc::clone(&lock(&self.readable).planner)
+    }
+
+    /// Publishes `solver`'s state to the readers: its report, and a new snapshot if an epoch
+    /// completed since the last one.
+    fn publish(&self, py: Python<'_>, solver: &Planner) {
+        let report = solver.report();
+        let stale = lock(&self.readable).planner.report().epochs != report.epochs;
+        let snapshot = stale.then(|| Arc::new(py.detach(|| solver.snapshot())));
+        let old = {
+            let mut readable = lock(&self.readable);
+            readable.report = report;
+            snapshot.map(|s| std::mem::replace(&mut readable.planner, s))
+        };
+        // The old snapshot (maybe the last owner of an epoch's index) is freed unlocked.
+        drop(old);
+    }
+
+    /// The whole planner, epoch in progress included, if no solve holds it; else its snapshot.
+    fn with_planner<R>(&self, f: impl FnOnce(&Planner) -> R) -> R {
+        match self.solver.try_lock() {
+            Ok(solver) => f(&solver),
+            Err(TryLockError::Poisoned(e)) => f(&e.into_inner()),
+            Err(TryLockError::WouldBlock) => f(&self.view()),
+        }
+    }
+
     fn evaluate<'py, T: Send>(
         &self,
         py: Python<'py>,
         obj: &Bound<'py, PyAny>,
         f: impl Fn(&Planner, &[f64]) -> safeplan_core::Result<Vec<T>> + Sync,
     ) -> PyResult<(Vec<T>, bool)> {
-        let dim = self.inner.problem().state_dim();
+        // One snapshot for the whole call: its chunks read the same epoch.
+        let view = self.view();
+        let inner = &*view;
+        let dim = inner.problem().state_dim();
         let (data, _, single) = states(obj, "states", dim)?;
         let mut out = Vec::with_capacity(data.len() / dim);
         for chunk in data.chunks(QUERY_CHUNK * dim) {
-            let inner = &self.inner;
             out.extend(py.detach(|| f(inner, chunk)).py()?);
             py.check_signals()?;
         }
         if data.is_empty() {
-            f(&self.inner, &[]).py()?;
+            f(inner, &[]).py()?;
         }
         Ok((out, single))
     }
 
-    fn params(&self) -> Option<&EpochParams> {
-        self.inner.params()
+    fn params(&self) -> Option<EpochParams> {
+        self.view().params().copied()
     }
 }
 
@@ -399,7 +463,7 @@ impl PyPlanner {
             (None, Some(boxes)) => boxes.set_for(settings.disturbance_directions),
             (r, None) => DisturbanceSet::Ball { radius: r.unwrap_or(0.0), directions: settings.disturbance_directions },
         };
-        Ok(PyPlanner { inner: Planner::new(world.world.clone(), dynamics, goal, disturbance, settings, seed).py()? })
+        Ok(PyPlanner::from_planner(Planner::new(world.world.clone(), dynamics, goal, disturbance, settings, seed).py()?))
     }
 
     /// Grow the samples in epochs and solve each epoch's game, within the budgets.
@@ -424,9 +488,10 @@ impl PyPlanner {
     ///     Called as ``callback(report)`` with a :class:`SolveReport` about every
     ///     0.2 s (between pieces of work of about 50 ms, once at least 0.2 s have
     ///     passed since the call began or since the last callback) and once at the end
-    ///     with the returned report, in the calling thread with the GIL held. It must
-    ///     not use the planner (that raises ``RuntimeError``); an exception it raises
-    ///     stops the solve and propagates, keeping the work done.
+    ///     with the returned report, in the calling thread with the GIL held. It may
+    ///     query the planner (which reads the last completed epoch, as queries from
+    ///     other threads do) but not solve it (:class:`PlannerBusyError`); an exception
+    ///     it raises stops the solve and propagates, keeping the work done.
     ///
     /// Returns
     /// -------
@@ -442,6 +507,9 @@ impl PyPlanner {
     ///     callable.
     /// InvalidProblemError
     ///     The free space is too small to sample (almost every state collides).
+    /// PlannerBusyError
+    ///     This planner is already solving, in another thread or in the call whose
+    ///     callback this is: one solve at a time (queries may run meanwhile).
     /// MemoryError
     ///     An epoch's successor graph exceeds ``2**31`` entries.
     /// KeyboardInterrupt
@@ -463,7 +531,7 @@ impl PyPlanner {
     /// 1500
     #[pyo3(signature = (max_samples = None, time_limit_secs = None, callback = None))]
     fn solve(
-        &mut self,
+        &self,
         py: Python<'_>,
         max_samples: Option<usize>,
         time_limit_secs: Option<f64>,
@@ -485,6 +553,15 @@ impl PyPlanner {
                 return Err(InvalidParameterError::new_err("callback must be callable"));
             }
         }
+        let mut solver = match self.solver.try_lock() {
+            Ok(solver) => solver,
+            Err(TryLockError::Poisoned(e)) => e.into_inner(),
+            Err(TryLockError::WouldBlock) => {
+                return Err(PlannerBusyError::new_err(
+                    "this planner is already solving (in another thread, or this is a call from its solve's callback): one solve at a time",
+                ));
+            }
+        };
         // A budget beyond what a clock can hold (about 5.8e11 years for `Duration`, less for an
         // `Instant` on some platforms) is no limit at all: saturate instead of panicking.
         let end = time_limit_secs.and_then(deadline_after);
@@ -492,8 +569,11 @@ impl PyPlanner {
         loop {
             let slice = Instant::now() + SLICE;
             let slice = end.map_or(slice, |e| e.min(slice));
-            let inner = &mut self.inner;
-            let report = py.detach(|| inner.solve(max, Some(slice), &|| false)).py()?;
+            let inner = &mut *solver;
+            let result = py.detach(|| inner.solve(max, Some(slice), &|| false));
+            // Published before the callback, on every way out: readers see each completed epoch.
+            self.publish(py, &solver);
+            let report = result.py()?;
             let finished = report.status != Status::TimeLimit || end.is_some_and(|e| Instant::now() >= e);
             if let Some(cb) = &callback {
                 if finished || last_callback.elapsed() >= CALLBACK_EVERY {
@@ -660,7 +740,7 @@ impl PyPlanner {
     /// once per step, hold the last certified input where a state certifies none
     /// (:class:`HoldRule`).
     fn control<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-        let m = self.inner.problem().dynamics.control_dim();
+        let m = self.view().problem().dynamics.control_dim();
         let (v, single) = self.evaluate(py, states, |p, s| p.control(s))?;
         if single {
             return Ok(PyArray1::from_vec(py, v).into_any());
@@ -732,21 +812,23 @@ impl PyPlanner {
         max_time_secs: Option<f64>,
         allow_uncertified: bool,
     ) -> PyResult<PyRollout> {
-        let dim = self.inner.problem().state_dim();
+        let view = self.view();
+        let inner = &*view;
+        let dim = inner.problem().state_dim();
         let start = crate::convert::vector(start, "start", Some(dim))?;
-        let settings = sim_settings(&self.inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;
-        let disturbance = native_disturbance(disturbance, &self.inner)?.ok_or_else(not_native)?;
-        let inner = &self.inner;
+        let settings = sim_settings(inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;
+        let disturbance = native_disturbance(disturbance, inner)?.ok_or_else(not_native)?;
         let starts = if allow_uncertified { Starts::Any } else { Starts::Certified };
         let rollout = py.detach(|| rollout(inner, &start, &disturbance, &settings, starts)).py()?;
-        Ok(PyRollout { rollout, state_dim: dim, control_dim: self.inner.problem().dynamics.control_dim() })
+        Ok(PyRollout { rollout, state_dim: dim, control_dim: inner.problem().dynamics.control_dim() })
     }
 
     /// A planner for the same problem and samples against another disturbance set.
     ///
     /// Same world, dynamics, goal, options and seed; the new planner takes over every
     /// sample drawn so far (no re-sampling, no repeated collision checks), so the two
-    /// games are solved on the same states. With a nested set (a smaller ball, or boxes
+    /// games are solved on the same states (during a solve, the samples of the last
+    /// completed epoch). With a nested set (a smaller ball, or boxes
     /// inside this planner's set) its time to goal is at most this one's at every shared
     /// sample once both are solved at the same size. The new planner starts unsolved.
     ///
@@ -769,19 +851,20 @@ impl PyPlanner {
     ///     A bound at least the control authority.
     #[pyo3(signature = (*, disturbance_bound = None, disturbance = None))]
     fn derive(&self, disturbance_bound: Option<f64>, disturbance: Option<PyRef<'_, PyDisturbanceBoxes>>) -> PyResult<Self> {
-        let directions = self.inner.settings().disturbance_directions;
+        let directions = self.view().settings().disturbance_directions;
         let set = match (disturbance_bound, disturbance) {
             (Some(r), None) => DisturbanceSet::Ball { radius: r, directions },
             (None, Some(boxes)) => boxes.set_for(directions),
             _ => return Err(InvalidParameterError::new_err("give exactly one of disturbance_bound and disturbance")),
         };
-        Ok(PyPlanner { inner: self.inner.derive(set).py()? })
+        Ok(PyPlanner::from_planner(self.with_planner(|p| p.derive(set)).py()?))
     }
 
     /// Samples of the current solution, shape ``(n, state_dim)``; ``n = 0`` before.
     #[getter]
     fn samples<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        to_matrix(py, self.inner.samples().to_vec(), self.inner.problem().state_dim())
+        let view = self.view();
+        to_matrix(py, view.samples().to_vec(), view.problem().state_dim())
     }
 
     /// Times to goal at the :attr:`samples` in seconds, shape ``(n,)``.
@@ -789,13 +872,14 @@ impl PyPlanner {
     /// ``inf`` at the samples outside the capture basin; empty before the first epoch.
     #[getter]
     fn sample_times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, self.inner.sample_times())
+        PyArray1::from_slice(py, self.view().sample_times())
     }
 
     /// The current input set ``U_n``, shape ``(k, control_dim)``; ``k = 0`` before.
     #[getter]
     fn inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        to_matrix(py, self.inner.inputs().to_vec(), self.inner.problem().dynamics.control_dim())
+        let view = self.view();
+        to_matrix(py, view.inputs().to_vec(), view.problem().dynamics.control_dim())
     }
 
     /// Time step ``h`` of the current solution in seconds; ``None`` before.
@@ -833,69 +917,71 @@ impl PyPlanner {
     /// The successor scheme, ``"nearest"``, ``"igame"`` or ``"barycentric"``.
     #[getter]
     fn scheme(&self) -> &'static str {
-        self.inner.settings().scheme.name()
+        self.view().settings().scheme.name()
     }
 
     /// The nearest rule's guard in use: the option, or the default for this state's
     /// dimension (1 in 2-D, 3 above); 1 for the other schemes.
     #[getter]
     fn nearest_candidates(&self) -> usize {
-        self.inner.settings().guard()
+        self.view().settings().guard()
     }
 
     /// The seed of every random choice (sampler shift or draws), as given.
     #[getter]
     fn seed(&self) -> u64 {
-        self.inner.seed()
+        self.view().seed()
     }
 
     /// The disturbance bound ``r`` (for a :class:`DisturbanceBoxes` set, its ``sup_norm``).
     #[getter]
     pub(crate) fn disturbance_bound(&self) -> f64 {
-        self.inner.problem().disturbance.bound()
+        self.view().problem().disturbance.bound()
     }
 
     /// Dimension of the state.
     #[getter]
     fn state_dim(&self) -> usize {
-        self.inner.problem().state_dim()
+        self.view().problem().state_dim()
     }
 
     /// Dimension of a control.
     #[getter]
     fn control_dim(&self) -> usize {
-        self.inner.problem().dynamics.control_dim()
+        self.view().problem().dynamics.control_dim()
     }
 
     /// The world (a new, equal object).
     #[getter]
     fn world(&self) -> PyWorld {
-        PyWorld { world: self.inner.problem().world.clone() }
+        PyWorld { world: self.view().problem().world.clone() }
     }
 
     /// The goal region (a new, equal shape object).
     #[getter]
     fn goal(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        shape_object(py, self.inner.problem().goal.region())
+        shape_object(py, self.view().problem().goal.region())
     }
 
     /// The dynamics (a new, equal object).
     #[getter]
     fn dynamics(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        dynamics_object(py, &self.inner.problem().dynamics)
+        dynamics_object(py, &self.view().problem().dynamics)
     }
 
     /// A report of the planner as it is, without solving.
     ///
     /// Its ``status`` is the one the last :meth:`solve` returned (``"time_limit"`` before any
-    /// solve).
+    /// solve). During a solve, the report of its latest piece of work (about 50 ms old at
+    /// most), whose ``samples`` are those of the last completed epoch, which queries read.
     #[getter]
     fn report(&self) -> PySolveReport {
-        PySolveReport { report: self.inner.report() }
+        PySolveReport { report: lock(&self.readable).report }
     }
 
     fn __repr__(&self) -> String {
-        let p = self.inner.problem();
+        let view = self.view();
+        let p = view.problem();
         let set = match &p.disturbance {
             DisturbanceSet::Ball { radius, .. } => format!("disturbance_bound={}", py_float(*radius)),
             DisturbanceSet::Grid(g) => {
@@ -905,16 +991,16 @@ impl PyPlanner {
         format!(
             "Planner(dynamics={}, scheme='{}', {set}, seed={}, samples={})",
             crate::dynamics::repr(&p.dynamics),
-            self.inner.settings().scheme.name(),
-            self.inner.seed(),
-            self.inner.samples().len() / p.state_dim()
+            view.settings().scheme.name(),
+            view.seed(),
+            view.samples().len() / p.state_dim()
         )
     }
 
     /// Pickle support: ``(_planner_from_bytes, (saved bytes,))``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let f = py.import("safeplan._core")?.getattr("_planner_from_bytes")?;
-        let bytes = pyo3::types::PyBytes::new(py, &self.inner.to_bytes());
+        let bytes = pyo3::types::PyBytes::new(py, &self.with_planner(Planner::to_bytes));
         Ok((f, PyTuple::new(py, [bytes])?))
     }
 }
@@ -929,7 +1015,7 @@ impl PyPlanner {
 ///     times that a solve cannot have produced).
 #[pyfunction]
 pub fn _planner_from_bytes(data: &[u8]) -> PyResult<PyPlanner> {
-    Ok(PyPlanner { inner: Planner::from_bytes(data).py()? })
+    Ok(PyPlanner::from_planner(Planner::from_bytes(data).py()?))
 }
 
 /// The instant `secs` seconds from now, or `None` when it lies beyond what the clock can

@@ -91,7 +91,8 @@ pub fn simulate(
     max_time_secs: Option<f64>,
     allow_uncertified: bool,
 ) -> PyResult<PyRollout> {
-    let inner = &planner.inner;
+    let view = planner.view();
+    let inner = &*view;
     let problem = inner.problem();
     let start = vector(start, "start", Some(problem.state_dim()))?;
     let settings = sim_settings(inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;
@@ -220,7 +221,8 @@ pub fn rollouts(
     max_time_secs: Option<f64>,
     allow_uncertified: bool,
 ) -> PyResult<Vec<PyRollout>> {
-    let inner = &planner.inner;
+    let view = planner.view();
+    let inner = &*view;
     let n = inner.problem().state_dim();
     let (data, _, _) = matrix(starts, "starts", Some(n))?;
     let settings = sim_settings(inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;

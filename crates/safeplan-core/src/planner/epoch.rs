@@ -3,6 +3,7 @@
 //! graph, solves and verifies the fixed point, in chunks between deadline checks, and is
 //! published as the solution queries read.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
@@ -12,7 +13,7 @@ use super::interpolation::Stencils;
 use super::params::{EpochParams, PlannerSettings, SolverKind};
 use super::patch::Patcher;
 use super::report::{EpochStats, Status};
-use super::sampling::dispersion_bound;
+use super::sampling::{dispersion_bound, Sampler};
 use super::solve::{residual_range, Knuth, Solver, Sweeps};
 use super::spatial::SpatialIndex;
 use super::successor::SampleSet;
@@ -84,14 +85,12 @@ impl Epoch {
     }
 }
 
-/// A completed epoch: what queries read.
+/// A completed epoch: what queries read (immutable once published, shared with snapshots).
 pub(super) struct Solution {
     pub(super) epoch: Epoch,
     pub(super) values: Vec<f64>,
     pub(super) residual: f64,
     pub(super) graph_bytes: usize,
-    /// The epoch's graph, kept for the next epoch to patch (nearest rule only).
-    pub(super) graph: Option<Box<Graph>>,
     /// Samples at which `params` were computed (the last full build).
     pub(super) rebuilt_at: usize,
 }
@@ -125,6 +124,10 @@ pub(super) struct Work {
     stats: EpochStats,
     base: Option<Base>,
     rebuilt_at: usize,
+    /// Samples in the store when the epoch began.
+    pub(super) start_len: usize,
+    /// The sampler as it was when the epoch began ([`Planner::snapshot`]).
+    pub(super) start_sampler: Sampler,
 }
 
 impl Planner {
@@ -146,19 +149,16 @@ impl Planner {
                 // only (so resumed and split solves agree); the graph of a solution with the
                 // same parameters is patched.
                 let rebuilt_at = self.settings.params_samples(target);
-                let base = match self.solution.as_mut() {
+                let cached_graph = self.cached_graph.take();
+                let base = match self.solution.as_deref() {
                     Some(sol) if rebuilt_at < target && sol.rebuilt_at == rebuilt_at => Some(Base {
                         params: sol.epoch.params,
                         inputs: sol.epoch.inputs.clone(),
                         stepper: sol.epoch.stepper.clone(),
                         clearance: sol.epoch.clearance.clone(),
-                        graph: sol.graph.take(),
+                        graph: cached_graph,
                     }),
-                    Some(sol) => {
-                        sol.graph = None;
-                        None
-                    }
-                    None => None,
+                    _ => None,
                 };
                 self.work = Some(Work {
                     target,
@@ -170,6 +170,8 @@ impl Planner {
                     stats: EpochStats { samples: target, params_at: rebuilt_at, ..Default::default() },
                     base,
                     rebuilt_at,
+                    start_len: self.store.len(),
+                    start_sampler: self.sampler.clone(),
                 });
             }
             if stop() || deadline.is_some_and(|d| Instant::now() >= d) {
@@ -434,17 +436,12 @@ impl Planner {
         let values = solver.into_values();
         let residual = residual.map_or(f64::INFINITY, |r| r.1);
         self.epochs += 1;
-        self.solution = Some(Solution {
-            epoch: epoch.expect("prepared"),
-            values,
-            residual,
-            graph_bytes: graph.len_bytes(),
-            graph: self.settings.patches().then(|| {
-                let mut graph = graph;
-                graph.shrink_to_fit();
-                graph
-            }),
-            rebuilt_at,
+        self.solution =
+            Some(Arc::new(Solution { epoch: epoch.expect("prepared"), values, residual, graph_bytes: graph.len_bytes(), rebuilt_at }));
+        self.cached_graph = self.settings.patches().then(|| {
+            let mut graph = graph;
+            graph.shrink_to_fit();
+            graph
         });
     }
 }

@@ -4,7 +4,9 @@
 //!
 //! The planner owns the game ([`Problem`]) and how it is discretised ([`PlannerSettings`]).
 //! `solve` may be called again and continues; running out of time is a status, not an error.
-//! Queries read the last *completed* epoch, so they are consistent at any moment.
+//! Queries read the last *completed* epoch, so they are consistent at any moment; the completed
+//! solution is shared (`Arc`), so [`Planner::snapshot`] gives, at the cost of a copy of the
+//! samples, a read-only planner that other threads can query while this one solves on.
 
 mod derive;
 mod epoch;
@@ -21,6 +23,7 @@ mod solve;
 mod spatial;
 mod successor;
 
+use std::sync::Arc;
 use std::time::Instant;
 
 pub use graph::Graph;
@@ -56,12 +59,15 @@ pub const SAMPLES_WITHOUT_LIMIT: usize = 1 << 26;
 /// assert!(p.time_to_goal(&[0.2, 0.2]).unwrap()[0].is_finite());
 /// ```
 pub struct Planner {
-    problem: Problem,
+    problem: Arc<Problem>,
     settings: PlannerSettings,
     seed: u64,
     sampler: Sampler,
     store: Vec<f64>,
-    solution: Option<Solution>,
+    /// The last completed epoch, shared with the snapshots taken since.
+    solution: Option<Arc<Solution>>,
+    /// The last epoch's graph, kept for the next epoch to patch (nearest rule only).
+    cached_graph: Option<Box<Graph>>,
     work: Option<Work>,
     epochs: usize,
     sweeps: usize,
@@ -99,12 +105,13 @@ impl Planner {
         }
         let sampler = Sampler::new(settings.sampler, problem.lower.clone(), problem.upper.clone(), seed);
         Ok(Planner {
-            problem,
+            problem: Arc::new(problem),
             settings,
             seed,
             sampler,
             store: Vec::new(),
             solution: None,
+            cached_graph: None,
             work: None,
             epochs: 0,
             sweeps: 0,
@@ -191,6 +198,37 @@ impl Planner {
         self.seconds += started.elapsed().as_secs_f64();
         self.status = result?;
         Ok(self.report())
+    }
+
+    /// The planner as it was when the epoch in progress began (itself, if none is): the last
+    /// completed solution (shared, not copied), the samples and the sampler's position of that
+    /// moment, the counters and the status as they are, and no work in progress.
+    ///
+    /// Every query of the snapshot answers as this planner's would, and the snapshot is a
+    /// planner in its own right: solving it, saving it or deriving from it gives what this
+    /// planner would have given at that moment (an epoch in progress is redone from its start,
+    /// with the same result). Costs a copy of the samples. A planner that solves in one thread
+    /// publishes snapshots for queries in others, which then never wait for the solve.
+    pub fn snapshot(&self) -> Planner {
+        let (len, sampler) = match &self.work {
+            Some(work) => (work.start_len, work.start_sampler.clone()),
+            None => (self.store.len(), self.sampler.clone()),
+        };
+        Planner {
+            problem: Arc::clone(&self.problem),
+            settings: self.settings.clone(),
+            seed: self.seed,
+            sampler,
+            store: self.store[..len].to_vec(),
+            solution: self.solution.clone(),
+            cached_graph: None,
+            work: None,
+            epochs: self.epochs,
+            sweeps: self.sweeps,
+            seconds: self.seconds,
+            status: self.status,
+            stats: self.stats.clone(),
+        }
     }
 
     /// Bytes held by the current solution and the sample store (the graph is reported apart).

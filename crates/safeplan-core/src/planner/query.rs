@@ -22,7 +22,7 @@ pub struct QueryScratch {
 
 impl Planner {
     fn solution(&self) -> Result<&Solution> {
-        self.solution.as_ref().ok_or(Error::NotSolved)
+        self.solution.as_deref().ok_or(Error::NotSolved)
     }
 
     /// One-step lookahead at `x`: the value and the index of the robust input.
@@ -140,7 +140,7 @@ impl Planner {
     /// `None` for the other rules, before the first epoch, while an epoch is in progress, and
     /// after loading). It equals [`Planner::graph`].
     pub fn cached_graph(&self) -> Option<&Graph> {
-        self.solution.as_ref().and_then(|s| s.graph.as_deref())
+        self.cached_graph.as_deref()
     }
 
     /// The successor graph of the current solution, rebuilt from scratch with its parameters

@@ -43,7 +43,7 @@ impl Planner {
     /// is the same).
     pub fn to_bytes(&self) -> Vec<u8> {
         let saved = Saved {
-            problem: self.problem.clone(),
+            problem: Problem::clone(&self.problem),
             settings: self.settings.clone(),
             seed: self.seed,
             sampler: self.sampler.clone(),
@@ -74,12 +74,13 @@ impl Planner {
         let saved: Saved = postcard::from_bytes(body).map_err(|e| Error::Corrupt(format!("the saved planner cannot be read: {e}")))?;
         check_saved(&saved)?;
         let mut p = Planner {
-            problem: saved.problem,
+            problem: std::sync::Arc::new(saved.problem),
             settings: saved.settings,
             seed: saved.seed,
             sampler: saved.sampler,
             store: saved.store,
             solution: None,
+            cached_graph: None,
             work: None,
             epochs: saved.epochs,
             sweeps: saved.sweeps,
@@ -95,7 +96,7 @@ impl Planner {
             }
             let epoch = Epoch::restore(&p.problem, &p.settings, params, &p.store);
             let rebuilt_at = p.settings.params_samples(n);
-            p.solution = Some(Solution { epoch, values, residual, graph_bytes, graph: None, rebuilt_at });
+            p.solution = Some(std::sync::Arc::new(Solution { epoch, values, residual, graph_bytes, rebuilt_at }));
             p.check_solution()?;
         }
         Ok(p)
