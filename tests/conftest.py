@@ -23,3 +23,19 @@ def default_goal():
     import safeplan as sp
 
     return sp.Ball(center=[0.8, 0.8], radius=0.1)
+
+
+# Hypothesis profiles. "ci" (the default) is derandomized with few examples, so the property
+# and fuzz tests are reproducible and take a few seconds each; "long" explores much further:
+#   python -m pytest tests/test_properties.py tests/test_fuzz.py --hypothesis-profile=long
+from hypothesis import HealthCheck, settings  # noqa: E402
+
+settings.register_profile(
+    "ci", max_examples=25, derandomize=True, deadline=None, print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+settings.register_profile(
+    "long", max_examples=1000, deadline=None, print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+settings.load_profile("ci")
