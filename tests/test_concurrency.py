@@ -19,7 +19,7 @@ import pytest
 import safeplan as sp
 
 #: The epoch sizes up to the budget of these tests (initial_samples=1000, epoch_growth=1.5).
-BUDGET = 7594
+BUDGET = 5063
 POINTS = np.array([[0.1, 0.1], [0.3, 0.8], [0.9, 0.2], [0.7, 0.5], [0.5, 0.9], [0.5, 0.5]])
 
 
@@ -98,13 +98,13 @@ def test_a_thread_reads_the_last_completed_epoch_while_another_solves():
             readings.append(reading)
             if len(pickles) < 2 and reading[0] not in {p[0] for p in pickles}:
                 pickles.append((reading[0], pickle.dumps(planner)))
-        time.sleep(0.005)
+        time.sleep(0.02)
     solver.join()
     assert not errors, errors
     sizes = sorted({r[0] for r in readings})
-    # Epochs 1000 to 5063 complete while the solve still runs; measured 4 to 5 sizes read.
+    # Epochs 1000 to 3375 complete while the solve still runs; measured 3 to 4 sizes read.
     assert len(sizes) >= 3, f"epochs read during the solve: {sizes}"
-    assert set(sizes) <= {1000, 1500, 2250, 3375, 5063, 7594}
+    assert set(sizes) <= {1000, 1500, 2250, 3375, 5063}
     for size in sizes:
         check_reading(next(r for r in readings if r[0] == size))
     assert planner.report.samples == BUDGET

@@ -197,7 +197,7 @@ BAD_PARAMETERS = [
     ("rate-control-inf", lambda: sp.SingleIntegrator().rate([[0, 0]], [[INF, 0]]),
      sp.InvalidParameterError, "controls must be finite, got inf"),
     ("unpickle-garbage", lambda: sp._core._dynamics_from_bytes(b"garbage"),
-     sp.InvalidParameterError, "not a saved dynamics object"),
+     sp.InvalidParameterError, "not a dynamics object saved"),
 ]
 
 
@@ -226,19 +226,15 @@ def test_a_huge_turn_rate_solves_within_its_time_limit():
     sp.GridField(lower=[0, 0], upper=[1, 1], values=np.arange(18.0).reshape(3, 3, 2)),
     sp.VortexField(center=[0.5, 0.5], strength=0.2, core_radius=0.1),
 ], ids=["unicycle", "double-integrator", "grid-field", "vortex-field"])
-def test_damaged_pickles_of_dynamics_and_fields_load_validated_or_not_at_all(obj):
-    # Decoded but unvalidated, a damaged grid once held fewer values than its shape (a panic on
-    # evaluation) and a damaged unicycle a negative speed.
+def test_damaged_pickles_of_dynamics_and_fields_are_refused(obj):
+    # Without a checksum, a damaged grid once held fewer values than its shape (a panic on
+    # evaluation), a damaged unicycle a negative speed, and 107 of 298 random changes loaded
+    # as other valid objects (benches/reliability.py). The bytes are now sealed with a CRC-32;
+    # decoded contents are still validated as the constructors would (tests/test_fuzz.py).
     loader, (data,) = obj.__reduce__()
+    assert loader(data).__reduce__()[1][0] == data
     rng = np.random.default_rng(3)
     for i, mask in zip(rng.integers(0, len(data), 300), rng.integers(1, 256, 300)):
         bad = data[:i] + bytes([data[i] ^ int(mask)]) + data[i + 1:]
-        try:
-            back = loader(bad)
-        except (sp.InvalidParameterError, sp.DimensionError):
-            continue
-        assert repr(back)
-        if isinstance(back, (sp.GridField, sp.VortexField, sp.UniformField)):
-            assert np.all(np.isfinite(back(np.array([[0.3, 0.7], [5.0, -5.0]]))))
-        else:
-            assert back.state_dim >= 2
+        with pytest.raises(sp.InvalidParameterError, match="damaged|not a"):
+            loader(bad)

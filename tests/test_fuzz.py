@@ -8,7 +8,8 @@ hang or raise anything else:
   payload *resealed with a valid checksum* (a forger's bytes) reach the decoder and the
   structural checks, which must refuse them with ``InvalidParameterError`` or load a planner
   whose queries still answer;
-- saved dynamics, fields and adversaries (no checksum: validated as their constructors);
+- saved dynamics and fields, damaged (refused by their checksum) or forged (validated as
+  their constructors would);
 - scenario files: mutated TOML text raises ``ScenarioError`` or gives a scenario.
 
 The examples per test come from the hypothesis profile (``tests/conftest.py``): ``ci`` by
@@ -172,16 +173,28 @@ _OBJECTS = {
 
 
 @given(st.sampled_from(_OBJECTS["dynamics"] + _OBJECTS["fields"]), st.data())
-def test_mutated_dynamics_and_fields_load_valid_or_are_refused(obj, data):
-    load, args = obj.__reduce__()
-    original = args[0]
-    mutated = data.draw(mutations(original))
-    assume(mutated != original)
-    back = _load_or_refuse(load, mutated)
+def test_damaged_dynamics_and_fields_are_refused(obj, data):
+    load, (original,) = obj.__reduce__()
+    damaged = data.draw(mutations(original))
+    assume(damaged != original)
+    try:
+        load(damaged)
+    except sp.InvalidParameterError:
+        return
+    raise AssertionError(f"damaged bytes of {obj!r} loaded")
+
+
+@given(st.sampled_from(_OBJECTS["dynamics"] + _OBJECTS["fields"]), st.data())
+def test_forged_dynamics_and_fields_load_valid_or_are_refused(obj, data):
+    load, (original,) = obj.__reduce__()
+    tag, body = payload(original)
+    forged = data.draw(mutations(body))
+    assume(forged != body)
+    back = _load_or_refuse(load, seal(tag, forged))
     if back is None:
         return
-    # Loaded: an object of the same class that works and pickles again to itself.
-    assert type(back) is type(obj)
+    # Loaded (a forger may write any valid object, of another class too): it works and
+    # pickles again to itself.
     again = pickle.loads(pickle.dumps(back))
     assert repr(again) == repr(back)
     if isinstance(back, tuple(type(d) for d in _OBJECTS["dynamics"])):

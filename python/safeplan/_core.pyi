@@ -2395,8 +2395,8 @@ def _dynamics_from_bytes(data: bytes) -> _Dynamics:
     Raises
     ------
     InvalidParameterError, DimensionError
-        ``data`` is not a saved dynamics object, or decodes to numbers its constructor
-        refuses.
+        ``data`` is not a dynamics object saved by this version of safeplan, is damaged
+        (its checksum does not match), or decodes to numbers its constructor refuses.
     """
 
 def _planner_from_bytes(data: bytes) -> Planner:
@@ -2422,7 +2422,14 @@ def _lssvm_from_bytes(bytes: bytes) -> Lssvm:
     """
 
 def _adversary_from_bytes(data: bytes, planner: Planner | None = None) -> Adversary:
-    """Rebuild an adversary from the bytes of its ``__reduce__`` (unpickling)."""
+    """Rebuild an adversary from the bytes of its ``__reduce__`` (unpickling).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``data`` is not an adversary saved by this version of safeplan, or is damaged (its
+        checksum does not match).
+    """
 
 def _field_from_bytes(data: bytes) -> _Field:
     """Rebuild a field from the bytes of its ``__reduce__`` (unpickling).
@@ -2430,5 +2437,6 @@ def _field_from_bytes(data: bytes) -> _Field:
     Raises
     ------
     InvalidParameterError, DimensionError
-        ``data`` is not a saved field, or decodes to numbers its constructor refuses.
+        ``data`` is not a field saved by this version of safeplan, is damaged (its checksum
+        does not match), or decodes to numbers its constructor refuses.
     """

@@ -41,9 +41,40 @@ pub(crate) fn open<'a>(tag: &[u8; 8], bytes: &'a [u8], what: &str) -> Result<&'a
     Ok(&body[tag.len()..])
 }
 
+/// `value` saved in the envelope of `tag`: its postcard bytes, sealed ([`seal`]). For the small
+/// objects that pickle on their own (dynamics, fields, adversaries).
+pub fn seal_value<T: serde::Serialize>(tag: &[u8; 8], value: &T) -> Vec<u8> {
+    seal(tag, &postcard::to_allocvec(value).expect("plain numbers and vectors always serialise"))
+}
+
+/// The value saved by [`seal_value`] with `tag`.
+///
+/// # Errors
+/// [`Error::Corrupt`] for bytes of another format, damaged bytes (the checksum does not match)
+/// or a payload that does not decode. A decoded value still needs the checks of its
+/// constructor.
+pub fn open_value<T: serde::de::DeserializeOwned>(tag: &[u8; 8], bytes: &[u8], what: &str) -> Result<T> {
+    let body = open(tag, bytes, what)?;
+    postcard::from_bytes(body).map_err(|e| Error::Corrupt(format!("the bytes cannot be read as {what}: {e}")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sealed_values_round_trip_and_damage_is_refused() {
+        let tag = b"sptest\x00\x02";
+        let value = (vec![0.5f64, -1.0, 1e300], 7u32);
+        let bytes = seal_value(tag, &value);
+        assert_eq!(open_value::<(Vec<f64>, u32)>(tag, &bytes, "test value").unwrap(), value);
+        for i in 0..bytes.len() {
+            let mut bad = bytes.clone();
+            bad[i] ^= 0x04;
+            assert!(matches!(open_value::<(Vec<f64>, u32)>(tag, &bad, "test value"), Err(Error::Corrupt(_))), "byte {i} accepted");
+        }
+        assert!(open_value::<(Vec<f64>, u32)>(b"sptest\x00\x03", &bytes, "test value").is_err());
+    }
 
     #[test]
     fn every_one_byte_change_is_refused() {

@@ -10,12 +10,13 @@
 //! [`problem`] (the game: world, dynamics, goal, disturbance set); [`planner`] (its sampled
 //! solution and feedback); [`sim`] (the closed loop: integrator, true fields, feedback,
 //! rollouts). The [`estimator`] of the disturbance stands apart: it uses [`error`] only. Saved
-//! planners and estimators share one envelope (`integrity`: a format tag and a CRC-32).
+//! planners and estimators share one envelope ([`integrity`]: a format tag and a CRC-32), which
+//! the bindings also put around the dynamics, fields and adversaries they pickle.
 
 pub mod dynamics;
 pub mod error;
 pub mod estimator;
-mod integrity;
+pub mod integrity;
 pub mod learned_set;
 pub mod planner;
 pub mod problem;

@@ -7,6 +7,7 @@ use safeplan_core::sim::adversary::{suite, Adversary, AdversaryKind, SuiteOption
 use crate::convert::{matrix, py_float, to_matrix};
 use crate::errors::{DimensionError, IntoPy, InvalidParameterError};
 use crate::planner::PyPlanner;
+use safeplan_core::integrity::{open_value, seal_value};
 
 /// One admissible disturbance of a planner's disturbance set, from :func:`adversaries`.
 ///
@@ -129,18 +130,26 @@ impl PyAdversary {
     /// Pickle support: ``(_adversary_from_bytes, (saved bytes, planner or None))``.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::convert::Reduced<'py>> {
         let f = py.import("safeplan._core")?.getattr("_adversary_from_bytes")?;
-        let bytes = postcard::to_allocvec(&self.adversary).expect("serialisable");
+        let bytes = seal_value(ADVERSARY_FORMAT, &self.adversary);
         let planner = self.planner.as_ref().map(|p| p.clone_ref(py));
         Ok((f, (bytes, planner).into_pyobject(py)?))
     }
 }
 
+/// The envelope of a pickled adversary (format tag and version; a CRC-32 at the end).
+const ADVERSARY_FORMAT: &[u8; 8] = b"spadvr\x00\x01";
+
 /// Rebuild an adversary from the bytes of its ``__reduce__`` (unpickling).
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     ``data`` is not an adversary saved by this version of safeplan, or is damaged (its
+///     checksum does not match).
 #[pyfunction]
 #[pyo3(signature = (data, planner = None))]
 pub fn _adversary_from_bytes(data: Vec<u8>, planner: Option<Py<PyPlanner>>) -> PyResult<PyAdversary> {
-    let adversary: Adversary =
-        postcard::from_bytes(&data).map_err(|e| InvalidParameterError::new_err(format!("not a saved adversary: {e}")))?;
+    let adversary: Adversary = open_value(ADVERSARY_FORMAT, &data, "an adversary").py()?;
     Ok(PyAdversary { adversary, planner })
 }
 

@@ -153,7 +153,7 @@ macro_rules! dynamics_methods {
             /// Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``.
             fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Vec<u8>,))> {
                 let f = py.import("safeplan._core")?.getattr("_dynamics_from_bytes")?;
-                Ok((f, (postcard::to_allocvec(&self.dynamics).expect("serialisable"),)))
+                Ok((f, (safeplan_core::integrity::seal_value(DYNAMICS_FORMAT, &self.dynamics),)))
             }
         }
     };
@@ -441,17 +441,19 @@ pub fn dynamics_object(py: Python<'_>, d: &Dynamics) -> PyResult<Py<PyAny>> {
     })
 }
 
+/// The envelope of a pickled dynamics object (format tag and version; a CRC-32 at the end).
+const DYNAMICS_FORMAT: &[u8; 8] = b"spdyna\x00\x01";
+
 /// Rebuild a dynamics object from the bytes of its ``__reduce__`` (unpickling).
 ///
 /// Raises
 /// ------
 /// InvalidParameterError, DimensionError
-///     ``data`` is not a saved dynamics object, or decodes to numbers its constructor
-///     refuses.
+///     ``data`` is not a dynamics object saved by this version of safeplan, is damaged
+///     (its checksum does not match), or decodes to numbers its constructor refuses.
 #[pyfunction]
 pub fn _dynamics_from_bytes(py: Python<'_>, data: Vec<u8>) -> PyResult<Py<PyAny>> {
-    let d: Dynamics =
-        postcard::from_bytes(&data).map_err(|e| InvalidParameterError::new_err(format!("not a saved dynamics object: {e}")))?;
+    let d: Dynamics = safeplan_core::integrity::open_value(DYNAMICS_FORMAT, &data, "a dynamics object").py()?;
     // Bytes that decode are not yet valid dynamics (a negative speed, mismatched matrices).
     let d = d.rebuilt().py()?;
     dynamics_object(py, &d)

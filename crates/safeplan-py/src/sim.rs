@@ -93,7 +93,7 @@ macro_rules! field_methods {
             /// Pickle support: ``(_field_from_bytes, (saved bytes,))``.
             fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::convert::Reduced<'py>> {
                 let f = py.import("safeplan._core")?.getattr("_field_from_bytes")?;
-                Ok((f, (postcard::to_allocvec(&self.field).expect("serialisable"),).into_pyobject(py)?))
+                Ok((f, (safeplan_core::integrity::seal_value(FIELD_FORMAT, &self.field),).into_pyobject(py)?))
             }
         }
     };
@@ -212,16 +212,19 @@ pub fn field_of(obj: &Bound<'_, PyAny>) -> Option<Field> {
     obj.extract::<PyGridField>().ok().map(|f| f.field)
 }
 
+/// The envelope of a pickled field (format tag and version; a CRC-32 at the end).
+const FIELD_FORMAT: &[u8; 8] = b"spfield\x01";
+
 /// Rebuild a field from the bytes of its ``__reduce__`` (unpickling).
 ///
 /// Raises
 /// ------
 /// InvalidParameterError, DimensionError
-///     ``data`` is not a saved field, or decodes to numbers its constructor refuses.
+///     ``data`` is not a field saved by this version of safeplan, is damaged (its checksum
+///     does not match), or decodes to numbers its constructor refuses.
 #[pyfunction]
 pub fn _field_from_bytes(py: Python<'_>, data: Vec<u8>) -> PyResult<Py<PyAny>> {
-    let field: Field =
-        postcard::from_bytes(&data).map_err(|e| crate::errors::InvalidParameterError::new_err(format!("not a saved field: {e}")))?;
+    let field: Field = safeplan_core::integrity::open_value(FIELD_FORMAT, &data, "a field").py()?;
     // Bytes that decode are not yet a valid field: a damaged one could index out of its grid.
     let field = field.rebuilt().py()?;
     Ok(match field {
