@@ -17,8 +17,13 @@ use crate::errors::{DimensionError, IntoPy, InvalidParameterError};
 use crate::planner::PyPlanner;
 use crate::sim::{native_disturbance, not_native, sim_settings, PyRollout};
 
-/// Starts simulated between checks for Ctrl-C in `rollouts`.
+/// Most starts simulated between checks for Ctrl-C in `rollouts`; chunks are sized to take
+/// about [`ROLLOUT_SLICE_SECS`] (32 adversarial runs once took 2.3 s on two busy cores).
 const ROLLOUT_CHUNK: usize = 32;
+/// Starts certified between checks for Ctrl-C in `rollouts`.
+const CERTIFY_CHUNK: usize = 128;
+/// The target duration of a chunk of `rollouts`, seconds.
+const ROLLOUT_SLICE_SECS: f64 = 0.05;
 
 fn rollout_object(planner: &Planner, rollout: Rollout) -> PyRollout {
     let p = planner.problem();
@@ -228,13 +233,24 @@ pub fn rollouts(
     let settings = sim_settings(inner, dt_secs, control_period_secs, sensor_period_secs, max_time_secs)?;
     let d = native_disturbance(disturbance, inner)?.ok_or_else(not_native)?;
     let allow = if allow_uncertified { Starts::Any } else { Starts::Certified };
-    // Every start is checked before any is flown, so the error names the first bad row.
-    for (i, x) in data.chunks(n).enumerate() {
-        certify(inner, x, allow, Some(i)).py()?;
+    // Every start is checked before any is flown, so the error names the first bad row; in
+    // chunks with the GIL released, answering Ctrl-C in between (4000 checks took 4 s on two
+    // busy cores).
+    for (c, chunk) in data.chunks(CERTIFY_CHUNK * n).enumerate() {
+        py.detach(|| chunk.chunks(n).enumerate().try_for_each(|(j, x)| certify(inner, x, allow, Some(c * CERTIFY_CHUNK + j)).map(drop)))
+            .py()?;
+        py.check_signals()?;
     }
-    let mut out = Vec::with_capacity(data.len() / n);
-    for chunk in data.chunks(ROLLOUT_CHUNK * n) {
+    let m = data.len() / n;
+    let mut out = Vec::with_capacity(m);
+    let mut size = 1;
+    while out.len() < m {
+        let first = out.len();
+        let chunk = &data[first * n..(first + size).min(m) * n];
+        let started = std::time::Instant::now();
         let runs = py.detach(|| core_rollouts(inner, chunk, &d, &settings, Starts::Any)).py()?;
+        let secs = started.elapsed().as_secs_f64().max(1e-6);
+        size = ((size as f64 * ROLLOUT_SLICE_SECS / secs) as usize).clamp(1, ROLLOUT_CHUNK);
         out.extend(runs.into_iter().map(|r| rollout_object(inner, r)));
         py.check_signals()?;
     }
