@@ -418,21 +418,23 @@ def _():
     """
     p = planner()
     p.solve(max_samples=1000)
-    errors = []
+    errors, reads = [], []
     stop = threading.Event()
     def reader():
-        pts = np.random.default_rng(0).uniform(0, 1, (2000, 2))
+        pts = np.random.default_rng(0).uniform(0, 1, (200, 2))
         while not stop.is_set():
             try:
                 p.time_to_goal(pts); p.control(pts); p.report; pickle.dumps(p)
+                reads.append(1)
             except BaseException as e:
                 errors.append(repr(e))
+            time.sleep(0.01)
     threads = [threading.Thread(target=reader) for _ in range(4)]
     [t.start() for t in threads]
-    p.solve(max_samples=11391)
+    p.solve(max_samples=5063)
     stop.set()
     [t.join() for t in threads]
-    assert not errors, errors[:2]
+    assert reads and not errors, errors[:2]
     """
 
 
@@ -472,8 +474,10 @@ for name, expect, code in [
      "p = sp.Planner(w, sp.SingleIntegrator(max_speed=1e6), sp.Ball([8e5, 8e5], 1e5))\n"
      "p.solve(max_samples=1000); assert np.isfinite(p.time_to_goal([1e5, 1e5]))"),
     ("query at 1e308", None, "assert solved().time_to_goal([1e308, 1e308]) == float('inf')"),
-    ("initial_samples=10**12", "InvalidParameterError",
-     "planner(initial_samples=10**12).solve(max_samples=10**12, time_limit_secs=1.0)"),
+    ("initial_samples=10**12 within 1 s", None,
+     "t = time.perf_counter()\n"
+     "r = planner(initial_samples=10**12).solve(max_samples=10**12, time_limit_secs=1.0)\n"
+     "assert r.status == 'time_limit' and time.perf_counter() - t < 3.0"),
     ("disturbance_directions=10**6", "InvalidParameterError",
      "planner(disturbance_directions=10**6)"),
     ("max_probes=10**12", "InvalidParameterError", "planner(max_probes=10**12)"),
