@@ -9,9 +9,11 @@
 //! control and disturbance sets); [`world`] (workspace and collisions); [`dynamics`];
 //! [`problem`] (the game: world, dynamics, goal, disturbance set); [`planner`] (its sampled
 //! solution and feedback); [`sim`] (the closed loop: integrator, true fields, feedback,
-//! rollouts). The [`estimator`] of the disturbance stands apart: it uses [`error`] only. Saved
+//! rollouts); [`controller`] (the learning loop's bank of games, the guarantees, the safety
+//! filter over the prior game). The [`estimator`] of the disturbance stands apart: it uses [`error`] only. Saved
 //! planners and estimators share one envelope (`integrity`: a format tag and a CRC-32).
 
+pub mod controller;
 pub mod dynamics;
 pub mod error;
 pub mod estimator;
