@@ -20,6 +20,7 @@ from ._core import (
     Box,
     DisturbanceBoxes,
     DoubleIntegrator,
+    GameSet,
     GridField,
     HoldRule,
     LinearDynamics,
@@ -27,6 +28,7 @@ from ._core import (
     Polygon,
     Polyhedron,
     Rollout,
+    SafetyFilter,
     SingleIntegrator,
     SolveReport,
     Unicycle,
@@ -37,7 +39,7 @@ from ._core import (
     adversaries,
 )
 from .app.scenario import Scenario, default_scenario, load_scenario, parse_scenario
-from .controller import AnytimeController, Game
+from .controller import ActiveGame, AnytimeController, Game
 from .estimator import Estimator
 from .exceptions import (
     DimensionError,
@@ -53,6 +55,7 @@ from .residuals import residuals
 from .simulation import MonteCarloResult, monte_carlo, sample_starts, simulate
 
 __all__ = [
+    "ActiveGame",
     "Adversary",
     "AnytimeController",
     "Ball",
@@ -62,6 +65,7 @@ __all__ = [
     "DoubleIntegrator",
     "Estimator",
     "Game",
+    "GameSet",
     "GridField",
     "HoldRule",
     "InvalidParameterError",
@@ -74,6 +78,7 @@ __all__ = [
     "Polyhedron",
     "Rollout",
     "SafeplanError",
+    "SafetyFilter",
     "Scenario",
     "ScenarioError",
     "SingleIntegrator",

@@ -37,6 +37,9 @@ __all__ = [
     "SolveReport",
     "Rollout",
     "HoldRule",
+    "SafetyFilter",
+    "GameSet",
+    "Bank",
     "UniformField",
     "VortexField",
     "GridField",
@@ -2160,7 +2163,356 @@ class Rollout:
         """
     @property
     def certified_time(self) -> float:
-        """The planner's ``time_to_goal`` at the start in seconds; ``inf`` if it certifies none."""
+        """The planner's ``time_to_goal`` at the start in seconds; ``inf`` if it certifies none.
+
+        For a run of :meth:`AnytimeController.drive`, the time it guaranteed under
+        :attr:`guarantee`. A reached run with ``time_to_goal`` above it is a failed claim.
+        """
+    @property
+    def guarantee(self) -> Literal["prior", "confidence"] | None:
+        """The guarantee the run flew under: ``"prior"`` or ``"confidence"`` for runs of
+        :meth:`AnytimeController.drive`, ``None`` for runs of a planner's own feedback
+        (whose certificate is the planner's)."""
+    def _flown_under(self, guarantee: str, guaranteed_time: float) -> Rollout:
+        """A copy recording the guarantee it flew under and the time that guarantee claimed
+        (what :meth:`AnytimeController.drive` returns).
+
+        Parameters
+        ----------
+        guarantee : {"prior", "confidence"}
+        guaranteed_time : float
+            Seconds (``inf`` for an uncertified start).
+
+        Returns
+        -------
+        Rollout
+            With :attr:`certified` ``guaranteed_time < inf``.
+
+        Raises
+        ------
+        InvalidParameterError
+            An unknown guarantee, or a time that is NaN or negative."""
+
+@final
+class SafetyFilter:
+    """The least-restrictive safety filter over a prior game (Fisac et al. 2018).
+
+    A proposed input (a learned game's, a learning agent's) is applied only where, for every
+    extreme point of the prior's disturbance polytope (and, for a planar ball, the midpoints
+    of its sides), the motion under the input held for one control period stays free and
+    inside the state box over its whole swept hull, and ends in the goal or at a state the
+    prior certifies (a finite :meth:`Planner.time_to_goal`). Otherwise the prior's own
+    feedback is applied, with the held-input rule of :meth:`Planner.rollout`
+    (:class:`HoldRule`). So the state stays where the prior's certificate holds at every
+    control period, as far as the prior's own feedback does: safety rests on the prior's
+    bound ``|d| ≤ R`` alone, whatever the proposals.
+
+    After :meth:`reset` with a start, a proposal is also refused unless every end state's
+    prior time to goal fits in what is left of the prior's guaranteed time at the start
+    (``t + period + T(x') ≤ T(start)``): the run's guaranteed time is then the prior's.
+
+    Parameters
+    ----------
+    planner : Planner
+        The prior game (solved); the filter reads its last completed solution at each call.
+    control_period_secs : float, optional
+        How long each filtered input is held (default half the planner's step).
+
+    Raises
+    ------
+    NotFittedError
+        The planner has no solution yet.
+    InvalidParameterError
+        A period that is not finite and positive.
+
+    Examples
+    --------
+    >>> import safeplan as sp
+    >>> world = sp.World(lower=[0, 0], upper=[1, 1],
+    ...                  obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])])
+    >>> prior = sp.Planner(world, sp.SingleIntegrator(dim=2, max_speed=1.0),
+    ...                    sp.Ball(center=[0.8, 0.8], radius=0.1), disturbance_bound=0.3)
+    >>> _ = prior.solve(max_samples=2000)
+    >>> f = sp.SafetyFilter(prior)
+    >>> u, intervened = f.filter([0.37, 0.3], [1.0, 0.0])   # into the wall: replaced
+    >>> bool(intervened)
+    True"""
+
+    def __new__(cls, planner: Planner, *, control_period_secs: float | None = None) -> Self: ...
+    def filter(
+        self, state: ArrayLike, proposed_input: ArrayLike, t: float | None = None
+    ) -> tuple[NDArray[np.float64], bool]:
+        """The input to apply, and whether the filter replaced the proposal.
+
+        Parameters
+        ----------
+        state : array_like, shape (state_dim,)
+        proposed_input : array_like, shape (control_dim,)
+            Clipped to the control set first (as an actuator saturates).
+        t : float, optional
+            The time, seconds (default: the last call's plus the period; 0 at the first).
+            Times must not decrease.
+
+        Returns
+        -------
+        input : numpy.ndarray of float64, shape (control_dim,)
+            The (clipped) proposal where it is admissible, else the prior's held feedback.
+        intervened : bool
+            Whether ``input`` differs from the clipped proposal.
+
+        Raises
+        ------
+        DimensionError
+            Wrong lengths.
+        InvalidParameterError
+            Non-finite values, or ``t`` before the last call's."""
+    def admissible(self, state: ArrayLike, input: ArrayLike, t: float = 0.0) -> bool:
+        """Whether ``input`` would be applied at ``state`` and time ``t`` (no change to the filter).
+
+        Parameters
+        ----------
+        state : array_like, shape (state_dim,)
+        input : array_like, shape (control_dim,)
+        t : float, default 0.0
+            The time, for the budget set by :meth:`reset`.
+
+        Returns
+        -------
+        bool
+
+        Raises
+        ------
+        DimensionError, InvalidParameterError
+            As :meth:`filter`."""
+    def reset(self, start: ArrayLike | None = None) -> float:
+        """Starts a run: forgets the held input, the time and the counters; with a ``start``,
+        sets the time budget to the prior's guaranteed time there.
+
+        Parameters
+        ----------
+        start : array_like, shape (state_dim,), optional
+
+        Returns
+        -------
+        float
+            The budget: the prior's time to goal at ``start`` (``inf`` without a start, or
+            where the prior certifies none: then only safety is filtered for).
+
+        Raises
+        ------
+        DimensionError, InvalidParameterError
+            A start of the wrong length or not finite."""
+    @property
+    def planner(self) -> Planner:
+        """The prior game."""
+    @property
+    def control_period_secs(self) -> float:
+        """How long each filtered input is held, seconds."""
+    @property
+    def guaranteed_time(self) -> float:
+        """The time budget set by :meth:`reset` (``inf`` without one), seconds."""
+    @property
+    def calls(self) -> int:
+        """Calls of :meth:`filter` since the last :meth:`reset`."""
+    @property
+    def interventions(self) -> int:
+        """Calls since the last :meth:`reset` at which the proposal was replaced."""
+
+@final
+class GameSet:
+    """The disturbance set of a game, queryable (read-only).
+
+    A ball ``|d| ≤ r`` (the prior's, or the paper's learned ball) or learned sets (a box per
+    position intersected with the prior ball, :class:`DisturbanceBoxes`)."""
+
+    @property
+    def kind(self) -> Literal["ball", "boxes"]:
+        """``"ball"`` or ``"boxes"``."""
+    @property
+    def bound(self) -> float:
+        """``sup_x max_{d ∈ D(x)} |d|``: a ball's radius; for learned sets at most the
+        prior ``R``."""
+    @property
+    def dim(self) -> int:
+        """Dimension ``p`` of the disturbance."""
+    def bounds(self, positions: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The smallest box holding the set at each position.
+
+        Parameters
+        ----------
+        positions : array_like, shape (m, position_dim) or (position_dim,)
+
+        Returns
+        -------
+        lo, hi : numpy.ndarray of float64, shape (m, p) or (p,)
+            ``[-r, r]`` per component for a ball; the learned box clipped to ``[-R, R]`` for
+            learned sets (the set itself is that box intersected with the ball ``|d| ≤ R``).
+
+        Raises
+        ------
+        DimensionError, InvalidParameterError
+            Positions of the wrong shape or not finite."""
+    def contains(self, positions: ArrayLike, d: ArrayLike) -> Any:
+        """Whether each disturbance lies in the set at its position (relative slack 1e-9).
+
+        Parameters
+        ----------
+        positions : array_like, shape (m, position_dim) or (position_dim,)
+        d : array_like, shape (m, p) or (p,)
+            One disturbance per position, or one for all.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (m,), or bool for one position
+
+        Raises
+        ------
+        DimensionError
+            Shapes that do not match.
+        InvalidParameterError
+            Values that are not finite."""
+
+@final
+class Bank:
+    """The bank of games of :class:`~safeplan.AnytimeController`, with the core's decisions:
+    admissibility of observations, falsification, the switching rule, the fallback, the
+    guarantees and the filtered closed loop. Used by the controller; not needed otherwise.
+
+    Parameters
+    ----------
+    prior : Planner
+        The prior game (a ball ``|d| ≤ R``), game 0.
+    max_samples : int
+        The sample budget at which a game has converged.
+    violation_tolerance : float
+        Slack on observations before a game counts as falsified.
+
+    Raises
+    ------
+    InvalidParameterError
+        A prior that is not a ball, a negative tolerance, ``max_samples`` of 0."""
+
+    def __new__(cls, prior: Planner, *, max_samples: int, violation_tolerance: float) -> Self: ...
+    def add(self, kind: str, planner: Planner) -> int:
+        """Adds a game; returns its index.
+
+        Parameters
+        ----------
+        kind : {"prior", "ball", "boxes"}
+        planner : Planner
+            Its planner (derived from a game of the bank); the game's set is the planner's.
+
+        Returns
+        -------
+        int
+
+        Raises
+        ------
+        InvalidParameterError
+            An unknown kind, a set of another kind, or looser than the prior."""
+    def solved(self, i: int, status: str, samples: int) -> None:
+        """Records a solve of game ``i``: its status and completed samples.
+
+        Raises
+        ------
+        InvalidParameterError
+            An index out of range or an unknown status."""
+    def retire(self, i: int) -> None:
+        """Retires game ``i`` (a coarse plan superseded by a refined copy).
+
+        Raises
+        ------
+        InvalidParameterError
+            An index out of range."""
+    def planner(self, i: int) -> Planner:
+        """Game ``i``'s planner.
+
+        Raises
+        ------
+        InvalidParameterError
+            An index out of range."""
+    def game_set(self, i: int) -> GameSet:
+        """Game ``i``'s disturbance set.
+
+        Raises
+        ------
+        InvalidParameterError
+            An index out of range."""
+    @property
+    def games(self) -> list[dict[str, Any]]:
+        """The games in insertion order, as dicts: ``kind``, ``bound``, ``samples``, ``status``
+        (``"pending"`` before the first solve), ``converged``, ``falsified``, ``retired``,
+        ``active``."""
+    @property
+    def active(self) -> int:
+        """The index of the game in use."""
+    def select(self, state: ArrayLike) -> list[dict[str, Any]]:
+        """Applies the switching rule at ``state``; returns its events (a switch, or none).
+
+        Raises
+        ------
+        DimensionError
+            A state of the wrong length.
+        RuntimeError
+            A game's planner is being solved."""
+    def activate(self, i: int) -> list[dict[str, Any]]:
+        """Uses game ``i`` from now on; returns its events.
+
+        Raises
+        ------
+        InvalidParameterError
+            An index out of range or a game that is not usable."""
+    def certifying(self, state: ArrayLike, guarantee: str) -> list[tuple[int, float]]:
+        """The usable games certifying ``state`` under ``guarantee``: ``(index, time_to_goal)``.
+
+        Raises
+        ------
+        DimensionError, InvalidParameterError, RuntimeError
+            A bad state or guarantee; a planner being solved."""
+    def guaranteed_time(self, state: ArrayLike, guarantee: str) -> float:
+        """The time the bank guarantees from ``state`` under ``guarantee``, seconds.
+
+        Raises
+        ------
+        DimensionError, InvalidParameterError, RuntimeError
+            A bad state or guarantee; a planner being solved."""
+    def observe(self, state: ArrayLike, position: ArrayLike, d: ArrayLike) -> list[dict[str, Any]]:
+        """Checks an observed disturbance ``d`` at ``position`` (the robot at ``state``) against
+        the bank; returns the events (falsified games, a fallback).
+
+        Raises
+        ------
+        DimensionError, InvalidParameterError, RuntimeError
+            Wrong lengths; values not finite; a planner being solved."""
+    def start_run(
+        self, start: ArrayLike, guarantee: str, control_period_secs: float | None = None
+    ) -> float:
+        """Starts a closed-loop run from ``start`` under ``guarantee``; returns the time guaranteed.
+
+        Raises
+        ------
+        UncertifiedStartError
+            No usable game certifies ``start`` under ``guarantee``.
+        DimensionError, InvalidParameterError, RuntimeError
+            As :meth:`certifying`; a bad period."""
+    def run_control(self, t: float, state: ArrayLike) -> tuple[NDArray[np.float64], bool]:
+        """The input of the run at time ``t`` and ``state``, and whether the filter intervened.
+
+        Raises
+        ------
+        NotFittedError
+            No run started.
+        DimensionError, RuntimeError
+            A state of the wrong length; a planner being solved."""
+    def run_events(self) -> list[dict[str, Any]]:
+        """The run's events since the last call (switches and the fallbacks of observations)."""
+    @property
+    def run_interventions(self) -> int:
+        """The run's control periods at which the filter replaced the game's input."""
+    @property
+    def run_basis(self) -> int | None:
+        """The prior game the run's filter rests on (``None`` under ``"confidence"`` or
+        before a run)."""
 
 @final
 class Adversary:

@@ -9,6 +9,20 @@ game only once that game has converged and covers the current state, and falls
 back to a more conservative game (ultimately the prior's) as soon as a residual
 observed during a run exceeds the active game's set.
 
+Every run flies under one of two guarantees (``guarantee=``). ``"prior"`` (the
+default): safety rests on ``|d| ≤ R`` alone. A learned game's input passes the
+least-restrictive safety filter over the prior game (:class:`SafetyFilter`): it is
+applied only where every motion it can cause under ``|d| ≤ R`` stays free and ends
+where the prior game certifies, and within the prior's guaranteed time; the prior's
+input otherwise. The time guaranteed is the prior's. ``"confidence"``: safety at
+level ``1 − α`` from the learned sets (the paper's), with the learned game's
+guaranteed time. Each run (:meth:`AnytimeController.drive`) records the guarantee
+and the time it guaranteed (:attr:`Rollout.guarantee`, :attr:`Rollout.certified_time`).
+
+The bank's decisions (admissibility of observations, falsification, switching,
+fallback, the guarantees and the filter) are the native core's (``_core.Bank``);
+this module keeps the threads and the data.
+
 A run never starts from a state no usable game certifies: :meth:`AnytimeController.drive`
 raises :class:`~safeplan.UncertifiedStartError` there (or, with
 ``allow_uncertified=True``, flies and marks the rollout uncertified), and
@@ -33,7 +47,7 @@ from __future__ import annotations
 import math
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -44,7 +58,7 @@ from .estimator import Estimator
 from .exceptions import InvalidParameterError, NotFittedError, UncertifiedStartError
 from .residuals import residuals
 
-__all__ = ["AnytimeController", "Game"]
+__all__ = ["ActiveGame", "AnytimeController", "Game"]
 
 #: Grid nodes per axis of the positions at which learned sets are evaluated.
 SET_GRID = 41
@@ -53,83 +67,113 @@ SET_GRID = 41
 MAX_SAMPLES = 16000
 
 
-@dataclass
 class Game:
-    """One game of the bank.
+    """One game of the bank, read-only: its planner and what the bank records of it.
 
-    Attributes
+    Made by :class:`AnytimeController` (the records live in its native bank).
+
+    Parameters
     ----------
-    bound : float
-        Its disturbance bound ``sup_x max_{d ∈ D(x)} |d|``: the radius of a ball
-        game; for a game on learned sets, the ``sup_norm`` of its
-        :class:`DisturbanceBoxes` (never above the prior ``R``, whose ball applies
-        beyond the data).
+    bank : _core.Bank
+        The bank that records the game.
+    index : int
+        Its index in the bank (0 is the prior game).
     kind : {"prior", "ball", "boxes"}
     planner : Planner
     boxes : DisturbanceBoxes or None
-        The set of a "boxes" game.
-    status : str
-        The last ``solve`` status (``"pending"`` before the first).
-    samples : int
-        Samples of its last completed epoch (kept here so that inspecting the bank
-        never touches a planner while another thread solves it).
-    falsified : bool
-        An observed residual left this game's set: it is never used again.
-    retired : bool
-        A coarse plan superseded by a refined copy: used until the copy converges,
-        never solved further.
+        The learned sets of a "boxes" game.
+
+    Attributes
+    ----------
     created : float
         ``time.monotonic()`` at insertion.
     """
 
-    bound: float
-    kind: str
-    planner: _core.Planner
-    boxes: _core.DisturbanceBoxes | None = None
-    status: str = "pending"
-    samples: int = 0
-    falsified: bool = False
-    retired: bool = False
-    created: float = field(default_factory=time.monotonic)
+    def __init__(self, bank: _core.Bank, index: int, kind: str, planner: _core.Planner,
+                 boxes: _core.DisturbanceBoxes | None = None) -> None:
+        self._bank = bank
+        self.index = index
+        self.kind = kind
+        self.planner = planner
+        self.boxes = boxes
+        self.created = time.monotonic()
 
-    def converged(self, max_samples: int) -> bool:
+    def _record(self) -> dict[str, Any]:
+        return self._bank.games[self.index]
+
+    @property
+    def bound(self) -> float:
+        """``sup_x max_{d ∈ D(x)} |d|``: a ball's radius; for learned sets at most ``R``."""
+        return float(self._record()["bound"])
+
+    @property
+    def status(self) -> str:
+        """The last ``solve`` status (``"pending"`` before the first)."""
+        return str(self._record()["status"])
+
+    @property
+    def samples(self) -> int:
+        """Samples of its last completed epoch (recorded by the bank after each solve, so that
+        inspecting the bank never touches a planner while another thread solves it)."""
+        return int(self._record()["samples"])
+
+    @property
+    def falsified(self) -> bool:
+        """An observed residual left its set: it is never used again."""
+        return bool(self._record()["falsified"])
+
+    @property
+    def retired(self) -> bool:
+        """A coarse plan superseded by a refined copy: used until the copy converges, never
+        solved further."""
+        return bool(self._record()["retired"])
+
+    def converged(self, max_samples: int | None = None) -> bool:
         """Whether the game is solved at the full sample budget.
 
         Parameters
         ----------
-        max_samples : int
-            The bank's sample budget.
+        max_samples : int, optional
+            Unused (the bank's budget applies); kept for compatibility.
 
         Returns
         -------
         bool
-            ``status`` is ``"converged"`` or ``"unreachable"`` and ``samples >= max_samples``.
+            ``status`` is ``"converged"`` or ``"unreachable"`` at the bank's budget.
         """
-        return self.status in ("converged", "unreachable") and self.samples >= max_samples
+        return bool(self._record()["converged"])
 
-    def admits(self, position: NDArray[np.float64], d: NDArray[np.float64], tol: float) -> bool:
-        """Whether the observed disturbance ``d`` at ``position`` lies in the game's set.
+    def __repr__(self) -> str:
+        return (f"Game(kind={self.kind!r}, bound={self.bound:.4g}, samples={self.samples}, "
+                f"status={self.status!r}, falsified={self.falsified})")
 
-        Parameters
-        ----------
-        position : ndarray of shape (position_dim,)
-            Where the disturbance was observed.
-        d : ndarray of shape (disturbance_dim,)
-            The observed disturbance (a residual).
-        tol : float
-            Slack added to the set (numerical differentiation error).
 
-        Returns
-        -------
-        bool
-            ``|d| <= bound + tol`` for a ball game; for a "boxes" game, ``d`` within the
-            box at ``position`` widened by ``tol`` and ``|d| <= R + tol``.
-        """
-        if self.boxes is None:
-            return float(np.linalg.norm(d)) <= self.bound + tol
-        lo, hi = self.boxes.bounds(position)
-        in_ball = float(np.linalg.norm(d)) <= (self.boxes.prior_bound or math.inf) + tol
-        return bool(((lo - tol <= d) & (d <= hi + tol)).all()) and in_ball
+@dataclass(frozen=True)
+class ActiveGame:
+    """The game in use, read-only (:attr:`AnytimeController.active_game`).
+
+    Attributes
+    ----------
+    kind : {"prior", "ball", "boxes"}
+    guarantee : {"prior", "confidence"}
+        The controller's guarantee: under ``"prior"`` a learned game's inputs pass the safety
+        filter over the prior game.
+    bound : float
+        ``sup_x max_{d ∈ D(x)} |d|`` of its set (at most ``R``).
+    set : GameSet
+        Its disturbance set: ``bounds(positions)``, ``contains(positions, d)``.
+    samples : int
+        Samples of its last completed epoch.
+    index : int
+        Its index in the bank (0 is the prior game).
+    """
+
+    kind: str
+    guarantee: str
+    bound: float
+    set: _core.GameSet
+    samples: int
+    index: int
 
 
 class AnytimeController:
@@ -146,6 +190,13 @@ class AnytimeController:
         Sample budget of every game; a game has converged when solved at it.
     alpha : float, default 0.05
         Significance level of the estimator's simultaneous confidence bands.
+    guarantee : {"prior", "confidence"}, default "prior"
+        What runs rest on. ``"prior"``: ``|d| ≤ R`` alone; a learned game's inputs pass
+        the safety filter over the prior game (:class:`SafetyFilter`), and the time
+        guaranteed is the prior's. ``"confidence"``: the learned sets at level
+        ``1 − α`` (the paper's); the game in use is flown unfiltered and its own time is
+        guaranteed. Also which games certify a start: under ``"prior"`` the prior
+        games only.
     sets : {"boxes", "ball"}, default "boxes"
         The games added from data. ``"boxes"``: state-dependent learned sets, the
         calibrated confidence box widened by a Lipschitz margin where data cover the
@@ -184,6 +235,7 @@ class AnytimeController:
         conservative_bound: float,
         max_samples: int = MAX_SAMPLES,
         alpha: float = 0.05,
+        guarantee: str = "prior",
         sets: str = "boxes",
         min_improvement: float = 0.1,
         violation_tolerance: float = 0.01,
@@ -192,6 +244,9 @@ class AnytimeController:
         seed: int = 0,
         **planner_options: Any,
     ) -> None:
+        if guarantee not in ("prior", "confidence"):
+            raise InvalidParameterError(
+                f"guarantee must be 'prior' or 'confidence', got {guarantee!r}")
         if sets not in ("ball", "boxes"):
             raise InvalidParameterError(f"sets must be 'boxes' or 'ball', got {sets!r}")
         for name, value, lo, hi in (
@@ -213,6 +268,7 @@ class AnytimeController:
         self.max_samples = int(max_samples)
         self.alpha = float(alpha)
         self.sets = sets
+        self.guarantee = guarantee
         self.min_improvement = float(min_improvement)
         self.violation_tolerance = float(violation_tolerance)
         self.max_fit_samples = int(max_fit_samples)
@@ -221,8 +277,9 @@ class AnytimeController:
             world, dynamics, goal, disturbance_bound=self.conservative_bound, seed=seed,
             **planner_options,
         )
-        self._games: list[Game] = [Game(self.conservative_bound, "prior", prior)]
-        self._active = self._games[0]
+        self._bank = _core.Bank(prior, max_samples=self.max_samples,
+                                violation_tolerance=self.violation_tolerance)
+        self._games: list[Game] = [Game(self._bank, 0, "prior", prior)]
         self._position_dim = len(world.lower)
         self._x: list[NDArray[np.float64]] = []
         self._y: list[NDArray[np.float64]] = []
@@ -233,8 +290,15 @@ class AnytimeController:
         self._fit: Future[Estimator] | None = None
         self._fit_error: BaseException | None = None
         self.events: list[dict[str, Any]] = []
+        #: Control periods of the last :meth:`drive` at which the safety filter replaced the
+        #: learned game's input (0 under ``"confidence"``).
+        self.last_interventions = 0
 
     # -- inspection -------------------------------------------------------------------------
+
+    @property
+    def _active(self) -> Game:
+        return self._games[self._bank.active]
 
     @property
     def bank(self) -> list[dict[str, Any]]:
@@ -243,20 +307,10 @@ class AnytimeController:
         Each has ``bound``, ``kind``, ``samples``, ``status``, ``converged``,
         ``falsified``, ``retired`` and ``active``.
         """
-        games = sorted(self._games, key=lambda g: (g.kind != "prior", -g.bound))
-        return [
-            {
-                "bound": g.bound,
-                "kind": g.kind,
-                "samples": g.samples,
-                "status": g.status,
-                "converged": g.converged(self.max_samples),
-                "falsified": g.falsified,
-                "retired": g.retired,
-                "active": g is self._active,
-            }
-            for g in games
-        ]
+        records = self._bank.games
+        order = sorted(range(len(records)),
+                       key=lambda i: (records[i]["kind"] != "prior", -records[i]["bound"]))
+        return [records[i] for i in order]
 
     @property
     def active_bound(self) -> float:
@@ -267,6 +321,41 @@ class AnytimeController:
     def active_planner(self) -> _core.Planner:
         """The planner of the game in use."""
         return self._active.planner
+
+    @property
+    def active_game(self) -> ActiveGame:
+        """The game in use, read-only: kind, guarantee, bound and its disturbance set."""
+        g = self._active
+        return ActiveGame(kind=g.kind, guarantee=self.guarantee, bound=g.bound,
+                          set=self._bank.game_set(g.index), samples=g.samples, index=g.index)
+
+    def guaranteed_time(self, state: ArrayLike) -> float:
+        """The time to goal the controller guarantees from ``state`` under its guarantee.
+
+        What a run of :meth:`drive` from there would claim. Under ``"prior"``, the time of
+        the prior game the switching rule uses there if it certifies the state, else of the
+        prior game with the most samples that does; under ``"confidence"``, that of the game
+        the switching rule would use there (or of the most conservative usable game
+        certifying the state).
+
+        Parameters
+        ----------
+        state : array_like, shape (state_dim,)
+
+        Returns
+        -------
+        float
+            Seconds; ``inf`` where no game certifies the state under the guarantee.
+
+        Raises
+        ------
+        DimensionError
+            A state of the wrong length.
+        InvalidParameterError
+            A state that is not finite.
+        """
+        return float(self._bank.guaranteed_time(np.asarray(state, dtype=np.float64),
+                                                self.guarantee))
 
     @property
     def estimator(self) -> Estimator | None:
@@ -339,56 +428,16 @@ class AnytimeController:
         return self.observe(rollout.times, rollout.states, rollout.controls)
 
     def _check(self, position: NDArray[np.float64], d: NDArray[np.float64], state: Any) -> None:
-        """Falsifies the games the observation ``d`` at ``position`` contradicts."""
-        tol = self.violation_tolerance
-        changed = False
-        for g in self._games:
-            if g.kind != "prior" and not g.falsified and not g.admits(position, d, tol):
-                g.falsified = True
-                changed = True
-                self.events.append({"event": "falsified", "bound": g.bound,
-                                    "observed": float(np.linalg.norm(d)),
-                                    "position": position.tolist()})
-        if float(np.linalg.norm(d)) > self.conservative_bound + tol:
-            self.events.append({"event": "prior_violated", "observed": float(np.linalg.norm(d)),
-                                "position": position.tolist()})
-        if changed and self._active.falsified:
-            self._fall_back(state)
-
-    def _fall_back(self, state: NDArray[np.float64]) -> None:
-        valid = [g for g in self._games if not g.falsified and g.converged(self.max_samples)]
-        covering = [g for g in valid if g.kind == "prior" or bool(g.planner.in_kernel(state))]
-        target = min(covering, key=lambda g: g.bound) if covering else self._games[0]
-        self.events.append({"event": "fallback", "from": self._active.bound, "to": target.bound})
-        self._active = target
+        """Falsifies the games the observation ``d`` at ``position`` contradicts (the bank's
+        rule, with its fallback to the tightest usable game that certifies ``state``)."""
+        self.events.extend(self._bank.observe(np.asarray(state, dtype=np.float64),
+                                              position, d))
 
     # -- control ------------------------------------------------------------------------------
 
-    @staticmethod
-    def _tightness(g: Game, state: NDArray[np.float64]) -> tuple[float, bool, float, float]:
-        """Order of the bank at a state, tightest first: by bound; at equal bound (learned sets
-        all have the prior's bound beyond the data) a current game before a retired coarse
-        plan, then the smaller certified time at the state, then the newer game."""
-        return (g.bound, g.retired, float(g.planner.time_to_goal(state)), -g.created)
-
     def _select(self, state: NDArray[np.float64]) -> Game:
         """Switches down to the tightest converged valid game that covers the state."""
-        active = self._active
-        here = self._tightness(active, state)
-        tighter = [
-            (key, g)
-            for g in self._games
-            if g is not active
-            and not g.falsified
-            and g.converged(self.max_samples)
-            and bool(g.planner.in_kernel(state))
-            and (key := self._tightness(g, state)) < here
-        ]
-        if tighter:
-            best = min(tighter, key=lambda item: item[0])[1]
-            self.events.append({"event": "switch", "from": active.bound, "to": best.bound,
-                                "samples": best.samples})
-            self._active = best
+        self.events.extend(self._bank.select(state))
         return self._active
 
     def select(self, state: ArrayLike) -> float:
@@ -436,7 +485,8 @@ class AnytimeController:
         return game.planner.control(x)
 
     def certifying(self, state: ArrayLike) -> list[dict[str, Any]]:
-        """The usable games that certify ``state`` (a finite time to goal there).
+        """The usable games that certify ``state`` (a finite time to goal there) under the
+        controller's guarantee: under ``"prior"`` the prior games only.
 
         A game is usable when it has completed an epoch and is not falsified.
 
@@ -449,16 +499,19 @@ class AnytimeController:
         list of dict
             ``bound``, ``kind``, ``samples`` and ``time_to_goal`` of each, most
             conservative first; empty when no usable game certifies the state.
+
+        Raises
+        ------
+        DimensionError
+            A state of the wrong length.
         """
         x = np.asarray(state, dtype=np.float64)
+        found = dict(self._bank.certifying(x, self.guarantee))
         out = []
         for g in sorted(self._games, key=lambda g: (g.kind != "prior", -g.bound)):
-            if g.samples == 0 or g.falsified:
-                continue
-            t = float(g.planner.time_to_goal(x))
-            if math.isfinite(t):
+            if g.index in found:
                 out.append({"bound": g.bound, "kind": g.kind, "samples": g.samples,
-                            "time_to_goal": t})
+                            "time_to_goal": float(found[g.index])})
         return out
 
     def why_uncertified(self, state: ArrayLike) -> str | None:
@@ -476,7 +529,8 @@ class AnytimeController:
         x = np.asarray(state, dtype=np.float64)
         if self.certifying(x):
             return None
-        solved = [g for g in self._games if g.samples > 0 and not g.falsified]
+        solved = [g for g in self._games if g.samples > 0 and not g.falsified
+                  and (self.guarantee == "confidence" or g.kind == "prior")]
         if not solved:
             return "no game is solved yet: call advance() first"
         if not bool(self.world.is_free(x[None, : self._position_dim])[0]):
@@ -489,32 +543,39 @@ class AnytimeController:
                 f"even at the full budget of {self.max_samples} samples; the start may lie "
                 "outside the capture basin of the prior game (a larger max_samples can "
                 "still certify states near the basin's edge)")
-        return (f"the start {x.tolist()} is outside the capture basin of every usable game "
+        which = ("prior game (the guarantee 'prior' rests on them alone)"
+                 if self.guarantee == "prior" else "usable game")
+        return (f"the start {x.tolist()} is outside the capture basin of every {which} "
                 f"({tried}): {hint}")
 
     def drive(
         self, start: ArrayLike, disturbance: Any = None, *, allow_uncertified: bool = False,
         **timing: Any,
     ) -> _core.Rollout:
-        """One closed-loop run with the switching and fallback rules applied online.
+        """One closed-loop run under the controller's guarantee, with the switching and
+        fallback rules applied online.
 
-        The run starts only from a state that a usable game certifies (a finite
-        ``time_to_goal``). The residual of each sensor sample is checked as soon as
-        the next one arrives; the run's residuals are added to the data at the end.
-        Where the game in use certifies no input at a state (``time_to_goal`` is
-        ``inf``, which can happen between certified states), the last certified
-        input is held until the step it was certified for has elapsed, as
-        :meth:`Planner.rollout` does.
+        The run starts only from a state that a usable game certifies under the
+        guarantee (a finite ``time_to_goal``; under ``"prior"`` a prior game). At every
+        control period the bank's pilot (in the native core) applies the switching
+        rule, the game in use's feedback with the held-input rule of
+        :meth:`Planner.rollout` (where the game certifies no input at a state, the last
+        certified input is held until its step has elapsed) and, under ``"prior"``
+        whenever the game in use is a learned one, the safety filter over the prior
+        game (:class:`SafetyFilter`, with the prior's guaranteed time at the start as
+        its budget). The residual of each sensor sample is checked as soon as the next
+        one arrives (a residual outside the game in use's set falsifies it and the bank
+        falls back); the run's residuals are added to the data at the end.
 
         Parameters
         ----------
         start : array_like, shape (state_dim,)
             A free start state inside the capture basin of a usable game.
-        disturbance : None, UniformField, VortexField, GridField or callable
+        disturbance : None, UniformField, VortexField, GridField, Adversary or callable
             The true disturbance (see :func:`safeplan.simulate`).
         allow_uncertified : bool, default False
-            Fly from an uncertified start anyway (the feedback is then a best
-            effort); the result's :attr:`Rollout.certified` is ``False``.
+            Fly from an uncertified start anyway (the feedback of the game in use, a best
+            effort, unfiltered); the result's :attr:`Rollout.certified` is ``False``.
         **timing
             ``dt_secs``, ``control_period_secs``, ``sensor_period_secs`` and
             ``max_time_secs`` as in :meth:`Planner.rollout`.
@@ -522,7 +583,11 @@ class AnytimeController:
         Returns
         -------
         Rollout
-            The run; its residuals have been added to the data.
+            The run, with :attr:`Rollout.guarantee` the guarantee it flew under and
+            :attr:`Rollout.certified_time` the time that guarantee claimed at the start
+            (a reached run slower than it is a failed claim); its residuals have been
+            added to the data. :attr:`last_interventions` counts the control periods at
+            which the filter replaced the game's input.
 
         Raises
         ------
@@ -533,42 +598,54 @@ class AnytimeController:
             Before the prior game has completed its first epoch.
         """
         x0 = np.asarray(start, dtype=np.float64)
-        if self._games[0].samples == 0 and not any(g.samples for g in self._games):
+        if not any(g.samples for g in self._games):
             raise NotFittedError("no game is solved yet: call advance() first")
         reason = self.why_uncertified(x0)
         if reason is not None and not allow_uncertified:
             raise UncertifiedStartError(f"{reason}; pass allow_uncertified=True to fly it anyway")
-        if reason is not None:
-            self.events.append({"event": "uncertified_start", "start": x0.tolist(),
-                                "reason": reason})
-        else:
-            self._select(x0)
-            if not math.isfinite(float(self._active.planner.time_to_goal(x0))):
-                # The game in use does not certify the start: the most conservative that does.
-                best = next(g for g in sorted(self._games, key=lambda g: (g.kind != "prior",
-                                                                         -g.bound))
-                            if g.samples and not g.falsified
-                            and math.isfinite(float(g.planner.time_to_goal(x0))))
-                self.events.append({"event": "switch", "from": self._active.bound,
-                                    "to": best.bound, "samples": best.samples})
-                self._active = best
         history: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = []
-        hold = _core.HoldRule()
 
-        def policy(t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        def check(t: float, x: NDArray[np.float64]) -> None:
             if len(history) >= 2:
                 (t0, x0, u0), (t1, x1, u1) = history[-2], history[-1]
                 _, d = residuals([t0, t1, t], [x0, x1, x], [u0, u1, u1], self.dynamics)
-                p = x1[: self._position_dim]
-                self._check(p, d[0], x)
-            u = np.asarray(self.control(x), dtype=np.float64)
-            planner = self._active.planner
-            u = hold.apply(t, planner.time_to_goal(x), u, planner.step_secs or 0.0)
-            history.append((t, x.copy(), u))
-            return u
+                self._check(x1[: self._position_dim], d[0], x)
+
+        self.last_interventions = 0
+        if reason is not None:
+            self.events.append({"event": "uncertified_start", "start": x0.tolist(),
+                                "reason": reason})
+            hold = _core.HoldRule()
+            guaranteed = math.inf
+
+            def policy(t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
+                check(t, x)
+                u = np.asarray(self.control(x), dtype=np.float64)
+                planner = self._active.planner
+                u = hold.apply(t, planner.time_to_goal(x), u, planner.step_secs or 0.0)
+                history.append((t, x.copy(), u))
+                return u
+        else:
+            self._select(x0)
+            period = timing.get("control_period_secs")
+            if period is None:
+                period = 0.5 * float(self._active.planner.step_secs or 0.0)
+            guaranteed = self._bank.start_run(x0, self.guarantee, period)
+            self.events.extend(self._bank.run_events())
+            timing = {**timing, "control_period_secs": period}
+
+            def policy(t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
+                check(t, x)
+                u, _ = self._bank.run_control(t, x)
+                self.events.extend(self._bank.run_events())
+                history.append((t, x.copy(), u))
+                return u
 
         planner = self._active.planner
         run = _core.simulate(planner, x0, disturbance, controller=policy, **timing)
+        if reason is None:
+            self.last_interventions = int(self._bank.run_interventions)
+        run = run._flown_under(self.guarantee, guaranteed)
         self.observe_rollout(run)
         return run
 
@@ -640,9 +717,8 @@ class AnytimeController:
         ):
             # The coarse plan in use is never solved further (control reads it meanwhile):
             # a refined copy on the same samples takes over once converged.
-            prior.retired = True
-            self._games.append(Game(prior.bound, "prior", prior.planner.derive(
-                disturbance_bound=prior.bound)))
+            self._bank.retire(prior.index)
+            self._add("prior", prior.planner.derive(disturbance_bound=prior.bound))
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
@@ -688,13 +764,19 @@ class AnytimeController:
         return {"bank": self.bank, "active_bound": self.active_bound,
                 "fitting": self._fit is not None, "certified": certified}
 
-    @staticmethod
-    def _solve(game: Game, target: int, deadline: float) -> None:
+    def _solve(self, game: Game, target: int, deadline: float) -> None:
         """Solves ``game`` towards ``target`` samples until ``deadline`` (monotonic)."""
         budget = None if math.isinf(deadline) else max(0.0, deadline - time.monotonic())
         report = game.planner.solve(max_samples=target, time_limit_secs=budget)
-        game.status = report.status
-        game.samples = report.samples
+        self._bank.solved(game.index, report.status, report.samples)
+
+    def _add(self, kind: str, planner: _core.Planner,
+             boxes: _core.DisturbanceBoxes | None = None) -> Game:
+        """Adds a game to the bank (which refuses a set looser than the prior)."""
+        index = self._bank.add(kind, planner)
+        game = Game(self._bank, index, kind, planner, boxes)
+        self._games.append(game)
+        return game
 
     def _start_fit(self) -> None:
         x, y = self.data()
@@ -747,17 +829,15 @@ class AnytimeController:
             parent = min((g for g in valid if g.bound >= r and g.boxes is None),
                          key=lambda g: (g.bound, -g.samples))
             planner = parent.planner.derive(disturbance_bound=r)
-            self._games.append(Game(r, "ball", planner))
+            self._add("ball", planner)
         else:
             # The learned set: box ∩ prior ball where data cover, the prior ball elsewhere.
             _, _, covered = est.disturbance_boxes(nodes, R, self.alpha)
             if not covered.any():
                 return
             boxes = est.disturbance_field(lo, hi, (SET_GRID,) * len(lo), R, self.alpha)
-            bound = float(boxes.sup_norm)
             base = max((g for g in valid if g.kind == "prior"), key=lambda g: g.samples)
-            self._games.append(Game(bound, "boxes", base.planner.derive(disturbance=boxes),
-                                    boxes=boxes))
+            self._add("boxes", base.planner.derive(disturbance=boxes), boxes)
         self.events.append({"event": "added", "bound": self._games[-1].bound,
                             "kind": self._games[-1].kind})
 

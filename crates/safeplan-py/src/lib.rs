@@ -1,6 +1,7 @@
 //! Python bindings of safeplan: conversion and glue only; the algorithms live in safeplan-core.
 
 mod adversary;
+mod controller;
 mod convert;
 mod disturbance;
 mod dynamics;
@@ -50,6 +51,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<adversary::PyAdversary>()?;
     m.add_class::<feedback::PyHoldRule>()?;
     m.add_class::<disturbance::PyDisturbanceBoxes>()?;
+    m.add_class::<controller::PySafetyFilter>()?;
+    m.add_class::<controller::PyGameSet>()?;
+    m.add_class::<controller::PyBank>()?;
     m.add_class::<estimator::PyLssvm>()?;
     m.add_function(wrap_pyfunction!(estimator::_lssvm_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;

@@ -739,7 +739,7 @@ impl PyPlanner {
         let inner = &self.inner;
         let starts = if allow_uncertified { Starts::Any } else { Starts::Certified };
         let rollout = py.detach(|| rollout(inner, &start, &disturbance, &settings, starts)).py()?;
-        Ok(PyRollout { rollout, state_dim: dim, control_dim: self.inner.problem().dynamics.control_dim() })
+        Ok(PyRollout { rollout, state_dim: dim, control_dim: self.inner.problem().dynamics.control_dim(), guarantee: None })
     }
 
     /// A planner for the same problem and samples against another disturbance set.

@@ -237,6 +237,8 @@ pub struct PyRollout {
     pub(crate) rollout: Rollout,
     pub(crate) state_dim: usize,
     pub(crate) control_dim: usize,
+    /// The guarantee of a run of the learning loop (`None`: a planner's own certificate).
+    pub(crate) guarantee: Option<&'static str>,
 }
 
 #[pymethods]
@@ -299,21 +301,62 @@ impl PyRollout {
     }
 
     /// The planner's ``time_to_goal`` at the start in seconds; ``inf`` if it certifies none.
+    ///
+    /// For a run of :meth:`AnytimeController.drive`, the time it guaranteed under
+    /// :attr:`guarantee`. A reached run with ``time_to_goal`` above it is a failed claim.
     #[getter]
     fn certified_time(&self) -> f64 {
         self.rollout.certified_time
     }
 
+    /// The guarantee the run flew under: ``"prior"`` or ``"confidence"`` for runs of
+    /// :meth:`AnytimeController.drive`, ``None`` for runs of a planner's own feedback
+    /// (whose certificate is the planner's).
+    #[getter]
+    fn guarantee(&self) -> Option<&'static str> {
+        self.guarantee
+    }
+
+    /// A copy recording the guarantee it flew under and the time that guarantee claimed
+    /// (what :meth:`AnytimeController.drive` returns).
+    ///
+    /// Parameters
+    /// ----------
+    /// guarantee : {"prior", "confidence"}
+    /// guaranteed_time : float
+    ///     Seconds (``inf`` for an uncertified start).
+    ///
+    /// Returns
+    /// -------
+    /// Rollout
+    ///     With :attr:`certified` ``guaranteed_time < inf``.
+    ///
+    /// Raises
+    /// ------
+    /// InvalidParameterError
+    ///     An unknown guarantee, or a time that is NaN or negative.
+    fn _flown_under(&self, guarantee: &str, guaranteed_time: f64) -> PyResult<PyRollout> {
+        let name = safeplan_core::controller::Guarantee::parse(guarantee).py()?.name();
+        if guaranteed_time.is_nan() || guaranteed_time < 0.0 {
+            return Err(crate::errors::InvalidParameterError::new_err(format!("guaranteed_time must be ≥ 0, got {guaranteed_time}")));
+        }
+        let mut rollout = self.rollout.clone();
+        rollout.certified = guaranteed_time.is_finite();
+        rollout.certified_time = guaranteed_time;
+        Ok(PyRollout { rollout, state_dim: self.state_dim, control_dim: self.control_dim, guarantee: Some(name) })
+    }
+
     fn __repr__(&self) -> String {
         let r = &self.rollout;
         format!(
-            "Rollout(reached={}, collided={}, exited={}, time_to_goal={}, min_clearance={}, certified={}, states={})",
+            "Rollout(reached={}, collided={}, exited={}, time_to_goal={}, min_clearance={}, certified={}{}, states={})",
             py_bool(r.reached),
             py_bool(r.collided),
             py_bool(r.exited),
             py_float_sig(r.time_to_goal, 4),
             py_float_sig(r.min_clearance, 4),
             py_bool(r.certified),
+            self.guarantee.map(|g| format!(", guarantee='{g}'")).unwrap_or_default(),
             shape_str(&[r.times.len(), self.state_dim])
         )
     }

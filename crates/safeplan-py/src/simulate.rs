@@ -22,7 +22,7 @@ const ROLLOUT_CHUNK: usize = 32;
 
 fn rollout_object(planner: &Planner, rollout: Rollout) -> PyRollout {
     let p = planner.problem();
-    PyRollout { rollout, state_dim: p.state_dim(), control_dim: p.dynamics.control_dim() }
+    PyRollout { rollout, state_dim: p.state_dim(), control_dim: p.dynamics.control_dim(), guarantee: None }
 }
 
 /// One closed-loop run in ``planner``'s problem (the engine of :func:`safeplan.simulate`).

@@ -130,11 +130,13 @@ def run_scenario(
     s = scenario
     sup = true_bound(s.field, s.world)
     # The episodes fly the paper's mode, a global learned ball, which holds only where the data
-    # cover the states flown (the route, here); the sound learned sets are the controller's
-    # default (sets="boxes").
+    # cover the states flown (the route, here), under the paper's guarantee ("confidence": the
+    # learned game flown unfiltered, its own time claimed); the sound learned sets and the
+    # prior guarantee (the safety filter over the prior game) are the controller's defaults.
     controller = AnytimeController(
         s.world, s.dynamics, s.goal, conservative_bound=s.conservative_bound,
-        max_samples=s.max_samples, alpha=s.alpha, sets="ball", seed=s.seed, **s.planner_options,
+        max_samples=s.max_samples, alpha=s.alpha, sets="ball", guarantee="confidence",
+        seed=s.seed, **s.planner_options,
     )
     episodes: list[dict[str, Any]] = []
     runs: list[_core.Rollout] = []
@@ -162,8 +164,8 @@ def run_scenario(
             events_before = len(controller.events)
             bound = controller.active_bound
             planner = controller.active_planner
-            guaranteed = float(planner.time_to_goal(start))
             run = controller.drive(start, s.field)
+            guaranteed = float(run.certified_time)  # what the run's guarantee claimed
             fallbacks = sum(e["event"] == "fallback" for e in controller.events[events_before:])
             used = [bound] + [e["to"] for e in controller.events[events_before:]
                               if e["event"] in ("switch", "fallback")]
@@ -179,6 +181,7 @@ def run_scenario(
                 "collided": bool(run.collided),
                 "exited": bool(run.exited),
                 "time_to_goal": _number(run.time_to_goal),
+                "guarantee": run.guarantee,
                 "guaranteed_time": _number(guaranteed),
                 "min_clearance": float(run.min_clearance),
                 "fallbacks": int(fallbacks),
