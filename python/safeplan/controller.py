@@ -471,7 +471,9 @@ class AnytimeController:
         -------
         ndarray of shape (control_dim,)
             The game's robust feedback (:meth:`Planner.control`); hold it for at most the
-            game's step.
+            game's step. It is not filtered (the filter needs the run's time and held
+            inputs): under ``"prior"`` fly with :meth:`drive`, or pass it through a
+            :class:`SafetyFilter` over the prior game.
 
         Raises
         ------
