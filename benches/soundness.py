@@ -11,7 +11,8 @@ switching, random piecewise-constant fields, and the planner's own gradient adve
 A certified start *fails* when its run does not reach the goal (collision, exit or
 time-out); its time is *exceeded* when the flown time is above the certified time. The script
 prints, per system and world, the kernel share (free random states certified), the failures
-per adversary, and the largest flown / certified time ratio::
+per adversary, how many runs exceeded their certified time, and the largest flown / certified
+time ratio and excess (in seconds and in steps ``h``)::
 
     python benches/soundness.py                      # all systems, both worlds
     python benches/soundness.py --systems unicycle --worlds a --starts 50
@@ -91,6 +92,7 @@ def run(system: str, world_name: str, starts_count: int, n: int | None,
     for adversary in sp.adversaries(planner):
         mc = sp.monte_carlo(planner, starts, adversary)
         ratio = mc.time_to_goal[mc.reached] / certified[mc.reached]
+        excess = mc.time_to_goal[mc.reached] - certified[mc.reached]
         rows.append({
             "adversary": adversary.name,
             "runs": mc.runs,
@@ -99,6 +101,7 @@ def run(system: str, world_name: str, starts_count: int, n: int | None,
             "exits": int(mc.exited.sum()),
             "max_time_ratio": float(ratio.max()) if len(ratio) else float("nan"),
             "exceeded": int((ratio > 1.0).sum()),
+            "max_excess_secs": float(excess.max()) if len(excess) else float("nan"),
         })
     return {
         "system": system, "world": world_name, "samples": n, "bound": bound,
@@ -106,6 +109,8 @@ def run(system: str, world_name: str, starts_count: int, n: int | None,
         "starts": len(starts), "adversaries": rows,
         "runs": sum(r["runs"] for r in rows), "failures": sum(r["failures"] for r in rows),
         "max_time_ratio": max(r["max_time_ratio"] for r in rows),
+        "exceeded": sum(r["exceeded"] for r in rows),
+        "max_excess_secs": max(r["max_excess_secs"] for r in rows),
     }
 
 
@@ -121,16 +126,18 @@ def main() -> None:
     args = ap.parse_args()
     options = parse_options(args.option)
     results = []
-    print("| system | world | n | h s | kernel share | certified runs | failures | "
-          "max flown/certified |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    print("| system | world | n | h s | kernel share | certified runs | failures | exceeded | "
+          "max flown/certified | max flown − certified s (in h) | solve s |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for system in args.systems:
         for world in args.worlds:
             r = run(system, world, args.starts, args.n, options)
             results.append(r)
             print(f"| {system} | {world} | {r['samples']} | {r['step_secs']:.3f} | "
-                  f"{r['kernel_share']:.3f} | {r['runs']} | {r['failures']} | "
-                  f"{r['max_time_ratio']:.3f} |", flush=True)
+                  f"{r['kernel_share']:.3f} | {r['runs']} | {r['failures']} | {r['exceeded']} | "
+                  f"{r['max_time_ratio']:.3f} | {r['max_excess_secs']:.3f} "
+                  f"({r['max_excess_secs'] / r['step_secs']:.2f} h) | {r['solve_secs']:.1f} |",
+                  flush=True)
             for a in r["adversaries"]:
                 if a["failures"]:
                     print(f"    {a['adversary']}: {a['failures']} of {a['runs']} failed "

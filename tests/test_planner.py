@@ -784,8 +784,6 @@ BAD_INPUT = [
      sp.InvalidParameterError, "option nearest_candidates"),
     ("guard-igame", _planner(scheme="igame", nearest_candidates=3),
      sp.InvalidParameterError, "nearest_candidates: guards the 'nearest' scheme only"),
-    ("guard-knuth", _planner(nearest_candidates=3, solver="knuth"),
-     sp.InvalidParameterError, "Knuth's algorithm needs a min rule; nearest_candidates > 1"),
     ("guard-patching", _planner(nearest_candidates=3, rebuild_growth=2.0),
      sp.InvalidParameterError, "patching .* use nearest_candidates = 1"),
     ("max-sweeps-0", _planner(max_sweeps=0),

@@ -243,8 +243,8 @@ def test_closed_loop_against_the_adversary(bench):
     ("nearest", ("knuth", "sweeps")),
     ("igame", ("knuth", "sweeps")),
     ("barycentric", ("auto", "sweeps")),
-    # Knuth's pass on the max rule, then sweeps down, against sweeps from T = inf.
-    ("guarded", ("auto", "sweeps")),
+    # The guarded rule is the max over its candidates: Knuth's pass solves it exactly.
+    ("guarded", ("knuth", "sweeps")),
 ])
 def test_solvers_agree(bench, scheme, solvers):
     # Five epochs (500 growing to 2000 samples), so the later epochs' solves are compared too;
@@ -265,7 +265,7 @@ def test_solvers_agree(bench, scheme, solvers):
     assert ra.epochs == rb.epochs == 5
     assert ra.residual == rb.residual == 0.0
     # The solver option is in effect: Knuth counts one pass per epoch, sweeps many (measured
-    # 63-80 nearest, 24-36 igame); barycentric's and the guarded rule's "auto" are sweeps.
+    # 63-80 nearest, 24-36 igame); barycentric's "auto" is sweeps.
     if solvers[0] == "knuth":
         assert ra.sweeps == ra.epochs
     assert rb.sweeps > 2 * rb.epochs

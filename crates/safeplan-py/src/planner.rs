@@ -251,8 +251,8 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///         equal solve time rebuilding was measured more accurate (BENCHMARKS.md).
 ///     nearest_candidates : int or None, default None
 ///         With ``"nearest"``, how many nearest samples visible from a successor point guard
-///         its value: the successor is worth its nearest visible sample's value, and is
-///         unreachable if any of these samples is. ``None`` picks by the state's dimension: 1
+///         its value: the successor is worth the largest value of these samples (so it is
+///         unreachable if any of them is). ``None`` picks by the state's dimension: 1
 ///         (the nearest alone) for 2-D states, 3 above (1 with ``rebuild_growth > 1``, which
 ///         patches the nearest sample alone). Beyond 2-D the samples are sparse, and the
 ///         nearest sample of a successor is often a safer state a little farther away: against
@@ -260,9 +260,10 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///         failed 5 runs unguarded and none guarded by 3, the planar double integrator none
 ///         guarded by 3 (its successors that cannot brake before a wall are lost whatever the
 ///         guard); in 2-D a guard only adds false negatives at the kernel boundary
-///         (BENCHMARKS.md). In ``[1, 64]``;
-///         above 1 it is solved by sweeps (not ``solver="knuth"``) and needs ``rebuild_growth =
-///         1``.
+///         (BENCHMARKS.md). The largest value, not the nearest sample's: with the nearest's
+///         the 3-D unicycle's values were optimistic and stopped improving with more samples;
+///         with the largest they are conservative and converge, with the same capture basin.
+///         In ``[1, 64]``; above 1 it needs ``rebuild_growth = 1``.
 ///     min_inputs : int, default 8
 ///         Fewest inputs in ``U_n``, ``>= 2``.
 ///     max_inputs : int, default 32

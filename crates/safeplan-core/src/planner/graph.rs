@@ -36,8 +36,8 @@ pub struct Graph {
     pub hits: Vec<f64>,
     /// Whether branches are weighted stencils (`κ + Σ w T(y)`) rather than minima.
     pub interpolating: bool,
-    /// Whether a branch is the guarded nearest rule: `κ + T(y₁)` for its first candidate (the
-    /// nearest visible sample) if every candidate is reachable, else ∞.
+    /// Whether a branch is the guarded nearest rule: `κ + max_j T(y_j)` over its candidates
+    /// (the nearest visible samples), ∞ if any is unreachable.
     pub guarded: bool,
     /// Weights parallel to `candidates` when interpolating (0 for hits).
     pub weights: Vec<f64>,
@@ -294,7 +294,7 @@ impl Graph {
                 None => f64::INFINITY,
                 // A branch is one motion: a hit, or sampled candidates only.
                 Some(&c) if c & HIT != 0 => self.hits[(c & !HIT) as usize],
-                Some(&c) => guarded_value(self.kappa, t[c as usize], self.candidates[s..e].iter().map(|&y| t[y as usize])),
+                Some(_) => guarded_value(self.kappa, self.candidates[s..e].iter().map(|&y| t[y as usize])),
             };
         }
         let mut best_t = f64::INFINITY;
@@ -309,9 +309,15 @@ impl Graph {
         best_hit.min(self.kappa + best_t)
     }
 
-    /// Whether Knuth's pass gives only an upper bound (the max over a branch's candidates),
+    /// Whether Knuth's pass gives only an upper bound (the max over a stencil's vertices),
     /// from which sweeps descend to the fixed point.
     pub fn needs_descent(&self) -> bool {
+        self.interpolating
+    }
+
+    /// Whether a branch resolves on its last settled candidate (a max, as the guarded rule and
+    /// Knuth's upper bound of a stencil) rather than on its first (a min).
+    pub fn resolves_on_last(&self) -> bool {
         self.interpolating || self.guarded
     }
 
@@ -430,14 +436,14 @@ impl Graph {
     }
 }
 
-/// The guarded nearest rule: `κ + nearest` if every guard value is finite, else ∞.
+/// The guarded nearest rule: `κ` plus the largest of the guard values (∞ if any is ∞). The
+/// largest, not the nearest's: beyond 2-D the samples are sparse, and the nearest sample of a
+/// successor is often a faster state a little off it, so the min over inputs seeks such errors;
+/// the max is an upper bound of the values around the end state, and a min-max rule that
+/// Knuth's pass solves exactly.
 #[inline]
-pub fn guarded_value(kappa: f64, nearest: f64, mut guards: impl Iterator<Item = f64>) -> f64 {
-    if guards.all(f64::is_finite) {
-        kappa + nearest
-    } else {
-        f64::INFINITY
-    }
+pub fn guarded_value(kappa: f64, guards: impl Iterator<Item = f64>) -> f64 {
+    kappa + guards.fold(f64::NEG_INFINITY, f64::max)
 }
 
 pub(crate) fn set_bit(words: &mut [u64], b: usize, on: bool) {
@@ -445,5 +451,16 @@ pub(crate) fn set_bit(words: &mut [u64], b: usize, on: bool) {
         words[b / 64] |= 1 << (b % 64);
     } else {
         words[b / 64] &= !(1 << (b % 64));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::guarded_value;
+
+    #[test]
+    fn guarded_value_is_kappa_plus_the_largest_guard() {
+        assert_eq!(guarded_value(0.1, [0.5, 0.9, 0.7].into_iter()), 0.1 + 0.9);
+        assert_eq!(guarded_value(0.1, [0.5, f64::INFINITY].into_iter()), f64::INFINITY);
     }
 }

@@ -114,8 +114,8 @@ pub struct PlannerSettings {
     pub scheme: Scheme,
     /// State sampler (default Halton: low dispersion).
     pub sampler: SamplerKind,
-    /// Fixed-point solver (default auto: Knuth for the min rules, sweeps for interpolation and
-    /// the guarded nearest rule).
+    /// Fixed-point solver (default auto: Knuth for the nearest rules, guarded or not, and the
+    /// paper's; sweeps from Knuth's upper bound for interpolation).
     pub solver: SolverKind,
     /// Time-step exponent θ > 0 in `h = (L / v) (ζ / L)^{1/(1+θ)}` (default 0.5), with `ζ` the
     /// dispersion bound in the state metric, `L` the workspace's largest side and `v` the
@@ -140,17 +140,20 @@ pub struct PlannerSettings {
     /// accurate (BENCHMARKS.md, "Incremental growth"), hence the default.
     pub rebuild_growth: f64,
     /// Nearest rule: how many nearest samples visible from a successor point guard its value.
-    /// The successor is worth its nearest visible sample's value, and is unreachable if any of
-    /// the `k` nearest visible samples is. `None` (the default) picks by the state's dimension
+    /// The successor is worth the largest value of its `k` nearest visible samples (so it is
+    /// unreachable if any of them is). `None` (the default) picks by the state's dimension
     /// when the problem is built ([`PlannerSettings::default_nearest_candidates`]; 1 when
     /// patching, which re-targets the nearest sample alone).
     /// Why: in 4-D the samples are sparse (dispersion 0.30 at 8000 samples) and the nearest
     /// sample of a successor that cannot stop before a wall is often a slower one a little
     /// farther away, so the min over the inputs picks such errors and the kernel claims states
     /// that are not safe; in 2-D the guard costs false negatives near the kernel boundary
-    /// without curing anything (BENCHMARKS.md, "Higher dimensions"). With `k > 1` the value
-    /// is no longer a min over settled values, so Knuth's pass gives an upper bound (the max
-    /// over the `k`) from which sweeps descend; not with patching (`rebuild_growth > 1`).
+    /// without curing anything (BENCHMARKS.md, "Higher dimensions"). The largest rather than
+    /// the nearest's value: with the nearest's, the 3-D unicycle's values were optimistic
+    /// (mean `T − T*` −0.004 to −0.013 s against hj-reachability) and did not converge with n,
+    /// and certified times were exceeded more often; with the largest they are conservative
+    /// and fall with n, the capture basin is the same, and Knuth's pass solves the rule exactly
+    /// (BENCHMARKS.md, "Higher dimensions"). Not with patching (`rebuild_growth > 1`).
     pub nearest_candidates: Option<usize>,
     /// Fewest inputs in `U_n` (default 8).
     pub min_inputs: usize,
@@ -355,12 +358,6 @@ impl PlannerSettings {
                     "patching (rebuild_growth > 1) re-targets the nearest sample only: use nearest_candidates = 1 with it",
                 ));
             }
-            if k > 1 && self.solver == SolverKind::Knuth {
-                return Err(Error::invalid(
-                    "solver",
-                    "Knuth's algorithm needs a min rule; nearest_candidates > 1 is solved by sweeps ('auto' or 'sweeps')",
-                ));
-            }
         }
         if self.min_inputs < 2 || self.max_inputs < self.min_inputs || self.max_inputs > 4096 {
             return Err(Error::invalid(
@@ -403,7 +400,7 @@ impl PlannerSettings {
 
     /// The solver actually used.
     pub fn solver_used(&self) -> SolverKind {
-        match (self.solver, self.scheme.interpolates() || self.guarded()) {
+        match (self.solver, self.scheme.interpolates()) {
             (SolverKind::Auto, true) => SolverKind::Sweeps,
             (SolverKind::Auto, false) => SolverKind::Knuth,
             (s, _) => s,

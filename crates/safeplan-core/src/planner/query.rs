@@ -38,7 +38,7 @@ impl Planner {
                 Outcome::Dead => f64::INFINITY,
                 Outcome::Hit(c) => c,
                 Outcome::Candidates if weights.is_empty() && guarded => {
-                    guarded_value(kappa, sol.values[cands[0] as usize], cands.iter().map(|&y| sol.values[y as usize]))
+                    guarded_value(kappa, cands.iter().map(|&y| sol.values[y as usize]))
                 }
                 Outcome::Candidates if weights.is_empty() => {
                     kappa + cands.iter().map(|&y| sol.values[y as usize]).fold(f64::INFINITY, f64::min)

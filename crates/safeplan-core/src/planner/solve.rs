@@ -42,8 +42,8 @@ pub enum Solver {
     Knuth(Box<Knuth>),
     /// Jacobi sweeps.
     Sweeps(Sweeps),
-    /// Interpolation and the guarded nearest rule: Knuth's pass on the max-vertex rule for an
-    /// upper bound with the right capture basin, then sweeps descending from it.
+    /// Interpolation: Knuth's pass on the max-vertex rule for an upper bound with the right
+    /// capture basin, then sweeps descending from it.
     Bounded(Box<Knuth>, Option<Sweeps>, usize),
 }
 
@@ -185,9 +185,10 @@ impl Sweeps {
 
 /// Knuth's algorithm on the AND/OR graph.
 ///
-/// On an interpolating or guarded graph it solves the *max-vertex* rule (`κ + max_j T(y_j)`, a
-/// superior function), an upper bound of the rule with the same unreachable set, from which
-/// sweeps then descend.
+/// A guarded branch is the max over its candidates and resolves when the last of them settles:
+/// the pass solves the guarded rule exactly. On an interpolating graph it solves the same
+/// *max-vertex* rule (`κ + max_j T(y_j)`, a superior function), an upper bound of the stencil
+/// rule with the same unreachable set, from which sweeps then descend.
 ///
 /// Nodes are settled in increasing `T`. A branch's value is `min(hit cost, κ + T(y))` for the
 /// first settled candidate y (later ones are larger). A node's tentative value combines its
@@ -256,7 +257,7 @@ impl Knuth {
                         // A min rule resolves on its first settled candidate; a stencil or a
                         // guarded branch, read as the max over its candidates (an upper bound),
                         // on its last.
-                        if !graph.needs_descent() {
+                        if !graph.resolves_on_last() {
                             self.branch_pending[b] = self.branch_pending[b].min(1);
                         }
                     }
