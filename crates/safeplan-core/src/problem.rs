@@ -183,15 +183,23 @@ impl Problem {
     /// one conservatively. The planner treats such successors as lost, which the values of
     /// nearest samples a dispersion away need not reveal.
     pub fn cannot_stop(&self, x: &[f64]) -> bool {
+        self.cannot_stop_clear_by(x, 0.0)
+    }
+
+    /// [`Problem::cannot_stop`] given a lower bound of `x`'s clearance (which the successor rule
+    /// knows from its collision checks): when it exceeds every stopping distance, no obstacle is
+    /// projected on.
+    pub fn cannot_stop_clear_by(&self, x: &[f64], clearance_at_least: f64) -> bool {
         if self.max_stopping_distance <= 0.0 {
             return false;
         }
         let pd = self.position_dim();
         let p = &x[..pd];
-        let goal_gap = self.goal.distance(p);
-        self.world.any_barrier(p, self.max_stopping_distance, |toward, clearance| {
+        let mut goal_gap = None;
+        let near_obstacles = clearance_at_least < self.max_stopping_distance;
+        self.world.any_barrier(p, self.max_stopping_distance, near_obstacles, |toward, clearance| {
             let (distance, secs) = self.dynamics.stopping(x, toward, self.disturbance_norm);
-            clearance < distance && goal_gap > self.position_speed_bound * secs
+            clearance < distance && *goal_gap.get_or_insert_with(|| self.goal.distance(p)) > self.position_speed_bound * secs
         })
     }
 

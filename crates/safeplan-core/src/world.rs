@@ -406,8 +406,10 @@ impl World {
     /// Whether `hit` holds for one of the surfaces the robot at the free position `p` must not
     /// cross: each obstacle nearer than `within` (the unit direction from `p` to its nearest
     /// point, and the clearance there: distance minus the robot radius) and each face of the
-    /// workspace box nearer than `within` (its outward normal and the distance to it).
-    pub fn any_barrier(&self, p: &[f64], within: f64, mut hit: impl FnMut(&[f64], f64) -> bool) -> bool {
+    /// workspace box nearer than `within` (its outward normal and the distance to it). With
+    /// `obstacles` false only the faces are looked at (the caller knows every obstacle is
+    /// farther than `within`).
+    pub fn any_barrier(&self, p: &[f64], within: f64, obstacles: bool, mut hit: impl FnMut(&[f64], f64) -> bool) -> bool {
         let k = self.dim();
         let r = self.spec.robot_radius;
         let mut toward = [0.0; 3];
@@ -421,10 +423,11 @@ impl World {
             }
             hit(&toward[..k], d - r)
         };
-        let near_obstacle = match &self.colliders {
-            Colliders::Two(c) => c.iter().any(|o| o.distance(p) - r < within && obstacle(o.closest_point(p))),
-            Colliders::Three(c) => c.iter().any(|o| o.distance(p) - r < within && obstacle(o.closest_point(p))),
-        };
+        let near_obstacle = obstacles
+            && match &self.colliders {
+                Colliders::Two(c) => c.iter().any(|o| obstacle(o.closest_point(p))),
+                Colliders::Three(c) => c.iter().any(|o| obstacle(o.closest_point(p))),
+            };
         if near_obstacle {
             return true;
         }

@@ -172,10 +172,10 @@ pub fn branch(
     s.end.clear();
     s.end.extend_from_slice(&path[(pieces - 1) * n..pieces * n]);
     problem.wrap(&mut s.end);
-    if problem.cannot_stop(&s.end) {
+    let end_clear = prev_clear.unwrap_or_else(|| problem.world.clearance(&s.end[..pd]));
+    if problem.cannot_stop_clear_by(&s.end, end_clear) {
         return Outcome::Dead;
     }
-    let end_clear = prev_clear.unwrap_or_else(|| problem.world.clearance(&s.end[..pd]));
     targets(problem, settings, params, samples, end_clear, None, s)
 }
 
