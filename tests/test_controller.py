@@ -8,6 +8,7 @@ import pytest
 
 import safeplan as sp
 from checks import raises_documented
+from scenes import jet_through_the_gap, wall_with_gap
 
 START = [0.1, 0.1]
 
@@ -184,28 +185,6 @@ def test_drive_holds_the_certified_input_between_certified_states():
             assert stateless.collided or stateless.exited
             run = c.drive(start)
             assert run.reached and not run.collided and not run.exited
-
-
-def wall_with_gap():
-    """A wall across the square with a gap of 0.12 at mid-height, the goal behind it."""
-    world = sp.World(lower=[0, 0], upper=[1, 1], obstacles=[
-        sp.Box(lower=[0.45, -0.1], upper=[0.55, 0.44]),
-        sp.Box(lower=[0.45, 0.56], upper=[0.55, 1.1]),
-    ])
-    return world, sp.SingleIntegrator(dim=2, max_speed=1.0), sp.Ball(center=[0.85, 0.5],
-                                                                     radius=0.08)
-
-
-def jet_through_the_gap():
-    """0.03 to the right everywhere, but 0.45 across the route in front of the gap."""
-    g = np.linspace(0, 1, 21)
-    x, y = np.meshgrid(g, g, indexing="ij")
-    values = np.zeros((21, 21, 2))
-    values[..., 0] = 0.03
-    jet = (x >= 0.3) & (x <= 0.5) & (y >= 0.3) & (y <= 0.7)
-    values[jet, 0] = 0.0
-    values[jet, 1] = 0.45
-    return sp.GridField([0, 0], [1, 1], values)
 
 
 def test_an_uncertified_start_is_refused_or_refined_never_flown_silently():

@@ -1,0 +1,27 @@
+"""Worlds and true fields shared by the learning-loop test files."""
+
+import numpy as np
+
+import safeplan as sp
+
+
+def wall_with_gap():
+    """A wall across the square with a gap of 0.12 at mid-height, the goal behind it."""
+    world = sp.World(lower=[0, 0], upper=[1, 1], obstacles=[
+        sp.Box(lower=[0.45, -0.1], upper=[0.55, 0.44]),
+        sp.Box(lower=[0.45, 0.56], upper=[0.55, 1.1]),
+    ])
+    return world, sp.SingleIntegrator(dim=2, max_speed=1.0), sp.Ball(center=[0.85, 0.5],
+                                                                     radius=0.08)
+
+
+def jet_through_the_gap():
+    """0.03 to the right everywhere, but 0.45 across the route in front of the gap."""
+    g = np.linspace(0, 1, 21)
+    x, y = np.meshgrid(g, g, indexing="ij")
+    values = np.zeros((21, 21, 2))
+    values[..., 0] = 0.03
+    jet = (x >= 0.3) & (x <= 0.5) & (y >= 0.3) & (y <= 0.7)
+    values[jet, 0] = 0.0
+    values[jet, 1] = 0.45
+    return sp.GridField([0, 0], [1, 1], values)
