@@ -1163,12 +1163,11 @@ class Planner:
             contains the successor, or a vertex is out of sight, as ``"nearest"``.
         solver : {"auto", "knuth", "sweeps"}, default "auto"
             How each epoch's fixed point is computed: ``"knuth"``, Knuth's
-            generalisation of Dijkstra's algorithm (exact, one pass; not for
-            ``"barycentric"`` or a guarded ``"nearest"``); ``"sweeps"``, parallel Jacobi
-            value-iteration sweeps from ``T = inf`` until nothing changes or
-            ``max_sweeps`` is reached (for
-            interpolation and the guard: from the max-vertex rule's exact solution, down
-            to the fixed point);
+            generalisation of Dijkstra's algorithm (exact, one pass, the guarded
+            ``"nearest"`` included; not for ``"barycentric"``); ``"sweeps"``, parallel
+            Jacobi value-iteration sweeps from ``T = inf`` until nothing changes or
+            ``max_sweeps`` is reached (for interpolation: from the max-vertex rule's
+            exact solution, down to the fixed point);
             ``"auto"``, Knuth where it applies, else sweeps. They reach the same fixed
             point.
         sampler : {"halton", "uniform"}, default "halton"

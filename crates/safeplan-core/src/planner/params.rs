@@ -74,7 +74,7 @@ impl Scheme {
 /// How each epoch's fixed point is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum SolverKind {
-    /// Knuth's algorithm where it applies (min rules), sweeps for interpolation.
+    /// Knuth's algorithm where it applies (every rule but interpolation), sweeps for interpolation.
     Auto,
     /// Knuth's generalisation of Dijkstra's algorithm: exact, one pass.
     Knuth,
