@@ -17,6 +17,7 @@ time ratio and excess (in seconds and in steps ``h``)::
     python benches/soundness.py                      # all systems, both worlds
     python benches/soundness.py --systems unicycle --worlds a --starts 50
     python benches/soundness.py --json soundness.json
+    python benches/soundness.py --seed 2           # another draw of starts
     python benches/soundness.py --systems unicycle --option nearest_candidates=1
 """
 
@@ -76,7 +77,7 @@ def kernel_share(planner: sp.Planner, world: sp.World, goal: sp.Ball, seed: int 
 
 
 def run(system: str, world_name: str, starts_count: int, n: int | None,
-        options: dict | None = None) -> dict:
+        options: dict | None = None, seed: int = 1) -> dict:
     make, bound, default_n = SYSTEMS[system]
     n = n or default_n
     world, goal = WORLDS[world_name]()
@@ -86,7 +87,7 @@ def run(system: str, world_name: str, starts_count: int, n: int | None,
     planner.solve(max_samples=n)
     solve_secs = time.perf_counter() - started
     share = kernel_share(planner, world, goal)
-    starts = sp.sample_starts(planner, starts_count, seed=1)
+    starts = sp.sample_starts(planner, starts_count, seed=seed)
     certified = planner.time_to_goal(starts)
     rows = []
     for adversary in sp.adversaries(planner):
@@ -102,6 +103,8 @@ def run(system: str, world_name: str, starts_count: int, n: int | None,
             "max_time_ratio": float(ratio.max()) if len(ratio) else float("nan"),
             "exceeded": int((ratio > 1.0).sum()),
             "max_excess_secs": float(excess.max()) if len(excess) else float("nan"),
+            "failed_starts": starts[~mc.reached].tolist(),
+            "failed_certified": certified[~mc.reached].tolist(),
         })
     return {
         "system": system, "world": world_name, "samples": n, "bound": bound,
@@ -120,6 +123,7 @@ def main() -> None:
     ap.add_argument("--worlds", nargs="+", choices=sorted(WORLDS), default=sorted(WORLDS))
     ap.add_argument("--starts", type=int, default=200)
     ap.add_argument("--n", type=int, default=None, help="samples (default: the system's own)")
+    ap.add_argument("--seed", type=int, default=1, help="seed of the draw of starts")
     ap.add_argument("--json", default=None)
     ap.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
                     help="a Planner keyword option, e.g. --option nearest_candidates=1")
@@ -131,7 +135,7 @@ def main() -> None:
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for system in args.systems:
         for world in args.worlds:
-            r = run(system, world, args.starts, args.n, options)
+            r = run(system, world, args.starts, args.n, options, args.seed)
             results.append(r)
             print(f"| {system} | {world} | {r['samples']} | {r['step_secs']:.3f} | "
                   f"{r['kernel_share']:.3f} | {r['runs']} | {r['failures']} | {r['exceeded']} | "
@@ -142,6 +146,8 @@ def main() -> None:
                 if a["failures"]:
                     print(f"    {a['adversary']}: {a['failures']} of {a['runs']} failed "
                           f"({a['collisions']} collisions, {a['exits']} exits)", flush=True)
+                    for x, t in zip(a["failed_starts"], a["failed_certified"]):
+                        print(f"        from {np.round(x, 4).tolist()} certified {t:.3f} s", flush=True)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)

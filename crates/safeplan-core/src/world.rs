@@ -647,6 +647,62 @@ impl GoalRegion {
             GoalCollider::Three(c) => c.entry(p, q),
         }
     }
+
+    /// Signed distance from position `p` to the goal's boundary: negative inside.
+    pub fn signed_distance(&self, p: &[f64]) -> f64 {
+        match &self.collider {
+            GoalCollider::Two(c) => c.signed_distance(p),
+            GoalCollider::Three(c) => c.signed_distance(p),
+        }
+    }
+
+    /// First fraction `s ∈ [0, 1]` of `p → q` at least `depth` inside the goal, or `None`.
+    /// Why: a curved motion that strays up to `depth` from its chord is surely in the goal
+    /// only where the chord is that deep in it; a chord that only grazes the goal can belong to
+    /// an arc that misses it.
+    pub fn first_entry_by(&self, p: &[f64], q: &[f64], depth: f64) -> Option<f64> {
+        let entry = self.first_entry(p, q)?;
+        if depth <= 0.0 {
+            return Some(entry);
+        }
+        let dim = self.dim();
+        let at = |s: f64| -> f64 {
+            let mut x = [0.0; 3];
+            for i in 0..dim {
+                x[i] = p[i] + s * (q[i] - p[i]);
+            }
+            self.signed_distance(&x[..dim]) + depth
+        };
+        // The goal is convex, so the signed distance is convex along the segment: find its
+        // minimum by golden-section search, then the first crossing of −depth before it.
+        let (mut lo, mut hi) = (entry, 1.0);
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..60 {
+            let (a, b) = (hi - g * (hi - lo), lo + g * (hi - lo));
+            if at(a) <= at(b) {
+                hi = b;
+            } else {
+                lo = a;
+            }
+        }
+        let best = 0.5 * (lo + hi);
+        if at(best) > 0.0 {
+            return None;
+        }
+        let (mut lo, mut hi) = (entry, best);
+        if at(lo) <= 0.0 {
+            return Some(lo);
+        }
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if at(mid) <= 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        Some(hi)
+    }
 }
 
 /// Checks a batch of points: `(m, dim)` row-major.
@@ -747,6 +803,22 @@ mod tests {
         assert!((s - 0.5).abs() < 1e-12);
         assert_eq!(g.first_entry(&[0.8, 0.8], &[0.9, 0.8]), Some(0.0));
         assert_eq!(g.first_entry(&[0.1, 0.1], &[0.2, 0.1]), None);
+    }
+
+    #[test]
+    fn goal_entry_at_a_depth() {
+        let g = GoalRegion::new(Region::new_ball(vec![0.8, 0.8], 0.1).unwrap()).unwrap();
+        // 0.02 inside the disc of radius 0.1: the disc of radius 0.08, entered at x = 0.72.
+        let s = g.first_entry_by(&[0.5, 0.8], &[0.9, 0.8], 0.02).unwrap();
+        assert!((s - 0.55).abs() < 1e-9, "{s}");
+        // A chord that dips 0.005 into the goal is not 0.01 deep in it.
+        assert!(g.first_entry(&[0.5, 0.705], &[1.1, 0.705]).is_some());
+        assert_eq!(g.first_entry_by(&[0.5, 0.705], &[1.1, 0.705], 0.01), None);
+        // Already deep inside at the start.
+        assert_eq!(g.first_entry_by(&[0.8, 0.8], &[0.9, 0.8], 0.05), Some(0.0));
+        let square = GoalRegion::new(Region::new_box(vec![0.6, 0.6], vec![1.0, 1.0]).unwrap()).unwrap();
+        let s = square.first_entry_by(&[0.5, 0.8], &[0.9, 0.8], 0.05).unwrap();
+        assert!((s - 0.375).abs() < 1e-9, "{s}");
     }
 
     #[test]

@@ -139,7 +139,7 @@ pub fn branch(
         let state = &path[k * n..(k + 1) * n];
         let to = &state[..pd];
         if exact_hitting {
-            if let Some(frac) = problem.goal.first_entry(from, to) {
+            if let Some(frac) = problem.goal.first_entry_by(from, to, pad) {
                 // Collision, or leaving the state box (a speed bound), before the hit is death.
                 let before = if k == 0 { &x[..n] } else { &path[(k - 1) * n..k * n] };
                 let at_hit: Vec<f64> = (0..n).map(|i| before[i] + frac * (state[i] - before[i])).collect();
