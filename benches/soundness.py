@@ -147,7 +147,8 @@ def main() -> None:
                     print(f"    {a['adversary']}: {a['failures']} of {a['runs']} failed "
                           f"({a['collisions']} collisions, {a['exits']} exits)", flush=True)
                     for x, t in zip(a["failed_starts"], a["failed_certified"]):
-                        print(f"        from {np.round(x, 4).tolist()} certified {t:.3f} s", flush=True)
+                        print(f"        from {np.round(x, 4).tolist()} certified {t:.3f} s",
+                              flush=True)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)

@@ -25,3 +25,14 @@ def jet_through_the_gap():
     values[jet, 0] = 0.0
     values[jet, 1] = 0.45
     return sp.GridField([0, 0], [1, 1], values)
+
+
+def wall_triangle_disc():
+    """World b of ``benches/soundness.py``: a wall from the top edge, a triangle on the bottom
+    edge and a disc between them, robot radius 0.02, the goal right of the triangle's tip."""
+    world = sp.World(lower=[0, 0], upper=[1, 1], robot_radius=0.02, obstacles=[
+        sp.Box(lower=[0.2, 0.3], upper=[0.3, 1.0]),
+        sp.Polygon(vertices=[[0.5, 0.0], [0.7, 0.0], [0.6, 0.5]]),
+        sp.Ball(center=[0.55, 0.75], radius=0.08),
+    ])
+    return world, sp.Ball(center=[0.85, 0.3], radius=0.08)
