@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use super::epoch::Solution;
 use super::graph::{guarded_value, Graph};
-use super::successor::{Outcome, Scratch};
+use super::successor::{branch, Outcome, Scratch};
 use super::Planner;
 use crate::error::{ensure_len, Error, Result};
 use crate::world::check_points;
@@ -18,6 +18,74 @@ pub struct QueryScratch {
     scratch: Scratch,
     dist: Vec<f64>,
     state: Vec<f64>,
+    rank: Ranking,
+    /// The ranking of the end states' own lookaheads.
+    inner: Ranking,
+    /// Disturbances whose end states are checked.
+    check: Vec<f64>,
+    /// End states to check.
+    ends: Vec<f64>,
+}
+
+/// The inputs in the order of the robust key, and each input's worst branch value.
+#[derive(Default)]
+struct Ranking {
+    order: Vec<usize>,
+    worst: Vec<f64>,
+    key: Vec<(f64, usize, f64, f64)>,
+}
+
+/// Ranks the inputs of the branch values `q` (`nu × nd`): min over u of the max over d; ties
+/// by fewer unreachable branches, the mean over d of the finite ones, then the value under the
+/// centre disturbance (the last extreme point), then the index.
+fn ranked_inputs(q: &[f64], nd: usize, rank: &mut Ranking) {
+    let nu = q.len() / nd;
+    rank.key.clear();
+    rank.worst.clear();
+    for row in q.chunks_exact(nd) {
+        let worst = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let infinite = row.iter().filter(|v| !v.is_finite()).count();
+        let finite = nd - infinite;
+        let mean = if finite == 0 { f64::INFINITY } else { row.iter().filter(|v| v.is_finite()).sum::<f64>() / finite as f64 };
+        rank.key.push((worst, infinite, mean, row[nd - 1]));
+        rank.worst.push(worst);
+    }
+    rank.order.clear();
+    rank.order.extend(0..nu);
+    let key = &rank.key;
+    rank.order.sort_by(|&a, &b| {
+        let (ka, kb) = (key[a], key[b]);
+        ka.0.total_cmp(&kb.0).then(ka.1.cmp(&kb.1)).then(ka.2.total_cmp(&kb.2)).then(ka.3.total_cmp(&kb.3)).then(a.cmp(&b))
+    });
+}
+
+/// Appends to the extreme points `points` (`p` values each, the centre last) the midpoints of
+/// the set's edges: consecutive vertices of a polygon (`p = 2`), or the vertices of a box that
+/// differ in one coordinate (the `2^p` corners in binary order).
+fn with_edge_midpoints(points: &mut Vec<f64>, p: usize) {
+    let vertices = points.len() / p.max(1) - 1;
+    if p == 0 || vertices < 2 {
+        return;
+    }
+    let mid = |a: usize, b: usize, points: &mut Vec<f64>| {
+        for i in 0..p {
+            let v = 0.5 * (points[a * p + i] + points[b * p + i]);
+            points.push(v);
+        }
+    };
+    if p == 2 {
+        for j in 0..vertices {
+            mid(j, (j + 1) % vertices, points);
+        }
+    } else if vertices == 1 << p {
+        for c in 0..vertices {
+            for bit in 0..p {
+                if c & (1 << bit) == 0 {
+                    mid(c, c | (1 << bit), points);
+                }
+            }
+        }
+    }
 }
 
 impl Planner {
@@ -25,8 +93,10 @@ impl Planner {
         self.solution.as_deref().ok_or(Error::NotSolved)
     }
 
-    /// One-step lookahead at `x`: the value and the index of the robust input.
-    fn lookahead(&self, sol: &Solution, x: &[f64], scratch: &mut Scratch, dist: &mut Vec<f64>) -> (f64, usize) {
+    /// One-step lookahead at `x`: the value and the index of the robust input; the inputs in
+    /// the order of the robust key ([`ranked_inputs`]) and each input's worst branch value are
+    /// written to `rank`.
+    fn lookahead(&self, sol: &Solution, x: &[f64], scratch: &mut Scratch, dist: &mut Vec<f64>, rank: &mut Ranking) -> (f64, usize) {
         let ctx = sol.epoch.context(&self.problem, &self.settings, &self.store);
         let nu = ctx.input_count();
         let nd = self.problem.disturbance.count(self.problem.dynamics.disturbance_dim());
@@ -44,27 +114,8 @@ impl Planner {
                 Outcome::Candidates => kappa + cands.iter().zip(weights).map(|(&y, w)| w * sol.values[y as usize]).sum::<f64>(),
             };
         });
-        // The robust input: min over u of max over d; ties by fewer unreachable branches, the
-        // mean over d, then the value under the centre disturbance (the last extreme point).
-        let key = |u: usize| {
-            let row = &q[u * nd..(u + 1) * nd];
-            let worst = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            let infinite = row.iter().filter(|v| !v.is_finite()).count();
-            let finite: Vec<f64> = row.iter().cloned().filter(|v| v.is_finite()).collect();
-            let mean = if finite.is_empty() { f64::INFINITY } else { finite.iter().sum::<f64>() / finite.len() as f64 };
-            (worst, infinite, mean, row[nd - 1])
-        };
-        let mut best = 0;
-        let mut best_key = key(0);
-        for u in 1..nu {
-            let k = key(u);
-            let better =
-                k.0.total_cmp(&best_key.0).then(k.1.cmp(&best_key.1)).then(k.2.total_cmp(&best_key.2)).then(k.3.total_cmp(&best_key.3));
-            if better.is_lt() {
-                best = u;
-                best_key = k;
-            }
-        }
+        ranked_inputs(&q, nd, rank);
+        let best = rank.order[0];
         let value = if !self.problem.is_free(x) {
             f64::INFINITY
         } else if self.settings.is_goal_state(&self.problem, x, sol.epoch.params.goal_dilation) {
@@ -72,23 +123,80 @@ impl Planner {
         } else if self.settings.scheme.disturbance_first() {
             (0..nd).map(|d| (0..nu).map(|u| q[u * nd + d]).fold(f64::INFINITY, f64::min)).fold(f64::NEG_INFINITY, f64::max)
         } else {
-            best_key.0
+            rank.worst[best]
         };
         (value, best)
     }
 
-    fn batch<T: Send>(&self, states: &[f64], f: impl Fn(&Solution, &[f64], &mut Scratch, &mut Vec<f64>) -> T + Sync) -> Result<Vec<T>> {
+    /// The lookahead at `x` checked one step further: the robust input is the first in the
+    /// key's order whose every end state (under the set's extreme points and the midpoints of
+    /// its edges) that does not reach the goal has a finite lookahead of its own; the value is
+    /// that input's, ∞ if none has (the unchecked best input is then returned).
+    ///
+    /// Why: a sample's value stands for the states whose guard it is, but a state a sample
+    /// spacing away can lose what its guards have (an obstacle's corner on the other side, the
+    /// workspace's edge nearer): measured on the 3-D unicycle at 32 000 samples, for 0.9 % of
+    /// the certified states some end state of the robust input had no certified input at all,
+    /// half of them only at an edge midpoint, where a constant field in an edge direction drove a
+    /// run into an obstacle. The paper's order (`max_d min_u`) names no input to check.
+    fn checked_lookahead(&self, sol: &Solution, x: &[f64], s: &mut QueryScratch) -> (f64, usize) {
+        let QueryScratch { scratch, dist, rank, inner, check, ends, .. } = s;
+        let (value, best) = self.lookahead(sol, x, scratch, dist, rank);
+        if !value.is_finite() || value == 0.0 || self.settings.scheme.disturbance_first() {
+            return (value, best);
+        }
+        let ctx = sol.epoch.context(&self.problem, &self.settings, &self.store);
+        let n = self.problem.state_dim();
+        let pd = self.problem.position_dim();
+        let p = self.problem.dynamics.disturbance_dim();
+        let m = self.problem.dynamics.control_dim();
+        self.problem.disturbance.extreme_points(&x[..pd], p, check);
+        with_edge_midpoints(check, p);
+        let free_radius = self.problem.world.clearance(&x[..pd]);
+        let mut paths = std::mem::take(&mut scratch.paths);
+        let mut result = (f64::INFINITY, best);
+        for &u in &rank.order {
+            let worst = rank.worst[u];
+            if !worst.is_finite() {
+                break;
+            }
+            let input = &ctx.inputs[u * m..(u + 1) * m];
+            ends.clear();
+            let mut ok = true;
+            for d in check.chunks_exact(p.max(1)) {
+                paths.clear();
+                ctx.stepper.step(x, input, &d[..p], &mut paths);
+                match branch(&self.problem, &self.settings, ctx.params, ctx.stepper, &ctx.samples, x, &paths, free_radius, scratch) {
+                    Outcome::Dead => {
+                        ok = false;
+                        break;
+                    }
+                    Outcome::Hit(_) => {}
+                    Outcome::Candidates => ends.extend_from_slice(&scratch.end[..n]),
+                }
+            }
+            ok = ok && ends.chunks_exact(n).all(|e| self.lookahead(sol, e, scratch, dist, inner).0.is_finite());
+            if ok {
+                result = (worst, u);
+                break;
+            }
+        }
+        scratch.paths = paths;
+        result
+    }
+
+    fn batch<T: Send>(&self, states: &[f64], f: impl Fn(&Solution, &[f64], &mut QueryScratch) -> T + Sync) -> Result<Vec<T>> {
         let dim = self.problem.state_dim();
         check_points("states", states, dim)?;
         let sol = self.solution()?;
         Ok(states
             .par_chunks(dim)
             .map_init(
-                || (Scratch::default(), Vec::new(), vec![0.0; dim]),
-                |(scratch, dist, x), s| {
+                || (QueryScratch::default(), vec![0.0; dim]),
+                |(scratch, x), s| {
                     x.copy_from_slice(s);
                     self.problem.wrap(x);
-                    f(sol, x, scratch, dist)
+                    f(sol, x, scratch)
                 },
             )
             .collect())
@@ -100,7 +208,7 @@ impl Planner {
     /// # Errors
     /// Wrong length or non-finite values; no solution yet.
     pub fn time_to_goal(&self, states: &[f64]) -> Result<Vec<f64>> {
-        self.batch(states, |sol, x, s, d| self.lookahead(sol, x, s, d).0)
+        self.batch(states, |sol, x, s| self.checked_lookahead(sol, x, s).0)
     }
 
     /// The robust feedback at `states`, row-major `m × control_dim`.
@@ -109,8 +217,8 @@ impl Planner {
     /// As [`Planner::time_to_goal`].
     pub fn control(&self, states: &[f64]) -> Result<Vec<f64>> {
         let m = self.problem.dynamics.control_dim();
-        let rows = self.batch(states, |sol, x, s, d| {
-            let u = self.lookahead(sol, x, s, d).1;
+        let rows = self.batch(states, |sol, x, s| {
+            let u = self.checked_lookahead(sol, x, s).1;
             sol.epoch.inputs[u * m..(u + 1) * m].to_vec()
         })?;
         Ok(rows.concat())
@@ -126,11 +234,12 @@ impl Planner {
         ensure_len("state", x, self.problem.state_dim())?;
         let sol = self.solution()?;
         let m = self.problem.dynamics.control_dim();
-        let QueryScratch { scratch, dist, state } = scratch;
+        let mut state = std::mem::take(&mut scratch.state);
         state.clear();
         state.extend_from_slice(x);
-        self.problem.wrap(state);
-        let (value, u) = self.lookahead(sol, state, scratch, dist);
+        self.problem.wrap(&mut state);
+        let (value, u) = self.checked_lookahead(sol, &state, scratch);
+        scratch.state = state;
         Ok((value, sol.epoch.inputs[u * m..(u + 1) * m].to_vec()))
     }
 
@@ -157,5 +266,40 @@ impl Planner {
         let mut graph = Graph::new(&ctx, goal);
         graph.build_more(&ctx, n)?;
         Ok(graph)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edge_midpoints_of_a_polygon_and_a_box() {
+        // A square as a polygon (centre last): four midpoints, cyclically.
+        let mut square = vec![1.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0, -1.0, 0.0, 0.0];
+        with_edge_midpoints(&mut square, 2);
+        assert_eq!(&square[10..], &[0.5, 0.5, -0.5, 0.5, -0.5, -0.5, 0.5, -0.5]);
+        // The 8 corners of a cube in binary order: 12 edges, each midpoint with one zero.
+        let mut cube: Vec<f64> = (0..8).flat_map(|c| (0..3).map(move |i| if (c >> i) & 1 == 1 { 1.0 } else { -1.0 })).collect();
+        cube.extend([0.0; 3]);
+        with_edge_midpoints(&mut cube, 3);
+        let mids: Vec<&[f64]> = cube[27..].chunks_exact(3).collect();
+        assert_eq!(mids.len(), 12);
+        assert!(mids.iter().all(|m| m.iter().filter(|v| **v == 0.0).count() == 1 && m.iter().all(|v| v.abs() <= 1.0)));
+        // Only the centre: nothing to add.
+        let mut centre = vec![0.0, 0.0];
+        with_edge_midpoints(&mut centre, 2);
+        assert_eq!(centre.len(), 2);
+    }
+
+    #[test]
+    fn inputs_rank_by_worst_then_unreachable_then_mean() {
+        let inf = f64::INFINITY;
+        // Three inputs, three branches each (the centre last).
+        let q = [2.0, 1.0, 1.0, /* */ 2.0, 0.5, 0.5, /* */ inf, 0.1, 0.1, /* */ 2.0, 0.5, 0.5];
+        let mut rank = Ranking::default();
+        ranked_inputs(&q, 3, &mut rank);
+        assert_eq!(rank.order, vec![1, 3, 0, 2]);
+        assert_eq!(rank.worst, vec![2.0, 2.0, inf, 2.0]);
     }
 }
