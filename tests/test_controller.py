@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import safeplan as sp
-from checks import raises_documented
+from checks import held_steps, raises_documented
 from scenes import jet_through_the_gap, wall_with_gap
 
 START = [0.1, 0.1]
@@ -169,9 +169,9 @@ def test_bad_advance_budget():
 
 def test_drive_holds_the_certified_input_between_certified_states():
     # The double integrator's prior game at 8000 samples (as tests/test_schemes.py's
-    # higher_runs plans it): from these two kernel starts the stateless feedback leaves the
-    # workspace or collides, because a state between two certified ones certifies no input;
-    # drive holds the last certified input for the rest of its step, as Planner.rollout does.
+    # higher_runs plans it): on the way from these two kernel starts a state certifies no
+    # input while the last certified one's step lasts; drive holds that input, as
+    # Planner.rollout does, and flies the same run.
     world = sp.World([0, 0], [1, 1], [sp.Box([0.4, -0.1], [0.6, 0.7])])
     goal = sp.Ball([0.8, 0.8], 0.1)
     dyn = sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0)
@@ -179,12 +179,14 @@ def test_drive_holds_the_certified_input_between_certified_states():
                               initial_samples=8000, seed=0) as c:
         c.advance(samples=8000)
         planner = c.active_planner
-        for start in ([0.4435, 0.8748, 0.9602, 0.0919], [0.2736, 0.924, 0.5159, -0.6654]):
+        for start in ([0.8593, 0.0509, -0.0388, 0.9397], [0.1151, 0.5277, -0.2975, 0.417]):
             assert planner.in_kernel(start)
-            stateless = sp.simulate(lambda t, x: planner.control(x), start, None, planner=planner)
-            assert stateless.collided or stateless.exited
+            rolled = planner.rollout(start)
+            assert held_steps(planner, rolled)
             run = c.drive(start)
             assert run.reached and not run.collided and not run.exited
+            np.testing.assert_allclose(run.states, rolled.states, atol=1e-12)
+            np.testing.assert_allclose(run.controls, rolled.controls, atol=1e-12)
 
 
 def test_an_uncertified_start_is_refused_or_refined_never_flown_silently():

@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 import safeplan as sp
+from checks import held_steps
 from groundtruth import b2_time, b3_time, clearance_mask, goal_boundary_mask
 
 CENTER = np.array([0.8, 0.8])
@@ -339,21 +340,25 @@ def test_double_integrator_closed_loop():
     _assert_all_reach(runs["adversarial"])
 
 
-@pytest.mark.parametrize("start", [[0.4435, 0.8748, 0.9602, 0.0919],
-                                   [0.2736, 0.924, 0.5159, -0.6654]])
+@pytest.mark.parametrize("start", [[0.8593, 0.0509, -0.0388, 0.9397],
+                                   [0.1151, 0.5277, -0.2975, 0.417]])
 def test_rollout_holds_the_certified_input_between_certified_states(start):
-    # The feedback runs every 0.05 s, the certificate covers a step h = 0.45 s from the state
-    # where an input was chosen; a state in between can find no input certified (T = inf)
-    # although the step's end is. The rollout then holds the last certified input for the
-    # rest of its step. Measured over 1500 kernel states (seed 44): 2 fail held, 4 with the
-    # stateless feedback; these two fail only stateless (an exit and a collision).
+    # The feedback runs every h/2, the certificate covers a step h from the state where an
+    # input was chosen; a state in between can find no input certified (T = inf) although the
+    # step's end is. The rollout then holds the last certified input for the rest of its step
+    # instead of the stateless feedback's. Measured over 400 kernel starts (seed 44) with the
+    # certificate checked one step further: such holds occur, and these two starts have one
+    # where the stateless input differs. (Before the check, two kernel starts of 1500 failed
+    # with the stateless feedback only; with it, none of 1500 fails either way.)
     planner, _, _ = higher_runs("double-integrator")
     assert planner.in_kernel(start)
     held = planner.rollout(start, None)
     assert held.reached and not held.collided and not held.exited
-    stateless = sp.simulate(lambda t, x: planner.control(x), start, None, planner=planner)
-    assert not stateless.reached
-    assert stateless.collided or stateless.exited
+    steps = held_steps(planner, held)
+    assert steps
+    for k, certified, _ in steps:
+        np.testing.assert_array_equal(held.controls[k], certified)
+    assert any(not np.allclose(certified, stateless) for _, certified, stateless in steps)
 
 
 def test_guarded_planner_pickles_with_its_guard():

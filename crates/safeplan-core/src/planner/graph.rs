@@ -92,41 +92,58 @@ impl EpochContext<'_> {
         mut f: impl FnMut(usize, usize, Outcome, &[u32], &[f64], bool),
     ) {
         let p = self.problem.dynamics.disturbance_dim();
-        let m = self.problem.dynamics.control_dim();
         self.problem.disturbance.extreme_points(&x[..self.problem.position_dim()], p, disturbances);
-        let nd = disturbances.len() / p;
         let free_radius = self.problem.world.clearance(&x[..self.problem.position_dim()]);
+        for u in 0..self.input_count() {
+            self.input_branches(x, u, free_radius, scratch, disturbances, |d, o, c, w, h, _| {
+                f(u, d, o, c, w, h);
+                true
+            });
+        }
+    }
+
+    /// The branch outcomes of input `u` from `x` (position clearance `free_radius`) under the
+    /// disturbances `disturbances` (`p` values each): calls `f(d, outcome, candidates, weights,
+    /// hidden, end)` for each, in order, until it returns false (`end`: the wrapped end state,
+    /// for [`Outcome::Candidates`]). Every branch is dead if the motions' swept hull is not free.
+    pub fn input_branches(
+        &self,
+        x: &[f64],
+        u: usize,
+        free_radius: f64,
+        scratch: &mut Scratch,
+        disturbances: &[f64],
+        mut f: impl FnMut(usize, Outcome, &[u32], &[f64], bool, &[f64]) -> bool,
+    ) {
+        let p = self.problem.dynamics.disturbance_dim();
+        let m = self.problem.dynamics.control_dim();
+        let nd = disturbances.len() / p.max(1);
         let n = self.problem.state_dim();
         let pieces = self.stepper.substeps;
         let pad = self.problem.path_pad(self.stepper.h / pieces as f64);
         let len = pieces * n;
-        for u in 0..self.input_count() {
-            let input = &self.inputs[u * m..(u + 1) * m];
-            let mut paths = std::mem::take(&mut scratch.paths);
-            paths.clear();
+        let input = &self.inputs[u * m..(u + 1) * m];
+        let mut paths = std::mem::take(&mut scratch.paths);
+        paths.clear();
+        for d in 0..nd {
+            self.stepper.step(x, input, &disturbances[d * p..(d + 1) * p], &mut paths);
+        }
+        if nd > 1 && !swept_free(self.problem, x, &paths, nd, pieces, free_radius, pad, scratch) {
             for d in 0..nd {
-                self.stepper.step(x, input, &disturbances[d * p..(d + 1) * p], &mut paths);
-            }
-            if nd > 1 && !swept_free(self.problem, x, &paths, nd, pieces, free_radius, pad, scratch) {
-                (0..nd).for_each(|d| f(u, d, Outcome::Dead, &[], &[], false));
-            } else {
-                for d in 0..nd {
-                    let o = branch(
-                        self.problem,
-                        self.settings,
-                        self.params,
-                        self.stepper,
-                        &self.samples,
-                        x,
-                        &paths[d * len..(d + 1) * len],
-                        free_radius,
-                        scratch,
-                    );
-                    f(u, d, o, &scratch.candidates, &scratch.weights, scratch.hidden);
+                if !f(d, Outcome::Dead, &[], &[], false, &[]) {
+                    break;
                 }
             }
-            scratch.paths = paths;
+        } else {
+            for d in 0..nd {
+                let path = &paths[d * len..(d + 1) * len];
+                let o = branch(self.problem, self.settings, self.params, self.stepper, &self.samples, x, path, free_radius, scratch);
+                if !f(d, o, &scratch.candidates, &scratch.weights, scratch.hidden, &scratch.end) {
+                    break;
+                }
+            }
         }
+        scratch.paths = paths;
     }
 
     fn node_rows(

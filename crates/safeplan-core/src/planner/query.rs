@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use super::epoch::Solution;
 use super::graph::{guarded_value, Graph};
-use super::successor::{branch, Outcome, Scratch};
+use super::successor::{Outcome, Scratch};
 use super::Planner;
 use crate::error::{ensure_len, Error, Result};
 use crate::world::check_points;
@@ -19,8 +19,6 @@ pub struct QueryScratch {
     dist: Vec<f64>,
     state: Vec<f64>,
     rank: Ranking,
-    /// The ranking of the end states' own lookaheads.
-    inner: Ranking,
     /// Disturbances whose end states are checked.
     check: Vec<f64>,
     /// End states to check.
@@ -101,19 +99,7 @@ impl Planner {
         let nu = ctx.input_count();
         let nd = self.problem.disturbance.count(self.problem.dynamics.disturbance_dim());
         let mut q = vec![f64::INFINITY; nu * nd];
-        let kappa = sol.epoch.params.kappa;
-        let guarded = self.settings.guarded();
-        ctx.for_each_branch(x, scratch, dist, |u, d, o, cands, weights, _| {
-            q[u * nd + d] = match o {
-                Outcome::Dead => f64::INFINITY,
-                Outcome::Hit(c) => c,
-                Outcome::Candidates if weights.is_empty() && guarded => guarded_value(kappa, cands.iter().map(|&y| sol.values[y as usize])),
-                Outcome::Candidates if weights.is_empty() => {
-                    kappa + cands.iter().map(|&y| sol.values[y as usize]).fold(f64::INFINITY, f64::min)
-                }
-                Outcome::Candidates => kappa + cands.iter().zip(weights).map(|(&y, w)| w * sol.values[y as usize]).sum::<f64>(),
-            };
-        });
+        ctx.for_each_branch(x, scratch, dist, |u, d, o, cands, weights, _| q[u * nd + d] = self.branch_value(sol, o, cands, weights));
         ranked_inputs(&q, nd, rank);
         let best = rank.order[0];
         let value = if !self.problem.is_free(x) {
@@ -140,7 +126,7 @@ impl Planner {
     /// half of them only at an edge midpoint, where a constant field in an edge direction drove a
     /// run into an obstacle. The paper's order (`max_d min_u`) names no input to check.
     fn checked_lookahead(&self, sol: &Solution, x: &[f64], s: &mut QueryScratch) -> (f64, usize) {
-        let QueryScratch { scratch, dist, rank, inner, check, ends, .. } = s;
+        let QueryScratch { scratch, dist, rank, check, ends, .. } = s;
         let (value, best) = self.lookahead(sol, x, scratch, dist, rank);
         if !value.is_finite() || value == 0.0 || self.settings.scheme.disturbance_first() {
             return (value, best);
@@ -149,40 +135,70 @@ impl Planner {
         let n = self.problem.state_dim();
         let pd = self.problem.position_dim();
         let p = self.problem.dynamics.disturbance_dim();
-        let m = self.problem.dynamics.control_dim();
         self.problem.disturbance.extreme_points(&x[..pd], p, check);
         with_edge_midpoints(check, p);
         let free_radius = self.problem.world.clearance(&x[..pd]);
-        let mut paths = std::mem::take(&mut scratch.paths);
-        let mut result = (f64::INFINITY, best);
         for &u in &rank.order {
             let worst = rank.worst[u];
             if !worst.is_finite() {
                 break;
             }
-            let input = &ctx.inputs[u * m..(u + 1) * m];
             ends.clear();
-            let mut ok = true;
-            for d in check.chunks_exact(p.max(1)) {
-                paths.clear();
-                ctx.stepper.step(x, input, &d[..p], &mut paths);
-                match branch(&self.problem, &self.settings, ctx.params, ctx.stepper, &ctx.samples, x, &paths, free_radius, scratch) {
-                    Outcome::Dead => {
-                        ok = false;
-                        break;
-                    }
+            let mut free = true;
+            ctx.input_branches(x, u, free_radius, scratch, check, |_, o, _, _, _, end| {
+                match o {
+                    Outcome::Dead => free = false,
                     Outcome::Hit(_) => {}
-                    Outcome::Candidates => ends.extend_from_slice(&scratch.end[..n]),
+                    Outcome::Candidates => ends.extend_from_slice(&end[..n]),
                 }
-            }
-            ok = ok && ends.chunks_exact(n).all(|e| self.lookahead(sol, e, scratch, dist, inner).0.is_finite());
-            if ok {
-                result = (worst, u);
-                break;
+                free
+            });
+            if free && ends.chunks_exact(n).all(|e| self.has_certified_input(sol, e, u, scratch, dist)) {
+                return (worst, u);
             }
         }
-        scratch.paths = paths;
-        result
+        (f64::INFINITY, best)
+    }
+
+    /// Whether some input is certified at `e` (its lookahead is finite), trying `hint` first:
+    /// the search stops at the first input whose every branch is finite.
+    fn has_certified_input(&self, sol: &Solution, e: &[f64], hint: usize, scratch: &mut Scratch, dist: &mut Vec<f64>) -> bool {
+        if !self.problem.is_free(e) {
+            return false;
+        }
+        if self.settings.is_goal_state(&self.problem, e, sol.epoch.params.goal_dilation) {
+            return true;
+        }
+        let ctx = sol.epoch.context(&self.problem, &self.settings, &self.store);
+        let pd = self.problem.position_dim();
+        let p = self.problem.dynamics.disturbance_dim();
+        self.problem.disturbance.extreme_points(&e[..pd], p, dist);
+        let free_radius = self.problem.world.clearance(&e[..pd]);
+        let nu = ctx.input_count();
+        (0..nu).map(|k| (hint + k) % nu).any(|u| {
+            let mut finite = true;
+            ctx.input_branches(e, u, free_radius, scratch, dist, |_, o, cands, weights, _, _| {
+                finite = self.branch_value(sol, o, cands, weights).is_finite();
+                finite
+            });
+            finite
+        })
+    }
+
+    /// What one branch is worth on the solution's values.
+    fn branch_value(&self, sol: &Solution, o: Outcome, cands: &[u32], weights: &[f64]) -> f64 {
+        let kappa = sol.epoch.params.kappa;
+        match o {
+            Outcome::Dead => f64::INFINITY,
+            Outcome::Hit(c) => c,
+            Outcome::Candidates if weights.is_empty() && self.settings.guarded() => {
+                guarded_value(kappa, cands.iter().map(|&y| sol.values[y as usize]))
+            }
+            Outcome::Candidates if weights.is_empty() => {
+                kappa + cands.iter().map(|&y| sol.values[y as usize]).fold(f64::INFINITY, f64::min)
+            }
+            Outcome::Candidates => kappa + cands.iter().zip(weights).map(|(&y, w)| w * sol.values[y as usize]).sum::<f64>(),
+        }
     }
 
     fn batch<T: Send>(&self, states: &[f64], f: impl Fn(&Solution, &[f64], &mut QueryScratch) -> T + Sync) -> Result<Vec<T>> {
@@ -209,6 +225,16 @@ impl Planner {
     /// Wrong length or non-finite values; no solution yet.
     pub fn time_to_goal(&self, states: &[f64]) -> Result<Vec<f64>> {
         self.batch(states, |sol, x, s| self.checked_lookahead(sol, x, s).0)
+    }
+
+    /// The one-step lookahead on the solution's values at `states`, without the check one step
+    /// further: the Bellman step of the sampled game, which the stored sample times satisfy (what
+    /// loading a saved planner verifies).
+    ///
+    /// # Errors
+    /// As [`Planner::time_to_goal`].
+    pub(crate) fn bellman_values(&self, states: &[f64]) -> Result<Vec<f64>> {
+        self.batch(states, |sol, x, s| self.lookahead(sol, x, &mut s.scratch, &mut s.dist, &mut s.rank).0)
     }
 
     /// The robust feedback at `states`, row-major `m × control_dim`.

@@ -112,7 +112,7 @@ impl Planner {
         let rows: Vec<usize> =
             if n <= CHECKED_SAMPLES { (0..n).collect() } else { (0..CHECKED_SAMPLES).map(|j| j * n / CHECKED_SAMPLES).collect() };
         let states: Vec<f64> = rows.iter().flat_map(|&i| self.store[i * dim..(i + 1) * dim].iter().copied()).collect();
-        let looked = self.time_to_goal(&states)?;
+        let looked = self.bellman_values(&states)?;
         for (&i, &t) in rows.iter().zip(&looked) {
             let v = sol.values[i];
             let agrees = if v.is_infinite() || t.is_infinite() { v == t } else { (t - v).abs() <= sol.residual + 1e-9 * (1.0 + v) };
