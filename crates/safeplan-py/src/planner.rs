@@ -625,9 +625,11 @@ impl PyPlanner {
     /// without touching an obstacle (with the world's robot radius) or leaving the state box,
     /// whatever the disturbance does inside the planner's set, if the model ``g`` is exact. It is
     /// the value of the sampled game, not a proof: between samples the values of the nearest
-    /// samples stand in (guarded beyond 2-D), so the claim converges with the samples, and
-    /// beyond 2-D a few states near the capture basin's edge can be certified wrongly and flown
-    /// times can exceed ``T`` by some percent. The measured evidence (certified starts flown
+    /// samples stand in (guarded beyond 2-D), and the robust input is checked one step further
+    /// (each end state of its motion under the set's extreme points and edge midpoints that does
+    /// not reach the goal must certify an input of its own, else the next input is tried), so
+    /// the claim converges with the samples; flown times can exceed ``T`` by some percent. The
+    /// measured evidence (certified starts flown
     /// against constant, switching, obstacle-seeking and gradient adversaries; accuracy against
     /// grid solvers) is in the README's "What a certificate means" and BENCHMARKS.md.
     fn time_to_goal<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
