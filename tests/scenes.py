@@ -36,3 +36,14 @@ def wall_triangle_disc():
         sp.Ball(center=[0.55, 0.75], radius=0.08),
     ])
     return world, sp.Ball(center=[0.85, 0.3], radius=0.08)
+
+
+def box_triangle_disc():
+    """World a of ``benches/soundness.py``: a box on the lower edge, a triangle in the middle and
+    a disc upper left, robot radius 0.01, the goal in the upper right corner."""
+    world = sp.World(lower=[0, 0], upper=[1, 1], robot_radius=0.01, obstacles=[
+        sp.Box(lower=[0.35, 0.0], upper=[0.5, 0.45]),
+        sp.Polygon(vertices=[[0.55, 0.6], [0.75, 0.55], [0.65, 0.75]]),
+        sp.Ball(center=[0.25, 0.7], radius=0.1),
+    ])
+    return world, sp.Ball(center=[0.85, 0.85], radius=0.08)

@@ -12,25 +12,33 @@ import numpy as np
 import pytest
 
 import safeplan as sp
-from scenes import wall_triangle_disc
+from scenes import box_triangle_disc, wall_triangle_disc
 
 CASES = [
+    # A unicycle start certified at 0.63 s whose robust input, under a constant field along an
+    # edge of the disturbance octagon (between two vertices the robust max looks at), ends 0.065
+    # from the triangle's lower corner heading at it, where no input is certified: it collided.
+    # The certificate checked one step further (edge midpoints included) no longer claims it.
+    pytest.param(lambda: sp.Unicycle(speed=1.0, max_turn_rate=3.0), 0.15, 32_000,
+                 [0.7266, 0.2893, 1.5774], False, box_triangle_disc, id="unicycle-edge-field"),
     # A unicycle start 0.007 outside the goal, certified to hit it in 0.03 s: the chords of its
     # arcs grazed the goal, while the arcs under three disturbance directions miss it (by 0.001,
     # integrated exactly) and the run leaves the workspace. No input saves it.
     pytest.param(lambda: sp.Unicycle(speed=1.0, max_turn_rate=3.0), 0.15, 16_000,
-                 [0.7874, 0.3597, -1.8823], False, id="unicycle-grazing-the-goal"),
+                 [0.7874, 0.3597, -1.8823], False, wall_triangle_disc,
+                 id="unicycle-grazing-the-goal"),
     # A double-integrator start that left the workspace under a constant vertex field (through
     # the same chord rule at the goal).
     pytest.param(lambda: sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=0.6), 0.12, 12_000,
-                 [0.9268, 0.6223, -0.4997, 0.1727], True, id="double-integrator-vertex-field"),
+                 [0.9268, 0.6223, -0.4997, 0.1727], True, wall_triangle_disc,
+                 id="double-integrator-vertex-field"),
 ]
 
 
-@pytest.mark.parametrize(("make", "bound", "n", "start", "still_certified"), CASES)
+@pytest.mark.parametrize(("make", "bound", "n", "start", "still_certified", "scene"), CASES)
 def test_a_start_that_failed_reaches_under_every_adversary(make, bound, n, start,
-                                                           still_certified):
-    world, goal = wall_triangle_disc()
+                                                           still_certified, scene):
+    world, goal = scene()
     planner = sp.Planner(world, make(), goal, disturbance_bound=bound, seed=0, initial_samples=n)
     planner.solve(max_samples=n)
     start = np.asarray(start)
