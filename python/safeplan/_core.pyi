@@ -2700,8 +2700,9 @@ def rollouts(
 ) -> list[Rollout]:
     """Runs of the planner's feedback from many starts, in parallel on all cores.
 
-    The GIL is released and Ctrl-C answered every 32 starts; the result is in the order of
-    the starts and does not depend on the number of threads.
+    The GIL is released and Ctrl-C answered between slices of about 0.05 s of work (at most
+    32 starts each); the result is in the order of the starts and does not depend on the
+    number of threads.
 
     Parameters
     ----------

@@ -31,12 +31,12 @@ pub(crate) fn open<'a>(tag: &[u8; 8], bytes: &'a [u8], what: &str) -> Result<&'a
         return Err(Error::Corrupt(format!("not {what} saved in this format (saved by another version of safeplan, or not {what})")));
     }
     if bytes.len() < tag.len() + CHECKSUM_BYTES {
-        return Err(Error::Corrupt(format!("the saved {what} is truncated")));
+        return Err(Error::Corrupt(format!("the bytes of {what} are truncated")));
     }
     let (body, crc) = bytes.split_at(bytes.len() - CHECKSUM_BYTES);
     let stored = u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]);
     if crc32fast::hash(body) != stored {
-        return Err(Error::Corrupt(format!("the saved {what} is damaged: its checksum does not match its contents")));
+        return Err(Error::Corrupt(format!("the bytes of {what} are damaged: their checksum does not match their contents")));
     }
     Ok(&body[tag.len()..])
 }
