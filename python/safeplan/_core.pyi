@@ -1495,7 +1495,9 @@ class Planner:
         The input of ``U_n`` (:attr:`inputs`) minimising the worst case over the
         disturbances of the one-step lookahead (``min_u max_d``, for both schemes);
         ties go to fewer unreachable branches, then the lower mean, then the lower value
-        without disturbance. Hold it for at most one time step :attr:`step_secs`.
+        without disturbance. For ``"nearest"`` and ``"barycentric"`` it is the first input in
+        that order whose certificate passes the check one step further (see
+        :meth:`time_to_goal`). Hold it for at most one time step :attr:`step_secs`.
         Outside the capture basin the control is a best effort, not a guarantee.
 
         Parameters
