@@ -151,12 +151,15 @@ def test_state_dependent_boxes_games():
         ({"violation_tolerance": -1.0}, "violation_tolerance"),
         ({"max_samples": 0}, "max_samples"),
         ({"conservative_bound": 1.5}, "control authority"),
+        ({"conservative_bound": np.complex128(0.5)}, "complex"),
+        ({"alpha": np.complex128(0.05)}, "complex"),
     ],
 )
 def test_bad_controller_parameters(kwargs, fragment):
     world, dyn, goal = problem()
     args = {"conservative_bound": 0.5, **kwargs}
-    cls = sp.InvalidProblemError if "conservative_bound" in kwargs else sp.InvalidParameterError
+    cls = (sp.InvalidProblemError if fragment == "control authority"
+           else sp.InvalidParameterError)
     raises_documented(lambda: sp.AnytimeController(world, dyn, goal, **args), cls, fragment)
 
 

@@ -339,6 +339,8 @@ def test_disturbance_field_is_conservative_and_drives_a_planner(
          sp.InvalidParameterError, "bandwidth"),
         (lambda e: e.set_params(pilot="best").fit([[0.0], [1.0], [2.0]], [0, 1, 2]),
          sp.InvalidParameterError, "pilot"),
+        (lambda e: e.fit([[0.0], [1.0], [2.0]], [0, 1j, 2]), sp.InvalidParameterError,
+         "Complex data not supported"),
     ],
 )
 def test_bad_fit_input(call, cls, fragment):
@@ -351,6 +353,15 @@ def test_alpha_outside_unit_interval(sinc_fit, alpha):
     bad = sp.InvalidParameterError
     raises_documented(lambda: est.confidence_interval([[0.0]], alpha), bad, "significance level")
     raises_documented(lambda: est.prediction_interval([[0.0]], alpha), bad, "significance level")
+
+
+@pytest.mark.parametrize("options", [{"lipschitz": 1 + 0j}, {"coverage_radius": np.complex128(0.1)},
+                                     {"alpha": np.complex128(0.05)}])
+def test_complex_set_options_are_refused(sinc_fit, options):
+    # NumPy once read them as their real part, with a mere warning.
+    est = sinc_fit[0]
+    raises_documented(lambda: est.disturbance_boxes([[0.0]], 0.5, **options),
+                      sp.InvalidParameterError, "complex|real")
 
 
 def test_wrong_query_width_and_nan(sinc_fit):

@@ -812,6 +812,14 @@ BAD_INPUT = [
      sp.InvalidParameterError, "states must hold real numbers, got complex values"),
     ("complex-start", lambda: _solved_planner().rollout(np.array([0.1, 0.1], complex)),
      sp.InvalidParameterError, "must hold real numbers"),
+    ("complex-bound", lambda: new_planner(disturbance_bound=np.complex128(0.1)),
+     sp.InvalidParameterError, "got the complex"),
+    ("complex-time-limit", lambda: _solved_planner().solve(max_samples=10,
+                                                            time_limit_secs=np.complex128(1)),
+     sp.InvalidParameterError, "got the complex"),
+    ("complex-period", lambda: _solved_planner().rollout([0.1, 0.1],
+                                                         control_period_secs=np.complex128(0.01)),
+     sp.InvalidParameterError, "got the complex"),
 ]
 
 

@@ -92,6 +92,7 @@ def test_higher_order_dynamics_recover_the_disturbance(dynamics):
         (lambda t, x, u: (t, x, u[:, :1]), sp.DimensionError, "controls must have shape"),
         (lambda t, x, u: (t[:2], x[:2], u[:2]), sp.DimensionError, "at least 3"),
         (lambda t, x, u: (t, np.where(x > 0.5, np.nan, x), u), sp.InvalidParameterError, "finite"),
+        (lambda t, x, u: (t, x + 0j, u), sp.InvalidParameterError, "states must hold real numbers"),
     ],
 )
 def test_bad_trajectories(uneven, mutate, cls, fragment):

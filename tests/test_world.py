@@ -483,6 +483,18 @@ BAD_INPUT = [
      sp.InvalidParameterError, "upper must hold real numbers"),
     ("clearance-complex", lambda: sp.World(lower=[0, 0], upper=[1, 1]).clearance([[0.5j, 0.5]]),
      sp.InvalidParameterError, "must hold real numbers"),
+    # NumPy's complex scalars once converted to their real part with a mere warning.
+    ("radius-complex-scalar", lambda: sp.Ball(center=[0, 0], radius=np.complex128(0.1)),
+     sp.InvalidParameterError, r"expected a real number, got the complex np.complex128\(0.1\+0j\)"),
+    ("radius-complex64", lambda: sp.Ball(center=[0, 0], radius=np.complex64(0.1)),
+     sp.InvalidParameterError, "complex"),
+    ("radius-python-complex", lambda: sp.Ball(center=[0, 0], radius=0.1 + 0j),
+     sp.InvalidParameterError, "complex"),
+    ("robot-radius-complex", lambda: sp.World(lower=[0, 0], upper=[1, 1],
+                                              robot_radius=np.complex128(0.01)),
+     sp.InvalidParameterError, "complex"),
+    ("speed-complex", lambda: sp.SingleIntegrator(max_speed=np.complex128(1)),
+     sp.InvalidParameterError, "complex"),
     # Magnitudes where squared distances overflow, or positions lose their precision: at 1e300
     # the planner once counted points as in the goal that Ball.contains reported outside.
     ("world-huge", lambda: sp.World(lower=[0, 0], upper=[1e300, 1e300]),

@@ -54,6 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._real import real, real_array
 from .estimator import Estimator
 from .exceptions import InvalidParameterError, NotFittedError, UncertifiedStartError
 from .residuals import residuals
@@ -253,9 +254,10 @@ class AnytimeController:
             ("alpha", alpha, 0.0, 1.0),
             ("min_improvement", min_improvement, 0.0, 1.0),
         ):
-            if not (lo < float(value) < hi):
+            if not (lo < real(value, name) < hi):
                 raise InvalidParameterError(f"{name} must lie in ({lo}, {hi}), got {value}")
-        if not (math.isfinite(violation_tolerance) and violation_tolerance >= 0):
+        if not (math.isfinite(real(violation_tolerance, "violation_tolerance"))
+                and violation_tolerance >= 0):
             raise InvalidParameterError(
                 f"violation_tolerance must be finite and ≥ 0, got {violation_tolerance}"
             )
@@ -264,7 +266,7 @@ class AnytimeController:
         self.world = world
         self.dynamics = dynamics
         self.goal = goal
-        self.conservative_bound = float(conservative_bound)
+        self.conservative_bound = real(conservative_bound, "conservative_bound")
         self.max_samples = int(max_samples)
         self.alpha = float(alpha)
         self.sets = sets
@@ -354,7 +356,7 @@ class AnytimeController:
         InvalidParameterError
             A state that is not finite.
         """
-        return float(self._bank.guaranteed_time(np.asarray(state, dtype=np.float64),
+        return float(self._bank.guaranteed_time(real_array(state, "state"),
                                                 self.guarantee))
 
     @property
@@ -430,7 +432,7 @@ class AnytimeController:
     def _check(self, position: NDArray[np.float64], d: NDArray[np.float64], state: Any) -> None:
         """Falsifies the games the observation ``d`` at ``position`` contradicts (the bank's
         rule, with its fallback to the tightest usable game that certifies ``state``)."""
-        self.events.extend(self._bank.observe(np.asarray(state, dtype=np.float64),
+        self.events.extend(self._bank.observe(real_array(state, "state"),
                                               position, d))
 
     # -- control ------------------------------------------------------------------------------
@@ -458,7 +460,7 @@ class AnytimeController:
         float
             The bound of the game in use after the rule.
         """
-        return self._select(np.asarray(state, dtype=np.float64)).bound
+        return self._select(real_array(state, "state")).bound
 
     def control(self, state: ArrayLike) -> NDArray[np.float64]:
         """The robust control of the game in use at one state, after the switching rule.
@@ -480,7 +482,7 @@ class AnytimeController:
         NotFittedError
             Before the prior game has completed its first epoch.
         """
-        x = np.asarray(state, dtype=np.float64)
+        x = real_array(state, "state")
         game = self._select(x)
         if game.samples == 0:
             raise NotFittedError("no game is solved yet: call advance() first")
@@ -507,7 +509,7 @@ class AnytimeController:
         DimensionError
             A state of the wrong length.
         """
-        x = np.asarray(state, dtype=np.float64)
+        x = real_array(state, "state")
         found = dict(self._bank.certifying(x, self.guarantee))
         out = []
         for g in sorted(self._games, key=lambda g: (g.kind != "prior", -g.bound)):
@@ -528,7 +530,7 @@ class AnytimeController:
         str or None
             A sentence naming the games tried and what to do.
         """
-        x = np.asarray(state, dtype=np.float64)
+        x = real_array(state, "state")
         if self.certifying(x):
             return None
         solved = [g for g in self._games if g.samples > 0 and not g.falsified
@@ -599,7 +601,7 @@ class AnytimeController:
         NotFittedError
             Before the prior game has completed its first epoch.
         """
-        x0 = np.asarray(start, dtype=np.float64)
+        x0 = real_array(start, "start")
         if not any(g.samples for g in self._games):
             raise NotFittedError("no game is solved yet: call advance() first")
         reason = self.why_uncertified(x0)
@@ -689,7 +691,7 @@ class AnytimeController:
         if time_budget_secs is None:
             deadline = math.inf
         else:
-            budget = float(time_budget_secs)
+            budget = real(time_budget_secs, "time_budget_secs")
             if not (math.isfinite(budget) and budget >= 0):
                 raise InvalidParameterError(
                     f"time_budget_secs must be finite and ≥ 0, got {time_budget_secs}"
@@ -704,7 +706,7 @@ class AnytimeController:
             self._start_fit()
         prior = self._games[0]
         if until_certified is not None:
-            return self._refine_until(np.asarray(until_certified, dtype=np.float64),
+            return self._refine_until(real_array(until_certified, "until_certified"),
                                       prior_target, deadline)
         if samples is not None:
             # Only the first plan, coarse, to act on at once.

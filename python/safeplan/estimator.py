@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._real import real, real_array
 from .exceptions import DimensionError, InvalidParameterError, NotFittedError
 
 __all__ = ["Estimator"]
@@ -105,7 +106,7 @@ _NOT_FITTED: dict[str, type[NotFittedError]] = {}
 
 
 def _check_alpha(alpha: float) -> float:
-    if not (isinstance(alpha, (int, float, np.floating)) and 0.0 < float(alpha) < 1.0):
+    if not (isinstance(alpha, (int, float, np.floating)) and 0.0 < real(alpha, "alpha") < 1.0):
         raise InvalidParameterError(
             f"alpha is a significance level and must lie in (0, 1), got {alpha!r}"
         )
@@ -601,14 +602,14 @@ class Estimator:
         alpha = _check_alpha(alpha)
         radius = None
         if coverage_radius is not None:
-            radius = float(coverage_radius)
+            radius = real(coverage_radius, "coverage_radius")
             if not (np.isfinite(radius) and radius >= 0):
                 raise InvalidParameterError(
                     f"coverage_radius must be finite and ≥ 0, got {coverage_radius}"
                 )
         slope = None
         if lipschitz is not None:
-            arr = np.broadcast_to(np.asarray(lipschitz, dtype=np.float64), (self.n_outputs_,))
+            arr = np.broadcast_to(real_array(lipschitz, "lipschitz"), (self.n_outputs_,))
             if not (np.isfinite(arr).all() and (arr >= 0).all()):
                 raise InvalidParameterError(f"lipschitz must be finite and ≥ 0, got {lipschitz}")
             slope = [float(v) for v in arr]
@@ -689,7 +690,7 @@ class Estimator:
         lower, upper : ndarray of shape (m, n_outputs)
         covered : ndarray of bool, shape (m,)
         """
-        r = float(prior_bound)
+        r = real(prior_bound, "prior_bound")
         if not (np.isfinite(r) and r >= 0):
             raise InvalidParameterError(f"prior_bound must be finite and ≥ 0, got {prior_bound}")
         x = self._points(X)
@@ -767,8 +768,8 @@ class Estimator:
             Pass it as ``Planner(..., disturbance=...)``.
         """
         model = self._fitted_model()
-        lo_c = np.asarray(lower, dtype=np.float64).ravel()
-        hi_c = np.asarray(upper, dtype=np.float64).ravel()
+        lo_c = real_array(lower, "lower").ravel()
+        hi_c = real_array(upper, "upper").ravel()
         shape = tuple(int(s) for s in shape)
         k = self.n_features_in_
         if lo_c.shape != (k,) or hi_c.shape != (k,) or len(shape) != k:
@@ -778,7 +779,7 @@ class Estimator:
             )
         if any(s < 2 for s in shape):
             raise InvalidParameterError(f"shape needs at least 2 points per axis, got {shape}")
-        r = float(prior_bound)
+        r = real(prior_bound, "prior_bound")
         if not (np.isfinite(r) and r >= 0):
             raise InvalidParameterError(f"prior_bound must be finite and ≥ 0, got {prior_bound}")
         boxes, _, _ = model.learned_field(

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._real import real_array
 from .exceptions import DimensionError, InvalidParameterError
 
 __all__ = ["residuals"]
@@ -77,9 +78,9 @@ def residuals(
     """
     if ends not in ("drop", "one_sided"):
         raise InvalidParameterError(f"ends must be 'drop' or 'one_sided', got {ends!r}")
-    t = np.asarray(times, dtype=np.float64)
-    x = np.asarray(states, dtype=np.float64)
-    u = np.asarray(controls, dtype=np.float64)
+    t = real_array(times, "times")
+    x = real_array(states, "states")
+    u = real_array(controls, "controls")
     n_state, n_control = int(dynamics.state_dim), int(dynamics.control_dim)
     if t.ndim != 1:
         raise DimensionError(f"times must have shape (k,), got {t.shape}")

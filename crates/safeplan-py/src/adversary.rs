@@ -89,7 +89,12 @@ impl PyAdversary {
     ///     ``positions`` holds a value that is not a finite number, or ``t`` is not finite.
     /// NotFittedError
     ///     The gradient member's planner has no solution.
-    fn __call__<'py>(&self, py: Python<'py>, t: f64, positions: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn __call__<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        positions: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         if !t.is_finite() {
             return Err(InvalidParameterError::new_err(format!("t must be finite, got {t}")));
         }
@@ -200,8 +205,8 @@ pub fn _adversary_from_bytes(data: Vec<u8>, planner: Option<Py<PyPlanner>>) -> P
 pub fn adversaries(
     py: Python<'_>,
     planner: Bound<'_, PyPlanner>,
-    scale: f64,
-    period_secs: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::real)] scale: f64,
+    #[pyo3(from_py_with = crate::convert::optional_real)] period_secs: Option<f64>,
     seeds: Vec<u64>,
 ) -> PyResult<Vec<PyAdversary>> {
     let members = suite(&planner.get().view(), &SuiteOptions { scale, period_secs, seeds }).py()?;

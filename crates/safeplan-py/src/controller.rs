@@ -78,7 +78,11 @@ pub struct PySafetyFilter {
 impl PySafetyFilter {
     #[new]
     #[pyo3(signature = (planner, *, control_period_secs = None))]
-    fn new(py: Python<'_>, planner: Py<PyPlanner>, control_period_secs: Option<f64>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        planner: Py<PyPlanner>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] control_period_secs: Option<f64>,
+    ) -> PyResult<Self> {
         let filter = {
             let p = borrow(py, &planner)?;
             SafetyFilter::new(core(&p), control_period_secs).py()?
@@ -116,7 +120,7 @@ impl PySafetyFilter {
         py: Python<'py>,
         state: &Bound<'py, PyAny>,
         proposed_input: &Bound<'py, PyAny>,
-        t: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] t: Option<f64>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool)> {
         let x = vector(state, "state", None)?;
         let u = vector(proposed_input, "proposed_input", None)?;
@@ -143,7 +147,13 @@ impl PySafetyFilter {
     /// DimensionError, InvalidParameterError
     ///     As :meth:`filter`.
     #[pyo3(signature = (state, input, t = 0.0))]
-    fn admissible(&self, py: Python<'_>, state: &Bound<'_, PyAny>, input: &Bound<'_, PyAny>, t: f64) -> PyResult<bool> {
+    fn admissible(
+        &self,
+        py: Python<'_>,
+        state: &Bound<'_, PyAny>,
+        input: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+    ) -> PyResult<bool> {
         let x = vector(state, "state", None)?;
         let u = vector(input, "input", None)?;
         let p = borrow(py, &self.planner)?;
@@ -469,7 +479,12 @@ fn guarantee_of(name: &str) -> PyResult<Guarantee> {
 impl PyBank {
     #[new]
     #[pyo3(signature = (prior, *, max_samples, violation_tolerance))]
-    fn new(py: Python<'_>, prior: Py<PyPlanner>, max_samples: usize, violation_tolerance: f64) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        prior: Py<PyPlanner>,
+        max_samples: usize,
+        #[pyo3(from_py_with = crate::convert::real)] violation_tolerance: f64,
+    ) -> PyResult<Self> {
         let (set, state_dim, position_dim, disturbance_dim) = {
             let p = borrow(py, &prior)?;
             let problem = p.problem();
@@ -648,7 +663,13 @@ impl PyBank {
     /// DimensionError, InvalidParameterError, RuntimeError
     ///     As :meth:`certifying`; a bad period.
     #[pyo3(signature = (start, guarantee, control_period_secs = None))]
-    fn start_run(&mut self, py: Python<'_>, start: &Bound<'_, PyAny>, guarantee: &str, control_period_secs: Option<f64>) -> PyResult<f64> {
+    fn start_run(
+        &mut self,
+        py: Python<'_>,
+        start: &Bound<'_, PyAny>,
+        guarantee: &str,
+        #[pyo3(from_py_with = crate::convert::optional_real)] control_period_secs: Option<f64>,
+    ) -> PyResult<f64> {
         let x = self.state(start)?;
         let g = guarantee_of(guarantee)?;
         self.with_mut(py, |b, pilot, p| {
@@ -667,7 +688,12 @@ impl PyBank {
     ///     No run started.
     /// DimensionError, RuntimeError
     ///     A state of the wrong length.
-    fn run_control<'py>(&mut self, py: Python<'py>, t: f64, state: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArray1<f64>>, bool)> {
+    fn run_control<'py>(
+        &mut self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        state: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, bool)> {
         let x = self.state(state)?;
         let (u, intervened) = self.with_mut(py, |b, pilot, p| match pilot {
             Some(run) => run.control(b, p, t, &x),

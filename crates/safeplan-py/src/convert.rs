@@ -1,8 +1,9 @@
 //! NumPy at the edge: any array-like of numbers in (copied once to float64), new arrays out.
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyComplex, PyTuple};
 
 use crate::errors::{DimensionError, InvalidParameterError};
 
@@ -43,6 +44,33 @@ pub fn array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Array> {
         return Err(InvalidParameterError::new_err(format!("{name} must be finite, got {bad}")));
     }
     Ok(Array { data, shape })
+}
+
+/// A real number given to a scalar argument (`#[pyo3(from_py_with = real)]`): what `f64`
+/// extraction reads, except that complex numbers are refused, since NumPy's complex scalars would
+/// otherwise convert to their real part with a mere warning. pyo3 adds the argument's name to the
+/// error as a note.
+pub fn real(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let py = obj.py();
+    let numpy_complex = || -> PyResult<bool> {
+        match obj.getattr_opt(intern!(py, "dtype"))? {
+            Some(dtype) => Ok(dtype.getattr(intern!(py, "kind"))?.extract::<String>().is_ok_and(|kind| kind == "c")),
+            None => Ok(false),
+        }
+    };
+    if obj.is_instance_of::<PyComplex>() || numpy_complex().unwrap_or(false) {
+        return Err(InvalidParameterError::new_err(format!("expected a real number, got the complex {}", obj.repr()?)));
+    }
+    obj.extract()
+}
+
+/// An optional real number (`None` or what [`real`] reads).
+pub fn optional_real(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        real(obj).map(Some)
+    }
 }
 
 /// A vector of the given length.

@@ -62,7 +62,7 @@ impl PyDisturbanceBoxes {
         upper: &Bound<'_, PyAny>,
         low: &Bound<'_, PyAny>,
         high: &Bound<'_, PyAny>,
-        prior_bound: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] prior_bound: Option<f64>,
     ) -> PyResult<Self> {
         let lo = vector(lower, "lower", None)?;
         let hi = vector(upper, "upper", Some(lo.len()))?;

@@ -224,7 +224,7 @@ pub struct PySingleIntegrator {
 dynamics_methods!(PySingleIntegrator, {
     #[new]
     #[pyo3(signature = (dim = 2, max_speed = 1.0))]
-    fn new(dim: usize, max_speed: f64) -> PyResult<Self> {
+    fn new(dim: usize, #[pyo3(from_py_with = crate::convert::real)] max_speed: f64) -> PyResult<Self> {
         Ok(PySingleIntegrator { dynamics: Dynamics::single_integrator(dim, max_speed).py()? })
     }
 });
@@ -363,7 +363,10 @@ pub struct PyUnicycle {
 dynamics_methods!(PyUnicycle, {
     #[new]
     #[pyo3(signature = (speed = 1.0, max_turn_rate = 2.0))]
-    fn new(speed: f64, max_turn_rate: f64) -> PyResult<Self> {
+    fn new(
+        #[pyo3(from_py_with = crate::convert::real)] speed: f64,
+        #[pyo3(from_py_with = crate::convert::real)] max_turn_rate: f64,
+    ) -> PyResult<Self> {
         Ok(PyUnicycle { dynamics: Dynamics::unicycle(speed, max_turn_rate).py()? })
     }
 });
@@ -408,7 +411,11 @@ pub struct PyDoubleIntegrator {
 dynamics_methods!(PyDoubleIntegrator, {
     #[new]
     #[pyo3(signature = (dim = 2, max_accel = 1.0, max_speed = 1.0))]
-    fn new(dim: usize, max_accel: f64, max_speed: f64) -> PyResult<Self> {
+    fn new(
+        dim: usize,
+        #[pyo3(from_py_with = crate::convert::real)] max_accel: f64,
+        #[pyo3(from_py_with = crate::convert::real)] max_speed: f64,
+    ) -> PyResult<Self> {
         Ok(PyDoubleIntegrator { dynamics: Dynamics::double_integrator(dim, max_accel, max_speed).py()? })
     }
 });

@@ -126,8 +126,8 @@ impl PyLssvm {
         py: Python<'_>,
         x: &Bound<'_, PyAny>,
         y: &Bound<'_, PyAny>,
-        regularization: Option<f64>,
-        bandwidth: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] regularization: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] bandwidth: Option<f64>,
         heteroscedastic: Option<bool>,
         share_hyperparameters: Option<bool>,
         interval_variance: Option<&str>,
@@ -208,7 +208,7 @@ impl PyLssvm {
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
-        alpha: f64,
+        #[pyo3(from_py_with = crate::convert::real)] alpha: f64,
         simultaneous: bool,
     ) -> PyResult<MatrixPair<'py>> {
         if simultaneous {
@@ -224,7 +224,12 @@ impl PyLssvm {
     }
 
     /// Prediction band ``(lower, upper)``, each ``(m, q)``.
-    fn prediction_interval<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, alpha: f64) -> PyResult<MatrixPair<'py>> {
+    fn prediction_interval<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        #[pyo3(from_py_with = crate::convert::real)] alpha: f64,
+    ) -> PyResult<MatrixPair<'py>> {
         self.band(py, x, |e, c| e.prediction_interval(c, alpha))
     }
 
@@ -242,8 +247,8 @@ impl PyLssvm {
     fn set_calibration<'py>(
         &self,
         py: Python<'py>,
-        alpha: f64,
-        coverage_radius: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::real)] alpha: f64,
+        #[pyo3(from_py_with = crate::convert::optional_real)] coverage_radius: Option<f64>,
         lipschitz: Option<Vec<f64>>,
         calibrate: bool,
         min_samples: usize,
@@ -262,9 +267,9 @@ impl PyLssvm {
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
-        prior_bound: f64,
-        alpha: f64,
-        coverage_radius: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::real)] prior_bound: f64,
+        #[pyo3(from_py_with = crate::convert::real)] alpha: f64,
+        #[pyo3(from_py_with = crate::convert::optional_real)] coverage_radius: Option<f64>,
         lipschitz: Option<Vec<f64>>,
         calibrate: bool,
         min_samples: usize,
@@ -292,9 +297,9 @@ impl PyLssvm {
         lower: &Bound<'py, PyAny>,
         upper: &Bound<'py, PyAny>,
         shape: Vec<usize>,
-        prior_bound: f64,
-        alpha: f64,
-        coverage_radius: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::real)] prior_bound: f64,
+        #[pyo3(from_py_with = crate::convert::real)] alpha: f64,
+        #[pyo3(from_py_with = crate::convert::optional_real)] coverage_radius: Option<f64>,
         lipschitz: Option<Vec<f64>>,
         calibrate: bool,
         min_samples: usize,

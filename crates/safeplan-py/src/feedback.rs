@@ -66,10 +66,10 @@ impl PyHoldRule {
     fn apply<'py>(
         &mut self,
         py: Python<'py>,
-        t: f64,
-        value: f64,
+        #[pyo3(from_py_with = crate::convert::real)] t: f64,
+        #[pyo3(from_py_with = crate::convert::real)] value: f64,
         control: &Bound<'py, PyAny>,
-        step_secs: f64,
+        #[pyo3(from_py_with = crate::convert::real)] step_secs: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let u = vector(control, "control", None)?;
         Ok(PyArray1::from_vec(py, self.rule.apply(t, value, u, step_secs)))

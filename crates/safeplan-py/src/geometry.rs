@@ -178,7 +178,7 @@ pub struct PyBall {
 impl PyBall {
     #[new]
     #[pyo3(signature = (center, radius))]
-    fn new(center: &Bound<'_, PyAny>, radius: f64) -> PyResult<Self> {
+    fn new(center: &Bound<'_, PyAny>, #[pyo3(from_py_with = crate::convert::real)] radius: f64) -> PyResult<Self> {
         Ok(PyBall { region: Region::new_ball(vector(center, "center", None)?, radius).py()? })
     }
 
@@ -507,7 +507,12 @@ pub struct PyWorld {
 impl PyWorld {
     #[new]
     #[pyo3(signature = (lower, upper, obstacles = None, robot_radius = 0.0))]
-    fn new(lower: &Bound<'_, PyAny>, upper: &Bound<'_, PyAny>, obstacles: Option<&Bound<'_, PyAny>>, robot_radius: f64) -> PyResult<Self> {
+    fn new(
+        lower: &Bound<'_, PyAny>,
+        upper: &Bound<'_, PyAny>,
+        obstacles: Option<&Bound<'_, PyAny>>,
+        #[pyo3(from_py_with = crate::convert::real)] robot_radius: f64,
+    ) -> PyResult<Self> {
         let lo = vector(lower, "lower", None)?;
         let hi = vector(upper, "upper", Some(lo.len()))?;
         let mut regions = Vec::new();

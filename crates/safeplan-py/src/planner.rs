@@ -448,7 +448,7 @@ impl PyPlanner {
         world: PyRef<'_, PyWorld>,
         dynamics: &Bound<'_, PyAny>,
         goal: &Bound<'_, PyAny>,
-        disturbance_bound: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] disturbance_bound: Option<f64>,
         disturbance: Option<PyRef<'_, PyDisturbanceBoxes>>,
         seed: u64,
         options: Option<&Bound<'_, PyDict>>,
@@ -534,7 +534,7 @@ impl PyPlanner {
         &self,
         py: Python<'_>,
         max_samples: Option<usize>,
-        time_limit_secs: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] time_limit_secs: Option<f64>,
         callback: Option<Bound<'_, PyAny>>,
     ) -> PyResult<PySolveReport> {
         if let Some(t) = time_limit_secs {
@@ -810,10 +810,10 @@ impl PyPlanner {
         py: Python<'_>,
         start: &Bound<'_, PyAny>,
         disturbance: Option<&Bound<'_, PyAny>>,
-        dt_secs: Option<f64>,
-        control_period_secs: Option<f64>,
-        sensor_period_secs: Option<f64>,
-        max_time_secs: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] dt_secs: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] control_period_secs: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] sensor_period_secs: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] max_time_secs: Option<f64>,
         allow_uncertified: bool,
     ) -> PyResult<PyRollout> {
         let view = self.view();
@@ -854,7 +854,11 @@ impl PyPlanner {
     /// InvalidProblemError
     ///     A bound at least the control authority.
     #[pyo3(signature = (*, disturbance_bound = None, disturbance = None))]
-    fn derive(&self, disturbance_bound: Option<f64>, disturbance: Option<PyRef<'_, PyDisturbanceBoxes>>) -> PyResult<Self> {
+    fn derive(
+        &self,
+        #[pyo3(from_py_with = crate::convert::optional_real)] disturbance_bound: Option<f64>,
+        disturbance: Option<PyRef<'_, PyDisturbanceBoxes>>,
+    ) -> PyResult<Self> {
         let directions = self.view().settings().disturbance_directions;
         let set = match (disturbance_bound, disturbance) {
             (Some(r), None) => DisturbanceSet::Ball { radius: r, directions },

@@ -157,7 +157,11 @@ pub struct PyVortexField {
 field_methods!(PyVortexField, {
     #[new]
     #[pyo3(signature = (center, strength, core_radius = 0.1))]
-    fn new(center: &Bound<'_, PyAny>, strength: f64, core_radius: f64) -> PyResult<Self> {
+    fn new(
+        center: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = crate::convert::real)] strength: f64,
+        #[pyo3(from_py_with = crate::convert::real)] core_radius: f64,
+    ) -> PyResult<Self> {
         let c = vector(center, "center", Some(2))?;
         Ok(PyVortexField { field: Field::vortex([c[0], c[1]], strength, core_radius).py()? })
     }
@@ -338,7 +342,7 @@ impl PyRollout {
     /// ------
     /// InvalidParameterError
     ///     An unknown guarantee, or a time that is NaN or negative.
-    fn _flown_under(&self, guarantee: &str, guaranteed_time: f64) -> PyResult<PyRollout> {
+    fn _flown_under(&self, guarantee: &str, #[pyo3(from_py_with = crate::convert::real)] guaranteed_time: f64) -> PyResult<PyRollout> {
         let name = safeplan_core::controller::Guarantee::parse(guarantee).py()?.name();
         if guaranteed_time.is_nan() || guaranteed_time < 0.0 {
             return Err(crate::errors::InvalidParameterError::new_err(format!("guaranteed_time must be ≥ 0, got {guaranteed_time}")));

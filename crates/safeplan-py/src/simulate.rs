@@ -90,10 +90,10 @@ pub fn simulate(
     start: &Bound<'_, PyAny>,
     disturbance: Option<&Bound<'_, PyAny>>,
     controller: Option<&Bound<'_, PyAny>>,
-    dt_secs: Option<f64>,
-    control_period_secs: Option<f64>,
-    sensor_period_secs: Option<f64>,
-    max_time_secs: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::optional_real)] dt_secs: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::optional_real)] control_period_secs: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::optional_real)] sensor_period_secs: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::optional_real)] max_time_secs: Option<f64>,
     allow_uncertified: bool,
 ) -> PyResult<PyRollout> {
     let view = planner.view();
@@ -221,10 +221,10 @@ pub fn rollouts(
     planner: PyRef<'_, PyPlanner>,
     starts: &Bound<'_, PyAny>,
     disturbance: Option<&Bound<'_, PyAny>>,
-    dt_secs: Option<f64>,
-    control_period_secs: Option<f64>,
-    sensor_period_secs: Option<f64>,
-    max_time_secs: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::optional_real)] dt_secs: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::optional_real)] control_period_secs: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::optional_real)] sensor_period_secs: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::optional_real)] max_time_secs: Option<f64>,
     allow_uncertified: bool,
 ) -> PyResult<Vec<PyRollout>> {
     let view = planner.view();
