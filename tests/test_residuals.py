@@ -80,6 +80,15 @@ def test_higher_order_dynamics_recover_the_disturbance(dynamics):
     # Measured: 0.011 (unicycle: θ(t) has a kink where the turn rate changes, so the central
     # difference of cos θ is first order there, ≈ speed·Δω·Δt/4), 2e-14 (double integrator).
     assert np.abs(y - D).max() < (0.02 if dynamics.state_dim == 3 else 1e-9)
+    # The flow residual integrates the known dynamics over each interval: no kink error.
+    # Measured: 2e-13 (unicycle), 4e-14 (double integrator).
+    at, flow = sp.residuals(times, states, np.array(controls), dynamics, method="flow")
+    assert flow.shape == (39, 2) and at.shape == (39, dynamics.state_dim)
+    assert np.abs(flow - D).max() < 1e-10
+    # Placed halfway along each interval's motion, in the sensor's range of headings.
+    np.testing.assert_allclose(at[:, :2], 0.5 * (states[:-1, :2] + states[1:, :2]), atol=0.02)
+    if dynamics.state_dim == 3:
+        assert np.all(np.abs(at[:, 2]) <= np.pi)
 
 
 @pytest.mark.parametrize(

@@ -120,8 +120,6 @@ def test_a_python_controller_beyond_the_control_set_is_clipped(planner):
         (lambda p: sp.simulate(lambda t, x: np.array([0.1 + 1j, 0.0]), [0.1, 0.1], planner=p),
          sp.InvalidParameterError, "must hold real numbers"),
         (lambda p: sp.simulate(p, [0.1, 0.1], "gale"), sp.InvalidParameterError, "disturbance"),
-        (lambda p: sp.simulate(lambda t, x: x, [0.1, 0.1], "adversarial", planner=p),
-         sp.InvalidParameterError, "adversarial"),
         (lambda p: sp.simulate(p, [0.1, 0.1], control_period_secs=-1.0),
          sp.InvalidParameterError, "control_period_secs"),
         (lambda p: sp.simulate(42, [0.1, 0.1]), sp.InvalidParameterError, "callable"),
@@ -161,3 +159,24 @@ def test_hold_rule_holds_the_certified_input_for_its_step():
     np.testing.assert_array_equal(hold.apply(0.1, math.inf, [2.0, 0.0], 0.1), [2.0, 0.0])
     hold.reset()
     np.testing.assert_array_equal(hold.apply(0.01, math.inf, [3.0, 0.0], 0.1), [3.0, 0.0])
+
+
+def test_gradient_adversary_drives_a_python_controller_as_the_native_loop(planner):
+    # The gradient adversary was once refused with a controller (so `AnytimeController.drive`
+    # could not be flown against it). Aimed the same way, the planner's feedback driven from
+    # Python with the held-input rule flies the native run.
+    gradient = sp.adversaries(planner)[-1]
+    assert gradient.kind == "gradient"
+    start = np.array([0.1, 0.1])
+    native = planner.rollout(start, gradient)
+    hold = sp._core.HoldRule()
+
+    def feedback(t, x):
+        return hold.apply(t, planner.time_to_goal(x), planner.control(x), planner.step_secs)
+
+    driven = sp.simulate(feedback, start, gradient, planner=planner)
+    assert driven.reached and native.reached
+    np.testing.assert_allclose(driven.states, native.states, atol=1e-12)
+    # Not the zero field: the adversary pushes.
+    calm = planner.rollout(start)
+    assert calm.time_to_goal < native.time_to_goal

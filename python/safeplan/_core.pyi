@@ -2652,8 +2652,9 @@ def simulate(
         A free start state.
     disturbance : None, str, Adversary, UniformField, VortexField, GridField or callable
         The true disturbance: ``None`` is zero; ``"adversarial"`` and the gradient
-        :class:`Adversary` (the planner's feedback only) as in :meth:`Planner.rollout`; a
-        callable ``d(t, position)`` returning ``(disturbance_dim,)`` values is the slow path.
+        :class:`Adversary` as in :meth:`Planner.rollout`, aimed at every control period
+        against ``planner``'s value whoever chooses the inputs; a callable
+        ``d(t, position)`` returning ``(disturbance_dim,)`` values is the slow path.
     controller : callable, optional
         ``controller(t, state) -> control`` of shape ``(control_dim,)``, called once per
         control period; a control outside the dynamics' control set is clipped to it (the

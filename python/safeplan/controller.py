@@ -386,9 +386,11 @@ class AnytimeController:
     def observe(self, times: ArrayLike, states: ArrayLike, controls: ArrayLike) -> int:
         """Adds the residuals of a trajectory to the data; checks them against the bank.
 
-        Every game whose set an observed residual leaves (by more than
-        ``violation_tolerance``) is falsified; if it is the active one, the controller
-        falls back at once to the tightest valid converged game (or the prior's).
+        One residual per sampling interval (:func:`residuals` with ``method="flow"``:
+        exact for a constant disturbance between samples). Every game whose set an
+        observed residual leaves (by more than ``violation_tolerance``) is falsified; if
+        it is the active one, the controller falls back at once to the tightest valid
+        converged game (or the prior's).
 
         Parameters
         ----------
@@ -404,9 +406,9 @@ class AnytimeController:
         int
             The number of disturbance samples added.
         """
-        if len(np.asarray(times)) < 3:
+        if len(np.asarray(times)) < 2:
             return 0
-        x, d = residuals(times, states, controls, self.dynamics)
+        x, d = residuals(times, states, controls, self.dynamics, method="flow")
         positions = x[:, : self._position_dim]
         self._x.append(positions)
         self._y.append(d)
@@ -610,10 +612,13 @@ class AnytimeController:
         history: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = []
 
         def check(t: float, x: NDArray[np.float64]) -> None:
-            if len(history) >= 2:
-                (t0, x0, u0), (t1, x1, u1) = history[-2], history[-1]
-                _, d = residuals([t0, t1, t], [x0, x1, x], [u0, u1, u1], self.dynamics)
-                self._check(x1[: self._position_dim], d[0], x)
+            # The residual of the last control interval, exact for a constant disturbance
+            # whatever the heading did meanwhile ("flow"; central differences across a change
+            # of the turn rate err by about speed · Δω · Δt / 4 and falsified sound games).
+            if history and t > history[-1][0]:
+                t1, x1, u1 = history[-1]
+                at, d = residuals([t1, t], [x1, x], [u1, u1], self.dynamics, method="flow")
+                self._check(at[0, : self._position_dim], d[0], x)
 
         self.last_interventions = 0
         if reason is not None:

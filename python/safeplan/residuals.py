@@ -20,11 +20,13 @@ def residuals(
     dynamics: Any,
     *,
     ends: str = "drop",
+    method: str = "central",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Samples of the unknown disturbance along a trajectory.
 
-    At each interior sample ``i`` the derivative is the second-order central
-    difference for uneven steps (``h₋ = t_i − t_{i−1}``, ``h₊ = t_{i+1} − t_i``)::
+    ``method="central"`` (the default): at each interior sample ``i`` the derivative
+    is the second-order central difference for uneven steps (``h₋ = t_i − t_{i−1}``,
+    ``h₊ = t_{i+1} − t_i``)::
 
         ẋ_i ≈ (h₋² x_{i+1} − h₊² x_{i−1} + (h₊² − h₋²) x_i) / (h₋ h₊ (h₋ + h₊)),
 
@@ -39,6 +41,15 @@ def residuals(
     Where ``g`` depends on the state and the control changes at ``t_i`` (the
     unicycle's heading turns at a new rate), the state has a kink there and the
     difference is only first order: error about ``speed · Δω · Δt / 4``.
+
+    ``method="flow"``: one sample per interval ``[t_i, t_{i+1}]``, the constant
+    disturbance under which the known dynamics, integrated from ``x_i`` with the
+    held control ``u_i`` (RK4), arrive at ``x_{i+1}`` (least squares through the
+    flow's sensitivity to ``d``, exact for the built-in dynamics, whose flows are
+    affine in a constant ``d``), placed at the state halfway along that motion. It
+    is exact for a constant disturbance whatever the control does between samples
+    (no kink error), and is what :class:`AnytimeController` learns from and checks
+    its games with; ``ends`` does not apply.
 
     Measurement noise of size ``s`` in the states becomes noise of size about
     ``s / Δt`` in the residuals: sample more coarsely, or smooth the states,
@@ -59,12 +70,14 @@ def residuals(
         are left out (``k − 2`` rows). ``"one_sided"``: they get first-order
         one-sided differences with the control of their interval (``k`` rows, less
         accurate at the two ends).
+    method : {"central", "flow"}, default "central"
+        As described above.
 
     Returns
     -------
-    X : ndarray of shape (k − 2, state_dim) or (k, state_dim)
-        The states at which the disturbance was sampled.
-    Y : ndarray of shape (k − 2, disturbance_dim) or (k, disturbance_dim)
+    X : ndarray of shape (k − 2, state_dim), (k, state_dim) or (k − 1, state_dim)
+        The states at which the disturbance was sampled (``"flow"``: ``k − 1`` rows).
+    Y : ndarray of shape (k − 2, disturbance_dim), (k, disturbance_dim) or (k − 1, disturbance_dim)
         The disturbance samples.
 
     Raises
@@ -78,6 +91,8 @@ def residuals(
     """
     if ends not in ("drop", "one_sided"):
         raise InvalidParameterError(f"ends must be 'drop' or 'one_sided', got {ends!r}")
+    if method not in ("central", "flow"):
+        raise InvalidParameterError(f"method must be 'central' or 'flow', got {method!r}")
     t = real_array(times, "times")
     x = real_array(states, "states")
     u = real_array(controls, "controls")
@@ -89,8 +104,10 @@ def residuals(
         raise DimensionError(f"states must have shape ({k}, {n_state}), got {x.shape}")
     if u.shape != (k, n_control):
         raise DimensionError(f"controls must have shape ({k}, {n_control}), got {u.shape}")
-    if k < 3:
-        raise DimensionError(f"at least 3 samples are needed for central differences, got {k}")
+    if k < (3 if method == "central" else 2):
+        need = "3 samples are needed for central differences" if method == "central" else (
+            "2 samples are needed")
+        raise DimensionError(f"at least {need}, got {k}")
     for name, a in (("times", t), ("states", x), ("controls", u)):
         if not np.isfinite(a).all():
             raise InvalidParameterError(f"{name} must be finite")
@@ -106,6 +123,8 @@ def residuals(
             f"times must be strictly increasing; times[{i + 1}] = {t[i + 1]} follows "
             f"times[{i}] = {t[i]} (drop repeated sensor readings first)"
         )
+    if method == "flow":
+        return _flow_residuals(steps, x, u, dynamics, periodic)
     hm, hp = steps[:-1, None], steps[1:, None]
     xdot = (hm**2 * x[2:] - hp**2 * x[:-2] + (hp**2 - hm**2) * x[1:-1]) / (hm * hp * (hm + hp))
     xi = x[1:-1]
@@ -119,3 +138,43 @@ def residuals(
     e = np.asarray(dynamics.disturbance_matrix)
     d, *_ = np.linalg.lstsq(e, r.T, rcond=None)
     return xi.copy(), np.ascontiguousarray(d.T)
+
+
+#: RK4 steps per interval of the flow residuals (a unicycle turning at 4 rad/s over a 0.15 s
+#: control period: position error below 1e-7).
+_FLOW_SUBSTEPS = 8
+
+
+def _flow(dynamics: Any, x: NDArray[np.float64], u: NDArray[np.float64],
+          d: NDArray[np.float64], dt: NDArray[np.float64]) -> NDArray[np.float64]:
+    """RK4 of ``x' = g(x, u) + E d`` with ``u`` and ``d`` held, each row for its own ``dt``."""
+    h = dt / _FLOW_SUBSTEPS
+    for _ in range(_FLOW_SUBSTEPS):
+        k1 = dynamics.rate(x, u, d)
+        k2 = dynamics.rate(x + 0.5 * h * k1, u, d)
+        k3 = dynamics.rate(x + 0.5 * h * k2, u, d)
+        k4 = dynamics.rate(x + h * k3, u, d)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
+
+
+def _flow_residuals(steps: NDArray[np.float64], x: NDArray[np.float64], u: NDArray[np.float64],
+                    dynamics: Any, periodic: list[int],
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The ``method="flow"`` samples: one per interval (``x`` unwrapped)."""
+    dt = steps[:, None]
+    start, control = x[:-1], u[:-1]
+    p = int(dynamics.disturbance_dim)
+    zero = np.zeros((len(start), p))
+    free = _flow(dynamics, start, control, zero, dt)
+    sensitivity = np.empty((len(start), x.shape[1], p))
+    for j in range(p):
+        unit = zero.copy()
+        unit[:, j] = 1.0
+        sensitivity[:, :, j] = _flow(dynamics, start, control, unit, dt) - free
+    d = np.einsum("mpn,mn->mp", np.linalg.pinv(sensitivity), x[1:] - free)
+    middle = _flow(dynamics, start, control, d, 0.5 * dt)
+    for i in periodic:  # back into the range the sensor reports, [-P/2, P/2)
+        period = dynamics.periods[i]
+        middle[:, i] = (middle[:, i] + 0.5 * period) % period - 0.5 * period
+    return middle, np.ascontiguousarray(d)

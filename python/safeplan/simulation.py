@@ -57,8 +57,9 @@ def simulate(
     start : array_like, shape (state_dim,)
     disturbance : None, "adversarial", Adversary, UniformField, VortexField, GridField or callable
         The true disturbance: ``None`` is zero; ``"adversarial"`` (and the gradient
-        :class:`Adversary`) pushes against the planner's steepest descent with the
-        planner's bound (a Planner controller only); the other members of
+        :class:`Adversary`) pushes against the steepest descent of the planner's value
+        (``planner``, or the controller's game in use at the start) with the planner's
+        bound, re-aimed at every control period; it and the other members of
         :func:`adversaries` work with any controller; a callable
         ``d(t, position) -> (disturbance_dim,)`` is the slow path.
     planner : Planner, optional

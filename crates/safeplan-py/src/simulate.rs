@@ -45,8 +45,9 @@ fn rollout_object(planner: &Planner, rollout: Rollout) -> PyRollout {
 ///     A free start state.
 /// disturbance : None, str, Adversary, UniformField, VortexField, GridField or callable
 ///     The true disturbance: ``None`` is zero; ``"adversarial"`` and the gradient
-///     :class:`Adversary` (the planner's feedback only) as in :meth:`Planner.rollout`; a
-///     callable ``d(t, position)`` returning ``(disturbance_dim,)`` values is the slow path.
+///     :class:`Adversary` as in :meth:`Planner.rollout`, aimed at every control period
+///     against ``planner``'s value whoever chooses the inputs; a callable
+///     ``d(t, position)`` returning ``(disturbance_dim,)`` values is the slow path.
 /// controller : callable, optional
 ///     ``controller(t, state) -> control`` of shape ``(control_dim,)``, called once per
 ///     control period; a control outside the dynamics' control set is clipped to it (the
@@ -108,11 +109,6 @@ pub fn simulate(
         return Ok(rollout_object(inner, rollout));
     }
     if let Some(RolloutDisturbance::Adversary(a)) = &native {
-        if matches!(a.kind(), AdversaryKind::Gradient) {
-            return Err(InvalidParameterError::new_err(
-                "the 'adversarial' disturbance (the gradient adversary) needs the planner's own feedback (controller=None)",
-            ));
-        }
         if a.dim() != problem.dynamics.disturbance_dim() || a.position_dim() != problem.position_dim() {
             return Err(DimensionError::new_err("the adversary was built for a problem of other dimensions"));
         }
@@ -139,7 +135,17 @@ pub fn simulate(
     let m = problem.dynamics.control_dim();
     let p = problem.dynamics.disturbance_dim();
     let control_set = problem.dynamics.control_set();
+    // The gradient adversary is re-aimed at every control period against `planner`'s value,
+    // whoever chooses the inputs, and held until the next.
+    let gradient = match &native {
+        Some(RolloutDisturbance::Adversary(a)) if matches!(a.kind(), AdversaryKind::Gradient) => Some(a.as_ref()),
+        _ => None,
+    };
+    let held = RefCell::new(vec![0.0; p]);
     let mut control = |t: f64, x: &[f64]| -> safeplan_core::Result<Vec<f64>> {
+        if let Some(a) = gradient {
+            a.gradient_at(inner, x, &mut held.borrow_mut())?;
+        }
         match controller {
             None => feedback.control(t, x),
             Some(c) => {
@@ -154,6 +160,7 @@ pub fn simulate(
     let mut field = |t: f64, pos: &[f64], d: &mut [f64]| -> safeplan_core::Result<()> {
         match (&native, disturbance) {
             (Some(RolloutDisturbance::Field(f)), _) => f.eval(pos, d),
+            (Some(RolloutDisturbance::Adversary(_)), _) if gradient.is_some() => d.copy_from_slice(&held.borrow()),
             (Some(RolloutDisturbance::Adversary(a)), _) => a.eval(t, pos, d).unwrap_or_else(|_| d.iter_mut().for_each(|v| *v = 0.0)),
             (Some(RolloutDisturbance::Zero), _) => d.iter_mut().for_each(|v| *v = 0.0),
             (None, Some(f)) => {
