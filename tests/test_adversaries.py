@@ -150,9 +150,10 @@ def test_adversary_with_a_python_controller(planner):
     run = sp.simulate(lambda t, x: planner.control(x), [0.1, 0.1], const, planner=planner)
     native = planner.rollout([0.1, 0.1], const)
     assert run.reached and native.reached
-    with pytest.raises(sp.InvalidParameterError):
-        sp.simulate(lambda t, x: planner.control(x), [0.1, 0.1], sp.adversaries(planner)[-1],
-                    planner=planner)
+    # The gradient adversary too (once refused with a Python controller).
+    gradient = sp.simulate(lambda t, x: planner.control(x), [0.1, 0.1], sp.adversaries(planner)[-1],
+                           planner=planner)
+    assert gradient.reached and not gradient.collided
 
 
 def test_certified_starts_survive_every_adversary(planner):
