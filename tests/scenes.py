@@ -47,3 +47,21 @@ def box_triangle_disc():
         sp.Ball(center=[0.25, 0.7], radius=0.1),
     ])
     return world, sp.Ball(center=[0.85, 0.85], radius=0.08)
+
+
+def block_between_two_routes():
+    """A block in the middle of the square, so that a start on the left reaches the goal on the
+    right over the top or under the bottom, the two routes about equally long."""
+    world = sp.World(lower=[0, 0], upper=[1, 1],
+                     obstacles=[sp.Box(lower=[0.3, 0.3], upper=[0.7, 0.7])])
+    return world, sp.SingleIntegrator(dim=2, max_speed=1.0), sp.Ball(center=[0.9, 0.5],
+                                                                     radius=0.08)
+
+
+def current_along_the_lower_route():
+    """0.45 to the right below y = 0.45, fading to 0 at y = 0.55, none above."""
+    g = np.linspace(0, 1, 41)
+    y = np.meshgrid(g, g, indexing="ij")[1]
+    values = np.zeros((41, 41, 2))
+    values[..., 0] = 0.45 * np.clip((0.55 - y) / 0.1, 0.0, 1.0)
+    return sp.GridField([0, 0], [1, 1], values)

@@ -8,7 +8,12 @@ import pytest
 
 import safeplan as sp
 from checks import held_steps, raises_documented
-from scenes import jet_through_the_gap, wall_with_gap
+from scenes import (
+    block_between_two_routes,
+    current_along_the_lower_route,
+    jet_through_the_gap,
+    wall_with_gap,
+)
 
 START = [0.1, 0.1]
 
@@ -234,3 +239,33 @@ def test_learned_sets_never_exceed_the_prior_bound():
             learned = [g for g in c.bank if g["kind"] == "boxes"]
             assert learned and learned[0]["bound"] <= prior
             assert learned[0]["converged"]
+
+
+def test_the_set_grid_is_fine_enough_to_keep_what_paths_teach():
+    # Data along two paths (one per route around the block) cover a tube about three data
+    # spacings wide. A node keeps a learned set only if its neighbours are covered too, so on
+    # the fixed 41 x 41 grid once used almost nothing was learned: guaranteed times measured
+    # 1.6 % and 1.1 % below the prior's. The grid now has a spacing of a quarter of the
+    # coverage radius (133 per axis here): measured 12.0 % and 13.1 % below.
+    world, dyn, goal = block_between_two_routes()
+    truth = current_along_the_lower_route()
+    prior = sp.Planner(world, dyn, goal, disturbance_bound=0.5, seed=0)
+    prior.solve(max_samples=8000)
+    starts = np.array([[0.1, 0.53], [0.1, 0.47]])
+    data = []
+    for s in starts:
+        run = prior.rollout(s, truth, sensor_period_secs=0.01)
+        data.append(sp.residuals(run.times, run.states, run.controls, dyn, method="flow"))
+    x, y = np.vstack([d[0] for d in data]), np.vstack([d[1] for d in data])
+    est = sp.Estimator().fit(x, y)
+    grid = sp.controller.set_grid(np.zeros(2), np.ones(2), est.coverage_radius())
+    assert grid == 133
+    prior_times = prior.time_to_goal(starts)
+    for nodes, low, high in ((sp.controller.SET_GRID, 0.97, 1.0), (grid, 0.8, 0.95)):
+        boxes = est.disturbance_field([0, 0], [1, 1], (nodes, nodes), prior_bound=0.5)
+        # Sound where the data are: the truth lies in every set there.
+        assert all(boxes.contains(p, d) for p, d in zip(x[::5], truth(x[::5])))
+        learned = prior.derive(disturbance=boxes)
+        learned.solve(max_samples=8000)
+        ratio = learned.time_to_goal(starts) / prior_times
+        assert np.all((ratio >= low) & (ratio <= high)), (nodes, ratio)

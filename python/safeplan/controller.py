@@ -61,8 +61,34 @@ from .residuals import residuals
 
 __all__ = ["ActiveGame", "AnytimeController", "Game"]
 
-#: Grid nodes per axis of the positions at which learned sets are evaluated.
+#: Fewest grid nodes per axis of the positions at which learned sets are evaluated.
 SET_GRID = 41
+#: Most grid nodes of a learned set in all (a 200 x 200 grid in 2-D, 34 per axis in 3-D).
+SET_GRID_NODES = 40_000
+#: Grid spacing of a learned set per coverage radius (see :func:`set_grid`).
+SET_GRID_PER_COVERAGE = 4
+
+
+def set_grid(lower: NDArray[np.float64], upper: NDArray[np.float64],
+             coverage_radius: float) -> int:
+    """Nodes per axis of a learned set's grid: a spacing of a quarter of the coverage radius.
+
+    A node's set is the hull of its neighbours' (so that interpolation contains each node's
+    set), so a node keeps a learned set only if its neighbours are covered too: a tube of data
+    along a path (covered within the radius, three data spacings) keeps learned nodes only if
+    the grid is several times finer than the tube. Measured on the data of one run from each
+    of two starts, in a world with two routes (tests/test_controller.py, coverage radius 0.03):
+    guaranteed times 1.6 % / 1.1 % below the prior's at 41 nodes per axis, 5.5 % / 7.6 % at
+    81, 10.7 % / 11 % at 121, 12.0 % / 13.1 % at 133 (this rule). At least :data:`SET_GRID`,
+    at most :data:`SET_GRID_NODES` nodes in all.
+    """
+    k = len(lower)
+    most = int(SET_GRID_NODES ** (1.0 / k))
+    if not (math.isfinite(coverage_radius) and coverage_radius > 0):
+        return SET_GRID
+    spacing = coverage_radius / SET_GRID_PER_COVERAGE
+    extent = float(np.max(np.asarray(upper) - np.asarray(lower)))
+    return int(min(most, max(SET_GRID, math.ceil(extent / spacing) + 1)))
 
 #: Default sample budget of every game of the bank (the one place this default is stated).
 MAX_SAMPLES = 16000
@@ -825,8 +851,6 @@ class AnytimeController:
         valid = [g for g in self._games if not g.falsified]
         lo = np.asarray(self.world.lower)
         hi = np.asarray(self.world.upper)
-        axes = [np.linspace(a, b, SET_GRID) for a, b in zip(lo, hi)]
-        nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(lo))
         x, _ = self.data()
         R = self.conservative_bound
         if self.sets == "ball":
@@ -841,10 +865,13 @@ class AnytimeController:
             self._add("ball", planner)
         else:
             # The learned set: box ∩ prior ball where data cover, the prior ball elsewhere.
+            grid = set_grid(lo, hi, est.coverage_radius())
+            axes = [np.linspace(a, b, grid) for a, b in zip(lo, hi)]
+            nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(lo))
             _, _, covered = est.disturbance_boxes(nodes, R, self.alpha)
             if not covered.any():
                 return
-            boxes = est.disturbance_field(lo, hi, (SET_GRID,) * len(lo), R, self.alpha)
+            boxes = est.disturbance_field(lo, hi, (grid,) * len(lo), R, self.alpha)
             base = max((g for g in valid if g.kind == "prior"), key=lambda g: g.samples)
             self._add("boxes", base.planner.derive(disturbance=boxes), boxes)
         self.events.append({"event": "added", "bound": self._games[-1].bound,
