@@ -183,3 +183,32 @@ def test_numeric_flags_at_their_limits_are_accepted():
     args = _parser().parse_args(["demo", "--episodes", "1", "--monte-carlo", "0",
                                  "--max-samples", "10", "--seed", str(2**64 - 1)])
     assert (args.episodes, args.monte_carlo, args.max_samples, args.seed) == (1, 0, 10, 2**64 - 1)
+
+
+def test_version(capsys):
+    import safeplan
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"safeplan {safeplan.__version__}"
+
+
+def test_scenario_writes_the_default_to_edit(tmp_path, capsys):
+    from safeplan.app.scenario import default_scenario, load_scenario
+
+    path = tmp_path / "mine.toml"
+    assert main(["scenario", str(path)]) == 0
+    assert path.read_text() == DEFAULT_SCENARIO
+    assert f"safeplan run {path}" in capsys.readouterr().out
+    written, default = load_scenario(path), default_scenario()
+    assert written.raw == default.raw and np.array_equal(written.start, default.start)
+    # An existing file is kept unless --force.
+    path.write_text("# mine\n")
+    assert main(["scenario", str(path)]) == 1
+    assert "exists; pass --force" in capsys.readouterr().err and path.read_text() == "# mine\n"
+    assert main(["scenario", str(path), "--force"]) == 0 and path.read_text() == DEFAULT_SCENARIO
+    # Without a file, to standard output.
+    capsys.readouterr()
+    assert main(["scenario"]) == 0
+    assert capsys.readouterr().out == DEFAULT_SCENARIO

@@ -368,22 +368,32 @@ def test_start_length_must_match_the_state_dimension(tmp_path):
 
 def test_unknown_field_type(tmp_path):
     rejected(tmp_path, edit(('type = "vortex"', 'type = "tornado"')),
-             "[disturbance] type 'tornado' is unknown; expected 'uniform', 'vortex' or 'grid'")
+             "[disturbance] type 'tornado' is unknown (expected 'uniform', 'vortex' or 'grid')")
 
 
 def test_unknown_dynamics_type(tmp_path):
     rejected(tmp_path, edit(('type = "single_integrator"', 'type = "hovercraft"')),
-             "[dynamics] type 'hovercraft' is unknown; expected 'single_integrator'")
+             "[dynamics] type 'hovercraft' is unknown (expected 'single_integrator'")
 
 
 def test_unknown_obstacle_type(tmp_path):
     rejected(tmp_path, edit(('{ type = "box"', '{ type = "cylinder"')),
-             "[world] obstacles[0].type 'cylinder' is unknown; expected 'box', 'ball'")
+             "[world] obstacles[0].type 'cylinder' is unknown (expected 'box', 'ball'")
 
 
 def test_unknown_key_in_world(tmp_path):
     rejected(tmp_path, edit(("robot_radius = 0.0", "robot_raduis = 0.0")),
-             "[world] unknown key 'robot_raduis'", "'robot_radius'")
+             "[world] unknown key 'robot_raduis'; did you mean 'robot_radius'? (expected")
+
+
+def test_a_mistyped_name_gets_the_closest_valid_one(tmp_path):
+    rejected(tmp_path, edit(('type = "vortex"', 'type = "vortx"')),
+             "[disturbance] type 'vortx' is unknown; did you mean 'vortex'?")
+    rejected(tmp_path, DEFAULT_SCENARIO.replace("[run]", "[runs]"),
+             "[runs] unknown section; did you mean [run]? (expected [world]")
+    # Nothing close: no guess.
+    rejected(tmp_path, edit(("robot_radius = 0.0", "colour = 0.0")),
+             "[world] unknown key 'colour' (")
 
 
 def test_unknown_key_in_an_obstacle(tmp_path):
@@ -415,7 +425,7 @@ def test_run_key_in_planner(tmp_path):
 
 def test_unknown_section(tmp_path):
     rejected(tmp_path, DEFAULT_SCENARIO + "\n[wrold]\nlower = [0, 0]\n",
-             "[wrold] unknown section")
+             "[wrold] unknown section; did you mean [world]?")
 
 
 def test_invalid_toml(tmp_path):

@@ -2,7 +2,8 @@
 
 ``safeplan demo`` runs the embedded default scenario end to end;
 ``safeplan run SCENARIO.toml`` runs a scenario file (the format is the docstring of
-:mod:`safeplan.app.scenario`; docs/design.md, "Python API and scenario files").
+:mod:`safeplan.app.scenario`; docs/design.md, "Python API and scenario files");
+``safeplan scenario [FILE]`` writes the default scenario, to edit; ``safeplan --version``.
 """
 
 from __future__ import annotations
@@ -44,6 +45,9 @@ def _parser() -> argparse.ArgumentParser:
         prog="safeplan",
         description="Safe time-optimal feedback controllers from sampling-based games.",
     )
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"safeplan {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     demo = commands.add_parser(
@@ -72,7 +76,28 @@ def _parser() -> argparse.ArgumentParser:
                      help="output folder (default: ./<scenario name>-out)")
     run.add_argument("--monte-carlo", type=_count(0), default=None, metavar="M",
                      help="random starts of the final evaluation (default: 200; 0 skips it)")
+
+    scenario = commands.add_parser(
+        "scenario", help="write the default scenario to a file, to edit",
+        description="Write the default scenario (TOML, commented) to FILE, or to standard "
+                    "output without FILE; an existing FILE is kept unless --force.")
+    scenario.add_argument("file", nargs="?", default=None, metavar="FILE",
+                          help="where to write it (default: standard output)")
+    scenario.add_argument("--force", action="store_true", help="overwrite an existing FILE")
     return parser
+
+
+def _write_scenario(file: str | None, force: bool) -> None:
+    from .scenario import DEFAULT_SCENARIO
+
+    if file is None:
+        sys.stdout.write(DEFAULT_SCENARIO)
+        return
+    path = Path(file)
+    if path.exists() and not force:
+        raise FileExistsError(f"{path} exists; pass --force to overwrite it")
+    path.write_text(DEFAULT_SCENARIO, encoding="utf-8")
+    print(f"wrote {path}; run it with: safeplan run {path}")
 
 
 def main(argv=None) -> int:
@@ -101,7 +126,9 @@ def main(argv=None) -> int:
     from ..exceptions import SafeplanError
 
     try:
-        if args.command == "run":
+        if args.command == "scenario":
+            _write_scenario(args.file, args.force)
+        elif args.command == "run":
             from .episodes import MONTE_CARLO_STARTS, run_scenario
             from .scenario import load_scenario
 

@@ -75,6 +75,7 @@ required.
 
 from __future__ import annotations
 
+import difflib
 import math
 import sys
 from dataclasses import dataclass
@@ -286,6 +287,12 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
 # ---------------------------------------------------------------------------------------
 
 
+def _did_you_mean(name: str, known: Any, form: str = "'{}'") -> str:
+    """``"; did you mean 'x'?"`` for the closest of ``known`` to a mistyped ``name``, or ``""``."""
+    close = difflib.get_close_matches(name, [str(k) for k in known], n=1, cutoff=0.6)
+    return f"; did you mean {form.format(close[0])}?" if close else ""
+
+
 def _one_line(message: str) -> str:
     return " ".join(message.split())
 
@@ -341,7 +348,8 @@ class _Parser:
         for key in value:
             if key not in known:
                 expected = ", ".join(f"'{k}'" for k in known) or "none"
-                self.fail(section, f"unknown key '{prefix}{key}'; expected {expected}")
+                self.fail(section, f"unknown key '{prefix}{key}'{_did_you_mean(key, known)} "
+                                   f"(expected {expected})")
         return value
 
     def number(self, section: str, key: str, value: Any) -> float:
@@ -416,7 +424,8 @@ class _Parser:
         if name not in options:
             names = [f"'{o}'" for o in options]
             listed = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
-            self.fail(section, f"{key} {name!r} is unknown; expected {listed}")
+            self.fail(section, f"{key} {name!r} is unknown{_did_you_mean(name, options)} "
+                               f"(expected {listed})")
         return name
 
     # -- sections -----------------------------------------------------------------------
@@ -425,7 +434,8 @@ class _Parser:
         for name in raw:
             if name not in _SECTIONS:
                 expected = ", ".join(f"[{s}]" for s in _SECTIONS)
-                self.fail(name, f"unknown section; expected {expected}")
+                hint = _did_you_mean(name, _SECTIONS, "[{}]")
+                self.fail(name, f"unknown section{hint} (expected {expected})")
         for name in _REQUIRED_SECTIONS:
             if name not in raw:
                 self.fail(name, "missing section")
