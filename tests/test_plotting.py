@@ -64,3 +64,35 @@ def test_plot_value_rejects_bad_trajectory(default_world, default_goal):
     planner.solve(max_samples=500, time_limit_secs=10.0)
     with pytest.raises(ValueError, match="trajectory"):
         plot_value(planner, ax=Figure().add_subplot(), resolution=11, trajectories=[[1.0, 2.0]])
+
+
+def test_plot_value_slices_a_3d_world():
+    # plot_value once failed on 3-D worlds (it asked a 3-D world about 2-D points).
+    world = sp.World(lower=[0, 0, 0], upper=[1, 1, 1], obstacles=[
+        sp.Box(lower=[0.4, 0.0, 0.0], upper=[0.6, 0.7, 0.6])])
+    goal = sp.Ball(center=[0.8, 0.8, 0.5], radius=0.15)
+    planner = sp.Planner(world, sp.SingleIntegrator(dim=3), goal, disturbance_bound=0.2, seed=0)
+    planner.solve(max_samples=3000)
+    _, ax = plot_value(planner, ax=Figure().add_subplot(), resolution=41)
+    assert ax.get_title().endswith("z = 0.5")
+    assert {"obstacle", "goal"} <= set(_legend_labels(ax))
+    # Above the box (z = 0.8) the slice cuts no obstacle; inside it no state is certified.
+    _, high = plot_value(planner, ax=Figure().add_subplot(), resolution=41, fixed=[0.8])
+    assert high.get_title().endswith("z = 0.8") and "obstacle" not in _legend_labels(high)
+    times = planner.time_to_goal([[0.5, 0.35, 0.5], [0.5, 0.35, 0.8]])
+    assert world.is_free([[0.5, 0.35, 0.8]])[0] and not world.is_free([[0.5, 0.35, 0.5]])[0]
+    assert np.isinf(times[0])
+
+
+def test_plot_value_names_the_held_coordinates_and_takes_a_colour_scale(default_world,
+                                                                         default_goal):
+    unicycle = sp.Planner(default_world, sp.Unicycle(speed=1.0, max_turn_rate=3.0), default_goal,
+                          disturbance_bound=0.1, seed=0)
+    unicycle.solve(max_samples=3000)
+    _, ax = plot_value(unicycle, ax=Figure().add_subplot(), resolution=21, fixed=[1.5],
+                       cmap="magma", vmin=0.5, vmax=3.0)
+    assert ax.get_title().endswith("θ = 1.5")
+    mesh = ax.collections[0]
+    assert mesh.norm.vmin == 0.5 and mesh.norm.vmax == 3.0 and mesh.cmap.name.startswith("magma")
+    with pytest.raises(ValueError, match=r"fixed must have shape \(1,\)"):
+        plot_value(unicycle, ax=Figure().add_subplot(), resolution=11, fixed=[0.0, 1.0])

@@ -117,8 +117,27 @@ def _plot_trajectories(ax, trajectories: Sequence[Any]) -> None:
                 label="end" if first else None)
 
 
-def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=True, fixed=None):
-    """Draw a planner's time to goal over the workspace, with the world and trajectories.
+def _coordinate_names(planner: Any) -> list[str]:
+    """Names of the state's coordinates: positions, then heading or velocities."""
+    dim = int(planner.world.dim)
+    names = ["x", "y", "z"][:dim]
+    kind = type(planner.dynamics).__name__
+    if kind == "Unicycle":
+        names.append("θ")
+    elif kind == "DoubleIntegrator":
+        names += [f"v_{n}" for n in ["x", "y", "z"][:dim]]
+    n = int(planner.state_dim)
+    return names + [f"x{i + 1}" for i in range(len(names), n)]
+
+
+def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=True, fixed=None,
+               *, cmap="viridis", vmin=None, vmax=None):
+    """Draw a planner's time to goal on a slice through the state space, with the world.
+
+    The slice spans the first two coordinates (``x``, ``y``); every other coordinate is held
+    at ``fixed`` and named in the title (``"z = 0.5"``, ``"θ = 0"``, ``"v_x = 0, v_y = 0"``).
+    In a 2-D world the obstacles and the goal are drawn as shapes; in a 3-D world their cross
+    sections at the slice are painted from the grid.
 
     Parameters
     ----------
@@ -130,30 +149,48 @@ def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=Tr
     resolution : int, default 151
         Grid points per axis.
     trajectories : sequence of array_like, shape (k, >=2)
-        Paths to draw, with start and end markers.
+        Paths to draw (their first two coordinates), with start and end markers.
     show_kernel : bool, default True
         Draw the boundary of the capture basin: the free states with an infinite
         time to goal are grey, and this line separates them from the rest.
     fixed : array_like, shape (state_dim - 2,), optional
-        Values of the state coordinates beyond the first two (e.g. heading,
-        velocity); zeros by default.
+        Values of the state coordinates beyond the first two (a 3-D world's ``z``, then
+        heading or velocities); by default the middle of the workspace for positions and
+        zero for the others.
+    cmap : str or matplotlib.colors.Colormap, default "viridis"
+        Colour map of the times.
+    vmin, vmax : float, optional
+        Limits of the colour scale, seconds (default 0 and the largest finite time shown):
+        give the same to compare planners side by side.
 
     Returns
     -------
     fig : matplotlib.figure.Figure
     ax : matplotlib.axes.Axes
+
+    Raises
+    ------
+    ValueError
+        ``resolution`` below 2, ``fixed`` of the wrong shape or a trajectory that is not
+        ``(k, >=2)``.
     """
     resolution = int(resolution)
     if resolution < 2:
         raise ValueError(f"resolution must be at least 2, got {resolution}")
     world = planner.world
-    samples = np.asarray(planner.samples)
-    state_dim = samples.shape[1] if samples.ndim == 2 else 2
-    extra = np.zeros(state_dim - 2) if fixed is None else np.asarray(fixed, dtype=float)
+    dim = int(world.dim)
+    state_dim = int(planner.state_dim)
+    lower = np.asarray(world.lower, dtype=float)
+    upper = np.asarray(world.upper, dtype=float)
+    if fixed is None:
+        extra = np.zeros(state_dim - 2)
+        extra[: dim - 2] = 0.5 * (lower[2:] + upper[2:])
+    else:
+        extra = np.asarray(fixed, dtype=float).reshape(-1)
     if extra.shape != (state_dim - 2,):
         raise ValueError(f"fixed must have shape ({state_dim - 2},), got {extra.shape}")
 
-    lo, hi = np.asarray(world.lower, dtype=float)[:2], np.asarray(world.upper, dtype=float)[:2]
+    lo, hi = lower[:2], upper[:2]
     xs = np.linspace(lo[0], hi[0], resolution)
     ys = np.linspace(lo[1], hi[1], resolution)
     gx, gy = np.meshgrid(xs, ys)
@@ -161,13 +198,16 @@ def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=Tr
     times = np.asarray(planner.time_to_goal(states), dtype=float).reshape(gx.shape)
     finite = np.isfinite(times)
     # Obstacles are drawn over the map; only free states can be outside the basin.
-    free = np.asarray(world.is_free(states[:, :2]), dtype=bool).reshape(gx.shape)
+    free = np.asarray(world.is_free(states[:, :dim]), dtype=bool).reshape(gx.shape)
     outside = free & ~finite
 
     fig, ax = _figure_axes(ax)
-    cmap = matplotlib.colormaps["viridis"].with_extremes(bad=OUTSIDE_COLOR)
-    vmax = float(times[finite].max()) if finite.any() and times[finite].max() > 0 else 1.0
-    mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(times), cmap=cmap, vmin=0.0, vmax=vmax,
+    colours = matplotlib.colormaps[cmap] if isinstance(cmap, str) else cmap
+    colours = colours.with_extremes(bad=OUTSIDE_COLOR)
+    top = float(times[finite].max()) if finite.any() and times[finite].max() > 0 else 1.0
+    mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(times), cmap=colours,
+                         vmin=0.0 if vmin is None else float(vmin),
+                         vmax=top if vmax is None else float(vmax),
                          shading="nearest", rasterized=True)
     fig.colorbar(mesh, ax=ax, label="time to goal [s]")
     handles = []
@@ -175,15 +215,48 @@ def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=Tr
         handles.append(Patch(facecolor=OUTSIDE_COLOR, edgecolor="0.5",
                              label="outside capture basin"))
         if show_kernel and not outside.all():
-            ax.contour(xs, ys, outside.astype(float), levels=[0.5], colors="black",
+            # Around the obstacles too, not along their edges.
+            ax.contour(xs, ys, (outside | ~free).astype(float), levels=[0.5], colors="black",
                        linewidths=1.2, linestyles="dashed")
             handles.append(Line2D([], [], color="black", lw=1.2, ls="--",
                                   label="capture basin boundary"))
 
-    plot_world(world, planner.goal, ax=ax)
+    if dim == 2:
+        plot_world(world, planner.goal, ax=ax)
+    else:
+        handles += _plot_slice_of_world(ax, xs, ys, ~free,
+                                        np.asarray(planner.goal.contains(states[:, :dim]),
+                                                   dtype=bool).reshape(gx.shape), lo, hi)
     _plot_trajectories(ax, trajectories)
     own, _ = ax.get_legend_handles_labels()
     ax.legend(handles=own + handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=3,
               fontsize="small", frameon=False)
-    ax.set_title(f"Time to goal, n = {len(samples)} samples")
+    names = _coordinate_names(planner)[2:]
+    held = ", ".join(f"{name} = {value:.3g}" for name, value in zip(names, extra))
+    n = len(np.asarray(planner.samples))
+    ax.set_title(f"Time to goal, n = {n} samples" + (f"\n{held}" if held else ""))
     return fig, ax
+
+
+def _plot_slice_of_world(ax, xs, ys, occupied, goal, lo, hi) -> list[Any]:
+    """A 3-D world's obstacles and goal where the slice cuts them, painted from the grid;
+    returns their legend entries."""
+    from matplotlib.colors import ListedColormap
+
+    handles = []
+    for mask, colour, label in ((occupied, OBSTACLE_COLOR, "obstacle"),
+                                (goal, GOAL_COLOR, "goal")):
+        if mask.any():
+            ax.pcolormesh(xs, ys, np.ma.masked_where(~mask, mask.astype(float)),
+                          cmap=ListedColormap([colour]), shading="nearest", rasterized=True,
+                          zorder=3)
+            handles.append(Patch(facecolor=colour, edgecolor="black", label=label))
+    ax.add_patch(Rectangle(tuple(lo), *(hi - lo), fill=False, edgecolor="black", lw=1.5,
+                           zorder=3))
+    margin = 0.03 * float(np.max(hi - lo))
+    ax.set_xlim(lo[0] - margin, hi[0] + margin)
+    ax.set_ylim(lo[1] - margin, hi[1] + margin)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    return handles
