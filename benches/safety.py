@@ -385,8 +385,13 @@ def main() -> None:
                         help="random certified starts flown after learning, besides the start")
     parser.add_argument("--seed", type=int, default=0, help="first campaign seed")
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--json", help="write every run here")
+    parser.add_argument("--json", help="write every run here (rewritten after each campaign)")
+    parser.add_argument("--report", help="only print the tables of a --json file")
     args = parser.parse_args()
+    if args.report:
+        with open(args.report) as f:
+            report(sorted(json.load(f), key=lambda r: (r["system"], r["seed"])))
+        return
     tasks = [(system, args.seed + k, args.episodes, args.starts)
              for system in args.systems for k in range(args.campaigns)]
     started = time.monotonic()
@@ -396,15 +401,15 @@ def main() -> None:
             results.append(result)
             print(f"\r{k + 1}/{len(tasks)} campaigns, {time.monotonic() - started:.0f} s",
                   end="", flush=True)
+            if args.json:  # as they come, so that an interrupted run keeps what it measured
+                with open(args.json, "w") as f:
+                    json.dump(results, f, indent=1)
     results.sort(key=lambda r: (r["system"], r["seed"]))
     fields = {kind: sum(r["field"] == kind for r in results) for kind in FIELD_KINDS}
     print(f"\n{len(results)} campaigns ({fields}; "
           f"{sum(r['passage'] for r in results)} with a narrow passage), "
           f"{time.monotonic() - started:.0f} s")
     report(results)
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(results, f, indent=1)
 
 
 if __name__ == "__main__":

@@ -925,3 +925,22 @@ def test_a_disturbance_stronger_than_the_controls_is_reported_unreachable():
     assert planner.solve(max_samples=2000).status == "unreachable"
     assert np.isposinf(planner.time_to_goal([[0.2, 0.2], [0.5, 0.65]])).all()
     assert planner.time_to_goal([0.5, 0.5]) == 0.0
+
+
+def test_solve_logs_epochs_and_shows_progress(caplog, capsys):
+    import logging
+
+    planner = new_planner()
+    with caplog.at_level(logging.INFO, logger="safeplan"):
+        report = planner.solve(max_samples=1500, progress=True)
+    epochs = [r for r in caplog.records
+              if r.name == "safeplan" and r.getMessage().startswith("epoch")]
+    assert len(epochs) == report.epochs == 2
+    assert "1500 samples" in epochs[-1].getMessage() and "converged" in epochs[-1].getMessage()
+    # The bar (tqdm writes to stderr) ends at the samples solved.
+    assert "1500" in capsys.readouterr().err
+    # Silent by default: no bar, and no record when the logger is above INFO.
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="safeplan"):
+        new_planner(seed=1).solve(max_samples=500)
+    assert not caplog.records and "samples" not in capsys.readouterr().err

@@ -1305,6 +1305,7 @@ class Planner:
         max_samples: int | None = None,
         time_limit_secs: float | None = None,
         callback: Callable[[SolveReport], object] | None = None,
+        progress: bool = False,
     ) -> SolveReport:
         """Grow the samples in epochs and solve each epoch's game, within the budgets.
 
@@ -1332,6 +1333,10 @@ class Planner:
             query the planner (which reads the last completed epoch, as queries from
             other threads do) but not solve it (:class:`PlannerBusyError`); an exception
             it raises stops the solve and propagates, keeping the work done.
+        progress : bool, default False
+            Show a tqdm bar of the samples solved, with the epoch and the status.
+            Independently, each completed epoch is logged at ``INFO`` on the
+            ``logging.getLogger("safeplan")`` logger (samples, seconds, status).
 
         Returns
         -------

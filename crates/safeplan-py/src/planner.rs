@@ -432,6 +432,96 @@ impl PyPlanner {
     }
 }
 
+impl PyPlanner {
+    /// The slices of `solve`: epochs run with the GIL released, each completed one published,
+    /// reported to the callback and to `watch`, and Ctrl-C answered between slices.
+    #[allow(clippy::too_many_arguments)]
+    fn solve_slices(
+        &self,
+        py: Python<'_>,
+        solver: &mut Planner,
+        max: usize,
+        end: Option<Instant>,
+        callback: Option<&Bound<'_, PyAny>>,
+        last_callback: &mut Instant,
+        watch: &mut SolveWatch<'_>,
+    ) -> PyResult<PySolveReport> {
+        loop {
+            let slice = Instant::now() + SLICE;
+            let slice = end.map_or(slice, |e| e.min(slice));
+            let inner = &mut *solver;
+            let result = py.detach(|| inner.solve(max, Some(slice), &|| false));
+            // Published before the callback, on every way out: readers see each completed epoch.
+            self.publish(py, solver);
+            let report = result.py()?;
+            let finished = report.status != Status::TimeLimit || end.is_some_and(|e| Instant::now() >= e);
+            watch.update(&report)?;
+            if let Some(cb) = callback {
+                if finished || last_callback.elapsed() >= CALLBACK_EVERY {
+                    cb.call1((PySolveReport { report },))?;
+                    *last_callback = Instant::now();
+                }
+            }
+            if finished {
+                return Ok(PySolveReport { report });
+            }
+            py.check_signals()?;
+        }
+    }
+}
+
+/// What `solve` shows besides its callback: a tqdm bar over the samples (`progress=True`) and
+/// an INFO record on the `safeplan` logger per completed epoch.
+struct SolveWatch<'py> {
+    bar: Option<Bound<'py, PyAny>>,
+    logger: Option<Bound<'py, PyAny>>,
+    epochs: usize,
+}
+
+impl<'py> SolveWatch<'py> {
+    fn new(py: Python<'py>, progress: bool, total: Option<usize>) -> PyResult<Self> {
+        let logger = py.import("logging")?.call_method1("getLogger", ("safeplan",))?;
+        // `isEnabledFor(logging.INFO)`: no record is built for a logger that drops it.
+        let logger = logger.call_method1("isEnabledFor", (20,))?.is_truthy()?.then_some(logger);
+        let bar = if progress {
+            let kwargs = PyDict::new(py);
+            kwargs.set_item("total", total)?;
+            kwargs.set_item("unit", "samples")?;
+            kwargs.set_item("desc", "solve")?;
+            kwargs.set_item("leave", false)?;
+            Some(py.import("tqdm.auto")?.getattr("tqdm")?.call((), Some(&kwargs))?)
+        } else {
+            None
+        };
+        Ok(SolveWatch { bar, logger, epochs: 0 })
+    }
+
+    fn update(&mut self, report: &SolveReport) -> PyResult<()> {
+        if let Some(bar) = &self.bar {
+            bar.setattr("n", report.samples)?;
+            bar.call_method1("set_postfix_str", (format!("epoch {}, {}", report.epochs, report.status.name()),))?;
+            bar.call_method0("refresh")?;
+        }
+        if report.epochs > self.epochs {
+            self.epochs = report.epochs;
+            if let Some(logger) = &self.logger {
+                logger.call_method1(
+                    "info",
+                    ("epoch %d: %d samples, %.3f s in all, status %s", report.epochs, report.samples, report.seconds, report.status.name()),
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    fn close(&self) -> PyResult<()> {
+        if let Some(bar) = &self.bar {
+            bar.call_method0("close")?;
+        }
+        Ok(())
+    }
+}
+
 fn scalar_or_array<'py>(py: Python<'py>, v: Vec<f64>, single: bool) -> PyResult<Bound<'py, PyAny>> {
     if single {
         Ok(v[0].into_pyobject(py)?.into_any())
@@ -492,6 +582,10 @@ impl PyPlanner {
     ///     query the planner (which reads the last completed epoch, as queries from
     ///     other threads do) but not solve it (:class:`PlannerBusyError`); an exception
     ///     it raises stops the solve and propagates, keeping the work done.
+    /// progress : bool, default False
+    ///     Show a tqdm bar of the samples solved, with the epoch and the status.
+    ///     Independently, each completed epoch is logged at ``INFO`` on the
+    ///     ``logging.getLogger("safeplan")`` logger (samples, seconds, status).
     ///
     /// Returns
     /// -------
@@ -529,13 +623,14 @@ impl PyPlanner {
     /// ('converged', 1500, 2)
     /// >>> seen[-1].samples
     /// 1500
-    #[pyo3(signature = (max_samples = None, time_limit_secs = None, callback = None))]
+    #[pyo3(signature = (max_samples = None, time_limit_secs = None, callback = None, progress = false))]
     fn solve(
         &self,
         py: Python<'_>,
         max_samples: Option<usize>,
         #[pyo3(from_py_with = crate::convert::optional_real)] time_limit_secs: Option<f64>,
         callback: Option<Bound<'_, PyAny>>,
+        progress: bool,
     ) -> PyResult<PySolveReport> {
         if let Some(t) = time_limit_secs {
             if !(t.is_finite() && t >= 0.0) {
@@ -566,26 +661,10 @@ impl PyPlanner {
         // `Instant` on some platforms) is no limit at all: saturate instead of panicking.
         let end = time_limit_secs.and_then(deadline_after);
         let mut last_callback = Instant::now();
-        loop {
-            let slice = Instant::now() + SLICE;
-            let slice = end.map_or(slice, |e| e.min(slice));
-            let inner = &mut *solver;
-            let result = py.detach(|| inner.solve(max, Some(slice), &|| false));
-            // Published before the callback, on every way out: readers see each completed epoch.
-            self.publish(py, &solver);
-            let report = result.py()?;
-            let finished = report.status != Status::TimeLimit || end.is_some_and(|e| Instant::now() >= e);
-            if let Some(cb) = &callback {
-                if finished || last_callback.elapsed() >= CALLBACK_EVERY {
-                    cb.call1((PySolveReport { report },))?;
-                    last_callback = Instant::now();
-                }
-            }
-            if finished {
-                return Ok(PySolveReport { report });
-            }
-            py.check_signals()?;
-        }
+        let mut watch = SolveWatch::new(py, progress, (max != SAMPLES_WITHOUT_LIMIT).then_some(max))?;
+        let outcome = self.solve_slices(py, &mut solver, max, end, callback.as_ref(), &mut last_callback, &mut watch);
+        watch.close()?;
+        outcome
     }
 
     /// Guaranteed time to reach the goal from each state, in seconds.
