@@ -60,6 +60,16 @@ def _patch(shape, **style):
     raise TypeError(f"cannot draw a {type(shape).__name__}; expected Box, Ball or Polygon")
 
 
+def _frame(ax, lo, hi) -> None:
+    """Limits a little beyond the workspace ``[lo, hi]``, equal scales, labelled axes."""
+    margin = 0.03 * float(np.max(hi - lo))
+    ax.set_xlim(lo[0] - margin, hi[0] + margin)
+    ax.set_ylim(lo[1] - margin, hi[1] + margin)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
 def plot_world(world, goal, ax=None):
     """Draw the workspace bounds, the obstacles and the goal.
 
@@ -94,12 +104,7 @@ def plot_world(world, goal, ax=None):
         patch.set_clip_path(bounds)  # obstacles may reach beyond the workspace
     ax.add_patch(_patch(goal, facecolor=GOAL_COLOR, edgecolor="black", alpha=0.75, lw=1.0,
                         label="goal", zorder=4))
-    margin = 0.03 * float(np.max(hi - lo))
-    ax.set_xlim(lo[0] - margin, hi[0] + margin)
-    ax.set_ylim(lo[1] - margin, hi[1] + margin)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    _frame(ax, lo, hi)
     return fig, ax
 
 
@@ -253,10 +258,5 @@ def _plot_slice_of_world(ax, xs, ys, occupied, goal, lo, hi) -> list[Any]:
             handles.append(Patch(facecolor=colour, edgecolor="black", label=label))
     ax.add_patch(Rectangle(tuple(lo), *(hi - lo), fill=False, edgecolor="black", lw=1.5,
                            zorder=3))
-    margin = 0.03 * float(np.max(hi - lo))
-    ax.set_xlim(lo[0] - margin, hi[0] + margin)
-    ax.set_ylim(lo[1] - margin, hi[1] + margin)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    _frame(ax, lo, hi)
     return handles
