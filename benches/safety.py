@@ -35,7 +35,12 @@ and ``paper`` go beyond what those guarantees claim and are reported for contras
 
     python benches/safety.py                              # 50 campaigns per system
     python benches/safety.py --campaigns 10 --systems single
-    python benches/safety.py --json safety.json
+    python benches/safety.py --json safety.json          # every run, written as campaigns end
+    python benches/safety.py --report safety.json        # the tables of a saved run
+
+On two cores a single-integrator campaign takes about 20 s of wall time, a unicycle campaign
+(each learned game solved to 4 000 samples in 3-D) a few minutes; BENCHMARKS.md, "Learning
+campaigns", has the commands and the results.
 """
 
 from __future__ import annotations
