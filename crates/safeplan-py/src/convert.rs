@@ -3,7 +3,7 @@
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyComplex, PyTuple};
+use pyo3::types::{PyComplex, PyFloat, PyTuple};
 
 use crate::errors::{DimensionError, InvalidParameterError};
 
@@ -51,6 +51,10 @@ pub fn array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Array> {
 /// otherwise convert to their real part with a mere warning. pyo3 adds the argument's name to the
 /// error as a note.
 pub fn real(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    // Floats (NumPy's float64 among them) first: this reads times once per control period.
+    if let Ok(x) = obj.cast::<PyFloat>() {
+        return Ok(x.value());
+    }
     let py = obj.py();
     let numpy_complex = || -> PyResult<bool> {
         match obj.getattr_opt(intern!(py, "dtype"))? {

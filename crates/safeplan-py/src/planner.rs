@@ -430,9 +430,7 @@ impl PyPlanner {
     fn params(&self) -> Option<EpochParams> {
         self.view().params().copied()
     }
-}
 
-impl PyPlanner {
     /// The slices of `solve`: epochs run with the GIL released, each completed one published,
     /// reported to the callback and to `watch`, and Ctrl-C answered between slices.
     #[allow(clippy::too_many_arguments)]
