@@ -351,7 +351,7 @@ def tally(runs: list[dict[str, Any]]) -> dict[str, int]:
 def report(results: list[dict[str, Any]]) -> None:
     print(f"\n{'system':>9} {'mode':>10} {'flown in':>9} {'runs':>6} {'coll.':>6} {'exits':>6} "
           f"{'failed':>7} {'slower':>7} {'refused':>8}   set violations"
-          "   gain vs prior (mean, best)")
+          "   flown gain vs prior (mean, best)   claimed gain vs prior")
     for system in SYSTEMS:
         rows = [r for r in results if r["system"] == system]
         if not rows:
@@ -367,9 +367,16 @@ def report(results: list[dict[str, Any]]) -> None:
                     gains = [1 - r["modes"][mode]["truth"][0]["time"] / r["prior_time"]
                              for r in rows if r["prior_time"]
                              and r["modes"][mode]["truth"][0]["reached"]]
+                    # The claim from the start after learning, against the prior mode's.
+                    claims = [1 - r["modes"][mode]["truth"][0]["claimed"]
+                              / r["modes"]["prior"]["truth"][0]["claimed"]
+                              for r in rows if r["modes"][mode]["truth"][0]["reached"]
+                              and r["modes"]["prior"]["truth"][0]["reached"]]
                     extra = (f"   {sum(checked):>3} of {len(checked):>3} learned"
                              f"   {100 * np.mean(gains):+6.1f} %, {100 * max(gains):+6.1f} %"
-                             if gains else "")
+                             f"   {100 * np.mean(claims):+6.1f} % (median "
+                             f"{100 * np.median(claims):+.1f} %, best {100 * max(claims):+.1f} %)"
+                             if gains and claims else "")
                 print(f"{system:>9} {mode:>10} {where:>9} {t['runs']:>6} {t['collisions']:>6} "
                       f"{t['exits']:>6} {t['failed_claims']:>7} {t['above_claim']:>7} "
                       f"{t['refused']:>8}{extra}")
