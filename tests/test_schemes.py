@@ -246,6 +246,9 @@ def test_closed_loop_against_the_adversary(bench):
     ("barycentric", ("auto", "sweeps")),
     # The guarded rule is the max over its candidates: Knuth's pass solves it exactly.
     ("guarded", ("knuth", "sweeps")),
+    # Vetoed by any guard, and (the default) by the nearest alone: two passes of Knuth's (the
+    # basin, then the values in it) against the basin's pass followed by sweeps.
+    ("guarded-any", ("knuth", "sweeps")),
 ])
 def test_solvers_agree(bench, scheme, solvers):
     # Five epochs (500 growing to 2000 samples), so the later epochs' solves are compared too;
@@ -254,6 +257,8 @@ def test_solvers_agree(bench, scheme, solvers):
     options = {}
     if scheme == "guarded":
         scheme, options = "nearest", {"nearest_candidates": 3}
+    elif scheme == "guarded-any":
+        scheme, options = "nearest", {"nearest_candidates": 3, "guard_veto": "any"}
     first, second = (solved(bench, 2000, seed=1, initial=500, scheme=scheme, solver=s, **options)
                      for s in solvers)
     a, b = first.sample_times, second.sample_times
@@ -268,8 +273,40 @@ def test_solvers_agree(bench, scheme, solvers):
     # The solver option is in effect: Knuth counts one pass per epoch, sweeps many (measured
     # 63-80 nearest, 24-36 igame); barycentric's "auto" is sweeps.
     if solvers[0] == "knuth":
-        assert ra.sweeps == ra.epochs
+        # One pass per epoch; two for the nearest's veto (the basin, then the values).
+        assert ra.sweeps == ra.epochs * (2 if options.get("guard_veto", "nearest") == "nearest"
+                                         and options.get("nearest_candidates", 1) > 1 else 1)
     assert rb.sweeps > 2 * rb.epochs
+
+
+def test_the_nearest_veto_lies_between_the_unguarded_and_the_any_veto():
+    # B3 (free space, so the nearest sample is always visible and leads the guards): the same
+    # graph solved with the veto of any guard and of the nearest alone, and the unguarded rule.
+    # Vetoed by the nearest, a sample is reachable only inside the unguarded rule's basin
+    # (minus the samples whose guards wait on one another in a cycle: a max over values that
+    # include one's own has no finite solution); its value is at least the unguarded one (a max
+    # over more samples) and at most the any veto's (a max over fewer).
+    vetoed = solved("B3", 4000, nearest_candidates=3)
+    assert vetoed.guard_veto == "nearest"
+    anyone = solved("B3", 4000, nearest_candidates=3, guard_veto="any")
+    alone = solved("B3", 4000, nearest_candidates=1)
+    v, a, u = vetoed.sample_times, anyone.sample_times, alone.sample_times
+    assert np.all(np.isfinite(u) | np.isinf(v))
+    # Measured: 19 of the 4000 samples lost in cycles.
+    assert np.count_nonzero(np.isfinite(u) & np.isinf(v)) <= 40
+    assert np.all(v <= a)
+    both = np.isfinite(v)
+    assert np.all(v[both] >= u[both])
+    # Measured at 4000 samples: finite shares 0.651 (nearest's veto), 0.655 (unguarded) and
+    # 0.567 (any veto); mean value over the any veto's basin 0.3681, 0.3305 and 0.3694 s.
+    finite_a = np.isfinite(a)
+    assert np.isfinite(v).mean() > finite_a.mean() + 0.05
+    assert v[finite_a].mean() < a[finite_a].mean()
+
+
+def test_the_guard_veto_option_is_checked():
+    with pytest.raises(sp.InvalidParameterError, match="guard_veto: expected 'any' or 'nearest'"):
+        sp.Planner(b3_world(), b3_dynamics(), goal(), disturbance_bound=R, guard_veto="all")
 
 
 # --- higher-dimensional dynamics ------------------------------------------------------------

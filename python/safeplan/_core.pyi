@@ -1026,6 +1026,7 @@ class _PlannerOptions(TypedDict, total=False):
     epoch_growth: float
     rebuild_growth: float
     nearest_candidates: int | None
+    guard_veto: Literal["nearest", "any"]
     min_inputs: int
     max_inputs: int
     disturbance_directions: int
@@ -1194,19 +1195,27 @@ class Planner:
             equal solve time rebuilding was measured more accurate (BENCHMARKS.md).
         nearest_candidates : int or None, default None
             With ``"nearest"``, how many nearest samples visible from a successor point guard
-            its value: the successor is worth the largest value of these samples (so it is
-            unreachable if any of them is). ``None`` picks by the state's dimension: 1
+            its value: the successor is worth the largest value of these samples (of those in
+            the capture basin, see ``guard_veto``). ``None`` picks by the state's dimension: 1
             (the nearest alone) for 2-D states, 3 above (1 with ``rebuild_growth > 1``, which
-            patches the nearest sample alone). Beyond 2-D the samples are sparse, and the
-            nearest sample of a successor is often a safer state a little farther away: against
-            the adversary suite in two worlds (10 400 certified runs per system) the unicycle
-            failed 5 runs unguarded and none guarded by 3, the planar double integrator none
-            guarded by 3 (its successors that cannot brake before a wall are lost whatever the
-            guard); in 2-D a guard only adds false negatives at the kernel boundary
-            (BENCHMARKS.md). The largest value, not the nearest sample's: with the nearest's
-            the 3-D unicycle's values were optimistic and stopped improving with more samples;
-            with the largest they are conservative and converge, with the same capture basin.
-            In ``[1, 64]``; above 1 it needs ``rebuild_growth = 1``.
+            patches the nearest sample alone). The largest value, not the nearest sample's:
+            with the nearest's the 3-D unicycle's values were optimistic and stopped improving
+            with more samples; with the largest they are conservative and converge. In 2-D a
+            guard only adds false negatives at the kernel boundary (BENCHMARKS.md). In
+            ``[1, 64]``; above 1 it needs ``rebuild_growth = 1``.
+        guard_veto : {"nearest", "any"}, default "nearest"
+            With a guard (``nearest_candidates > 1``), which guards make a successor
+            unreachable: ``"nearest"``, the nearest visible sample alone (the guards outside
+            the capture basin are then left out of the max), or ``"any"``, any of them. A veto
+            by any guard erodes the capture basin by a guard's radius on every step: it called
+            16–20 % of the 3-D unicycle's and 19–20 % of the 4-D double integrator's reachable
+            states unreachable at every sample count. Certificates are checked one step
+            further at every query, and with the nearest's veto the adversary suite found no
+            failure (10 400 certified runs per system), the double integrator's kernels grew
+            from 0.60 and 0.42 to 0.74 and 0.69 of the free states, and the false negatives
+            fell to 7–9 % (3-D) and 14 % (4-D) (BENCHMARKS.md, "The nearest guard's veto").
+            Solved by two of Knuth's passes (the basin, then the values inside it), so not
+            with ``solver="sweeps"``.
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
         max_inputs : int, default 32
@@ -1577,6 +1586,10 @@ class Planner:
     def nearest_candidates(self) -> int:
         """The nearest rule's guard in use: the option, or the default for this state's
         dimension (1 in 2-D, 3 above); 1 for the other schemes."""
+    @property
+    def guard_veto(self) -> Literal["nearest", "any"]:
+        """Which guards make a successor unreachable, ``"nearest"`` or ``"any"`` (no effect
+        without a guard)."""
     @property
     def seed(self) -> int:
         """The seed of every random choice (sampler shift or draws), as given."""

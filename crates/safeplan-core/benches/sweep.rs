@@ -37,7 +37,7 @@ fn sweeps(c: &mut Criterion) {
     for (scheme, sizes) in [(Scheme::Nearest, vec![1_000usize, 10_000, 100_000]), (Scheme::Igame, vec![1_000, 10_000])] {
         for n in sizes {
             let p = planner(n, scheme);
-            let graph = p.graph().unwrap();
+            let mut graph = p.graph().unwrap();
             eprintln!(
                 "[{}] n = {n}: graph {:.1} MB ({} candidates, {} branches), samples and solution {:.1} MB",
                 scheme.name(),
@@ -54,7 +54,7 @@ fn sweeps(c: &mut Criterion) {
                 group.bench_with_input(BenchmarkId::new(format!("{}/sweeps_to_convergence", scheme.name()), n), &n, |b, _| {
                     b.iter(|| {
                         let mut s = Solver::Sweeps(Sweeps::new(&graph, usize::MAX));
-                        s.work(&graph, Instant::now() + Duration::from_secs(3600));
+                        s.work(&mut graph, Instant::now() + Duration::from_secs(3600));
                         s.sweeps()
                     })
                 });
@@ -62,7 +62,7 @@ fn sweeps(c: &mut Criterion) {
             group.bench_with_input(BenchmarkId::new(format!("{}/knuth", scheme.name()), n), &n, |b, _| {
                 b.iter(|| {
                     let mut k = Solver::Knuth(Box::new(Knuth::new(&graph)));
-                    k.work(&graph, Instant::now() + Duration::from_secs(3600));
+                    k.work(&mut graph, Instant::now() + Duration::from_secs(3600));
                     k
                 })
             });

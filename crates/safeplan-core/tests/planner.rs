@@ -42,11 +42,11 @@ fn knuth_and_sweeps_reach_the_same_fixed_point() {
     for scheme in [Scheme::Igame, Scheme::Nearest] {
         let mut p = planner(b2_world(), scheme, PlannerSettings { initial_samples: 3000, ..Default::default() }, 1);
         p.solve(3000, None, &|| false).unwrap();
-        let graph = p.graph().unwrap();
+        let mut graph = p.graph().unwrap();
         let mut knuth = Solver::Knuth(Box::new(Knuth::new(&graph)));
-        assert!(knuth.work(&graph, far().unwrap()));
+        assert!(knuth.work(&mut graph, far().unwrap()));
         let mut sweeps = Solver::Sweeps(Sweeps::new(&graph, 100_000));
-        assert!(sweeps.work(&graph, far().unwrap()));
+        assert!(sweeps.work(&mut graph, far().unwrap()));
         let (a, b) = (knuth.values(), sweeps.values());
         let finite = a.iter().filter(|v| v.is_finite()).count();
         assert!(finite > 2500, "{scheme:?}: only {finite} finite values");
@@ -194,7 +194,7 @@ fn check_patched_graph(mut p: Planner, n: usize) {
     assert!(stats.last().unwrap().patched, "the last epoch should patch: {stats:?}");
     assert!(stats.iter().filter(|s| s.patched).all(|s| s.retargeted_branches > 0));
     let patched = p.cached_graph().expect("the nearest rule keeps its graph");
-    let fresh = p.graph().unwrap();
+    let mut fresh = p.graph().unwrap();
     assert_eq!(patched.offsets, fresh.offsets);
     assert_eq!(patched.candidates, fresh.candidates);
     assert_eq!(patched.hits.iter().map(|h| h.to_bits()).collect::<Vec<_>>(), fresh.hits.iter().map(|h| h.to_bits()).collect::<Vec<_>>());
@@ -202,7 +202,7 @@ fn check_patched_graph(mut p: Planner, n: usize) {
     assert_eq!(patched.goal, fresh.goal);
     assert!(patched == &fresh);
     let mut knuth = Solver::Knuth(Box::new(Knuth::new(&fresh)));
-    assert!(knuth.work(&fresh, far().unwrap()));
+    assert!(knuth.work(&mut fresh, far().unwrap()));
     assert_eq!(knuth.values(), p.sample_times());
     assert_eq!(safeplan_core::planner::residual(&fresh, p.sample_times()), 0.0);
 }

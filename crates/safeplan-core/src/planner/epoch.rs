@@ -14,7 +14,7 @@ use super::params::{EpochParams, PlannerSettings, SolverKind};
 use super::patch::Patcher;
 use super::report::{EpochStats, Status};
 use super::sampling::{dispersion_bound, Sampler};
-use super::solve::{residual_range, Knuth, Solver, Sweeps};
+use super::solve::{residual_range, Counted, Knuth, Solver, Sweeps};
 use super::spatial::SpatialIndex;
 use super::successor::SampleSet;
 use super::Planner;
@@ -93,6 +93,9 @@ pub(super) struct Solution {
     pub(super) graph_bytes: usize,
     /// Samples at which `params` were computed (the last full build).
     pub(super) rebuilt_at: usize,
+    /// The nearest rule's capture basin, which the rule vetoed by the nearest guard reads
+    /// ([`Graph::basin`]; empty for the other rules).
+    pub(super) basin: Vec<bool>,
 }
 
 /// What an epoch that keeps the previous parameters takes over from the published solution.
@@ -305,6 +308,11 @@ impl Planner {
                         _ => unreachable!("stage is Building"),
                     };
                     let solver = match self.settings.solver_used() {
+                        kind if graph.veto_nearest => Solver::Vetoed(
+                            Box::new(Knuth::with_rule(&graph, Counted::First)),
+                            None,
+                            (kind == SolverKind::Sweeps).then_some(self.settings.max_sweeps),
+                        ),
                         SolverKind::Knuth => Solver::Knuth(Box::new(Knuth::new(&graph))),
                         _ if graph.needs_descent() => Solver::Bounded(Box::new(Knuth::new(&graph)), None, self.settings.max_sweeps),
                         _ => Solver::Sweeps(Sweeps::new(&graph, self.settings.max_sweeps)),
@@ -434,12 +442,13 @@ impl Planner {
         };
         self.sweeps += solver.sweeps();
         let values = solver.into_values();
+        let mut graph = graph;
+        let basin = std::mem::take(&mut graph.basin);
         let residual = residual.map_or(f64::INFINITY, |r| r.1);
         self.epochs += 1;
         self.solution =
-            Some(Arc::new(Solution { epoch: epoch.expect("prepared"), values, residual, graph_bytes: graph.len_bytes(), rebuilt_at }));
+            Some(Arc::new(Solution { epoch: epoch.expect("prepared"), values, residual, graph_bytes: graph.len_bytes(), rebuilt_at, basin }));
         self.cached_graph = self.settings.patches().then(|| {
-            let mut graph = graph;
             graph.shrink_to_fit();
             graph
         });

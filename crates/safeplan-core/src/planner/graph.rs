@@ -39,6 +39,13 @@ pub struct Graph {
     /// Whether a branch is the guarded nearest rule: `κ + max_j T(y_j)` over its candidates
     /// (the nearest visible samples), ∞ if any is unreachable.
     pub guarded: bool,
+    /// With `guarded`: only the first candidate (the nearest visible sample) makes a branch
+    /// unreachable, which is otherwise worth `κ` plus the largest *finite* candidate value
+    /// ([`GuardVeto::Nearest`](super::params::GuardVeto::Nearest)).
+    pub veto_nearest: bool,
+    /// With `veto_nearest`: the samples in the capture basin of the nearest sample's rule,
+    /// once Knuth's first pass has found it (empty before).
+    pub basin: Vec<bool>,
     /// Weights parallel to `candidates` when interpolating (0 for hits).
     pub weights: Vec<f64>,
     /// When epochs patch (nearest rule, `rebuild_growth > 1`), one bit per branch (64 to a
@@ -226,6 +233,8 @@ impl Graph {
             hits: Vec::new(),
             interpolating: ctx.settings.scheme.interpolates(),
             guarded: ctx.settings.guarded(),
+            veto_nearest: ctx.settings.vetoes_by_nearest(),
+            basin: Vec::new(),
             weights: Vec::new(),
             hidden: Vec::new(),
         }
@@ -311,6 +320,7 @@ impl Graph {
                 None => f64::INFINITY,
                 // A branch is one motion: a hit, or sampled candidates only.
                 Some(&c) if c & HIT != 0 => self.hits[(c & !HIT) as usize],
+                Some(_) if self.veto_nearest => vetoed_value(self.kappa, &self.candidates[s..e], t, &self.basin),
                 Some(_) => guarded_value(self.kappa, self.candidates[s..e].iter().map(|&y| t[y as usize])),
             };
         }
@@ -471,9 +481,34 @@ pub(crate) fn set_bit(words: &mut [u64], b: usize, on: bool) {
     }
 }
 
+/// The guarded rule vetoed by the nearest guard alone: ∞ if the first guard (the nearest
+/// visible sample) is outside the nearest rule's capture basin, else `κ` plus the largest value
+/// of the guards inside it (∞ if one of them is: the max over them is a superior function, so
+/// Knuth's pass solves it).
+#[inline]
+pub fn vetoed_value(kappa: f64, guards: &[u32], t: &[f64], basin: &[bool]) -> f64 {
+    match guards.first() {
+        Some(&first) if basin[first as usize] => {
+            kappa + guards.iter().filter(|&&y| basin[y as usize]).map(|&y| t[y as usize]).fold(f64::NEG_INFINITY, f64::max)
+        }
+        _ => f64::INFINITY,
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::guarded_value;
+    use super::{guarded_value, vetoed_value};
+
+    #[test]
+    fn only_the_nearest_guard_vetoes_and_guards_outside_the_basin_are_ignored() {
+        let t = [0.5, 0.9, f64::INFINITY, 0.7];
+        let basin = [true, true, false, true];
+        assert_eq!(vetoed_value(0.1, &[0, 2, 3], &t, &basin), 0.1 + 0.7);
+        assert_eq!(vetoed_value(0.1, &[2, 0, 1], &t, &basin), f64::INFINITY);
+        // A guard inside the basin whose value is unknown (∞) keeps the branch unresolved.
+        let t = [0.5, f64::INFINITY, f64::INFINITY, 0.7];
+        assert_eq!(vetoed_value(0.1, &[0, 1], &t, &basin), f64::INFINITY);
+    }
 
     #[test]
     fn guarded_value_is_kappa_plus_the_largest_guard() {

@@ -27,7 +27,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 pub use graph::Graph;
-pub use params::{EpochParams, OptionValue, PlannerSettings, Scheme, SolverKind, MAX_PROBES, MIN_EPOCH_GROWTH, OPTION_NAMES};
+pub use params::{EpochParams, GuardVeto, OptionValue, PlannerSettings, Scheme, SolverKind, MAX_PROBES, MIN_EPOCH_GROWTH, OPTION_NAMES};
 pub use query::QueryScratch;
 pub use report::{EpochStats, SolveReport, Status};
 pub use sampling::SamplerKind;

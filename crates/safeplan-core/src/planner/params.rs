@@ -71,6 +71,42 @@ impl Scheme {
     }
 }
 
+/// Which of a successor's guards make it unreachable (the guarded nearest rule,
+/// [`PlannerSettings::nearest_candidates`] above 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum GuardVeto {
+    /// Any unreachable guard: the successor is worth `κ + max_j T(y_j)` over its `k` guards.
+    Any,
+    /// The nearest visible sample alone: the successor is unreachable if that sample is, and
+    /// otherwise worth `κ` plus the largest value of its guards inside the unguarded rule's
+    /// capture basin. The kernel is that basin less the samples whose guards wait on one
+    /// another in a cycle (0.5 % of B3's samples); the values keep the guard's upper bound.
+    #[default]
+    Nearest,
+}
+
+impl GuardVeto {
+    /// Parses a veto name.
+    ///
+    /// # Errors
+    /// An unknown name.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "any" => Ok(GuardVeto::Any),
+            "nearest" => Ok(GuardVeto::Nearest),
+            other => Err(Error::invalid("guard_veto", format!("expected 'any' or 'nearest', got {other:?}"))),
+        }
+    }
+
+    /// The name [`GuardVeto::parse`] accepts.
+    pub fn name(self) -> &'static str {
+        match self {
+            GuardVeto::Any => "any",
+            GuardVeto::Nearest => "nearest",
+        }
+    }
+}
+
 /// How each epoch's fixed point is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum SolverKind {
@@ -155,6 +191,19 @@ pub struct PlannerSettings {
     /// and fall with n, the capture basin is the same, and Knuth's pass solves the rule exactly
     /// (BENCHMARKS.md, "Higher dimensions"). Not with patching (`rebuild_growth > 1`).
     pub nearest_candidates: Option<usize>,
+    /// Nearest rule with a guard: which guards make a successor unreachable (default
+    /// [`GuardVeto::Nearest`]: the nearest visible sample alone).
+    /// Why: a successor vetoed by any of its guards loses about a guard's radius at the capture
+    /// basin's edge on every step, an erosion that acts like an extra disturbance of that
+    /// radius per step and shrinks only as `ζ^{θ/(1+θ)}`; measured, it called 16–20 % of the 3-D
+    /// unicycle's and 19–20 % of the 4-D double integrator's reachable states unreachable, at
+    /// every sample count. Since queries check every certificate one step further, the guard
+    /// is no longer what keeps certified states safe: with the nearest's veto the adversary
+    /// suite found no failure either, the kernels grew (double integrator 0.596 → 0.737 and
+    /// 0.419 → 0.693) and the false negatives fell to 7–9 % (3-D) and 14 % (4-D), while the
+    /// values stay an upper bound away from the basin's edge (BENCHMARKS.md, "The nearest
+    /// guard's veto").
+    pub guard_veto: GuardVeto,
     /// Fewest inputs in `U_n` (default 8).
     pub min_inputs: usize,
     /// Most inputs in `U_n` (default 32); `U_n` grows as `4 ln n`, in powers of two, between.
@@ -181,6 +230,7 @@ impl Default for PlannerSettings {
             epoch_growth: 1.5,
             rebuild_growth: 1.0,
             nearest_candidates: None,
+            guard_veto: GuardVeto::Nearest,
             min_inputs: 8,
             max_inputs: 32,
             disturbance_directions: 8,
@@ -208,7 +258,7 @@ pub enum OptionValue {
 }
 
 /// The names [`PlannerSettings::set`] accepts.
-pub const OPTION_NAMES: [&str; 14] = [
+pub const OPTION_NAMES: [&str; 15] = [
     "scheme",
     "solver",
     "sampler",
@@ -217,6 +267,7 @@ pub const OPTION_NAMES: [&str; 14] = [
     "epoch_growth",
     "rebuild_growth",
     "nearest_candidates",
+    "guard_veto",
     "min_inputs",
     "max_inputs",
     "disturbance_directions",
@@ -281,6 +332,7 @@ impl PlannerSettings {
                     v => Some(v.count(name)?),
                 }
             }
+            "guard_veto" => self.guard_veto = GuardVeto::parse(value.text(name)?)?,
             "min_inputs" => self.min_inputs = value.count(name)?,
             "max_inputs" => self.max_inputs = value.count(name)?,
             "disturbance_directions" => self.disturbance_directions = value.count(name)?,
@@ -435,6 +487,11 @@ impl PlannerSettings {
     /// [`PlannerSettings::nearest_candidates`]).
     pub fn guarded(&self) -> bool {
         self.guard() > 1
+    }
+
+    /// Whether only the nearest guard vetoes a successor ([`GuardVeto::Nearest`] with a guard).
+    pub fn vetoes_by_nearest(&self) -> bool {
+        self.guarded() && self.guard_veto == GuardVeto::Nearest
     }
 
     /// Whether epochs between rebuilds patch the previous graph (nearest rule, `rebuild_growth > 1`).

@@ -5,7 +5,7 @@
 use rayon::prelude::*;
 
 use super::epoch::Solution;
-use super::graph::{guarded_value, Graph};
+use super::graph::{guarded_value, vetoed_value, Graph};
 use super::successor::{Outcome, Scratch};
 use super::Planner;
 use crate::error::{ensure_len, Error, Result};
@@ -191,6 +191,9 @@ impl Planner {
         match o {
             Outcome::Dead => f64::INFINITY,
             Outcome::Hit(c) => c,
+            Outcome::Candidates if weights.is_empty() && self.settings.vetoes_by_nearest() => {
+                vetoed_value(kappa, cands, &sol.values, &sol.basin)
+            }
             Outcome::Candidates if weights.is_empty() && self.settings.guarded() => {
                 guarded_value(kappa, cands.iter().map(|&y| sol.values[y as usize]))
             }

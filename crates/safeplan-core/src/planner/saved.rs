@@ -16,8 +16,9 @@ use crate::problem::Problem;
 /// the settings beside the problem, and the last status. Version 6: a CRC-32 at the end
 /// (`crate::integrity`); a grid of boxes may be intersected with the prior ball
 /// (`GridBoxField::ball`); the problem keeps the disturbance's norm and the stopping bounds of
-/// `Problem::cannot_stop`.
-const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x06";
+/// `Problem::cannot_stop`. Version 7: the solution keeps the nearest rule's capture basin
+/// (`GuardVeto::Nearest`) and the settings its `guard_veto`.
+const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x07";
 
 /// Samples at which a loaded solution's stored times are checked against the one-step lookahead
 /// (all of them up to this many, else this many spread evenly over the set).
@@ -31,7 +32,7 @@ struct Saved {
     seed: u64,
     sampler: Sampler,
     store: Vec<f64>,
-    solution: Option<(EpochParams, Vec<f64>, f64, usize)>,
+    solution: Option<(EpochParams, Vec<f64>, f64, usize, Vec<bool>)>,
     epochs: usize,
     sweeps: usize,
     seconds: f64,
@@ -48,7 +49,7 @@ impl Planner {
             seed: self.seed,
             sampler: self.sampler.clone(),
             store: self.store.clone(),
-            solution: self.solution.as_ref().map(|s| (s.epoch.params, s.values.clone(), s.residual, s.graph_bytes)),
+            solution: self.solution.as_ref().map(|s| (s.epoch.params, s.values.clone(), s.residual, s.graph_bytes, s.basin.clone())),
             epochs: self.epochs,
             sweeps: self.sweeps,
             seconds: self.seconds,
@@ -88,7 +89,7 @@ impl Planner {
             status: saved.status,
             stats: Vec::new(),
         };
-        if let Some((params, values, residual, graph_bytes)) = saved.solution {
+        if let Some((params, values, residual, graph_bytes, basin)) = saved.solution {
             let dim = p.problem.state_dim();
             let n = params.samples;
             if values.len() != n || p.store.len() < n * dim {
@@ -96,7 +97,7 @@ impl Planner {
             }
             let epoch = Epoch::restore(&p.problem, &p.settings, params, &p.store);
             let rebuilt_at = p.settings.params_samples(n);
-            p.solution = Some(std::sync::Arc::new(Solution { epoch, values, residual, graph_bytes, rebuilt_at }));
+            p.solution = Some(std::sync::Arc::new(Solution { epoch, values, residual, graph_bytes, rebuilt_at, basin }));
             p.check_solution()?;
         }
         Ok(p)
@@ -153,10 +154,14 @@ fn check_saved(saved: &Saved) -> Result<()> {
     if let Some(i) = saved.store.chunks(dim).position(|x| !x.iter().all(|v| v.is_finite()) || !problem.is_free(x)) {
         return bad(format!("sample {i} is not a free state"));
     }
-    if let Some((params, values, residual, _)) = &saved.solution {
+    if let Some((params, values, residual, _, basin)) = &saved.solution {
         let n = params.samples;
         if n == 0 || values.len() != n || saved.store.len() < n * dim || saved.epochs == 0 {
             return bad("solution and samples disagree".into());
+        }
+        let basin_len = if settings.vetoes_by_nearest() { n } else { 0 };
+        if basin.len() != basin_len || basin.iter().zip(values).any(|(&inside, v)| v.is_finite() && !inside) {
+            return bad("the capture basin and the times disagree".into());
         }
         if !(params.dispersion.is_finite() && params.dispersion > 0.0) {
             return bad(format!("dispersion bound {}", params.dispersion));

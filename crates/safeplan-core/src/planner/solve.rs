@@ -45,11 +45,15 @@ pub enum Solver {
     /// Interpolation: Knuth's pass on the max-vertex rule for an upper bound with the right
     /// capture basin, then sweeps descending from it.
     Bounded(Box<Knuth>, Option<Sweeps>, usize),
+    /// The guarded rule vetoed by the nearest guard ([`Graph::veto_nearest`]): Knuth's pass on
+    /// the nearest sample alone for the capture basin, written to [`Graph::basin`], then the
+    /// values inside it by Knuth's pass, or by sweeps (at most the given number).
+    Vetoed(Box<Knuth>, Option<Box<Solver>>, Option<usize>),
 }
 
 impl Solver {
     /// Works until done or past `deadline`; returns whether the fixed point is reached.
-    pub fn work(&mut self, graph: &Graph, deadline: Instant) -> bool {
+    pub fn work(&mut self, graph: &mut Graph, deadline: Instant) -> bool {
         match self {
             Solver::Knuth(k) => k.work(graph, deadline),
             Solver::Sweeps(s) => s.work(graph, deadline),
@@ -62,6 +66,19 @@ impl Solver {
                 }
                 sweeps.as_mut().expect("sweeps").work(graph, deadline)
             }
+            Solver::Vetoed(first, second, sweeps) => {
+                if second.is_none() {
+                    if !first.work(graph, deadline) {
+                        return false;
+                    }
+                    graph.basin = first.t.iter().map(|v| v.is_finite()).collect();
+                    *second = Some(Box::new(match *sweeps {
+                        Some(max_sweeps) => Solver::Sweeps(Sweeps::new(graph, max_sweeps)),
+                        None => Solver::Knuth(Box::new(Knuth::with_rule(graph, Counted::Inside(graph.basin.clone())))),
+                    }));
+                }
+                second.as_mut().expect("second solver").work(graph, deadline)
+            }
         }
     }
 
@@ -71,6 +88,7 @@ impl Solver {
             Solver::Knuth(k) => &k.t,
             Solver::Sweeps(s) => &s.t,
             Solver::Bounded(k, s, _) => s.as_ref().map_or(&k.t, |s| &s.t),
+            Solver::Vetoed(k, v, _) => v.as_ref().map_or(&k.t, |v| v.values()),
         }
     }
 
@@ -80,6 +98,7 @@ impl Solver {
             Solver::Knuth(_) => 1,
             Solver::Sweeps(s) => s.sweeps,
             Solver::Bounded(_, s, _) => 1 + s.as_ref().map_or(0, |s| s.sweeps),
+            Solver::Vetoed(_, v, _) => 1 + v.as_ref().map_or(0, |v| v.sweeps()),
         }
     }
 
@@ -89,6 +108,7 @@ impl Solver {
             Solver::Knuth(k) => k.t,
             Solver::Sweeps(s) => s.t,
             Solver::Bounded(k, s, _) => s.map_or(k.t, |s| s.t),
+            Solver::Vetoed(k, v, _) => v.map_or(k.t, |v| v.into_values()),
         }
     }
 }
@@ -206,6 +226,35 @@ pub struct Knuth {
     fill: Vec<usize>,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
     setup: Setup,
+    counted: Counted,
+}
+
+/// Which candidates of a branch the pass waits for.
+#[derive(Debug, Clone)]
+pub enum Counted {
+    /// Every candidate (the graph's own rule).
+    All,
+    /// The first candidate alone: the nearest visible sample, whose finiteness decides the
+    /// capture basin of [`Graph::veto_nearest`].
+    First,
+    /// The candidates inside the capture basin (true entries), a branch whose first candidate
+    /// is outside being dead: the values of [`Graph::veto_nearest`] once the basin is known.
+    Inside(Vec<bool>),
+}
+
+impl Counted {
+    /// The candidates of `list` (one branch's, hits excluded) that count, in order.
+    fn select<'a>(&'a self, list: &'a [u32]) -> impl Iterator<Item = u32> + 'a {
+        let (take, dead) = match self {
+            Counted::All => (list.len(), false),
+            Counted::First => (1, false),
+            Counted::Inside(inside) => (list.len(), list.first().is_some_and(|&c| c & HIT == 0 && !inside[c as usize])),
+        };
+        list.iter().copied().filter(|&c| c & HIT == 0).take(if dead { 0 } else { take }).filter(move |&c| match self {
+            Counted::Inside(inside) => inside[c as usize],
+            _ => true,
+        })
+    }
 }
 
 /// Where Knuth's set-up stands (it runs in chunks like everything else).
@@ -221,6 +270,11 @@ impl Knuth {
     /// Prepares the pass; the set-up itself (reverse adjacency, hit costs, seeding the heap
     /// with the goal and the nodes whose branches all hit it) is done in chunks by `work`.
     pub fn new(graph: &Graph) -> Self {
+        Knuth::with_rule(graph, Counted::All)
+    }
+
+    /// Prepares a pass that waits for the `counted` candidates of each branch only.
+    pub fn with_rule(graph: &Graph, counted: Counted) -> Self {
         let n = graph.len();
         let branches = graph.offsets.len() - 1;
         Knuth {
@@ -234,6 +288,7 @@ impl Knuth {
             fill: Vec::new(),
             heap: BinaryHeap::new(),
             setup: Setup::Count(0),
+            counted,
         }
     }
 
@@ -246,13 +301,15 @@ impl Knuth {
                 Setup::Count(start) => {
                     let end = chunk_end(graph, start, branches);
                     for b in start..end {
-                        for &c in &graph.candidates[graph.offsets[b] as usize..graph.offsets[b + 1] as usize] {
+                        let list = &graph.candidates[graph.offsets[b] as usize..graph.offsets[b + 1] as usize];
+                        for &c in list {
                             if c & HIT != 0 {
                                 self.branch_value[b] = self.branch_value[b].min(graph.hits[(c & !HIT) as usize]);
-                            } else {
-                                self.reverse_offsets[c as usize + 1] += 1;
-                                self.branch_pending[b] += 1;
                             }
+                        }
+                        for c in self.counted.select(list) {
+                            self.reverse_offsets[c as usize + 1] += 1;
+                            self.branch_pending[b] += 1;
                         }
                         // A min rule resolves on its first settled candidate; a stencil or a
                         // guarded branch, read as the max over its candidates (an upper bound),
@@ -275,11 +332,10 @@ impl Knuth {
                 Setup::Fill(start) => {
                     let end = chunk_end(graph, start, branches);
                     for b in start..end {
-                        for &c in &graph.candidates[graph.offsets[b] as usize..graph.offsets[b + 1] as usize] {
-                            if c & HIT == 0 {
-                                self.reverse[self.fill[c as usize]] = b as u32;
-                                self.fill[c as usize] += 1;
-                            }
+                        let list = &graph.candidates[graph.offsets[b] as usize..graph.offsets[b + 1] as usize];
+                        for c in self.counted.select(list) {
+                            self.reverse[self.fill[c as usize]] = b as u32;
+                            self.fill[c as usize] += 1;
                         }
                     }
                     self.setup = if end < branches { Setup::Fill(end) } else { Setup::Seed(0) };
