@@ -316,8 +316,8 @@ HIGHER = {
     # 198 of 200: 2 leave the workspace)
     "unicycle": (lambda: sp.Unicycle(speed=1.0, max_turn_rate=2.0),
                  [0, 0, -np.pi], [1, 1, np.pi], 16_000),
-    # state (p, v), |v_i| <= max_speed; n = 8000, the default guard of 3 nearest samples
-    # (reached, of 200: 200)
+    # state (p, v), |v_i| <= max_speed; n = 8000, the default guard of 2 nearest samples
+    # vetoed by the nearest
     "double-integrator": (lambda: sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0),
                           [0, 0, -1, -1], [1, 1, 1, 1], 8000),
 }
@@ -366,9 +366,9 @@ def test_unicycle_closed_loop():
 
 def test_double_integrator_closed_loop():
     planner, _, runs = higher_runs("double-integrator")
-    # The default guard beyond 2-D: a successor is unreachable if any of its 3 nearest
-    # visible samples is.
-    assert planner.nearest_candidates == 3
+    # The default guard beyond 2-D: a successor is worth the larger value of its 2 nearest
+    # visible samples, unreachable if the nearest is.
+    assert (planner.nearest_candidates, planner.guard_veto) == (2, "nearest")
     # Measured 20 of 20 reach, no collision or exit, with and without the adversary; over 200
     # starts 200 both ways. (One of them, 0.0002 below the top wall moving up at 0.021, exited
     # while the box check of a step's first piece skipped the bulge at its start: braking, its
@@ -377,15 +377,16 @@ def test_double_integrator_closed_loop():
     _assert_all_reach(runs["adversarial"])
 
 
-@pytest.mark.parametrize("start", [[0.8593, 0.0509, -0.0388, 0.9397],
-                                   [0.1151, 0.5277, -0.2975, 0.417]])
+@pytest.mark.parametrize("start", [[0.3765, 0.1925, -0.7264, 0.7369],
+                                   [0.993, 0.4913, -0.312, 0.8748]])
 def test_rollout_holds_the_certified_input_between_certified_states(start):
     # The feedback runs every h/2, the certificate covers a step h from the state where an
     # input was chosen; a state in between can find no input certified (T = inf) although the
     # step's end is. The rollout then holds the last certified input for the rest of its step
     # instead of the stateless feedback's. Measured over 400 kernel starts (seed 44) with the
-    # certificate checked one step further: such holds occur, and these two starts have one
-    # where the stateless input differs. (Before the check, two kernel starts of 1500 failed
+    # certificate checked one step further (and the default guard of 2 vetoed by the nearest):
+    # such holds occur, 24 of the starts have one where the stateless input differs, and these
+    # are two of them. (Before the check, two kernel starts of 1500 failed
     # with the stateless feedback only; with it, none of 1500 fails either way.)
     planner, _, _ = higher_runs("double-integrator")
     assert planner.in_kernel(start)
@@ -401,7 +402,7 @@ def test_rollout_holds_the_certified_input_between_certified_states(start):
 def test_guarded_planner_pickles_with_its_guard():
     planner, starts, _ = higher_runs("double-integrator")
     copy = pickle.loads(pickle.dumps(planner))
-    assert copy.nearest_candidates == 3
+    assert (copy.nearest_candidates, copy.guard_veto) == (2, "nearest")
     np.testing.assert_array_equal(copy.sample_times, planner.sample_times)
     np.testing.assert_array_equal(copy.time_to_goal(starts), planner.time_to_goal(starts))
     np.testing.assert_array_equal(copy.control(starts), planner.control(starts))

@@ -259,11 +259,12 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///         With ``"nearest"``, how many nearest samples visible from a successor point guard
 ///         its value: the successor is worth the largest value of these samples (of those in
 ///         the capture basin, see ``guard_veto``). ``None`` picks by the state's dimension: 1
-///         (the nearest alone) for 2-D states, 3 above (1 with ``rebuild_growth > 1``, which
+///         (the nearest alone) for 2-D states, 2 above (1 with ``rebuild_growth > 1``, which
 ///         patches the nearest sample alone). The largest value, not the nearest sample's:
 ///         with the nearest's the 3-D unicycle's values were optimistic and stopped improving
-///         with more samples; with the largest they are conservative and converge. In 2-D a
-///         guard only adds false negatives at the kernel boundary (BENCHMARKS.md). In
+///         with more samples; with the largest they are conservative, and 2 guards were twice
+///         as accurate as 3. In 2-D the nearest sample's value is already conservative, and a
+///         guard only adds to its error (BENCHMARKS.md). In
 ///         ``[1, 64]``; above 1 it needs ``rebuild_growth = 1``.
 ///     guard_veto : {"nearest", "any"}, default "nearest"
 ///         With a guard (``nearest_candidates > 1``), which guards make a successor
@@ -1014,7 +1015,7 @@ impl PyPlanner {
     }
 
     /// The nearest rule's guard in use: the option, or the default for this state's
-    /// dimension (1 in 2-D, 3 above); 1 for the other schemes.
+    /// dimension (1 in 2-D, 2 above); 1 for the other schemes.
     #[getter]
     fn nearest_candidates(&self) -> usize {
         self.view().settings().guard()

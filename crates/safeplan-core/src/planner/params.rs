@@ -176,20 +176,17 @@ pub struct PlannerSettings {
     /// accurate (BENCHMARKS.md, "Incremental growth"), hence the default.
     pub rebuild_growth: f64,
     /// Nearest rule: how many nearest samples visible from a successor point guard its value.
-    /// The successor is worth the largest value of its `k` nearest visible samples (so it is
-    /// unreachable if any of them is). `None` (the default) picks by the state's dimension
-    /// when the problem is built ([`PlannerSettings::default_nearest_candidates`]; 1 when
-    /// patching, which re-targets the nearest sample alone).
+    /// The successor is worth the largest value of its `k` nearest visible samples (of those
+    /// [`PlannerSettings::guard_veto`] leaves in). `None` (the default) picks by the state's
+    /// dimension when the problem is built ([`PlannerSettings::default_nearest_candidates`]; 1
+    /// when patching, which re-targets the nearest sample alone).
     /// Why: in 4-D the samples are sparse (dispersion 0.30 at 8000 samples) and the nearest
-    /// sample of a successor that cannot stop before a wall is often a slower one a little
-    /// farther away, so the min over the inputs picks such errors and the kernel claims states
-    /// that are not safe; in 2-D the guard costs false negatives near the kernel boundary
-    /// without curing anything (BENCHMARKS.md, "Higher dimensions"). The largest rather than
-    /// the nearest's value: with the nearest's, the 3-D unicycle's values were optimistic
-    /// (mean `T − T*` −0.004 to −0.013 s against hj-reachability) and did not converge with n,
-    /// and certified times were exceeded more often; with the largest they are conservative
-    /// and fall with n, the capture basin is the same, and Knuth's pass solves the rule exactly
-    /// (BENCHMARKS.md, "Higher dimensions"). Not with patching (`rebuild_growth > 1`).
+    /// sample of a successor is often a slower one a little farther away, so the min over the
+    /// inputs picks such errors: with the nearest's value the 3-D unicycle's values were
+    /// optimistic (mean `T − T*` −0.004 to −0.013 s against hj-reachability) and did not
+    /// converge with n, and certified times were exceeded more often; with the largest they
+    /// are conservative, and Knuth's pass solves the rule exactly (BENCHMARKS.md, "Higher
+    /// dimensions"). Not with patching (`rebuild_growth > 1`).
     pub nearest_candidates: Option<usize>,
     /// Nearest rule with a guard: which guards make a successor unreachable (default
     /// [`GuardVeto::Nearest`]: the nearest visible sample alone).
@@ -460,17 +457,19 @@ impl PlannerSettings {
     }
 
     /// The guard of the nearest rule when `nearest_candidates` is not given: 1 (the nearest
-    /// sample alone) for 2-D states, 3 above. Measured: on B3 (2-D) a guard of 2 already claims
-    /// 6.4 % of the truly reachable states unreachable (1: 0 %) at the same accuracy; against
-    /// the adversary suite in two worlds with a robot radius (10 400 certified runs per system,
-    /// with the rule for successors that cannot stop), the unicycle (turn rate 3, `|d| ≤ 0.15`,
-    /// n = 16 000) failed 5 runs unguarded and none guarded by 3, the planar double integrator
-    /// (`|d| ≤ 0.12`, n = 12 000) none guarded by 3 or 5, with a kernel 14–26 % larger by 3
-    /// (BENCHMARKS.md, "Soundness against the adversary suite").
+    /// sample alone) for 2-D states, 2 above. Measured with the nearest guard's veto (which
+    /// makes the guard's size a matter of accuracy only: the kernel is the same): on the 3-D
+    /// unicycle against hj-reachability, mean `|ΔT|` 0.0137 / 0.0155 / 0.0124 s at 8 000 /
+    /// 16 000 / 32 000 samples with 2 guards against 0.0257 / 0.0282 / 0.0233 s with 3, both
+    /// conservative on average, the same false negatives; on the 4-D double integrator 0.227 /
+    /// 0.202 / 0.194 s against 0.357 / 0.320 / 0.302 s. With 1 (the nearest's value) the 3-D
+    /// values were optimistic. Against the adversary suite in two worlds with a robot radius,
+    /// no failure with 2 (BENCHMARKS.md, "The nearest guard's veto"). In 2-D the nearest's value
+    /// is already conservative (the input directions' quantisation dominates its error).
     pub fn default_nearest_candidates(state_dim: usize) -> usize {
         match state_dim {
             0..=2 => 1,
-            _ => 3,
+            _ => 2,
         }
     }
 
