@@ -187,7 +187,7 @@ def test_drive_holds_the_certified_input_between_certified_states():
                               initial_samples=8000, seed=0) as c:
         c.advance(samples=8000)
         planner = c.active_planner
-        for start in ([0.8593, 0.0509, -0.0388, 0.9397], [0.1151, 0.5277, -0.2975, 0.417]):
+        for start in ([0.3765, 0.1925, -0.7264, 0.7369], [0.993, 0.4913, -0.312, 0.8748]):
             assert planner.in_kernel(start)
             rolled = planner.rollout(start)
             assert held_steps(planner, rolled)

@@ -29,4 +29,10 @@ fn main() {
         report.residual,
         100.0 * finite as f64 / n as f64
     );
+    for e in p.epoch_stats() {
+        println!(
+            "  epoch of {}: index {:.2} s, dispersion {:.2} s, build {:.2} s, solve {:.2} s, verify {:.2} s",
+            e.samples, e.index_secs, e.dispersion_secs, e.build_secs, e.solve_secs, e.verify_secs
+        );
+    }
 }
