@@ -603,13 +603,12 @@ impl Stepper {
                 }
                 Dynamics::Linear { b, offset, e, n, m, p, .. } => {
                     let (phi, gamma) = self.linear.as_ref().expect("linear stepper");
-                    let w: Vec<f64> = (0..*n)
-                        .map(|i| {
-                            offset[i]
-                                + (0..*m).map(|j| b[i * m + j] * u[j]).sum::<f64>()
-                                + (0..*p).map(|j| e[i * p + j] * d[j]).sum::<f64>()
-                        })
-                        .collect();
+                    let mut w = [0.0; MAX_STATE];
+                    for (i, wi) in w.iter_mut().enumerate().take(*n) {
+                        *wi = offset[i]
+                            + (0..*m).map(|j| b[i * m + j] * u[j]).sum::<f64>()
+                            + (0..*p).map(|j| e[i * p + j] * d[j]).sum::<f64>();
+                    }
                     for i in 0..*n {
                         next[i] = (0..*n).map(|j| phi[i * n + j] * cur[j] + gamma[i * n + j] * w[j]).sum();
                     }
@@ -637,6 +636,52 @@ impl Stepper {
             std::mem::swap(&mut cur, &mut next);
         }
     }
+
+    /// The motions under each of the disturbances `ds` (`p` coordinates each), appended one
+    /// after another as [`Stepper::step`] appends one. Why: the unicycle's heading does not
+    /// depend on the disturbance, so its sines and cosines, a tenth of a 3-D graph's build, are
+    /// computed once for all the disturbances (the same numbers, in the same order).
+    pub fn step_all(&self, x: &[f64], u: &[f64], ds: &[f64], p: usize, path: &mut Vec<f64>) {
+        /// Pieces whose arcs are kept on the stack (a step of the default unicycle has 1–3).
+        const SHARED_PIECES: usize = 16;
+        let unicycle = match &self.dynamics {
+            Dynamics::Unicycle { speed, .. } if self.substeps <= SHARED_PIECES => Some(*speed),
+            _ => None,
+        };
+        let Some(speed) = unicycle else {
+            for d in ds.chunks_exact(p) {
+                self.step(x, u, d, path);
+            }
+            return;
+        };
+        let (tau, w) = (self.tau, u[0]);
+        let straight = (w * tau).abs() < 1e-9;
+        // Per piece: the heading's cosine and sine (straight), or the arc's displacement.
+        let mut arcs = [(0.0, 0.0, 0.0); SHARED_PIECES];
+        let mut th = x[2];
+        for arc in arcs.iter_mut().take(self.substeps) {
+            let (a, b) = if straight {
+                (th.cos(), th.sin())
+            } else {
+                (speed / w * ((th + w * tau).sin() - th.sin()), -speed / w * ((th + w * tau).cos() - th.cos()))
+            };
+            th = wrap_angle(th + w * tau);
+            *arc = (a, b, th);
+        }
+        for d in ds.chunks_exact(p) {
+            let (mut px, mut py) = (x[0], x[1]);
+            for &(a, b, th) in &arcs[..self.substeps] {
+                if straight {
+                    px += tau * (speed * a + d[0]);
+                    py += tau * (speed * b + d[1]);
+                } else {
+                    px = px + a + tau * d[0];
+                    py = py + b + tau * d[1];
+                }
+                path.extend_from_slice(&[px, py, th]);
+            }
+        }
+    }
 }
 
 /// Largest state dimension of the built-in dynamics.
@@ -651,6 +696,29 @@ pub fn wrap_angle(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stepping_every_disturbance_at_once_gives_the_same_motions() {
+        let dirs: Vec<f64> = (0..8).flat_map(|k| [0.1 * (k as f64 * 0.785).cos(), 0.1 * (k as f64 * 0.785).sin()]).collect();
+        for (dynamics, h) in [
+            (Dynamics::unicycle(1.0, 2.0).unwrap(), 0.2),
+            (Dynamics::unicycle(1.0, 3.0).unwrap(), 0.5),
+            (Dynamics::double_integrator(2, 1.0, 1.0).unwrap(), 0.3),
+        ] {
+            let stepper = dynamics.stepper(h);
+            let n = dynamics.state_dim();
+            let x: Vec<f64> = [0.3, 0.6, 3.1, -0.2, 0.0, 0.0][..n].to_vec();
+            for u in [[0.0, 0.0], [1.7, -0.4], [-2.0, 0.5], [1e-12, 0.0]] {
+                let u = &u[..dynamics.control_dim()];
+                let (mut one, mut all) = (Vec::new(), Vec::new());
+                for d in dirs.chunks_exact(2) {
+                    stepper.step(&x, u, d, &mut one);
+                }
+                stepper.step_all(&x, u, &dirs, 2, &mut all);
+                assert_eq!(one, all, "{dynamics:?} u = {u:?}");
+            }
+        }
+    }
 
     /// RK4 on the full rate, the reference for the exact steppers.
     fn rk4(dynamics: &Dynamics, x: &[f64], u: &[f64], d: &[f64], h: f64, steps: usize) -> Vec<f64> {

@@ -132,9 +132,7 @@ impl EpochContext<'_> {
         let input = &self.inputs[u * m..(u + 1) * m];
         let mut paths = std::mem::take(&mut scratch.paths);
         paths.clear();
-        for d in 0..nd {
-            self.stepper.step(x, input, &disturbances[d * p..(d + 1) * p], &mut paths);
-        }
+        self.stepper.step_all(x, input, &disturbances[..nd * p], p, &mut paths);
         if nd > 1 && !swept_free(self.problem, x, &paths, nd, pieces, free_radius, pad, scratch) {
             for d in 0..nd {
                 if !f(d, Outcome::Dead, &[], &[], false, &[]) {
