@@ -446,8 +446,14 @@ impl Planner {
         let basin = std::mem::take(&mut graph.basin);
         let residual = residual.map_or(f64::INFINITY, |r| r.1);
         self.epochs += 1;
-        self.solution =
-            Some(Arc::new(Solution { epoch: epoch.expect("prepared"), values, residual, graph_bytes: graph.len_bytes(), rebuilt_at, basin }));
+        self.solution = Some(Arc::new(Solution {
+            epoch: epoch.expect("prepared"),
+            values,
+            residual,
+            graph_bytes: graph.len_bytes(),
+            rebuilt_at,
+            basin,
+        }));
         self.cached_graph = self.settings.patches().then(|| {
             graph.shrink_to_fit();
             graph

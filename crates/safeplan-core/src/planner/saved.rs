@@ -32,11 +32,21 @@ struct Saved {
     seed: u64,
     sampler: Sampler,
     store: Vec<f64>,
-    solution: Option<(EpochParams, Vec<f64>, f64, usize, Vec<bool>)>,
+    solution: Option<SavedSolution>,
     epochs: usize,
     sweeps: usize,
     seconds: f64,
     status: Status,
+}
+
+/// The saved form of the last completed epoch's solution.
+#[derive(Serialize, Deserialize)]
+struct SavedSolution {
+    params: EpochParams,
+    values: Vec<f64>,
+    residual: f64,
+    graph_bytes: usize,
+    basin: Vec<bool>,
 }
 
 impl Planner {
@@ -49,7 +59,13 @@ impl Planner {
             seed: self.seed,
             sampler: self.sampler.clone(),
             store: self.store.clone(),
-            solution: self.solution.as_ref().map(|s| (s.epoch.params, s.values.clone(), s.residual, s.graph_bytes, s.basin.clone())),
+            solution: self.solution.as_ref().map(|s| SavedSolution {
+                params: s.epoch.params,
+                values: s.values.clone(),
+                residual: s.residual,
+                graph_bytes: s.graph_bytes,
+                basin: s.basin.clone(),
+            }),
             epochs: self.epochs,
             sweeps: self.sweeps,
             seconds: self.seconds,
@@ -89,7 +105,7 @@ impl Planner {
             status: saved.status,
             stats: Vec::new(),
         };
-        if let Some((params, values, residual, graph_bytes, basin)) = saved.solution {
+        if let Some(SavedSolution { params, values, residual, graph_bytes, basin }) = saved.solution {
             let dim = p.problem.state_dim();
             let n = params.samples;
             if values.len() != n || p.store.len() < n * dim {
@@ -154,7 +170,7 @@ fn check_saved(saved: &Saved) -> Result<()> {
     if let Some(i) = saved.store.chunks(dim).position(|x| !x.iter().all(|v| v.is_finite()) || !problem.is_free(x)) {
         return bad(format!("sample {i} is not a free state"));
     }
-    if let Some((params, values, residual, _, basin)) = &saved.solution {
+    if let Some(SavedSolution { params, values, residual, basin, .. }) = &saved.solution {
         let n = params.samples;
         if n == 0 || values.len() != n || saved.store.len() < n * dim || saved.epochs == 0 {
             return bad("solution and samples disagree".into());
@@ -250,33 +266,52 @@ mod tests {
         // capture basin. One claimed reachable (the kernel grown by forgery) is refused.
         let u = solved(Dynamics::unicycle(0.5, 3.0).unwrap(), Scheme::Nearest, 1500);
         let mut s = saved(&u);
-        let times = &mut s.solution.as_mut().unwrap().1;
-        let outside = times.iter().position(|v| v.is_infinite()).expect("some samples are outside the capture basin");
-        times[outside] = 2.0;
-        assert!(refused(&s).contains("one-step lookahead"));
+        let sol = s.solution.as_mut().unwrap();
+        let outside = sol.values.iter().position(|v| v.is_infinite()).expect("some samples are outside the capture basin");
+        sol.values[outside] = 2.0;
+        assert_eq!(sol.basin.len(), sol.values.len(), "the 3-D default keeps the nearest rule's basin");
+        if sol.basin[outside] {
+            // Inside the nearest rule's basin (lost in a cycle of guards): the lookahead says ∞.
+            assert!(refused(&s).contains("one-step lookahead"));
+        } else {
+            assert!(refused(&s).contains("the capture basin and the times disagree"));
+        }
+        // A sample inside the basin claimed reachable where the lookahead says it is not, and a
+        // reachable sample taken out of the basin, are refused too.
+        let mut s = saved(&u);
+        let sol = s.solution.as_mut().unwrap();
+        if let Some(lost) = (0..sol.values.len()).find(|&i| sol.basin[i] && sol.values[i].is_infinite()) {
+            sol.values[lost] = 2.0;
+            assert!(refused(&s).contains("one-step lookahead"));
+        }
+        let mut s = saved(&u);
+        let sol = s.solution.as_mut().unwrap();
+        let inside = sol.values.iter().position(|v| v.is_finite() && *v > 0.0).expect("some samples are reachable");
+        sol.basin[inside] = false;
+        assert!(refused(&s).contains("the capture basin and the times disagree"));
 
         let p = solved(Dynamics::single_integrator(2, 1.0).unwrap(), Scheme::Nearest, 2000);
         let base = saved(&p);
-        let values = &base.solution.as_ref().unwrap().1;
+        let values = &base.solution.as_ref().unwrap().values;
         let reachable = values.iter().position(|v| v.is_finite() && *v > 0.5).expect("some far reachable samples");
 
         // A time made shorter.
         let mut s = saved(&p);
-        s.solution.as_mut().unwrap().1[reachable] *= 0.5;
+        s.solution.as_mut().unwrap().values[reachable] *= 0.5;
         assert!(refused(&s).contains("one-step lookahead"));
         // Every time scaled down at once is not a fixed point either.
         let mut s = saved(&p);
-        s.solution.as_mut().unwrap().1.iter_mut().for_each(|v| *v *= 0.5);
+        s.solution.as_mut().unwrap().values.iter_mut().for_each(|v| *v *= 0.5);
         refused(&s);
         // A negative or NaN time; a goal sample with a positive time.
         for bad in [-1.0, f64::NAN] {
             let mut s = saved(&p);
-            s.solution.as_mut().unwrap().1[reachable] = bad;
+            s.solution.as_mut().unwrap().values[reachable] = bad;
             refused(&s);
         }
         let mut s = saved(&p);
         let goal = values.iter().position(|v| *v == 0.0).unwrap();
-        s.solution.as_mut().unwrap().1[goal] = 0.1;
+        s.solution.as_mut().unwrap().values[goal] = 0.1;
         refused(&s);
         // A sample moved into the wall, or out of the box.
         for x in [0.5, 1.5] {
@@ -287,14 +322,14 @@ mod tests {
         }
         // Parameters that do not follow from the dispersion bound; the bound changed.
         let mut s = saved(&p);
-        s.solution.as_mut().unwrap().0.step *= 2.0;
+        s.solution.as_mut().unwrap().params.step *= 2.0;
         assert!(refused(&s).contains("dispersion bound"));
         let mut s = saved(&p);
-        s.solution.as_mut().unwrap().0.dispersion *= 0.5;
+        s.solution.as_mut().unwrap().params.dispersion *= 0.5;
         refused(&s);
         // Lengths that disagree.
         let mut s = saved(&p);
-        s.solution.as_mut().unwrap().1.pop();
+        s.solution.as_mut().unwrap().values.pop();
         refused(&s);
         let mut s = saved(&p);
         s.store.pop();
