@@ -280,7 +280,8 @@ impl Planner {
     }
 
     /// The successor graph of the current solution, rebuilt from scratch with its parameters
-    /// (for benchmarks, tests and inspection: solving it reproduces [`Planner::sample_times`]).
+    /// (for benchmarks, tests and inspection: solving it reproduces [`Planner::sample_times`]), with
+    /// the solution's capture basin for the rule vetoed by the nearest guard.
     ///
     /// # Errors
     /// No solution yet, or a graph too large.
@@ -294,6 +295,7 @@ impl Planner {
             .collect();
         let mut graph = Graph::new(&ctx, goal);
         graph.build_more(&ctx, n)?;
+        graph.basin.clone_from(&sol.basin);
         Ok(graph)
     }
 }

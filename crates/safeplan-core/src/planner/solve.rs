@@ -269,6 +269,8 @@ enum Setup {
 impl Knuth {
     /// Prepares the pass; the set-up itself (reverse adjacency, hit costs, seeding the heap
     /// with the goal and the nodes whose branches all hit it) is done in chunks by `work`.
+    /// A graph vetoed by the nearest guard ([`Graph::veto_nearest`]) needs two passes
+    /// ([`Solver::Vetoed`]); one pass of this one solves its "any veto" rule instead.
     pub fn new(graph: &Graph) -> Self {
         Knuth::with_rule(graph, Counted::All)
     }
