@@ -37,11 +37,11 @@ pub struct Graph {
     /// Whether branches are weighted stencils (`κ + Σ w T(y)`) rather than minima.
     pub interpolating: bool,
     /// Whether a branch is the guarded nearest rule: `κ + max_j T(y_j)` over its candidates
-    /// (the nearest visible samples), ∞ if any is unreachable.
+    /// (the nearest visible samples), ∞ if any is unreachable (see `veto_nearest`).
     pub guarded: bool,
     /// With `guarded`: only the first candidate (the nearest visible sample) makes a branch
-    /// unreachable, which is otherwise worth `κ` plus the largest *finite* candidate value
-    /// ([`GuardVeto::Nearest`](super::params::GuardVeto::Nearest)).
+    /// unreachable, which is otherwise worth `κ` plus the largest value of its candidates
+    /// inside [`Graph::basin`] ([`GuardVeto::Nearest`](super::params::GuardVeto::Nearest)).
     pub veto_nearest: bool,
     /// With `veto_nearest`: the samples in the capture basin of the nearest sample's rule,
     /// once Knuth's first pass has found it (empty before).

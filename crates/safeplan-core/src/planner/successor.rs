@@ -32,7 +32,8 @@ pub enum Outcome {
     /// The motion enters the goal after this time (exact hitting).
     Hit(f64),
     /// `κ + min T(y)` over the candidates written to the scratch list (for the guarded
-    /// nearest rule `κ + T(y₁)` if all are finite), or with weights `κ + Σ w T(y)`.
+    /// nearest rule the max over them, [`super::graph::Graph::guarded`]), or with weights
+    /// `κ + Σ w T(y)`.
     Candidates,
 }
 
