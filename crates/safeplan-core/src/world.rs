@@ -6,14 +6,17 @@ use serde::{Deserialize, Serialize};
 use crate::error::{ensure_finite, ensure_len, Error, Result};
 use crate::sets::{dist, Region};
 
+mod primitive;
+
 /// Generates the parry-backed collider set of one dimension.
 macro_rules! colliders {
     ($module:ident, $parry:ident, $dim:literal, $polytope:path) => {
         mod $module {
             use $parry::math::{Pose, Vector};
             use $parry::query::{cast_shapes, Ray, ShapeCastOptions};
-            use $parry::shape::{Ball, Cuboid, Shape};
+            use $parry::shape::{Ball, Cuboid, Shape, SupportMap};
 
+            use super::primitive::Primitive;
             use crate::error::Result;
             use crate::sets::Region;
 
@@ -23,34 +26,67 @@ macro_rules! colliders {
                 Vector::from_array(a)
             }
 
-            /// A convex shape at its pose.
+            /// The convex hull of a set of positions (row-major), as its support function: the
+            /// farthest point in a direction is one of the points. Why not the hull itself:
+            /// building it allocates and sorts on every swept check, and GJK needs only this.
+            pub struct Cloud<'a>(pub &'a [f64]);
+
+            impl SupportMap for Cloud<'_> {
+                fn local_support_point(&self, dir: Vector) -> Vector {
+                    let mut best = vector(&self.0[..$dim]);
+                    let mut top = best.dot(dir);
+                    for p in self.0.chunks_exact($dim).skip(1) {
+                        let v = vector(p);
+                        let d = v.dot(dir);
+                        if d > top {
+                            (best, top) = (v, d);
+                        }
+                    }
+                    best
+                }
+            }
+
+            /// A convex shape at its pose, with its closed form if it is a box or a ball.
             pub struct Collider {
                 pose: Pose,
                 shape: Box<dyn Shape>,
+                primitive: Option<Primitive>,
             }
 
             impl Collider {
                 pub fn new(region: &Region) -> Result<Self> {
-                    Ok(match region {
+                    let primitive = Primitive::of(region);
+                    let (pose, shape): (Pose, Box<dyn Shape>) = match region {
                         Region::Box { lower, upper } => {
                             let c: Vec<f64> = lower.iter().zip(upper).map(|(l, u)| 0.5 * (l + u)).collect();
                             let h: Vec<f64> = lower.iter().zip(upper).map(|(l, u)| 0.5 * (u - l)).collect();
-                            Collider { pose: Pose::from_translation(vector(&c)), shape: Box::new(Cuboid::new(vector(&h))) }
+                            (Pose::from_translation(vector(&c)), Box::new(Cuboid::new(vector(&h))))
                         }
-                        Region::Ball { center, radius } => {
-                            Collider { pose: Pose::from_translation(vector(center)), shape: Box::new(Ball::new(*radius)) }
-                        }
-                        other => Collider { pose: Pose::IDENTITY, shape: $polytope(other)? },
-                    })
+                        Region::Ball { center, radius } => (Pose::from_translation(vector(center)), Box::new(Ball::new(*radius))),
+                        other => (Pose::IDENTITY, $polytope(other)?),
+                    };
+                    Ok(Collider { pose, shape, primitive })
+                }
+
+                /// The pose and parry's shape (tests compare the closed forms with parry).
+                #[cfg(test)]
+                pub fn parts(&self) -> (&Pose, &dyn Shape) {
+                    (&self.pose, self.shape.as_ref())
                 }
 
                 /// Distance from `p` to the solid shape (0 inside).
                 pub fn distance(&self, p: &[f64]) -> f64 {
+                    if let Some(prim) = &self.primitive {
+                        return prim.distance(p);
+                    }
                     self.shape.distance_to_point(&self.pose, vector(p), true)
                 }
 
                 /// Signed distance from `p` to the shape's boundary: negative inside.
                 pub fn signed_distance(&self, p: &[f64]) -> f64 {
+                    if let Some(prim) = &self.primitive {
+                        return prim.signed_distance(p);
+                    }
                     let q = vector(p);
                     let proj = self.shape.project_point(&self.pose, q, false);
                     let d = (proj.point - q).length();
@@ -83,6 +119,9 @@ macro_rules! colliders {
 
                 /// Whether the closed shape contains `p`.
                 pub fn contains(&self, p: &[f64]) -> bool {
+                    if let Some(prim) = &self.primitive {
+                        return prim.contains(p);
+                    }
                     self.shape.contains_point(&self.pose, vector(p))
                 }
 
@@ -106,11 +145,13 @@ macro_rules! colliders {
                     }
                 }
 
-                /// Whether the convex hull `hull` comes within `radius` of the shape.
-                pub fn hull_hit(&self, hull: &dyn Shape, radius: f64) -> bool {
-                    match $parry::query::distance(&Pose::IDENTITY, hull, &self.pose, self.shape.as_ref()) {
-                        Ok(d) => d.distance <= radius,
-                        Err(_) => true,
+                /// Whether the convex hull of `hull`'s points comes within `radius` of the shape
+                /// (GJK; where it does not converge it answers 0, a hit).
+                pub fn hull_hit(&self, hull: &Cloud, radius: f64) -> bool {
+                    match self.shape.as_support_map() {
+                        Some(shape) => $parry::query::details::distance_support_map_support_map(&self.pose, hull, shape) <= radius,
+                        // Every shape built here is convex, with a support function; be safe.
+                        None => true,
                     }
                 }
 
@@ -122,6 +163,12 @@ macro_rules! colliders {
                     }
                     let ray = Ray::new(a, b - a);
                     self.shape.cast_ray(&self.pose, &ray, 1.0, true)
+                }
+
+                /// First fraction of the segment `p → q` at least `depth > 0` inside, in closed
+                /// form for a box or a ball (`None` otherwise: the caller searches).
+                pub fn entry_at_depth(&self, p: &[f64], q: &[f64], depth: f64) -> Option<Option<f64>> {
+                    self.primitive.map(|prim| prim.entry_at_depth(p, q, depth))
                 }
             }
         }
@@ -507,8 +554,8 @@ impl World {
     /// Whether the convex hull of the positions `points` (row-major `k × dim`) stays free:
     /// inside the workspace and clear of every obstacle by the robot radius. The swept set of a
     /// motion under every disturbance of a polytope is such a hull (the motion is affine in the
-    /// disturbance). Degenerate hulls (collinear or coplanar points) are checked as the
-    /// segments between consecutive points.
+    /// disturbance). The hull is never built: GJK works on the points' support function, so
+    /// degenerate hulls (collinear or coplanar points) need no special case.
     pub fn hull_free(&self, points: &[f64]) -> bool {
         self.hull_free_padded(points, 0.0)
     }
@@ -521,24 +568,9 @@ impl World {
             return false;
         }
         let r = self.spec.robot_radius + pad;
-        let segments = |pts: &[f64]| {
-            pts.chunks_exact(dim).zip(pts.chunks_exact(dim).skip(1)).all(|(a, b)| self.motion_free_padded(a, b, None, None, pad))
-        };
         match &self.colliders {
-            Colliders::Two(c) => {
-                let pts: Vec<parry2d_f64::math::Vector> = points.chunks_exact(2).map(geometry2::vector).collect();
-                match parry2d_f64::shape::ConvexPolygon::from_convex_hull(&pts) {
-                    Some(hull) => !c.iter().any(|o| o.hull_hit(&hull, r)),
-                    None => segments(points),
-                }
-            }
-            Colliders::Three(c) => {
-                let pts: Vec<parry3d_f64::math::Vector> = points.chunks_exact(3).map(geometry3::vector).collect();
-                match parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(&pts) {
-                    Some(hull) => !c.iter().any(|o| o.hull_hit(&hull, r)),
-                    None => segments(points),
-                }
-            }
+            Colliders::Two(c) => !c.iter().any(|o| o.hull_hit(&geometry2::Cloud(points), r)),
+            Colliders::Three(c) => !c.iter().any(|o| o.hull_hit(&geometry3::Cloud(points), r)),
         }
     }
 
@@ -665,6 +697,13 @@ impl GoalRegion {
         if depth <= 0.0 {
             return Some(entry);
         }
+        let closed_form = match &self.collider {
+            GoalCollider::Two(c) => c.entry_at_depth(p, q, depth),
+            GoalCollider::Three(c) => c.entry_at_depth(p, q, depth),
+        };
+        if let Some(found) = closed_form {
+            return found;
+        }
         let dim = self.dim();
         let at = |s: f64| -> f64 {
             let mut x = [0.0; 3];
@@ -778,6 +817,65 @@ mod tests {
         assert!(w.motion_free(&fan[0..2], &fan[2..4]) && w.motion_free(&fan[0..2], &fan[4..6]));
         assert!(!w.hull_free(&fan));
         assert!(w.hull_free(&[0.1, 0.1, 0.2, 0.1, 0.15, 0.2]));
+    }
+
+    fn lcg(n: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        (0..n)
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64
+            })
+            .collect()
+    }
+
+    /// A box's closed-form distances against parry's projection onto the same box given as a
+    /// polygon (which has no closed form here).
+    #[test]
+    fn closed_form_box_agrees_with_parry() {
+        let boxed =
+            World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap()], 0.01).unwrap();
+        let corners = vec![[0.4, -0.1], [0.6, -0.1], [0.6, 0.7], [0.4, 0.7]];
+        let polygon = World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![Region::Polygon { vertices: corners }], 0.01).unwrap();
+        for p in lcg(4000, 3).chunks_exact(2) {
+            assert!((boxed.clearance(p) - polygon.clearance(p)).abs() < 1e-12, "at {p:?}");
+            assert_eq!(boxed.is_free(p), polygon.is_free(p));
+        }
+    }
+
+    /// The hull check on the points' support function against parry's own convex hull of them.
+    #[test]
+    fn hull_check_agrees_with_parry_hulls() {
+        let obstacles = vec![
+            Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap(),
+            Region::new_ball(vec![0.25, 0.8], 0.08).unwrap(),
+            Region::Polygon { vertices: vec![[0.7, 0.2], [0.9, 0.25], [0.8, 0.4]] },
+        ];
+        let w = World::new(vec![0.0, 0.0], vec![1.0, 1.0], obstacles.clone(), 0.02).unwrap();
+        let colliders: Vec<geometry2::Collider> = obstacles.iter().map(|o| geometry2::Collider::new(o).unwrap()).collect();
+        let r = lcg(6000, 5);
+        let (mut hits, mut misses) = (0, 0);
+        for (t, c) in r.chunks_exact(12).enumerate() {
+            // Five points within 0.15 of a random centre.
+            let centre = [0.1 + 0.8 * c[0], 0.1 + 0.8 * c[1]];
+            let pts: Vec<f64> =
+                (0..5).flat_map(|k| [centre[0] + 0.3 * (c[2 + 2 * k] - 0.5), centre[1] + 0.3 * (c[3 + 2 * k] - 0.5)]).collect();
+            let vs: Vec<parry2d_f64::math::Vector> = pts.chunks_exact(2).map(geometry2::vector).collect();
+            let hull = parry2d_f64::shape::ConvexPolygon::from_convex_hull(&vs).unwrap();
+            let pad = 0.01 * (t % 3) as f64;
+            let parry_hit = colliders.iter().any(|o| {
+                let (pose, shape) = o.parts();
+                parry2d_f64::query::distance(&parry2d_f64::math::Pose::IDENTITY, &hull, pose, shape).unwrap().distance <= 0.02 + pad
+            });
+            let inside = pts.chunks_exact(2).all(|p| w.in_bounds_by(p, pad));
+            assert_eq!(w.hull_free_padded(&pts, pad), inside && !parry_hit, "hull {t}");
+            if parry_hit {
+                hits += 1;
+            } else {
+                misses += 1;
+            }
+        }
+        assert!(hits > 50 && misses > 50, "{hits} hits, {misses} misses");
     }
 
     #[test]
