@@ -70,6 +70,7 @@ macro_rules! colliders {
 
                 /// The pose and parry's shape (tests compare the closed forms with parry).
                 #[cfg(test)]
+                #[allow(dead_code)]
                 pub fn parts(&self) -> (&Pose, &dyn Shape) {
                     (&self.pose, self.shape.as_ref())
                 }
