@@ -440,7 +440,12 @@ impl Dynamics {
                 if ratio >= 1.0 {
                     return (f64::INFINITY, f64::INFINITY);
                 }
-                let cos_beta = (x[2].cos() * toward[0] + x[2].sin() * toward[1]).clamp(-1.0, 1.0);
+                let (sin, cos) = x[2].sin_cos();
+                let cos_beta = (cos * toward[0] + sin * toward[1]).clamp(-1.0, 1.0);
+                // β ≥ β* is cos β ≤ cos β* = −r/v: most states turn away already, no arc cosine.
+                if cos_beta <= -ratio {
+                    return (0.0, 0.0);
+                }
                 let beta = cos_beta.acos();
                 let beta_safe = std::f64::consts::FRAC_PI_2 + ratio.asin();
                 if beta >= beta_safe {
@@ -448,7 +453,9 @@ impl Dynamics {
                 }
                 let radius = speed / max_turn_rate;
                 let turn = beta_safe - beta;
-                (radius * ((1.0 - ratio * ratio).sqrt() - beta.sin()) + disturbance_sup / max_turn_rate * turn, turn / max_turn_rate)
+                // sin β = √(1 − cos² β), β ∈ [0, π].
+                let sin_beta = (1.0 - cos_beta * cos_beta).max(0.0).sqrt();
+                (radius * ((1.0 - ratio * ratio).sqrt() - sin_beta) + disturbance_sup / max_turn_rate * turn, turn / max_turn_rate)
             }
         }
     }

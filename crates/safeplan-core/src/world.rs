@@ -115,7 +115,17 @@ macro_rules! colliders {
 
                 /// The point of the solid shape nearest to `p` (`p` itself inside).
                 pub fn closest_point(&self, p: &[f64]) -> Vec<f64> {
-                    self.shape.project_point(&self.pose, vector(p), true).point.to_array().to_vec()
+                    let mut out = [0.0; 3];
+                    self.closest_point_into(p, &mut out);
+                    out[..$dim].to_vec()
+                }
+
+                /// [`Collider::closest_point`] into `out`'s first coordinates, without allocating.
+                pub fn closest_point_into(&self, p: &[f64], out: &mut [f64; 3]) {
+                    match &self.primitive {
+                        Some(prim) => prim.closest_point(p, out),
+                        None => out[..$dim].copy_from_slice(&self.shape.project_point(&self.pose, vector(p), true).point.to_array()),
+                    }
                 }
 
                 /// Whether the closed shape contains `p`.
@@ -461,8 +471,8 @@ impl World {
         let k = self.dim();
         let r = self.spec.robot_radius;
         let mut toward = [0.0; 3];
-        let mut obstacle = |q: Vec<f64>| {
-            let d = dist(&q, &p[..k]);
+        let mut obstacle = |q: &[f64]| {
+            let d = dist(q, &p[..k]);
             if d - r >= within || d == 0.0 {
                 return false;
             }
@@ -473,8 +483,16 @@ impl World {
         };
         let near_obstacle = obstacles
             && match &self.colliders {
-                Colliders::Two(c) => c.iter().any(|o| obstacle(o.closest_point(p))),
-                Colliders::Three(c) => c.iter().any(|o| obstacle(o.closest_point(p))),
+                Colliders::Two(c) => c.iter().any(|o| {
+                    let mut q = [0.0; 3];
+                    o.closest_point_into(p, &mut q);
+                    obstacle(&q[..k])
+                }),
+                Colliders::Three(c) => c.iter().any(|o| {
+                    let mut q = [0.0; 3];
+                    o.closest_point_into(p, &mut q);
+                    obstacle(&q[..k])
+                }),
             };
         if near_obstacle {
             return true;
@@ -840,7 +858,30 @@ mod tests {
         let polygon = World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![Region::Polygon { vertices: corners }], 0.01).unwrap();
         for p in lcg(4000, 3).chunks_exact(2) {
             assert!((boxed.clearance(p) - polygon.clearance(p)).abs() < 1e-12, "at {p:?}");
+            let (a, b) = (boxed.nearest_obstacle_or_boundary(p), polygon.nearest_obstacle_or_boundary(p));
+            assert!(dist(&a.0, &b.0) < 1e-12 && (a.1 - b.1).abs() < 1e-12, "at {p:?}");
             assert_eq!(boxed.is_free(p), polygon.is_free(p));
+        }
+    }
+
+    /// A ball's and a box's closed forms against parry's projection onto the same shapes.
+    #[test]
+    fn closed_forms_agree_with_parry_projections() {
+        use parry2d_f64::query::PointQuery;
+        let regions = [Region::new_ball(vec![0.3, 0.6], 0.15).unwrap(), Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap()];
+        for region in &regions {
+            let c = geometry2::Collider::new(region).unwrap();
+            let (pose, shape) = c.parts();
+            for p in lcg(2000, 9).chunks_exact(2) {
+                let proj = shape.project_point(pose, geometry2::vector(p), true);
+                let mut q = [0.0; 3];
+                c.closest_point_into(p, &mut q);
+                assert!((q[0] - proj.point.x).abs() < 1e-12 && (q[1] - proj.point.y).abs() < 1e-12, "at {p:?}");
+                let depth = shape.project_point(pose, geometry2::vector(p), false);
+                let d = (depth.point - geometry2::vector(p)).length();
+                assert!((c.signed_distance(p) - if depth.is_inside { -d } else { d }).abs() < 1e-12, "at {p:?}");
+                assert_eq!(c.contains(p), shape.contains_point(pose, geometry2::vector(p)));
+            }
         }
     }
 

@@ -60,6 +60,24 @@ impl Primitive {
         self.signed_distance(p).max(0.0)
     }
 
+    /// The point of the solid nearest to `p` (`p` itself inside), in `out`'s first coordinates.
+    pub fn closest_point(&self, p: &[f64], out: &mut [f64; 3]) {
+        match *self {
+            Primitive::Box { center, half, dim } => {
+                for i in 0..dim {
+                    out[i] = p[i].clamp(center[i] - half[i], center[i] + half[i]);
+                }
+            }
+            Primitive::Ball { center, radius, dim } => {
+                let d = (0..dim).map(|i| (p[i] - center[i]) * (p[i] - center[i])).sum::<f64>().sqrt();
+                let scale = if d > radius { radius / d } else { 1.0 };
+                for i in 0..dim {
+                    out[i] = center[i] + scale * (p[i] - center[i]);
+                }
+            }
+        }
+    }
+
     /// Whether the closed region contains `p`.
     pub fn contains(&self, p: &[f64]) -> bool {
         match *self {
