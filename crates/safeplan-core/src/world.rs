@@ -867,7 +867,6 @@ mod tests {
     /// A ball's and a box's closed forms against parry's projection onto the same shapes.
     #[test]
     fn closed_forms_agree_with_parry_projections() {
-        use parry2d_f64::query::PointQuery;
         let regions = [Region::new_ball(vec![0.3, 0.6], 0.15).unwrap(), Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap()];
         for region in &regions {
             let c = geometry2::Collider::new(region).unwrap();
