@@ -238,3 +238,12 @@ def test_damaged_pickles_of_dynamics_and_fields_are_refused(obj):
         bad = data[:i] + bytes([data[i] ^ int(mask)]) + data[i + 1:]
         with pytest.raises(sp.InvalidParameterError, match="damaged|not a"):
             loader(bad)
+
+
+def test_every_dynamics_names_its_control_set():
+    ball = sp.SingleIntegrator(dim=3, max_speed=2.0).control_set
+    assert isinstance(ball, sp.Ball) and ball.radius == 2.0 and list(ball.center) == [0, 0, 0]
+    turn = sp.Unicycle(speed=1.0, max_turn_rate=1.5).control_set
+    assert isinstance(turn, sp.Box) and list(turn.lower) == [-1.5] and list(turn.upper) == [1.5]
+    accel = sp.DoubleIntegrator(dim=2, max_accel=0.7, max_speed=1.0).control_set
+    assert isinstance(accel, sp.Ball) and accel.radius == 0.7

@@ -552,6 +552,14 @@ class SingleIntegrator:
 
     def __new__(cls, dim: int = 2, max_speed: float = 1.0) -> Self: ...
     @property
+    def control_set(self) -> Ball | Box:
+        """The control set, as a new :class:`Ball` or :class:`Box` of dimension ``control_dim``.
+
+        The ball ``|u| <= max_speed`` (``max_accel``) of the integrators, the interval
+        ``[-max_turn_rate, max_turn_rate]`` (a :class:`Box`) of :class:`Unicycle`, the given
+        set of :class:`LinearDynamics`.
+        """
+    @property
     def state_dim(self) -> int:
         """Dimension of the state ``x``.
 
@@ -690,7 +698,12 @@ class LinearDynamics:
     ) -> Self: ...
     @property
     def control_set(self) -> Ball | Box:
-        """The control set, as a new :class:`Ball` or :class:`Box` of dimension ``m``."""
+        """The control set, as a new :class:`Ball` or :class:`Box` of dimension ``control_dim``.
+
+        The ball ``|u| <= max_speed`` (``max_accel``) of the integrators, the interval
+        ``[-max_turn_rate, max_turn_rate]`` (a :class:`Box`) of :class:`Unicycle`, the given
+        set of :class:`LinearDynamics`.
+        """
     @property
     def state_dim(self) -> int:
         """Dimension of the state ``x``.
@@ -807,6 +820,14 @@ class Unicycle:
     """
 
     def __new__(cls, speed: float = 1.0, max_turn_rate: float = 2.0) -> Self: ...
+    @property
+    def control_set(self) -> Ball | Box:
+        """The control set, as a new :class:`Ball` or :class:`Box` of dimension ``control_dim``.
+
+        The ball ``|u| <= max_speed`` (``max_accel``) of the integrators, the interval
+        ``[-max_turn_rate, max_turn_rate]`` (a :class:`Box`) of :class:`Unicycle`, the given
+        set of :class:`LinearDynamics`.
+        """
     @property
     def state_dim(self) -> int:
         """Dimension of the state ``x``.
@@ -927,6 +948,14 @@ class DoubleIntegrator:
     """
 
     def __new__(cls, dim: int = 2, max_accel: float = 1.0, max_speed: float = 1.0) -> Self: ...
+    @property
+    def control_set(self) -> Ball | Box:
+        """The control set, as a new :class:`Ball` or :class:`Box` of dimension ``control_dim``.
+
+        The ball ``|u| <= max_speed`` (``max_accel``) of the integrators, the interval
+        ``[-max_turn_rate, max_turn_rate]`` (a :class:`Box`) of :class:`Unicycle`, the given
+        set of :class:`LinearDynamics`.
+        """
     @property
     def state_dim(self) -> int:
         """Dimension of the state ``x``.
@@ -1597,6 +1626,13 @@ class Planner:
     @property
     def disturbance_bound(self) -> float:
         """The disturbance bound ``r`` (for a :class:`DisturbanceBoxes` set, its ``sup_norm``)."""
+    @property
+    def state_bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The state box, ``(lower, upper)``, each of shape ``(state_dim,)``: the workspace for the
+        positions, then ``[-pi, pi)`` for a unicycle's heading (periodic: never left) or
+        ``[-max_speed, max_speed]`` for a double integrator's velocities. A state outside it is
+        not free. New arrays on every access.
+        """
     @property
     def state_dim(self) -> int:
         """Dimension of the state."""

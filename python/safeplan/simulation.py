@@ -92,7 +92,8 @@ def simulate(
         Invalid periods, a disturbance of an unknown kind, or a controller that is
         not callable.
     NotFittedError
-        The planner has not been solved.
+        The planner has not been solved (a callable controller needs only its problem:
+        the run is then uncertified, ``certified_time`` ``inf``).
     Exception
         Whatever a callable controller or disturbance raises: the first exception
         ends the run at once (no further call is made) and propagates unchanged.

@@ -146,6 +146,20 @@ macro_rules! dynamics_methods {
                 rate(&self.dynamics, py, states, controls, disturbances)
             }
 
+            /// The control set, as a new :class:`Ball` or :class:`Box` of dimension ``control_dim``.
+            ///
+            /// The ball ``|u| <= max_speed`` (``max_accel``) of the integrators, the interval
+            /// ``[-max_turn_rate, max_turn_rate]`` (a :class:`Box`) of :class:`Unicycle`, the given
+            /// set of :class:`LinearDynamics`.
+            #[getter]
+            fn control_set(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+                let region = match self.dynamics.control_set() {
+                    ControlSet::Ball { center, radius } => safeplan_core::sets::Region::Ball { center, radius },
+                    ControlSet::Box { lower, upper } => safeplan_core::sets::Region::Box { lower, upper },
+                };
+                shape_object(py, &region)
+            }
+
             fn __repr__(&self) -> String {
                 repr(&self.dynamics)
             }
@@ -314,16 +328,6 @@ dynamics_methods!(PyLinearDynamics, {
             None => None,
         };
         Ok(PyLinearDynamics { dynamics: Dynamics::linear(a, rows, b, m, offset, e, control_set).py()? })
-    }
-
-    /// The control set, as a new :class:`Ball` or :class:`Box` of dimension ``m``.
-    #[getter]
-    fn control_set(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        let region = match self.dynamics.control_set() {
-            ControlSet::Ball { center, radius } => safeplan_core::sets::Region::Ball { center, radius },
-            ControlSet::Box { lower, upper } => safeplan_core::sets::Region::Box { lower, upper },
-        };
-        shape_object(py, &region)
     }
 });
 

@@ -1040,6 +1040,17 @@ impl PyPlanner {
         self.view().problem().disturbance.bound()
     }
 
+    /// The state box, ``(lower, upper)``, each of shape ``(state_dim,)``: the workspace for the
+    /// positions, then ``[-pi, pi)`` for a unicycle's heading (periodic: never left) or
+    /// ``[-max_speed, max_speed]`` for a double integrator's velocities. A state outside it is
+    /// not free. New arrays on every access.
+    #[getter]
+    fn state_bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        let view = self.view();
+        let problem = view.problem();
+        (PyArray1::from_slice(py, &problem.lower), PyArray1::from_slice(py, &problem.upper))
+    }
+
     /// Dimension of the state.
     #[getter]
     fn state_dim(&self) -> usize {

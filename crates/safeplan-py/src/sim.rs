@@ -377,7 +377,13 @@ pub fn sim_settings(
     sensor_period_secs: Option<f64>,
     max_time_secs: Option<f64>,
 ) -> PyResult<SimSettings> {
-    let h = planner.params().map(|p| p.step).ok_or_else(|| crate::errors::to_py(Error::NotSolved))?;
+    let h = match planner.params() {
+        Some(p) => p.step,
+        // The step only sets the default control period: an unsolved planner's problem can be
+        // flown by another controller at a given period.
+        None if control_period_secs.is_some() => 0.0,
+        None => return Err(crate::errors::to_py(Error::NotSolved)),
+    };
     SimTiming { dt_secs, control_period_secs, sensor_period_secs, max_time_secs }.settings(h).py()
 }
 

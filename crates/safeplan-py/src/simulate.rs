@@ -80,7 +80,8 @@ fn rollout_object(planner: &Planner, rollout: Rollout) -> PyRollout {
 /// DimensionError
 ///     A start, control or disturbance of the wrong length.
 /// NotFittedError
-///     The planner has not been solved.
+///     The planner has not been solved (a callable controller needs only its problem: the
+///     run is then uncertified).
 #[pyfunction]
 #[pyo3(signature = (planner, start, disturbance = None, *, controller = None, dt_secs = None,
     control_period_secs = None, sensor_period_secs = None, max_time_secs = None, allow_uncertified = false))]
@@ -125,7 +126,10 @@ pub fn simulate(
     }
     let certified_time = certify(inner, &start, starts, None).py()?;
     // The planner's feedback applies the held-input rule of every native closed loop.
-    let mut feedback = Feedback::new(inner).py()?;
+    let mut feedback = match controller {
+        None => Some(Feedback::new(inner).py()?),
+        Some(_) => None,
+    };
     // Python callbacks: run with the GIL held; the first exception they raise ends the run.
     let failure: RefCell<Option<PyErr>> = RefCell::new(None);
     let keep = |e: PyErr| {
@@ -147,7 +151,7 @@ pub fn simulate(
             a.gradient_at(inner, x, &mut held.borrow_mut())?;
         }
         match controller {
-            None => feedback.control(t, x),
+            None => feedback.as_mut().expect("built without a controller").control(t, x),
             Some(c) => {
                 let u = c.call1((t, PyArray1::from_slice(py, x))).map_err(keep)?;
                 let mut u = vector(&u, "controller(t, state)", Some(m)).map_err(keep)?;

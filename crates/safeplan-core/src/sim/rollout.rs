@@ -68,7 +68,7 @@ pub fn rollout(
 /// start's row among several, for the error.
 ///
 /// # Errors
-/// As described, and an unsolved planner.
+/// As described, and an unsolved planner (with [`Starts::Any`] its time is ∞ instead).
 pub fn certify(planner: &Planner, start: &[f64], starts: Starts, index: Option<usize>) -> Result<f64> {
     let problem = planner.problem();
     let n = problem.state_dim();
@@ -79,7 +79,12 @@ pub fn certify(planner: &Planner, start: &[f64], starts: Starts, index: Option<u
     if !problem.is_free(start) {
         return Err(Error::StartInCollision { state: start.to_vec() });
     }
-    let time = planner.time_to_goal(start)?[0];
+    let time = match planner.time_to_goal(start) {
+        Ok(t) => t[0],
+        // Another controller flying an unsolved planner's problem: nothing is certified.
+        Err(Error::NotSolved) if starts == Starts::Any => f64::INFINITY,
+        Err(e) => return Err(e),
+    };
     if !time.is_finite() && starts == Starts::Certified {
         return Err(Error::UncertifiedStart { state: start.to_vec(), index });
     }
