@@ -185,9 +185,10 @@ def test_gradient_adversary_drives_a_python_controller_as_the_native_loop(planne
 def test_a_callable_controller_flies_an_unsolved_planners_problem():
     """The planner only gives the problem: the run is uncertified; the control period must be
     given, as the planner has no step to default it from."""
-    world = sp.World(lower=[0, 0], upper=[1, 1], obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])])
-    planner = sp.Planner(world, sp.SingleIntegrator(dim=2, max_speed=1.0), sp.Ball(center=[0.8, 0.8], radius=0.1),
-                         disturbance_bound=0.3)
+    world = sp.World(lower=[0, 0], upper=[1, 1],
+                     obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])])
+    planner = sp.Planner(world, sp.SingleIntegrator(dim=2, max_speed=1.0),
+                         sp.Ball(center=[0.8, 0.8], radius=0.1), disturbance_bound=0.3)
     run = sp.simulate(lambda t, x: np.array([1.0, 0.0]), [0.1, 0.3], None, planner=planner,
                       control_period_secs=0.05)
     assert run.collided and not run.certified and run.certified_time == np.inf
