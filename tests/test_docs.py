@@ -199,7 +199,8 @@ def test_module_docstring_of_the_native_module_equals_the_stub():
 
 def test_help_shows_signatures_and_options():
     assert str(inspect.signature(sp.Planner.solve)) == (
-        "(self, /, max_samples=None, time_limit_secs=None, callback=None, progress=False)"
+        "(self, /, max_samples=None, time_limit_secs=None, callback=None, progress=False, "
+        "until=None)"
     )
     assert "disturbance_bound=None" in str(inspect.signature(sp.Planner))
     assert "**options" in str(inspect.signature(sp.Planner))

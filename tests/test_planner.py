@@ -574,6 +574,38 @@ def test_callback_exception_propagates_and_keeps_the_work():
     np.testing.assert_array_equal(planner.sample_times, reference.sample_times)
 
 
+def test_until_stops_at_the_first_epoch_that_meets_it():
+    """``until`` is asked after every completed epoch short of the budget; a true answer ends
+    the call with that epoch's samples, and a later call continues to the same answer."""
+    sizes = []
+    reference = new_planner()
+    reference.solve(max_samples=16000, until=lambda r: sizes.append(r.samples) or False)
+    assert len(sizes) >= 3 and sizes == sorted(sizes) and sizes[-1] < 16000
+    planner = new_planner()
+    report = planner.solve(max_samples=16000, until=lambda r: r.samples >= sizes[1])
+    assert report.samples == sizes[1] and report.status == "time_limit"
+    assert planner.solve(max_samples=16000).samples == 16000
+    np.testing.assert_array_equal(planner.sample_times, reference.sample_times)
+    # The use it is for: stop once a start is certified (it may query the planner).
+    start = np.array([0.3, 0.1])
+    planner = new_planner()
+    planner.solve(max_samples=16000, until=lambda r: bool(planner.in_kernel(start)))
+    assert planner.in_kernel(start)
+
+
+def test_until_must_be_callable_and_its_exception_propagates():
+    planner = new_planner()
+    with pytest.raises(sp.InvalidParameterError, match="until"):
+        planner.solve(max_samples=2000, until=3)
+
+    def boom(report):
+        raise RuntimeError("from until")
+
+    with pytest.raises(RuntimeError, match="from until"):
+        planner.solve(max_samples=8000, until=boom)
+    assert planner.solve(max_samples=8000).samples == 8000
+
+
 def _interrupt_solve(planner, delay, **budget):
     """Solve, send Ctrl-C after ``delay`` seconds; the seconds from the signal to the exception."""
     fired = []

@@ -1345,6 +1345,7 @@ class Planner:
         time_limit_secs: float | None = None,
         callback: Callable[[SolveReport], object] | None = None,
         progress: bool = False,
+        until: Callable[[SolveReport], object] | None = None,
     ) -> SolveReport:
         """Grow the samples in epochs and solve each epoch's game, within the budgets.
 
@@ -1376,6 +1377,14 @@ class Planner:
             Show a tqdm bar of the samples solved, with the epoch and the status.
             Independently, each completed epoch is logged at ``INFO`` on the
             ``logging.getLogger("safeplan")`` logger (samples, seconds, status).
+        until : callable, optional
+            A termination condition, as in OMPL: called as ``until(report)`` after each
+            epoch that completes before the budgets are spent (in the calling thread, with
+            the GIL held; it may query the planner, which then reads that epoch); a true
+            result ends the call there, with that report (``status`` ``"time_limit"`` while
+            samples remain). For example ``until=lambda r: planner.in_kernel(start)``
+            stops once ``start`` is certified. An exception it raises stops the solve and
+            propagates, keeping the work done.
 
         Returns
         -------
@@ -1387,8 +1396,8 @@ class Planner:
         ------
         InvalidParameterError
             Neither ``max_samples`` nor ``time_limit_secs`` is given, ``max_samples``
-            is 0, ``time_limit_secs`` is negative or not finite, or ``callback`` is not
-            callable.
+            is 0, ``time_limit_secs`` is negative or not finite, or ``callback`` or
+            ``until`` is not callable.
         InvalidProblemError
             The free space is too small to sample (almost every state collides).
         PlannerBusyError
@@ -2742,7 +2751,8 @@ def simulate(
     DimensionError
         A start, control or disturbance of the wrong length.
     NotFittedError
-        The planner has not been solved.
+        The planner has not been solved (a callable controller needs only its problem: the
+        run is then uncertified).
     """
 
 def rollouts(

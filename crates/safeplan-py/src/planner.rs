@@ -450,9 +450,11 @@ impl PyPlanner {
         max: usize,
         end: Option<Instant>,
         callback: Option<&Bound<'_, PyAny>>,
+        until: Option<&Bound<'_, PyAny>>,
         last_callback: &mut Instant,
         watch: &mut SolveWatch<'_>,
     ) -> PyResult<PySolveReport> {
+        let mut epochs_seen = self.view().epoch_stats().len();
         loop {
             let slice = Instant::now() + SLICE;
             let slice = end.map_or(slice, |e| e.min(slice));
@@ -461,8 +463,16 @@ impl PyPlanner {
             // Published before the callback, on every way out: readers see each completed epoch.
             self.publish(py, solver);
             let report = result.py()?;
-            let finished = report.status != Status::TimeLimit || end.is_some_and(|e| Instant::now() >= e);
+            let mut finished = report.status != Status::TimeLimit || end.is_some_and(|e| Instant::now() >= e);
             watch.update(&report)?;
+            // The condition can only change when an epoch completes (queries read the last one).
+            let epochs = self.view().epoch_stats().len();
+            if let Some(stop) = until {
+                if epochs > epochs_seen && !finished {
+                    finished = stop.call1((PySolveReport { report },))?.is_truthy()?;
+                }
+            }
+            epochs_seen = epochs;
             if let Some(cb) = callback {
                 if finished || last_callback.elapsed() >= CALLBACK_EVERY {
                     cb.call1((PySolveReport { report },))?;
@@ -593,6 +603,14 @@ impl PyPlanner {
     ///     Show a tqdm bar of the samples solved, with the epoch and the status.
     ///     Independently, each completed epoch is logged at ``INFO`` on the
     ///     ``logging.getLogger("safeplan")`` logger (samples, seconds, status).
+    /// until : callable, optional
+    ///     A termination condition, as in OMPL: called as ``until(report)`` after each
+    ///     epoch that completes before the budgets are spent (in the calling thread, with
+    ///     the GIL held; it may query the planner, which then reads that epoch); a true
+    ///     result ends the call there, with that report (``status`` ``"time_limit"`` while
+    ///     samples remain). For example ``until=lambda r: planner.in_kernel(start)``
+    ///     stops once ``start`` is certified. An exception it raises stops the solve and
+    ///     propagates, keeping the work done.
     ///
     /// Returns
     /// -------
@@ -604,8 +622,8 @@ impl PyPlanner {
     /// ------
     /// InvalidParameterError
     ///     Neither ``max_samples`` nor ``time_limit_secs`` is given, ``max_samples``
-    ///     is 0, ``time_limit_secs`` is negative or not finite, or ``callback`` is not
-    ///     callable.
+    ///     is 0, ``time_limit_secs`` is negative or not finite, or ``callback`` or
+    ///     ``until`` is not callable.
     /// InvalidProblemError
     ///     The free space is too small to sample (almost every state collides).
     /// PlannerBusyError
@@ -630,7 +648,7 @@ impl PyPlanner {
     /// ('converged', 1500, 2)
     /// >>> seen[-1].samples
     /// 1500
-    #[pyo3(signature = (max_samples = None, time_limit_secs = None, callback = None, progress = false))]
+    #[pyo3(signature = (max_samples = None, time_limit_secs = None, callback = None, progress = false, until = None))]
     fn solve(
         &self,
         py: Python<'_>,
@@ -638,6 +656,7 @@ impl PyPlanner {
         #[pyo3(from_py_with = crate::convert::optional_real)] time_limit_secs: Option<f64>,
         callback: Option<Bound<'_, PyAny>>,
         progress: bool,
+        until: Option<Bound<'_, PyAny>>,
     ) -> PyResult<PySolveReport> {
         if let Some(t) = time_limit_secs {
             if !(t.is_finite() && t >= 0.0) {
@@ -650,9 +669,9 @@ impl PyPlanner {
             (Some(n), _) => n,
             (None, Some(_)) => SAMPLES_WITHOUT_LIMIT,
         };
-        if let Some(cb) = &callback {
-            if !cb.is_callable() {
-                return Err(InvalidParameterError::new_err("callback must be callable"));
+        for (name, f) in [("callback", &callback), ("until", &until)] {
+            if f.as_ref().is_some_and(|f| !f.is_callable()) {
+                return Err(InvalidParameterError::new_err(format!("{name} must be callable")));
             }
         }
         let mut solver = match self.solver.try_lock() {
@@ -669,7 +688,7 @@ impl PyPlanner {
         let end = time_limit_secs.and_then(deadline_after);
         let mut last_callback = Instant::now();
         let mut watch = SolveWatch::new(py, progress, (max != SAMPLES_WITHOUT_LIMIT).then_some(max))?;
-        let outcome = self.solve_slices(py, &mut solver, max, end, callback.as_ref(), &mut last_callback, &mut watch);
+        let outcome = self.solve_slices(py, &mut solver, max, end, callback.as_ref(), until.as_ref(), &mut last_callback, &mut watch);
         watch.close()?;
         outcome
     }
