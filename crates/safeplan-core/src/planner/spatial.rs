@@ -9,7 +9,9 @@ use kiddo::immutable::float::kdtree::ImmutableKdTree;
 /// Largest state dimension the index supports.
 pub const MAX_DIM: usize = 6;
 
-type Tree<const K: usize> = ImmutableKdTree<f64, u32, K, 16>;
+/// Leaves of 8 points: measured against 16 and 32 on the graph builds at 16 000 samples
+/// (`profile_build`, three alternating runs), 15–20 % faster in 2-D, the same in 3-D and 4-D.
+type Tree<const K: usize> = ImmutableKdTree<f64, u32, K, 8>;
 
 enum Trees {
     D1(Tree<1>),
