@@ -168,6 +168,9 @@ macro_rules! colliders {
 
                 /// First fraction `s ∈ [0, 1]` of the segment `p → q` inside the closed shape.
                 pub fn entry(&self, p: &[f64], q: &[f64]) -> Option<f64> {
+                    if let Some(prim) = &self.primitive {
+                        return prim.entry_at_depth(p, q, 0.0);
+                    }
                     let (a, b) = (vector(p), vector(q));
                     if self.contains(p) {
                         return Some(0.0);
@@ -881,6 +884,25 @@ mod tests {
                 assert!((c.signed_distance(p) - if depth.is_inside { -d } else { d }).abs() < 1e-12, "at {p:?}");
                 assert_eq!(c.contains(p), shape.contains_point(pose, geometry2::vector(p)));
             }
+            // First entries of segments against parry's solid ray cast.
+            let r = lcg(4000, 13);
+            let mut entered = 0;
+            for s in r.chunks_exact(4) {
+                let (p, q) = ([s[0], s[1]], [s[2], s[3]]);
+                let (a, b) = (geometry2::vector(&p), geometry2::vector(&q));
+                let want = if shape.contains_point(pose, a) {
+                    Some(0.0)
+                } else {
+                    shape.cast_ray(pose, &parry2d_f64::query::Ray::new(a, b - a), 1.0, true)
+                };
+                let got = c.entry(&p, &q);
+                assert_eq!(got.is_some(), want.is_some(), "{p:?} -> {q:?}");
+                if let (Some(g), Some(w)) = (got, want) {
+                    assert!((g - w).abs() < 1e-9, "{g} vs {w}");
+                    entered += 1;
+                }
+            }
+            assert!(entered > 50, "{entered}");
         }
     }
 
