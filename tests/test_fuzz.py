@@ -9,7 +9,7 @@ hang or raise anything else:
   structural checks, which must refuse them with ``InvalidParameterError`` or load a planner
   whose queries still answer;
 - saved dynamics and fields, damaged (refused by their checksum) or forged (validated as
-  their constructors would);
+  their constructors would); pickled rollouts and solve reports likewise;
 - scenario files: mutated TOML text raises ``ScenarioError`` or gives a scenario.
 
 The examples per test come from the hypothesis profile (``tests/conftest.py``): ``ci`` by
@@ -170,6 +170,40 @@ _OBJECTS = {
         sp.GridField(lower=[0, 0], upper=[1, 1], values=np.zeros((3, 3, 2))),
     ],
 }
+
+
+@functools.cache
+def _records():
+    """A solve report and two rollouts (a planner's own, and one under a guarantee)."""
+    world = sp.World(lower=[0, 0], upper=[1, 1])
+    planner = sp.Planner(world, sp.SingleIntegrator(), sp.Ball([0.8, 0.8], 0.1), seed=0)
+    report = planner.solve(max_samples=600)
+    run = planner.rollout([0.1, 0.1])
+    return [report, run, run._flown_under("prior", 1.5)]
+
+
+@given(st.integers(0, 2), st.data())
+def test_damaged_and_forged_records_are_refused_or_load_valid(which, data):
+    obj = _records()[which]
+    load, (original,) = obj.__reduce__()
+    damaged = data.draw(mutations(original))
+    assume(damaged != original)
+    try:
+        load(damaged)
+        raise AssertionError(f"damaged bytes of {obj!r} loaded")
+    except sp.InvalidParameterError:
+        pass
+    tag, body = payload(original)
+    forged = data.draw(mutations(body))
+    assume(forged != body)
+    back = _load_or_refuse(load, seal(tag, forged))
+    if back is None:
+        return
+    assert repr(pickle.loads(pickle.dumps(back))) == repr(back)
+    if isinstance(back, sp.Rollout):
+        k = len(back.times)
+        assert back.states.shape[0] == k and back.controls.shape[0] == k
+        assert back.guarantee in (None, "prior", "confidence")
 
 
 @given(st.sampled_from(_OBJECTS["dynamics"] + _OBJECTS["fields"]), st.data())

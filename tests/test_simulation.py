@@ -1,6 +1,7 @@
 """Closed-loop simulation (``sp.simulate``) and Monte Carlo evaluation (``sp.monte_carlo``)."""
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -197,3 +198,25 @@ def test_a_callable_controller_flies_an_unsolved_planners_problem():
         sp.simulate(lambda t, x: np.array([1.0, 0.0]), [0.1, 0.3], None, planner=planner)
     with pytest.raises(sp.NotFittedError):
         sp.simulate(planner, [0.1, 0.3], control_period_secs=0.05)
+
+
+def test_rollouts_and_solve_reports_pickle_to_themselves():
+    world = sp.World(lower=[0, 0], upper=[1, 1],
+                     obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.7])])
+    planner = sp.Planner(world, sp.Unicycle(speed=1.0, max_turn_rate=2.0),
+                         sp.Ball(center=[0.8, 0.8], radius=0.1), disturbance_bound=0.1, seed=0)
+    report = planner.solve(max_samples=3000)
+    start = sp.sample_starts(planner, 1, seed=0)[0]
+    runs = (planner.rollout(start, "adversarial"),
+            planner.rollout(start)._flown_under("prior", 2.0))
+    for run in runs:
+        back = pickle.loads(pickle.dumps(run))
+        assert repr(back) == repr(run) and back.guarantee == run.guarantee
+        for name in ("times", "states", "controls"):
+            np.testing.assert_array_equal(getattr(back, name), getattr(run, name))
+        assert (back.certified, back.certified_time, back.time_to_goal) == (
+            run.certified, run.certified_time, run.time_to_goal)
+    again = pickle.loads(pickle.dumps(report))
+    assert repr(again) == repr(report)
+    assert (again.status, again.samples, again.seconds, again.residual) == (
+        report.status, report.samples, report.seconds, report.residual)

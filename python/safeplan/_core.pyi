@@ -54,6 +54,8 @@ __all__ = [
     "_field_from_bytes",
     "_lssvm_from_bytes",
     "_planner_from_bytes",
+    "_rollout_from_bytes",
+    "_solve_report_from_bytes",
 ]
 
 __version__: str
@@ -1110,6 +1112,8 @@ class SolveReport:
     @property
     def graph_bytes(self) -> int:
         """Bytes of the last completed epoch's successor graph (0 before the first)."""
+    def __reduce__(self) -> tuple[Callable[[bytes], SolveReport], tuple[bytes]]:
+        """Pickle support: ``(_solve_report_from_bytes, (saved bytes,))``."""
     @property
     def bytes_per_sample(self) -> float:
         """``graph_bytes / samples``, the graph's memory per sample (0.0 before the first epoch).
@@ -2272,6 +2276,8 @@ class Rollout:
         ------
         InvalidParameterError
             An unknown guarantee, or a time that is NaN or negative."""
+    def __reduce__(self) -> tuple[Callable[[bytes], Rollout], tuple[bytes]]:
+        """Pickle support: ``(_rollout_from_bytes, (saved bytes,))``."""
 
 @final
 class SafetyFilter:
@@ -2818,6 +2824,27 @@ def _dynamics_from_bytes(data: bytes) -> _Dynamics:
     InvalidParameterError, DimensionError
         ``data`` is not a dynamics object saved by this version of safeplan, is damaged
         (its checksum does not match), or decodes to numbers its constructor refuses.
+    """
+
+def _rollout_from_bytes(data: bytes) -> Rollout:
+    """Rebuild a :class:`Rollout` from the bytes of its ``__reduce__`` (unpickling).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``data`` is not a rollout saved by this version of safeplan, is damaged (its
+        checksum does not match), or decodes to arrays of inconsistent shapes or an unknown
+        guarantee.
+    """
+
+def _solve_report_from_bytes(data: bytes) -> SolveReport:
+    """Rebuild a :class:`SolveReport` from the bytes of its ``__reduce__`` (unpickling).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``data`` is not a report saved by this version of safeplan, or is damaged (its
+        checksum does not match).
     """
 
 def _planner_from_bytes(data: bytes) -> Planner:

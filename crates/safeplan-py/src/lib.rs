@@ -62,6 +62,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(adversary::adversaries, m)?)?;
     m.add_function(wrap_pyfunction!(adversary::_adversary_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(dynamics::_dynamics_from_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::_rollout_from_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(planner::_solve_report_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(planner::_planner_from_bytes, m)?)?;
     Ok(())
 }

@@ -132,6 +132,26 @@ impl PySolveReport {
             r.graph_bytes
         )
     }
+
+    /// Pickle support: ``(_solve_report_from_bytes, (saved bytes,))``.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::convert::Reduced<'py>> {
+        let f = py.import("safeplan._core")?.getattr("_solve_report_from_bytes")?;
+        Ok((f, (safeplan_core::integrity::seal_value(REPORT_FORMAT, &self.report),).into_pyobject(py)?))
+    }
+}
+
+const REPORT_FORMAT: &[u8; 8] = b"spreport";
+
+/// Rebuild a :class:`SolveReport` from the bytes of its ``__reduce__`` (unpickling).
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     ``data`` is not a report saved by this version of safeplan, or is damaged (its
+///     checksum does not match).
+#[pyfunction]
+pub fn _solve_report_from_bytes(data: Vec<u8>) -> PyResult<PySolveReport> {
+    Ok(PySolveReport { report: safeplan_core::integrity::open_value(REPORT_FORMAT, &data, "a solve report").py()? })
 }
 
 /// A Python value as the core's option parser reads it.

@@ -367,6 +367,45 @@ impl PyRollout {
             shape_str(&[r.times.len(), self.state_dim])
         )
     }
+
+    /// Pickle support: ``(_rollout_from_bytes, (saved bytes,))``.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::convert::Reduced<'py>> {
+        let f = py.import("safeplan._core")?.getattr("_rollout_from_bytes")?;
+        let saved = (&self.rollout, self.state_dim, self.control_dim, self.guarantee);
+        Ok((f, (safeplan_core::integrity::seal_value(ROLLOUT_FORMAT, &saved),).into_pyobject(py)?))
+    }
+}
+
+const ROLLOUT_FORMAT: &[u8; 8] = b"sproll\x00\x01";
+
+/// Rebuild a :class:`Rollout` from the bytes of its ``__reduce__`` (unpickling).
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     ``data`` is not a rollout saved by this version of safeplan, is damaged (its
+///     checksum does not match), or decodes to arrays of inconsistent shapes or an unknown
+///     guarantee.
+#[pyfunction]
+pub fn _rollout_from_bytes(data: Vec<u8>) -> PyResult<PyRollout> {
+    let (rollout, state_dim, control_dim, guarantee): (Rollout, usize, usize, Option<String>) =
+        safeplan_core::integrity::open_value(ROLLOUT_FORMAT, &data, "a rollout").py()?;
+    let k = rollout.times.len();
+    let consistent = state_dim > 0
+        && control_dim > 0
+        && k > 0
+        && k.checked_mul(state_dim) == Some(rollout.states.len())
+        && k.checked_mul(control_dim) == Some(rollout.controls.len());
+    let guarantee = match guarantee.as_deref() {
+        None => None,
+        Some("prior") => Some("prior"),
+        Some("confidence") => Some("confidence"),
+        Some(_) => return Err(Error::Corrupt("a rollout with an unknown guarantee".into())).py(),
+    };
+    if !consistent {
+        return Err(Error::Corrupt("a rollout whose arrays do not match their shapes".into())).py();
+    }
+    Ok(PyRollout { rollout, state_dim, control_dim, guarantee })
 }
 
 /// The timing of a run of `planner`'s feedback, the core's defaults for what is not given.
