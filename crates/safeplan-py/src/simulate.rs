@@ -39,8 +39,9 @@ fn rollout_object(planner: &Planner, rollout: Rollout) -> PyRollout {
 /// Parameters
 /// ----------
 /// planner : Planner
-///     A solved planner: its problem (world, dynamics, goal), and its feedback unless
-///     ``controller`` is given.
+///     Its problem (world, dynamics, goal), and its feedback unless ``controller`` is
+///     given. Solved, except for a ``controller`` at a given ``control_period_secs`` (the
+///     default period is half the planner's step; the run is then uncertified).
 /// start : array_like, shape (state_dim,)
 ///     A free start state.
 /// disturbance : None, str, Adversary, UniformField, VortexField, GridField or callable
