@@ -232,11 +232,12 @@ impl Planner {
 
     /// The one-step lookahead on the solution's values at `states`, without the check one step
     /// further: the Bellman step of the sampled game, which the stored sample times satisfy (what
-    /// loading a saved planner verifies).
+    /// loading a saved planner verifies). Not a certificate: for diagnostics (how much of the
+    /// basin the check of [`Planner::time_to_goal`] refuses) and for that verification.
     ///
     /// # Errors
     /// As [`Planner::time_to_goal`].
-    pub(crate) fn bellman_values(&self, states: &[f64]) -> Result<Vec<f64>> {
+    pub fn bellman_values(&self, states: &[f64]) -> Result<Vec<f64>> {
         self.batch(states, |sol, x, s| self.lookahead(sol, x, &mut s.scratch, &mut s.dist, &mut s.rank).0)
     }
 
