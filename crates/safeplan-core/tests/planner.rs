@@ -112,6 +112,26 @@ fn interrupted_work_resumes_to_the_same_answer() {
 }
 
 #[test]
+fn one_epoch_at_a_time_reaches_the_same_answer() {
+    let mut whole = planner(b2_world(), Scheme::Nearest, PlannerSettings::default(), 4);
+    let all = whole.solve(6000, None, &|| false).unwrap();
+    let mut stepwise = planner(b2_world(), Scheme::Nearest, PlannerSettings::default(), 4);
+    let mut epochs = Vec::new();
+    loop {
+        let r = stepwise.solve_one_epoch(6000, None, &|| false).unwrap();
+        // Without a deadline each call ends with exactly one more completed epoch.
+        assert_eq!(r.epochs, epochs.len() + 1);
+        epochs.push(r.samples);
+        if r.status != safeplan_core::planner::Status::TimeLimit {
+            break;
+        }
+    }
+    assert_eq!(epochs.len(), all.epochs);
+    assert_eq!(*epochs.last().unwrap(), 6000);
+    assert_eq!(whole.sample_times(), stepwise.sample_times());
+}
+
+#[test]
 fn saved_planners_restore_exactly() {
     let mut p = planner(b2_world(), Scheme::Nearest, PlannerSettings::default(), 5);
     p.solve(2000, None, &|| false).unwrap();

@@ -479,7 +479,8 @@ impl PyPlanner {
             let slice = Instant::now() + SLICE;
             let slice = end.map_or(slice, |e| e.min(slice));
             let inner = &mut *solver;
-            let result = py.detach(|| inner.solve(max, Some(slice), &|| false));
+            // One epoch at most per slice: the log, the bar and `until` see every epoch.
+            let result = py.detach(|| inner.solve_one_epoch(max, Some(slice), &|| false));
             // Published before the callback, on every way out: readers see each completed epoch.
             self.publish(py, solver);
             let report = result.py()?;

@@ -134,7 +134,13 @@ pub(super) struct Work {
 }
 
 impl Planner {
-    pub(super) fn solve_inner(&mut self, max_samples: usize, deadline: Option<Instant>, stop: &dyn Fn() -> bool) -> Result<Status> {
+    pub(super) fn solve_inner(
+        &mut self,
+        max_samples: usize,
+        deadline: Option<Instant>,
+        stop: &dyn Fn() -> bool,
+        one_epoch: bool,
+    ) -> Result<Status> {
         loop {
             let current = self.solution.as_ref().map_or(0, |s| s.epoch.params.samples);
             if self.work.is_none() {
@@ -183,6 +189,11 @@ impl Planner {
             let slice = Instant::now() + Duration::from_millis(40);
             let slice = deadline.map_or(slice, |d| d.min(slice));
             self.advance(slice)?;
+            if one_epoch && self.work.is_none() {
+                // An epoch was just published: hand it to the caller before the next begins.
+                let done = self.solution.as_ref().is_some_and(|s| s.epoch.params.samples >= max_samples);
+                return Ok(if done { self.final_status() } else { Status::TimeLimit });
+            }
         }
     }
 

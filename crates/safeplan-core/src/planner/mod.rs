@@ -190,11 +190,31 @@ impl Planner {
     /// # Errors
     /// `max_samples` of zero, a free space too small to sample, or a graph too large.
     pub fn solve(&mut self, max_samples: usize, deadline: Option<Instant>, stop: &dyn Fn() -> bool) -> Result<SolveReport> {
+        self.solve_with(max_samples, deadline, stop, false)
+    }
+
+    /// [`Planner::solve`] that also returns as soon as an epoch completes (status
+    /// [`Status::TimeLimit`] while samples remain): for callers that look at every epoch (a
+    /// progress log, a termination condition), which a slice of work could otherwise span.
+    ///
+    /// # Errors
+    /// As [`Planner::solve`].
+    pub fn solve_one_epoch(&mut self, max_samples: usize, deadline: Option<Instant>, stop: &dyn Fn() -> bool) -> Result<SolveReport> {
+        self.solve_with(max_samples, deadline, stop, true)
+    }
+
+    fn solve_with(
+        &mut self,
+        max_samples: usize,
+        deadline: Option<Instant>,
+        stop: &dyn Fn() -> bool,
+        one_epoch: bool,
+    ) -> Result<SolveReport> {
         if max_samples == 0 {
             return Err(Error::invalid("max_samples", "must be positive"));
         }
         let started = Instant::now();
-        let result = self.solve_inner(max_samples, deadline, stop);
+        let result = self.solve_inner(max_samples, deadline, stop, one_epoch);
         self.seconds += started.elapsed().as_secs_f64();
         self.status = result?;
         Ok(self.report())
