@@ -101,6 +101,15 @@ def _load_or_refuse(load, data):
         return None
 
 
+def _forge(load, original, data):
+    """``original``'s payload mutated and resealed with a valid checksum (a forger's bytes),
+    loaded, or ``None`` where the reader refuses it."""
+    tag, body = payload(original)
+    forged = data.draw(mutations(body))
+    assume(forged != body)
+    return _load_or_refuse(load, seal(tag, forged))
+
+
 def _planner_answers(planner):
     states = np.array([[0.1, 0.1], [0.9, 0.9], [0.5, 0.5]])
     try:
@@ -193,10 +202,7 @@ def test_damaged_and_forged_records_are_refused_or_load_valid(which, data):
         raise AssertionError(f"damaged bytes of {obj!r} loaded")
     except sp.InvalidParameterError:
         pass
-    tag, body = payload(original)
-    forged = data.draw(mutations(body))
-    assume(forged != body)
-    back = _load_or_refuse(load, seal(tag, forged))
+    back = _forge(load, original, data)
     if back is None:
         return
     assert repr(pickle.loads(pickle.dumps(back))) == repr(back)
@@ -221,10 +227,7 @@ def test_damaged_dynamics_and_fields_are_refused(obj, data):
 @given(st.sampled_from(_OBJECTS["dynamics"] + _OBJECTS["fields"]), st.data())
 def test_forged_dynamics_and_fields_load_valid_or_are_refused(obj, data):
     load, (original,) = obj.__reduce__()
-    tag, body = payload(original)
-    forged = data.draw(mutations(body))
-    assume(forged != body)
-    back = _load_or_refuse(load, seal(tag, forged))
+    back = _forge(load, original, data)
     if back is None:
         return
     # Loaded (a forger may write any valid object, of another class too): it works and

@@ -25,6 +25,12 @@ def prior():
     return env.prior_planner(max_samples=4000)
 
 
+def unicycle_planner(scenario):
+    """The scenario's world and goal with a unicycle (speed 1, turn rate 2) against 0.1."""
+    car = sp.Unicycle(speed=1.0, max_turn_rate=2.0)
+    return sp.Planner(scenario.world, car, scenario.goal, disturbance_bound=0.1, seed=0)
+
+
 def toward_goal(state):
     """Full speed straight at the goal's centre (blind to the wall)."""
     direction = np.array([0.8, 0.8]) - state[:2]
@@ -130,12 +136,7 @@ def test_random_starts_are_seeded_and_free():
 
 def test_spaces_follow_the_dynamics():
     scenario = sp.default_scenario()
-    uni = sp.Planner(
-        scenario.world,
-        sp.Unicycle(speed=1.0, max_turn_rate=2.0),
-        scenario.goal,
-        disturbance_bound=0.1,
-    )
+    uni = unicycle_planner(scenario)
     env = SafeplanEnv(scenario, planner=uni, disturbance=None)
     np.testing.assert_allclose(env.observation_space.low, [0, 0, -np.pi])
     np.testing.assert_allclose(env.observation_space.high, [1, 1, np.pi])
@@ -227,13 +228,7 @@ def test_the_filter_leaves_a_certified_action_alone(prior):
 def test_the_filter_refuses_uncertified_starts():
     """A unicycle 0.02 from the wall and facing it cannot turn away in time: no guarantee."""
     scenario = sp.default_scenario()
-    car = sp.Planner(
-        scenario.world,
-        sp.Unicycle(speed=1.0, max_turn_rate=2.0),
-        scenario.goal,
-        disturbance_bound=0.1,
-        seed=0,
-    )
+    car = unicycle_planner(scenario)
     car.solve(max_samples=4000)
     uncertified = np.array([0.38, 0.3, 0.0])
     assert not np.isfinite(car.time_to_goal(uncertified[None, :])[0])

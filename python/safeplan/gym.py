@@ -51,6 +51,18 @@ ENV_ID = "safeplan/Scenario-v0"
 _TIME_FREE_KINDS = ("constant", "obstacle_seeking", "gradient")
 
 
+def _vector(value: Any, name: str, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    """``value`` as a finite float vector of ``shape``, or the documented error."""
+    from .exceptions import DimensionError
+
+    x = np.asarray(value, dtype=float).reshape(-1)
+    if x.shape != shape:
+        raise DimensionError(f"{name} must have shape {shape}, got {np.shape(value)}")
+    if not np.all(np.isfinite(x)):
+        raise InvalidParameterError(f"{name} must be finite, got {x}")
+    return x
+
+
 def _bounds_of(region: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The bounding box of a control set (a :class:`Ball` or a :class:`Box`)."""
     if isinstance(region, _core.Ball):
@@ -211,15 +223,9 @@ class SafeplanEnv(gymnasium.Env):  # type: ignore[type-arg]
 
     def _checked_start(self, start: Any) -> NDArray[np.float64]:
         """``start`` as a free state of the state box, or the documented error."""
-        from .exceptions import DimensionError, InvalidProblemError
+        from .exceptions import InvalidProblemError
 
-        x = np.asarray(start, dtype=float).reshape(-1)
-        if x.shape != self.observation_space.shape:
-            raise DimensionError(
-                f"start must have shape {self.observation_space.shape}, got {np.shape(start)}"
-            )
-        if not np.all(np.isfinite(x)):
-            raise InvalidParameterError(f"start must be finite, got {x}")
+        x = _vector(start, "start", self.observation_space.shape)
         lower, upper = self.planner.state_bounds
         periodic = np.array([p is not None for p in self.planner.dynamics.periods])
         inside = periodic | ((x >= lower) & (x <= upper))
@@ -283,15 +289,7 @@ class SafeplanEnv(gymnasium.Env):  # type: ignore[type-arg]
         InvalidParameterError
             An action that is not finite.
         """
-        u = np.asarray(action, dtype=float).reshape(-1)
-        if u.shape != self.action_space.shape:
-            from .exceptions import DimensionError
-
-            raise DimensionError(
-                f"action must have shape {self.action_space.shape}, got {np.shape(action)}"
-            )
-        if not np.all(np.isfinite(u)):
-            raise InvalidParameterError(f"action must be finite, got {u}")
+        u = _vector(action, "action", self.action_space.shape)
         period = min(self.control_period_secs, self.max_episode_secs - self._t)
         run = _core.simulate(
             self.planner,

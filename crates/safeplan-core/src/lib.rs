@@ -27,4 +27,7 @@ pub mod sets;
 pub mod sim;
 pub mod world;
 
+#[cfg(test)]
+mod test_support;
+
 pub use error::{Error, Result};

@@ -841,15 +841,7 @@ mod tests {
         assert!(w.hull_free(&[0.1, 0.1, 0.2, 0.1, 0.15, 0.2]));
     }
 
-    fn lcg(n: usize, seed: u64) -> Vec<f64> {
-        let mut s = seed;
-        (0..n)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                (s >> 11) as f64 / (1u64 << 53) as f64
-            })
-            .collect()
-    }
+    use crate::test_support::uniform_numbers as lcg;
 
     /// A box's closed-form distances against parry's projection onto the same box given as a
     /// polygon (which has no closed form here).

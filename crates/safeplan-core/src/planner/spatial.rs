@@ -233,13 +233,7 @@ mod tests {
     use super::*;
 
     fn lcg_points(n: usize, dim: usize) -> Vec<f64> {
-        let mut s = 7u64;
-        (0..n * dim)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                (s >> 11) as f64 / (1u64 << 53) as f64
-            })
-            .collect()
+        crate::test_support::uniform_numbers(n * dim, 7)
     }
 
     fn wrapped_dist(a: &[f64], b: &[f64], periodic: &[Option<f64>]) -> f64 {

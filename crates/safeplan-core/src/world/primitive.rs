@@ -146,13 +146,7 @@ mod tests {
     use super::*;
 
     fn lcg(n: usize) -> Vec<f64> {
-        let mut s = 11u64;
-        (0..n)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                (s >> 11) as f64 / (1u64 << 53) as f64
-            })
-            .collect()
+        crate::test_support::uniform_numbers(n, 11)
     }
 
     /// Points whose distances are known by hand: inside, beside a face, off a corner.
