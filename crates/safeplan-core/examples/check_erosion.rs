@@ -53,6 +53,7 @@ fn main() {
             (false, true) => odd += 1,
         }
     }
+    why(&p, &states, &looked, &checked);
     refused_clear.sort_by(f64::total_cmp);
     let q = |f: f64| refused_clear.get(((refused_clear.len() as f64 - 1.0) * f) as usize).copied().unwrap_or(f64::NAN);
     println!(
@@ -66,5 +67,66 @@ fn main() {
         q(0.25),
         q(0.5),
         q(0.75)
+    );
+}
+
+/// For the refused states: the robust input's end states under the set's vertices and edge
+/// midpoints, and which of them has no finite lookahead of its own (the check's reason).
+fn why(p: &Planner, states: &[f64], looked: &[f64], checked: &[f64]) {
+    let problem = p.problem();
+    let dim = problem.state_dim();
+    let h = p.params().unwrap().step;
+    let stepper = problem.dynamics.stepper(h);
+    let m = problem.dynamics.control_dim();
+    let (mut vertex_fails, mut midpoint_fails, mut collide, mut outside_basin, mut examined) = (0, 0, 0, 0, 0);
+    for i in 0..looked.len() {
+        if !(looked[i].is_finite() && !checked[i].is_finite()) {
+            continue;
+        }
+        examined += 1;
+        let x = &states[i * dim..(i + 1) * dim];
+        let u = p.control(x).unwrap();
+        let mut pts = Vec::new();
+        problem.disturbance.extreme_points(&x[..2], 2, &mut pts);
+        let k = pts.len() / 2 - 1; // the centre is last
+        let mut ds: Vec<[f64; 2]> = (0..k).map(|j| [pts[2 * j], pts[2 * j + 1]]).collect();
+        for j in 0..k {
+            let (a, b) = (ds[j], ds[(j + 1) % k]);
+            ds.push([0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])]);
+        }
+        for (j, d) in ds.iter().enumerate() {
+            let mut path = Vec::new();
+            stepper.step(x, &u[..m], d, &mut path);
+            let mut e = path[path.len() - dim..].to_vec();
+            problem.wrap(&mut e);
+            if !problem.is_free(&e) {
+                collide += 1;
+                break;
+            }
+            let v = p.bellman_values(&e).unwrap()[0];
+            if !v.is_finite() {
+                if j < k {
+                    vertex_fails += 1;
+                } else {
+                    midpoint_fails += 1;
+                }
+                let samples = p.samples();
+                let times = p.sample_times();
+                let nearest = (0..times.len())
+                    .min_by(|&a, &b| {
+                        let da: f64 = (0..dim).map(|c| (samples[a * dim + c] - e[c]).powi(2)).sum();
+                        let db: f64 = (0..dim).map(|c| (samples[b * dim + c] - e[c]).powi(2)).sum();
+                        da.total_cmp(&db)
+                    })
+                    .unwrap();
+                if !times[nearest].is_finite() {
+                    outside_basin += 1;
+                }
+                break;
+            }
+        }
+    }
+    println!(
+        "of {examined} refused states, the robust input's first failing end state: {vertex_fails} at a vertex, {midpoint_fails} at an edge midpoint, {collide} in collision; {outside_basin} of the failing end states have their nearest sample (Euclidean) outside the basin"
     );
 }
