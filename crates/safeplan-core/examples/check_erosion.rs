@@ -4,7 +4,7 @@
 //! unchecked lookahead (`bellman_values`) and the certified time (`time_to_goal`).
 use safeplan_core::{
     dynamics::Dynamics,
-    planner::{Planner, PlannerSettings},
+    planner::{BranchFate, Planner, PlannerSettings},
     sets::{DisturbanceSet, Region},
     world::World,
 };
@@ -79,8 +79,9 @@ fn why(p: &Planner, states: &[f64], looked: &[f64], checked: &[f64]) {
     let stepper = problem.dynamics.stepper(h);
     let m = problem.dynamics.control_dim();
     let (mut vertex_fails, mut midpoint_fails, mut collide, mut outside_basin, mut examined) = (0, 0, 0, 0, 0);
+    let mut reasons = std::collections::BTreeMap::new();
     for i in 0..looked.len() {
-        if !(looked[i].is_finite() && !checked[i].is_finite()) {
+        if !looked[i].is_finite() || checked[i].is_finite() {
             continue;
         }
         examined += 1;
@@ -105,6 +106,13 @@ fn why(p: &Planner, states: &[f64], looked: &[f64], checked: &[f64]) {
             }
             let v = p.bellman_values(&e).unwrap()[0];
             if !v.is_finite() {
+                let fates = p.branch_fates(&e).unwrap();
+                let nu = p.params().unwrap().inputs;
+                for row in fates.chunks(fates.len() / nu) {
+                    let has = |f: BranchFate| row.contains(&f);
+                    let key = (has(BranchFate::Dead), has(BranchFate::CannotStop), has(BranchFate::Outside));
+                    *reasons.entry(key).or_insert(0usize) += 1;
+                }
                 if j < k {
                     vertex_fails += 1;
                 } else {
@@ -129,4 +137,8 @@ fn why(p: &Planner, states: &[f64], looked: &[f64], checked: &[f64]) {
     println!(
         "of {examined} refused states, the robust input's first failing end state: {vertex_fails} at a vertex, {midpoint_fails} at an edge midpoint, {collide} in collision; {outside_basin} of the failing end states have their nearest sample (Euclidean) outside the basin"
     );
+    println!("the inputs at those end states, by what their branches hit (dead motion, cannot stop, successor outside the basin):");
+    for ((dead, stop, outside), count) in reasons {
+        println!("  dead {dead:5} cannot-stop {stop:5} outside {outside:5}: {count} inputs");
+    }
 }

@@ -3,7 +3,7 @@
 //! accuracy against its closed form.
 
 use safeplan_core::dynamics::Dynamics;
-use safeplan_core::planner::{Knuth, Planner, PlannerSettings, Scheme, Solver, Sweeps};
+use safeplan_core::planner::{BranchFate, Knuth, Planner, PlannerSettings, Scheme, Solver, Sweeps};
 use safeplan_core::sets::{ControlSet, DisturbanceSet, GridBoxField, Region};
 use safeplan_core::world::World;
 use std::time::{Duration, Instant};
@@ -129,6 +129,46 @@ fn one_epoch_at_a_time_reaches_the_same_answer() {
     assert_eq!(epochs.len(), all.epochs);
     assert_eq!(*epochs.last().unwrap(), 6000);
     assert_eq!(whole.sample_times(), stepwise.sample_times());
+}
+
+#[test]
+fn branch_fates_say_why_a_state_is_or_is_not_certified() {
+    let mut p = planner(b2_world(), Scheme::Nearest, PlannerSettings::default(), 4);
+    p.solve(4000, None, &|| false).unwrap();
+    let nu = p.params().unwrap().inputs;
+    // Beside the wall: the inputs toward it die, others reach certified successors.
+    let x = [0.39, 0.3];
+    let fates = p.branch_fates(&x).unwrap();
+    assert_eq!(fates.len() % nu, 0);
+    let rows: Vec<&[BranchFate]> = fates.chunks(fates.len() / nu).collect();
+    assert!(rows.iter().any(|r| r.contains(&BranchFate::Dead)));
+    assert!(rows.iter().any(|r| r.iter().all(|f| matches!(f, BranchFate::Certified | BranchFate::Hit))));
+    assert!(p.time_to_goal(&x).unwrap()[0].is_finite());
+    // Beside the goal: some branch enters it.
+    assert!(p.branch_fates(&[0.8, 0.68]).unwrap().contains(&BranchFate::Hit));
+    // The lookahead is finite exactly where some input has no failing branch.
+    let clean = |fates: &[BranchFate], nu: usize| {
+        fates.chunks(fates.len() / nu).any(|r| r.iter().all(|f| matches!(f, BranchFate::Certified | BranchFate::Hit)))
+    };
+    for y in [[0.1, 0.1], [0.7, 0.2], [0.3, 0.9]] {
+        assert_eq!(clean(&p.branch_fates(&y).unwrap(), nu), p.bellman_values(&y).unwrap()[0].is_finite());
+    }
+    // A unicycle 0.02 from the wall and facing it: every input dies or cannot stop.
+    let goal = Region::new_ball(vec![0.8, 0.8], 0.1).unwrap();
+    let mut car = Planner::new(
+        b2_world(),
+        Dynamics::unicycle(1.0, 2.0).unwrap(),
+        goal,
+        DisturbanceSet::Ball { radius: 0.1, directions: 8 },
+        PlannerSettings::default(),
+        0,
+    )
+    .unwrap();
+    car.solve(4000, None, &|| false).unwrap();
+    let fates = car.branch_fates(&[0.38, 0.3, 0.0]).unwrap();
+    let nu = car.params().unwrap().inputs;
+    assert!(fates.chunks(fates.len() / nu).all(|r| r.iter().any(|f| matches!(f, BranchFate::Dead | BranchFate::CannotStop))));
+    assert!(!clean(&fates, nu) && !car.bellman_values(&[0.38, 0.3, 0.0]).unwrap()[0].is_finite());
 }
 
 #[test]

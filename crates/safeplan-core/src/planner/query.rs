@@ -86,7 +86,65 @@ fn with_edge_midpoints(points: &mut Vec<f64>, p: usize) {
     }
 }
 
+/// How one branch `(u, d)` of the lookahead at a state ends, for diagnostics
+/// ([`Planner::branch_fates`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BranchFate {
+    /// The motion collides or leaves the state box (or the input's swept hull is not free).
+    Dead,
+    /// The motion ends free but where the robot cannot stop before a barrier (the stopping rule).
+    CannotStop,
+    /// The motion enters the goal.
+    Hit,
+    /// The successor's sampled value is finite.
+    Certified,
+    /// The successor's samples are outside the capture basin (its value is ∞).
+    Outside,
+}
+
 impl Planner {
+    /// The fate of every branch of the one-step lookahead at `x` (`inputs × disturbance
+    /// points`, inputs outermost, the points as [`crate::sets::DisturbanceSet::extreme_points`]
+    /// gives them): why a state is not certified. For diagnostics.
+    ///
+    /// # Errors
+    /// `x` of the wrong length; no solution yet.
+    pub fn branch_fates(&self, x: &[f64]) -> Result<Vec<BranchFate>> {
+        ensure_len("state", x, self.problem.state_dim())?;
+        let sol = self.solution()?;
+        let ctx = sol.epoch.context(&self.problem, &self.settings, &self.store);
+        let (mut scratch, mut dist) = (Scratch::default(), Vec::new());
+        let mut fates = Vec::new();
+        let n = self.problem.state_dim();
+        let pd = self.problem.position_dim();
+        let m = self.problem.dynamics.control_dim();
+        let p = self.problem.dynamics.disturbance_dim();
+        let mut path = Vec::new();
+        let mut points = Vec::new();
+        self.problem.disturbance.extreme_points(&x[..pd], p, &mut points);
+        ctx.for_each_branch(x, &mut scratch, &mut dist, |u, d, o, cands, weights, _| {
+            let fate = match o {
+                Outcome::Hit(_) => BranchFate::Hit,
+                Outcome::Candidates if self.branch_value(sol, o, cands, weights).is_finite() => BranchFate::Certified,
+                Outcome::Candidates => BranchFate::Outside,
+                Outcome::Dead => {
+                    // Dead by the stopping rule if the motion itself ends free.
+                    path.clear();
+                    ctx.stepper.step(x, &sol.epoch.inputs[u * m..(u + 1) * m], &points[d * p..(d + 1) * p], &mut path);
+                    let end = &path[path.len() - n..];
+                    let clear = self.problem.world.clearance(&end[..pd]);
+                    if self.problem.is_free(end) && self.problem.cannot_stop_clear_by(end, clear) {
+                        BranchFate::CannotStop
+                    } else {
+                        BranchFate::Dead
+                    }
+                }
+            };
+            fates.push(fate);
+        });
+        Ok(fates)
+    }
+
     fn solution(&self) -> Result<&Solution> {
         self.solution.as_deref().ok_or(Error::NotSolved)
     }
