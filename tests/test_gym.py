@@ -86,6 +86,10 @@ def test_a_collision_terminates_the_episode():
             break
     assert terminated and info["collided"] and not info["reached"]
     assert 0.08 <= info["t"] <= 0.15  # the wall is 0.1 away at speed 1
+    with pytest.raises(sp.InvalidParameterError, match="reset"):
+        env.step(np.array([-1.0, 0.0]))
+    env.reset(options={"start": [0.3, 0.3]})
+    env.step(np.array([-1.0, 0.0]))  # a new episode steps again
 
 
 def test_time_out_truncates_and_actions_saturate():

@@ -174,6 +174,7 @@ class SafeplanEnv(gymnasium.Env):  # type: ignore[type-arg]
         self.action_space: spaces.Box = spaces.Box(low, high, dtype=np.float64)
         self._state = np.asarray(scenario.start, dtype=float).copy()
         self._t = 0.0
+        self._ended = False
         self._path: list[NDArray[np.float64]] = []
 
     def _native_or_timed(self, disturbance: Any) -> Any:
@@ -274,6 +275,7 @@ class SafeplanEnv(gymnasium.Env):  # type: ignore[type-arg]
             start = self._checked_start(self.scenario.start)
         self._state = start.copy()
         self._t = 0.0
+        self._ended = False
         self._path = [self._state.copy()]
         return self._state.copy(), {"t": 0.0}
 
@@ -287,9 +289,14 @@ class SafeplanEnv(gymnasium.Env):  # type: ignore[type-arg]
         DimensionError
             An action of the wrong length.
         InvalidParameterError
-            An action that is not finite.
+            An action that is not finite, or a step after the episode ended (terminated or
+            truncated: call :meth:`reset`).
         """
         u = _vector(action, "action", self.action_space.shape)
+        if self._ended:
+            raise InvalidParameterError(
+                "the episode has ended (terminated or truncated): call reset()"
+            )
         period = min(self.control_period_secs, self.max_episode_secs - self._t)
         run = _core.simulate(
             self.planner,
@@ -306,6 +313,7 @@ class SafeplanEnv(gymnasium.Env):  # type: ignore[type-arg]
         self._path.append(self._state.copy())
         terminated = bool(run.reached or run.collided or run.exited)
         truncated = not terminated and self._t >= self.max_episode_secs - 1e-12
+        self._ended = terminated or truncated
         info = {
             "t": self._t,
             "reached": bool(run.reached),
