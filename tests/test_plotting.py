@@ -5,7 +5,7 @@ import pytest
 from matplotlib.figure import Figure
 
 import safeplan as sp
-from safeplan.plotting import plot_value, plot_world
+from safeplan.plotting import plot_kernels, plot_value, plot_world
 
 
 def test_plot_world_draws_bounds_obstacles_goal(default_world, default_goal):
@@ -96,3 +96,37 @@ def test_plot_value_names_the_held_coordinates_and_takes_a_colour_scale(default_
     assert mesh.norm.vmin == 0.5 and mesh.norm.vmax == 3.0 and mesh.cmap.name.startswith("magma")
     with pytest.raises(ValueError, match=r"fixed must have shape \(1,\)"):
         plot_value(unicycle, ax=Figure().add_subplot(), resolution=11, fixed=[0.0, 1.0])
+
+
+def test_plot_kernels_compares_basins_on_one_slice(default_world, default_goal):
+    """Two unicycle games at two bounds: the shares are those of ``in_kernel`` on the free
+    states of the slice, the tighter bound's basin is the larger, and both are in the legend."""
+    car = sp.Unicycle(speed=1.0, max_turn_rate=2.0)
+    games = []
+    for r in (0.1, 0.2):
+        planner = sp.Planner(default_world, car, default_goal, disturbance_bound=r, seed=0)
+        planner.solve(max_samples=3000)
+        games.append(planner)
+    fig, ax, shares = plot_kernels(games, labels=["R = 0.1", "R = 0.2"], fixed=[0.0],
+                                   ax=Figure().add_subplot(), resolution=41)
+    g = np.linspace(0, 1, 41)
+    gx, gy = np.meshgrid(g, g)
+    states = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
+    free = default_world.is_free(states[:, :2])
+    for planner, share in zip(games, shares):
+        assert share == pytest.approx(planner.in_kernel(states[free]).mean())
+    assert shares[0] > shares[1] > 0
+    labels = _legend_labels(ax)
+    assert any(label.startswith("R = 0.1") for label in labels)
+    assert "θ = 0" in ax.get_title()
+
+
+def test_plot_kernels_rejects_mismatched_input(default_world, default_goal):
+    a = sp.Planner(default_world, sp.SingleIntegrator(), default_goal, disturbance_bound=0.3)
+    b = sp.Planner(default_world, sp.Unicycle(), default_goal, disturbance_bound=0.1)
+    with pytest.raises(ValueError, match="at least one"):
+        plot_kernels([])
+    with pytest.raises(ValueError, match="share the world"):
+        plot_kernels([a, b])
+    with pytest.raises(ValueError, match="one entry per planner"):
+        plot_kernels([a], labels=["x", "y"])

@@ -21,7 +21,7 @@ from matplotlib.patches import Polygon as PolygonPatch
 
 from ._core import Ball, Box, Polygon
 
-__all__ = ["plot_value", "plot_world"]
+__all__ = ["plot_kernels", "plot_value", "plot_world"]
 
 #: Colour of the region outside the capture basin (time to goal infinite).
 OUTSIDE_COLOR = "0.8"
@@ -179,27 +179,9 @@ def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=Tr
         ``resolution`` below 2, ``fixed`` of the wrong shape or a trajectory that is not
         ``(k, >=2)``.
     """
-    resolution = int(resolution)
-    if resolution < 2:
-        raise ValueError(f"resolution must be at least 2, got {resolution}")
     world = planner.world
     dim = int(world.dim)
-    state_dim = int(planner.state_dim)
-    lower = np.asarray(world.lower, dtype=float)
-    upper = np.asarray(world.upper, dtype=float)
-    if fixed is None:
-        extra = np.zeros(state_dim - 2)
-        extra[: dim - 2] = 0.5 * (lower[2:] + upper[2:])
-    else:
-        extra = np.asarray(fixed, dtype=float).reshape(-1)
-    if extra.shape != (state_dim - 2,):
-        raise ValueError(f"fixed must have shape ({state_dim - 2},), got {extra.shape}")
-
-    lo, hi = lower[:2], upper[:2]
-    xs = np.linspace(lo[0], hi[0], resolution)
-    ys = np.linspace(lo[1], hi[1], resolution)
-    gx, gy = np.meshgrid(xs, ys)
-    states = np.column_stack([gx.ravel(), gy.ravel(), np.tile(extra, (gx.size, 1))])
+    xs, ys, gx, states, extra, lo, hi = _slice_grid(planner, resolution, fixed)
     times = np.asarray(planner.time_to_goal(states), dtype=float).reshape(gx.shape)
     finite = np.isfinite(times)
     # Obstacles are drawn over the map; only free states can be outside the basin.
@@ -236,11 +218,118 @@ def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=Tr
     own, _ = ax.get_legend_handles_labels()
     ax.legend(handles=own + handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=3,
               fontsize="small", frameon=False)
-    names = _coordinate_names(planner)[2:]
-    held = ", ".join(f"{name} = {value:.3g}" for name, value in zip(names, extra))
+    held = _held(planner, extra)
     n = len(np.asarray(planner.samples))
     ax.set_title(f"Time to goal, n = {n} samples" + (f"\n{held}" if held else ""))
     return fig, ax
+
+
+def _slice_grid(planner, resolution, fixed):
+    """The grid of a slice over the first two coordinates, the others held at ``fixed``:
+    axes ``xs``, ``ys``, the mesh's ``x``, the states (row-major), the held values and the
+    slice's corners."""
+    resolution = int(resolution)
+    if resolution < 2:
+        raise ValueError(f"resolution must be at least 2, got {resolution}")
+    world = planner.world
+    dim = int(world.dim)
+    state_dim = int(planner.state_dim)
+    lower = np.asarray(world.lower, dtype=float)
+    upper = np.asarray(world.upper, dtype=float)
+    if fixed is None:
+        extra = np.zeros(state_dim - 2)
+        extra[: dim - 2] = 0.5 * (lower[2:] + upper[2:])
+    else:
+        extra = np.asarray(fixed, dtype=float).reshape(-1)
+    if extra.shape != (state_dim - 2,):
+        raise ValueError(f"fixed must have shape ({state_dim - 2},), got {extra.shape}")
+    lo, hi = lower[:2], upper[:2]
+    xs = np.linspace(lo[0], hi[0], resolution)
+    ys = np.linspace(lo[1], hi[1], resolution)
+    gx, gy = np.meshgrid(xs, ys)
+    states = np.column_stack([gx.ravel(), gy.ravel(), np.tile(extra, (gx.size, 1))])
+    return xs, ys, gx, states, extra, lo, hi
+
+
+def _held(planner, extra) -> str:
+    """The held coordinates of a slice, named (``"θ = 0"``)."""
+    names = _coordinate_names(planner)[2:]
+    return ", ".join(f"{name} = {value:.3g}" for name, value in zip(names, extra))
+
+
+def plot_kernels(planners, labels=None, ax=None, resolution=151, fixed=None, colors=None):
+    """Draw the capture basins of several planners of one problem on one slice, to compare them.
+
+    Each basin's boundary is drawn in its own colour over the world, and the legend gives the
+    share of the slice's free states each certifies (a finite time to goal).
+
+    Parameters
+    ----------
+    planners : sequence of Planner
+        Planners of the same world and state dimension (e.g. a prior and a learned game, or
+        two schemes), each solved.
+    labels : sequence of str, optional
+        One per planner (default ``"planner 1"``, ...).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into; a new figure is made when ``None``.
+    resolution : int, default 151
+        Grid points per axis.
+    fixed : array_like, shape (state_dim - 2,), optional
+        The held coordinates of the slice, as in :func:`plot_value`.
+    colors : sequence of colours, optional
+        One per planner (default matplotlib's cycle).
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+    ax : matplotlib.axes.Axes
+    shares : list of float
+        The share of the slice's free grid states each planner certifies.
+
+    Raises
+    ------
+    ValueError
+        No planner, planners of different worlds or state dimensions, ``labels`` or
+        ``colors`` of another length, or a bad ``resolution`` or ``fixed``.
+    """
+    planners = list(planners)
+    if not planners:
+        raise ValueError("give at least one planner")
+    first = planners[0]
+    for other in planners[1:]:
+        if int(other.state_dim) != int(first.state_dim) or repr(other.world) != repr(first.world):
+            raise ValueError("the planners must share the world and the state dimension")
+    labels = [f"planner {i + 1}" for i in range(len(planners))] if labels is None else list(labels)
+    colors = (
+        [f"C{i}" for i in range(len(planners))] if colors is None else list(colors)
+    )
+    if len(labels) != len(planners) or len(colors) != len(planners):
+        raise ValueError("labels and colors need one entry per planner")
+    world = first.world
+    dim = int(world.dim)
+    xs, ys, gx, states, extra, lo, hi = _slice_grid(first, resolution, fixed)
+    free = np.asarray(world.is_free(states[:, :dim]), dtype=bool).reshape(gx.shape)
+    fig, ax = _figure_axes(ax)
+    handles, shares = [], []
+    for planner, label, colour in zip(planners, labels, colors):
+        inside = np.asarray(planner.in_kernel(states), dtype=bool).reshape(gx.shape) & free
+        share = float(inside.sum() / max(free.sum(), 1))
+        shares.append(share)
+        if inside.any() and not inside[free].all():
+            ax.contour(xs, ys, inside.astype(float), levels=[0.5], colors=[colour], linewidths=1.6)
+        ax.contourf(xs, ys, inside.astype(float), levels=[0.5, 1.5], colors=[colour], alpha=0.12)
+        handles.append(Line2D([], [], color=colour, lw=1.6, label=f"{label}: {100 * share:.0f} %"))
+    if dim == 2:
+        plot_world(world, first.goal, ax=ax)
+    else:
+        handles += _plot_slice_of_world(ax, xs, ys, ~free,
+                                        np.asarray(first.goal.contains(states[:, :dim]),
+                                                   dtype=bool).reshape(gx.shape), lo, hi)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=2,
+              fontsize="small", frameon=False, title="capture basin (share of the free slice)")
+    held = _held(first, extra)
+    ax.set_title("Capture basins" + (f"\n{held}" if held else ""))
+    return fig, ax, shares
 
 
 def _plot_slice_of_world(ax, xs, ys, occupied, goal, lo, hi) -> list[Any]:
