@@ -976,3 +976,29 @@ def test_solve_logs_epochs_and_shows_progress(caplog, capsys):
     with caplog.at_level(logging.WARNING, logger="safeplan"):
         new_planner(seed=1).solve(max_samples=500)
     assert not caplog.records and "samples" not in capsys.readouterr().err
+
+
+def test_why_uncertified_names_the_reason():
+    car = sp.Planner(b2_world(), sp.Unicycle(speed=1.0, max_turn_rate=2.0), goal(),
+                     disturbance_bound=0.1, seed=0)
+    with pytest.raises(sp.NotFittedError):
+        car.why_uncertified([0.2, 0.2, 0.0])
+    car.solve(max_samples=4000)
+    start = sp.sample_starts(car, 1, seed=0)[0]
+    assert car.why_uncertified(start) is None
+    assert "not free" in car.why_uncertified([0.5, 0.3, 0.0])
+    # Facing the wall 0.02 away: every turn rate's motion hits it.
+    reason = car.why_uncertified([0.38, 0.3, 0.0])
+    assert reason.startswith("no input is certified")
+    assert f"of {len(car.inputs)} inputs, {len(car.inputs)} have a motion that collides" in reason
+    # States the one-step check refuses exist (about 0.6 % of the free states here), and they
+    # are not in the kernel.
+    rng = np.random.default_rng(0)
+    states = np.column_stack([rng.uniform(0, 1, (3000, 2)), rng.uniform(-np.pi, np.pi, 3000)])
+    states = states[b2_world().is_free(states[:, :2])]
+    refused = [x for x in states if "check one step further" in (car.why_uncertified(x) or "")]
+    assert refused and not car.in_kernel(np.array(refused)).any()
+    with pytest.raises(sp.DimensionError):
+        car.why_uncertified([0.2, 0.2])
+    with pytest.raises(sp.InvalidParameterError):
+        car.why_uncertified([0.2, np.nan, 0.0])

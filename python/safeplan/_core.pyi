@@ -1546,6 +1546,33 @@ class Planner:
     def in_kernel(self, states: Sequence[Sequence[float]]) -> NDArray[np.bool_]: ...
     @overload
     def in_kernel(self, states: ArrayLike) -> Any: ...
+    def why_uncertified(self, state: ArrayLike) -> str | None:
+        """Why ``state`` is not certified, in one sentence, or ``None`` if it is.
+
+        Not a free state; no input of :attr:`inputs` whose every branch (under the extreme
+        points of the disturbance set) stays free and ends at a certified state, with how many
+        inputs have a motion that collides or leaves the state box, end where the robot cannot
+        stop or turn away before a barrier, or lead outside the capture basin; or inputs that the
+        one-step lookahead certifies but the check one step further refuses (the capture basin's
+        edge).
+
+        Parameters
+        ----------
+        state : array_like, shape (state_dim,)
+
+        Returns
+        -------
+        str or None
+
+        Raises
+        ------
+        NotFittedError
+            No epoch has completed yet.
+        DimensionError
+            ``state`` is not of shape ``(state_dim,)``.
+        InvalidParameterError
+            ``state`` holds a value that is not a finite number.
+        """
     def control(self, states: ArrayLike) -> NDArray[np.float64]:
         """The robust feedback control at each state.
 

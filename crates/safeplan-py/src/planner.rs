@@ -18,7 +18,7 @@ use safeplan_core::planner::{OptionValue, Planner, PlannerSettings, Status, SAMP
 use safeplan_core::sets::DisturbanceSet;
 use safeplan_core::sim::rollout::{rollout, Starts};
 
-use crate::convert::{py_float, py_float_sig, states, to_matrix};
+use crate::convert::{py_float, py_float_sig, states, to_matrix, vector};
 use crate::disturbance::PyDisturbanceBoxes;
 use crate::dynamics::{dynamics_object, dynamics_of};
 use crate::errors::{IntoPy, InvalidParameterError, PlannerBusyError};
@@ -828,6 +828,38 @@ impl PyPlanner {
             return Ok(pyo3::types::PyBool::new(py, v[0].is_finite()).to_owned().into_any());
         }
         Ok(PyArray1::from_vec(py, v.into_iter().map(f64::is_finite).collect::<Vec<bool>>()).into_any())
+    }
+
+    /// Why ``state`` is not certified, in one sentence, or ``None`` if it is.
+    ///
+    /// Not a free state; no input of :attr:`inputs` whose every branch (under the extreme
+    /// points of the disturbance set) stays free and ends at a certified state, with how many
+    /// inputs have a motion that collides or leaves the state box, end where the robot cannot
+    /// stop or turn away before a barrier, or lead outside the capture basin; or inputs that the
+    /// one-step lookahead certifies but the check one step further refuses (the capture basin's
+    /// edge).
+    ///
+    /// Parameters
+    /// ----------
+    /// state : array_like, shape (state_dim,)
+    ///
+    /// Returns
+    /// -------
+    /// str or None
+    ///
+    /// Raises
+    /// ------
+    /// NotFittedError
+    ///     No epoch has completed yet.
+    /// DimensionError
+    ///     ``state`` is not of shape ``(state_dim,)``.
+    /// InvalidParameterError
+    ///     ``state`` holds a value that is not a finite number.
+    fn why_uncertified(&self, py: Python<'_>, state: &Bound<'_, PyAny>) -> PyResult<Option<String>> {
+        let view = self.view();
+        let x = vector(state, "state", Some(view.problem().state_dim()))?;
+        let inner = &*view;
+        py.detach(|| inner.why_uncertified(&x)).py()
     }
 
     /// The robust feedback control at each state.

@@ -145,6 +145,40 @@ impl Planner {
         Ok(fates)
     }
 
+    /// Why `x` is not certified (`None` if it is), in one sentence: not a free state, no input
+    /// whose every branch stays free and ends certified (and what the inputs' branches hit), or
+    /// inputs the lookahead certifies but the check one step further refuses.
+    ///
+    /// # Errors
+    /// `x` of the wrong length; no solution yet.
+    pub fn why_uncertified(&self, x: &[f64]) -> Result<Option<String>> {
+        ensure_len("state", x, self.problem.state_dim())?;
+        let mut state = x.to_vec();
+        self.problem.wrap(&mut state);
+        if self.time_to_goal(&state)?[0].is_finite() {
+            return Ok(None);
+        }
+        if !self.problem.is_free(&state) {
+            return Ok(Some("the state is not free: in an obstacle or outside the state box".into()));
+        }
+        let fates = self.branch_fates(&state)?;
+        let nu = self.solution()?.epoch.inputs.len() / self.problem.dynamics.control_dim();
+        let rows = fates.chunks(fates.len() / nu.max(1));
+        let count = |f: BranchFate| rows.clone().filter(|r| r.contains(&f)).count();
+        if self.bellman_values(&state)?[0].is_finite() {
+            return Ok(Some(
+                "the one-step lookahead certifies an input, but the check one step further refuses every such input: an end state of each (under an extreme point or edge midpoint of the disturbance set) certifies no input of its own (the state is at the capture basin's edge; more samples move the edge)"
+                    .to_string(),
+            ));
+        }
+        Ok(Some(format!(
+            "no input is certified: of {nu} inputs, {} have a motion that collides or leaves the state box, {} end where the robot cannot stop or turn away before a barrier, and {} lead to states outside the capture basin (an input can count several times)",
+            count(BranchFate::Dead),
+            count(BranchFate::CannotStop),
+            count(BranchFate::Outside)
+        )))
+    }
+
     fn solution(&self) -> Result<&Solution> {
         self.solution.as_deref().ok_or(Error::NotSolved)
     }
