@@ -115,33 +115,31 @@ impl Planner {
         let ctx = sol.epoch.context(&self.problem, &self.settings, &self.store);
         let (mut scratch, mut dist) = (Scratch::default(), Vec::new());
         let mut fates = Vec::new();
-        let n = self.problem.state_dim();
-        let pd = self.problem.position_dim();
-        let m = self.problem.dynamics.control_dim();
-        let p = self.problem.dynamics.disturbance_dim();
-        let mut path = Vec::new();
-        let mut points = Vec::new();
-        self.problem.disturbance.extreme_points(&x[..pd], p, &mut points);
+        let mut dead = Vec::new();
         ctx.for_each_branch(x, &mut scratch, &mut dist, |u, d, o, cands, weights, _| {
-            let fate = match o {
+            fates.push(match o {
                 Outcome::Hit(_) => BranchFate::Hit,
                 Outcome::Candidates if self.branch_value(sol, o, cands, weights).is_finite() => BranchFate::Certified,
                 Outcome::Candidates => BranchFate::Outside,
                 Outcome::Dead => {
-                    // Dead by the stopping rule if the motion itself ends free.
-                    path.clear();
-                    ctx.stepper.step(x, &sol.epoch.inputs[u * m..(u + 1) * m], &points[d * p..(d + 1) * p], &mut path);
-                    let end = &path[path.len() - n..];
-                    let clear = self.problem.world.clearance(&end[..pd]);
-                    if self.problem.is_free(end) && self.problem.cannot_stop_clear_by(end, clear) {
-                        BranchFate::CannotStop
-                    } else {
-                        BranchFate::Dead
-                    }
+                    dead.push((fates.len(), u, d));
+                    BranchFate::Dead
                 }
-            };
-            fates.push(fate);
+            });
         });
+        // A dead branch is the stopping rule's if its motion itself ends free (`dist` now holds
+        // the disturbance points the branches used).
+        let (n, pd) = (self.problem.state_dim(), self.problem.position_dim());
+        let (m, p) = (self.problem.dynamics.control_dim(), self.problem.dynamics.disturbance_dim());
+        let mut path = Vec::new();
+        for (at, u, d) in dead {
+            path.clear();
+            ctx.stepper.step(x, &sol.epoch.inputs[u * m..(u + 1) * m], &dist[d * p..(d + 1) * p], &mut path);
+            let end = &path[path.len() - n..];
+            if self.problem.is_free(end) && self.problem.cannot_stop_clear_by(end, self.problem.world.clearance(&end[..pd])) {
+                fates[at] = BranchFate::CannotStop;
+            }
+        }
         Ok(fates)
     }
 
