@@ -208,12 +208,7 @@ def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=Tr
             handles.append(Line2D([], [], color="black", lw=1.2, ls="--",
                                   label="capture basin boundary"))
 
-    if dim == 2:
-        plot_world(world, planner.goal, ax=ax)
-    else:
-        handles += _plot_slice_of_world(ax, xs, ys, ~free,
-                                        np.asarray(planner.goal.contains(states[:, :dim]),
-                                                   dtype=bool).reshape(gx.shape), lo, hi)
+    handles += _draw_world(ax, planner, xs, ys, free, states, lo, hi)
     _plot_trajectories(ax, trajectories)
     own, _ = ax.get_legend_handles_labels()
     ax.legend(handles=own + handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=3,
@@ -319,17 +314,23 @@ def plot_kernels(planners, labels=None, ax=None, resolution=151, fixed=None, col
             ax.contour(xs, ys, inside.astype(float), levels=[0.5], colors=[colour], linewidths=1.6)
         ax.contourf(xs, ys, inside.astype(float), levels=[0.5, 1.5], colors=[colour], alpha=0.12)
         handles.append(Line2D([], [], color=colour, lw=1.6, label=f"{label}: {100 * share:.0f} %"))
-    if dim == 2:
-        plot_world(world, first.goal, ax=ax)
-    else:
-        handles += _plot_slice_of_world(ax, xs, ys, ~free,
-                                        np.asarray(first.goal.contains(states[:, :dim]),
-                                                   dtype=bool).reshape(gx.shape), lo, hi)
+    handles += _draw_world(ax, first, xs, ys, free, states, lo, hi)
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=2,
               fontsize="small", frameon=False, title="capture basin (share of the free slice)")
     held = _held(first, extra)
     ax.set_title("Capture basins" + (f"\n{held}" if held else ""))
     return fig, ax, shares
+
+
+def _draw_world(ax, planner, xs, ys, free, states, lo, hi) -> list[Any]:
+    """The world under a slice: its shapes in 2-D, the cross sections of a 3-D world painted
+    from the grid (``free`` and ``states`` of the slice); returns extra legend entries."""
+    dim = int(planner.world.dim)
+    if dim == 2:
+        plot_world(planner.world, planner.goal, ax=ax)
+        return []
+    goal = np.asarray(planner.goal.contains(states[:, :dim]), dtype=bool).reshape(free.shape)
+    return _plot_slice_of_world(ax, xs, ys, ~free, goal, lo, hi)
 
 
 def _plot_slice_of_world(ax, xs, ys, occupied, goal, lo, hi) -> list[Any]:
