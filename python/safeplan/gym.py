@@ -80,7 +80,9 @@ class SafeplanEnv(gymnasium.Env):  # type: ignore[type-arg]
     episode); an episode terminates on entering the goal, on touching an obstacle and on
     leaving the state box (the workspace, or a speed bound), and is truncated at
     ``max_episode_secs``. ``info`` holds ``t`` (seconds), ``reached``, ``collided``,
-    ``exited`` and ``min_clearance`` (over the last step).
+    ``exited`` and ``min_clearance`` (over the last step). The step that leaves the state box
+    returns its end state clipped into the box (the observation space); :attr:`state` keeps it
+    as it is. A step after the episode ended raises :class:`InvalidParameterError`.
 
     Parameters
     ----------
