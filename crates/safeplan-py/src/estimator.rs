@@ -427,7 +427,9 @@ fn fit_interruptibly(
     }
 }
 
-/// Rebuild an LS-SVM from the bytes of its ``__reduce__`` (unpickling).
+/// Rebuild an LS-SVM from the bytes of its ``__reduce__`` (unpickling). The bytes leave out
+/// the smoother matrices, which are refactored here from the training inputs (the two
+/// factorisations of a fit at fixed hyperparameters), with the GIL released.
 ///
 /// Raises
 /// ------
@@ -436,6 +438,6 @@ fn fit_interruptibly(
 ///     checksum does not match) or is inconsistent (arrays, numbers or a fit that a fit
 ///     cannot have produced).
 #[pyfunction]
-pub fn _lssvm_from_bytes(bytes: Vec<u8>) -> PyResult<PyLssvm> {
-    Ok(PyLssvm { inner: FittedEstimator::from_bytes(&bytes).py()? })
+pub fn _lssvm_from_bytes(py: Python<'_>, bytes: Vec<u8>) -> PyResult<PyLssvm> {
+    Ok(PyLssvm { inner: py.detach(|| FittedEstimator::from_bytes(&bytes)).py()? })
 }

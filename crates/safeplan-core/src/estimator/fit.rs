@@ -293,6 +293,27 @@ impl Lssvm {
         Ok(Some(Lssvm { kernel, gamma, sigma2, n, k, alpha, b, smoother }))
     }
 
+    /// This fit's smoother in `form`, computed again from the training inputs' squared distances
+    /// `d2` (`n × n`) and the fitted `γ`, `σ²`: what a saved estimator leaves out
+    /// ([`super::FittedEstimator::to_bytes`]). `columns` is the number of right-hand sides the fit
+    /// solved with, so that the solves run as they did. `None` when [`Form::LowRank`] finds no
+    /// low-rank factor (inputs or hyperparameters not those fitted).
+    ///
+    /// # Errors
+    /// [`Error::Singular`] when the system is not positive definite (likewise).
+    pub fn rebuild_smoother(&self, d2: &[f64], dim: usize, form: Form, columns: usize) -> Result<Option<Smoother>> {
+        let sys = System { d2, n: self.n, dim, kernel: self.kernel, gamma: self.gamma, sigma2: self.sigma2 };
+        let zeros = vec![0.0; self.n * columns];
+        let fit = match form {
+            Form::LowRank => match sys.lowrank_factor() {
+                Some(f) => Lssvm::solve_lowrank(&sys, f.as_ref(), None, &zeros, columns, true)?,
+                None => None,
+            },
+            Form::Inverse | Form::Factor => Some(Lssvm::solve(&sys, sys.z_lower(), &zeros, columns, Some(form))?),
+        };
+        Ok(fit.and_then(|f| f.smoother))
+    }
+
     /// `α`, `b` and `c = 1ᵀη` from `[ν | η] = Z⁻¹ [Y | 1]` (`n × (k + 1)`).
     fn bordered(rhs: &Mat<f64>, n: usize, k: usize, gamma: f64, sigma2: f64) -> Result<(Vec<f64>, Vec<f64>, f64)> {
         let c: f64 = (0..n).map(|i| rhs[(i, k)]).sum();

@@ -44,6 +44,11 @@ pub(crate) enum Noise {
     },
 }
 
+/// Relative agreement of the bias weights `Z⁻¹1/c` of a rebuilt smoother with the saved ones
+/// ([`Group::rebuild_dense_smoothers`]): rounding, far below any change of inputs or
+/// hyperparameters.
+const REBUILD_TOL: f64 = 1e-9;
+
 /// Everything the intervals of one group of outputs sharing a factorisation need.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Group {
@@ -195,6 +200,49 @@ impl Group {
             && finite(&self.smoothed_pilot_b)
             && self.noise_train.iter().all(|v| v.is_finite() && *v >= 0.0)
             && self.noise_floor.iter().all(|v| v.is_finite() && *v > 0.0)
+    }
+
+    /// Leaves out the smoother matrices (up to `n(n + 1)/2` numbers each), which
+    /// [`Group::rebuild_smoothers`] computes again: the compact saved form.
+    pub fn strip_smoothers(&mut self) {
+        for fit in [&mut self.main, &mut self.pilot] {
+            if let Some(s) = fit.smoother.as_mut() {
+                s.packed = Vec::new();
+            }
+        }
+    }
+
+    /// Whether a smoother matrix was left out ([`Group::strip_smoothers`]).
+    pub fn has_stripped_smoother(&self) -> bool {
+        [&self.main, &self.pilot].iter().any(|fit| fit.smoother.as_ref().is_some_and(|s| s.packed.is_empty()))
+    }
+
+    /// Computes the left-out smoother matrices again, from the training inputs' squared
+    /// distances `d2` and the stored `γ`, `σ²`, with the solves [`Group::build`] ran (the main
+    /// system with its `2k` right-hand sides, the pilot's with `k`). The bias weights `Z⁻¹1/c`
+    /// must come out as stored, to [`REBUILD_TOL`] of their largest magnitude: otherwise the
+    /// inputs or the hyperparameters are not those fitted, and `false` is returned.
+    ///
+    /// # Errors
+    /// [`crate::Error::Singular`] when a system is not positive definite.
+    pub fn rebuild_smoothers(&mut self, d2: &[f64], p: usize) -> Result<bool> {
+        let k = self.outputs.len();
+        for (fit, columns) in [(&mut self.main, 2 * k), (&mut self.pilot, k)] {
+            let Some(stored) = fit.smoother.as_ref().filter(|s| s.packed.is_empty()) else {
+                continue;
+            };
+            let Some(rebuilt) = fit.rebuild_smoother(d2, p, stored.form, columns)? else {
+                return Ok(false);
+            };
+            let scale = stored.eta_over_c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let matches = rebuilt.form == stored.form
+                && stored.eta_over_c.iter().zip(&rebuilt.eta_over_c).all(|(a, b)| (a - b).abs() <= REBUILD_TOL * scale);
+            if !matches {
+                return Ok(false);
+            }
+            fit.smoother = Some(rebuilt);
+        }
+        Ok(true)
     }
 
     /// Whether the main fit's kernel expansion `Σ_j α_j K(x_i, x_j) + b` equals the stored

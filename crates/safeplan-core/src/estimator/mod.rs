@@ -563,10 +563,16 @@ impl FittedEstimator {
             .collect())
     }
 
-    /// Saves the fitted estimator (postcard); [`FittedEstimator::from_bytes`] restores it
-    /// bit for bit.
+    /// Saves the fitted estimator (postcard) in a compact form: everything but the dense
+    /// smoother matrices (up to `n(n + 1)/2` numbers each, two per group of outputs), which
+    /// [`FittedEstimator::from_bytes`] computes again from the training inputs and the fitted
+    /// hyperparameters. So the bytes grow as `n`, not `n²`, and loading costs the two
+    /// factorisations of a fit at fixed hyperparameters (no tuning). The restored estimator
+    /// predicts and bounds as the saved one did, to rounding.
     pub fn to_bytes(&self) -> Vec<u8> {
-        crate::integrity::seal(SAVED_FORMAT, &postcard::to_allocvec(self).expect("plain vectors and numbers always serialise"))
+        let mut compact = self.clone();
+        compact.groups.iter_mut().for_each(Group::strip_smoothers);
+        crate::integrity::seal(SAVED_FORMAT, &postcard::to_allocvec(&compact).expect("plain vectors and numbers always serialise"))
     }
 
     /// Restores an estimator saved by [`FittedEstimator::to_bytes`].
@@ -577,8 +583,22 @@ impl FittedEstimator {
     /// ([`FittedEstimator::check_consistency`]).
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
         let body = crate::integrity::open(SAVED_FORMAT, bytes, "an estimator")?;
-        let e: FittedEstimator =
+        let mut e: FittedEstimator =
             postcard::from_bytes(body).map_err(|e| Error::Corrupt(format!("the saved estimator cannot be read: {e}")))?;
+        e.check_layout(true)?;
+        if e.groups.iter().any(Group::has_stripped_smoother) {
+            let d2 = kernel::pairwise_sq_dists(&e.x, e.n, e.p);
+            for g in &mut e.groups {
+                let rebuilt = g
+                    .rebuild_smoothers(&d2, e.p)
+                    .map_err(|err| Error::Corrupt(format!("the saved estimator's smoother cannot be rebuilt: {err}")))?;
+                if !rebuilt {
+                    return Err(Error::Corrupt(
+                        "inconsistent estimator: the smoother rebuilt from the saved inputs does not match the saved one".into(),
+                    ));
+                }
+            }
+        }
         e.check_consistency()?;
         Ok(e)
     }
@@ -592,6 +612,12 @@ impl FittedEstimator {
     /// # Errors
     /// [`Error::Corrupt`] naming the first inconsistency.
     pub fn check_consistency(&self) -> Result<()> {
+        self.check_layout(false)
+    }
+
+    /// [`FittedEstimator::check_consistency`]; `compact` also accepts the dense smoothers left out
+    /// by [`FittedEstimator::to_bytes`].
+    fn check_layout(&self, compact: bool) -> Result<()> {
         let bad = |what: &str| Err(Error::Corrupt(format!("inconsistent estimator: {what}")));
         let (n, p, q) = (self.n, self.p, self.q);
         if n < 3 || p == 0 || q == 0 || n > MAX_SAMPLES || self.x.len() != n * p {
@@ -618,9 +644,11 @@ impl FittedEstimator {
                         s.eta_over_c.len() == n
                             && match s.form {
                                 smoother::Form::LowRank => {
-                                    s.gamma == m.gamma && s.packed.len() % n == 0 && (1..=n / 2 + 1).contains(&(s.packed.len() / n))
+                                    s.gamma == m.gamma
+                                        && s.packed.len() % n == 0
+                                        && ((1..=n / 2 + 1).contains(&(s.packed.len() / n)) || (compact && s.packed.is_empty()))
                                 }
-                                _ => s.packed.len() == n * (n + 1) / 2,
+                                _ => s.packed.len() == n * (n + 1) / 2 || (compact && s.packed.is_empty()),
                             }
                     }
                     None => !smoother,

@@ -270,6 +270,39 @@ fn estimator_loads_refuse_damage_and_forgery() {
 }
 
 #[test]
+fn estimator_saves_in_linear_size_and_rebuilds_its_smoothers_exactly() {
+    // Both smoother paths: the dense one (exact mode) and the low-rank one.
+    for exact in [true, false] {
+        fit::EXACT_ONLY.with(|c| c.set(exact));
+        let mut sizes = Vec::new();
+        for n in [150, 300] {
+            let (x, y) = planar(n, 11);
+            let est = Estimator::fit(&x, n, 2, &y, 2, &EstimatorSettings::default()).unwrap();
+            let bytes = est.to_bytes();
+            // The O(n) arrays only: inputs, and per output at most ten vectors of length n.
+            assert!(bytes.len() <= 8 * n * (2 + 10 * 2) + 4096, "exact {exact}, n {n}: {} bytes", bytes.len());
+            sizes.push(bytes.len());
+            let back = FittedEstimator::from_bytes(&bytes).unwrap();
+            assert_eq!(back, est, "exact {exact}, n {n}: the rebuilt smoothers differ");
+            // Forged compact bytes whose inputs or bandwidth changed: the rebuilt smoother does
+            // not match the saved bias weights (or the fit check fails), never a silent answer.
+            let forged = |e: &FittedEstimator| crate::integrity::seal(SAVED_FORMAT, &postcard::to_allocvec(e).unwrap());
+            let mut compact = est.clone();
+            compact.groups.iter_mut().for_each(Group::strip_smoothers);
+            assert_eq!(FittedEstimator::from_bytes(&forged(&compact)).unwrap(), est);
+            let mut moved = compact.clone();
+            moved.x[1] += 0.2;
+            assert!(matches!(FittedEstimator::from_bytes(&forged(&moved)), Err(Error::Corrupt(_))));
+            let mut wider = compact.clone();
+            wider.groups[0].pilot.sigma2 *= 1.3;
+            assert!(matches!(FittedEstimator::from_bytes(&forged(&wider)), Err(Error::Corrupt(_))));
+        }
+        assert!(sizes[1] < 3 * sizes[0], "exact {exact}: {sizes:?} grows faster than n");
+    }
+    fit::EXACT_ONLY.with(|c| c.set(false));
+}
+
+#[test]
 fn estimator_fit_stops_when_asked_and_reports_it() {
     let (x, y) = planar(300, 8);
     let calls = std::sync::atomic::AtomicUsize::new(0);
