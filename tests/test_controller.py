@@ -269,3 +269,29 @@ def test_the_set_grid_is_fine_enough_to_keep_what_paths_teach():
         learned.solve(max_samples=8000)
         ratio = learned.time_to_goal(starts) / prior_times
         assert np.all((ratio >= low) & (ratio <= high)), (nodes, ratio)
+
+
+def test_a_pickled_controller_flies_and_learns_as_the_original():
+    # Mid-learning, with a boxes game in the bank (a grid set clipped to the prior ball) and
+    # a fit possibly still running: the copy has the same bank, data and events, flies the
+    # same run, and refines to the same bank.
+    import pickle
+
+    world, dyn, goal = problem()
+    field = sp.VortexField(center=[0.5, 0.5], strength=0.2)
+    c = sp.AnytimeController(world, dyn, goal, conservative_bound=0.5, max_samples=4000)
+    for k in range(3):
+        c.advance(samples=2000 if k == 0 else None)
+        c.select(START)
+        c.drive(START, field)
+    assert any(g["kind"] == "boxes" for g in c.bank)
+    d = pickle.loads(pickle.dumps(c))
+    assert d.bank == c.bank and d.events == c.events
+    assert np.array_equal(d.data()[0], c.data()[0]) and np.array_equal(d.data()[1], c.data()[1])
+    a, b = c.drive(START, field), d.drive(START, field)
+    assert np.array_equal(a.states, b.states) and a.certified_time == b.certified_time
+    c.advance()
+    d.advance()
+    assert d.bank == c.bank
+    c.close()
+    d.close()

@@ -50,6 +50,7 @@ __all__ = [
     "rollouts",
     "simulate",
     "_adversary_from_bytes",
+    "_bank_from_bytes",
     "_dynamics_from_bytes",
     "_field_from_bytes",
     "_lssvm_from_bytes",
@@ -2624,6 +2625,9 @@ class Bank:
     def run_basis(self) -> int | None:
         """The prior game the run's filter rests on (``None`` under ``"confidence"`` or
         before a run)."""
+    def __reduce__(self) -> tuple[Any, tuple[bytes, list[Planner]]]:
+        """Pickle support: ``(_bank_from_bytes, (saved bytes, planners))``. The games' sets are
+        their planners'; a run in progress (``start_run``) is not kept."""
 
 @final
 class Adversary:
@@ -2905,6 +2909,17 @@ def _adversary_from_bytes(data: bytes, planner: Planner | None = None) -> Advers
     InvalidParameterError
         ``data`` is not an adversary saved by this version of safeplan, or is damaged (its
         checksum does not match).
+    """
+
+def _bank_from_bytes(data: bytes, planners: list[Planner]) -> Bank:
+    """Rebuild a bank from the bytes of its ``__reduce__`` and its games' planners (unpickling).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``data`` is not a bank saved by this version of safeplan, is damaged (its checksum
+        does not match), or describes a bank its planners cannot form (a set looser than the
+        prior, not one planner per game, an active game that is falsified or unsolved).
     """
 
 def _field_from_bytes(data: bytes) -> _Field:

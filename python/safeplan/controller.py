@@ -881,6 +881,29 @@ class AnytimeController:
         """Stops the estimator's thread (after a running fit)."""
         self._executor.shutdown(wait=True)
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle support: the games (planners as solved), the bank's records, the data, the
+        fits and the events. A fit still running is waited for and kept (the next
+        :meth:`advance` adds its game, as it would have); the estimator's thread is not pickled
+        (a new one starts on load), nor a run in progress.
+        """
+        state = self.__dict__.copy()
+        del state["_executor"]
+        if self._fit is not None:
+            try:
+                est = self._fit.result()
+            except Exception as err:  # as _harvest: a failed fit is recorded, the bank unchanged
+                state["_fit_error"] = err
+                state["events"] = [*self.events, {"event": "fit_failed", "error": str(err)}]
+            else:
+                state["_estimator"] = state["_unused"] = est
+            state["_fit"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="safeplan-fit")
+
     def __enter__(self) -> AnytimeController:
         return self
 

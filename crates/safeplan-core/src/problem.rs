@@ -157,10 +157,16 @@ impl Problem {
         let corrupt = |e: Error| Error::Corrupt(format!("inconsistent problem: {e}"));
         let dynamics = self.dynamics.rebuilt().map_err(corrupt)?;
         let disturbance = match &self.disturbance {
-            DisturbanceSet::Grid(g) => DisturbanceSet::Grid(
-                crate::sets::GridBoxField::new(g.lower.clone(), g.upper.clone(), g.shape.clone(), g.low.clone(), g.high.clone(), g.dim)
-                    .map_err(corrupt)?,
-            ),
+            DisturbanceSet::Grid(g) => {
+                let boxes =
+                    crate::sets::GridBoxField::new(g.lower.clone(), g.upper.clone(), g.shape.clone(), g.low.clone(), g.high.clone(), g.dim)
+                        .map_err(corrupt)?;
+                // Learned sets are intersected with the prior ball: rebuilt with it.
+                DisturbanceSet::Grid(match g.ball {
+                    Some(b) => boxes.with_ball(b.radius, b.directions).map_err(corrupt)?,
+                    None => boxes,
+                })
+            }
             ball => ball.clone(),
         };
         let rebuilt = Problem::new(self.world.clone(), dynamics, self.goal.region().clone(), disturbance).map_err(corrupt)?;

@@ -8,12 +8,13 @@ use std::sync::Arc;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use safeplan_core::controller::{Bank, Event, GameKind, Guarantee, Pilot, SafetyFilter};
+use safeplan_core::controller::{Bank, BankState, Event, GameKind, Guarantee, Pilot, SafetyFilter};
+use safeplan_core::integrity::{open_value, seal_value};
 use safeplan_core::planner::{Planner, Status};
 use safeplan_core::sets::{norm, DisturbanceSet};
 
 use crate::convert::{py_float_sig, states, to_matrix, vector};
-use crate::errors::IntoPy;
+use crate::errors::{IntoPy, InvalidParameterError};
 use crate::planner::PyPlanner;
 
 /// The core planner of a Python planner as of its last completed epoch (read while a solve
@@ -724,4 +725,45 @@ impl PyBank {
     fn __repr__(&self) -> String {
         format!("Bank(games={}, active={})", self.planners.len(), self.bank.active())
     }
+
+    /// Pickle support: ``(_bank_from_bytes, (saved bytes, planners))``. The games' sets are
+    /// their planners'; a run in progress (``start_run``) is not kept.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<crate::convert::Reduced<'py>> {
+        let f = py.import("safeplan._core")?.getattr("_bank_from_bytes")?;
+        let bytes = seal_value(BANK_FORMAT, &self.bank.state());
+        let planners: Vec<Py<PyPlanner>> = self.planners.iter().map(|p| p.clone_ref(py)).collect();
+        Ok((f, (bytes, planners).into_pyobject(py)?))
+    }
+}
+
+/// The envelope of a pickled bank (format tag and version; a CRC-32 at the end).
+const BANK_FORMAT: &[u8; 8] = b"spbank\x00\x01";
+
+/// Rebuild a bank from the bytes of its ``__reduce__`` and its games' planners (unpickling).
+///
+/// Raises
+/// ------
+/// InvalidParameterError
+///     ``data`` is not a bank saved by this version of safeplan, is damaged (its checksum
+///     does not match), or describes a bank its planners cannot form (a set looser than the
+///     prior, not one planner per game, an active game that is falsified or unsolved).
+#[pyfunction]
+pub fn _bank_from_bytes(py: Python<'_>, data: Vec<u8>, planners: Vec<Py<PyPlanner>>) -> PyResult<PyBank> {
+    let state: BankState = open_value(BANK_FORMAT, &data, "a bank").py()?;
+    let first = planners.first().ok_or_else(|| InvalidParameterError::new_err("a bank needs its prior game's planner"))?;
+    let (state_dim, position_dim, disturbance_dim) = {
+        let p = borrow(py, first)?;
+        let problem = p.problem();
+        (problem.state_dim(), problem.position_dim(), problem.dynamics.disturbance_dim())
+    };
+    let mut sets = Vec::with_capacity(planners.len());
+    for p in &planners {
+        let p = borrow(py, p)?;
+        if p.problem().state_dim() != state_dim {
+            return Err(InvalidParameterError::new_err("the planners of a bank must share their state dimension"));
+        }
+        sets.push(p.problem().disturbance.clone());
+    }
+    let bank = Bank::restore(&state, sets).py()?;
+    Ok(PyBank { bank, planners, pilot: None, state_dim, position_dim, disturbance_dim })
 }

@@ -61,6 +61,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::_field_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(adversary::adversaries, m)?)?;
     m.add_function(wrap_pyfunction!(adversary::_adversary_from_bytes, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::_bank_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(dynamics::_dynamics_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(sim::_rollout_from_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(planner::_solve_report_from_bytes, m)?)?;

@@ -1,5 +1,7 @@
 //! The bank of games and its decisions, and the pilot that flies them.
 
+use serde::{Deserialize, Serialize};
+
 use super::filter::SafetyFilter;
 use crate::error::{Error, Result};
 use crate::planner::{Planner, QueryScratch, Status};
@@ -7,7 +9,7 @@ use crate::sets::{norm, DisturbanceSet};
 use crate::sim::feedback::HoldRule;
 
 /// What a game plays against.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum GameKind {
     /// The conservative prior ball `|d| ≤ R`, trusted unconditionally.
     Prior,
@@ -73,6 +75,25 @@ impl Guarantee {
             _ => Err(Error::invalid("guarantee", format!("must be 'prior' or 'confidence', got {name:?}"))),
         }
     }
+}
+
+/// A bank's state without its sets ([`Bank::state`], [`Bank::restore`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BankState {
+    games: Vec<SavedGame>,
+    active: usize,
+    max_samples: usize,
+    tolerance: f64,
+}
+
+/// What [`BankState`] keeps of one game.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct SavedGame {
+    kind: GameKind,
+    status: Option<Status>,
+    samples: usize,
+    falsified: bool,
+    retired: bool,
 }
 
 /// One game of the bank: what it plays against and how far it is solved.
@@ -170,7 +191,7 @@ type Key = (f64, bool, f64, std::cmp::Reverse<usize>);
 /// Game 0 is the prior. Decisions that need a game's time to goal at a state take the
 /// planners, indexed as the games: `None` for a planner that is unavailable (being solved
 /// elsewhere), which then counts as certifying nothing.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Bank {
     games: Vec<GameRecord>,
     active: usize,
@@ -264,6 +285,54 @@ impl Bank {
         let order = self.games.len();
         self.games.push(GameRecord { kind, set, bound, status: None, samples: 0, falsified: false, retired: false, order });
         Ok(order)
+    }
+
+    /// What a saved bank keeps besides the games' sets, which their planners hold.
+    pub fn state(&self) -> BankState {
+        BankState {
+            games: self
+                .games
+                .iter()
+                .map(|g| SavedGame { kind: g.kind, status: g.status, samples: g.samples, falsified: g.falsified, retired: g.retired })
+                .collect(),
+            active: self.active,
+            max_samples: self.max_samples,
+            tolerance: self.tolerance,
+        }
+    }
+
+    /// The bank of [`Bank::state`] again, with `sets[i]` the set of game `i` (its planner's).
+    /// Every game is added as [`Bank::add`] would add it, so a state that a bank cannot reach
+    /// (a set looser than the prior, a game of the wrong kind of set) is refused.
+    ///
+    /// # Errors
+    /// Not one set per game, a first game that is not the prior, an active game out of range,
+    /// falsified, or never solved (unless it is the prior), or the errors of [`Bank::new`] and
+    /// [`Bank::add`].
+    pub fn restore(state: &BankState, sets: Vec<DisturbanceSet>) -> Result<Bank> {
+        if sets.len() != state.games.len() || sets.is_empty() {
+            return Err(Error::dims("sets", format!("{} (one per game)", state.games.len()), format!("{}", sets.len())));
+        }
+        if state.games[0].kind != GameKind::Prior {
+            return Err(Error::invalid("games", "the first game must be the prior"));
+        }
+        let mut sets = sets.into_iter();
+        let mut bank = Bank::new(sets.next().expect("checked non-empty"), state.max_samples, state.tolerance)?;
+        for (g, set) in state.games[1..].iter().zip(sets) {
+            bank.add(g.kind, set)?;
+        }
+        for (record, g) in bank.games.iter_mut().zip(&state.games) {
+            record.status = g.status;
+            record.samples = g.samples;
+            record.falsified = g.falsified;
+            record.retired = g.retired;
+        }
+        let active = bank.games.get(state.active).ok_or_else(|| Error::invalid("active", format!("game {} out of range", state.active)))?;
+        if state.active != 0 && !active.usable() {
+            return Err(Error::invalid("active", format!("game {} is falsified or unsolved", state.active)));
+        }
+        bank.active = state.active;
+        Ok(bank)
     }
 
     fn game(&self, i: usize) -> Result<&GameRecord> {
@@ -700,6 +769,32 @@ mod tests {
         assert!(g.admits(&[0.5, 0.5], &[0.2, 0.0], 0.0));
         assert!(!g.admits(&[0.5, 0.5], &[0.0, 0.0], 0.0), "outside the box");
         assert!(!g.admits(&[0.5, 0.5], &[0.35, 0.0], 0.0), "inside the box, outside the prior ball");
+    }
+
+    #[test]
+    fn a_restored_bank_equals_the_saved_one_and_unreachable_states_are_refused() {
+        let mut bank = Bank::new(ball(0.3), 2000, 0.01).unwrap();
+        bank.solved(0, Status::Converged, 2000).unwrap();
+        let i = bank.add(GameKind::Ball, ball(0.1)).unwrap();
+        bank.solved(i, Status::Converged, 2000).unwrap();
+        let j = bank.add(GameKind::Ball, ball(0.05)).unwrap();
+        bank.solved(j, Status::TimeLimit, 500).unwrap();
+        bank.games[j].falsified = true;
+        bank.retire(0).unwrap();
+        bank.active = i;
+        let sets = || bank.games.iter().map(|g| g.set.clone()).collect::<Vec<_>>();
+        let state: BankState = postcard::from_bytes(&postcard::to_allocvec(&bank.state()).unwrap()).unwrap();
+        assert_eq!(Bank::restore(&state, sets()).unwrap(), bank);
+        // A set looser than the prior, a missing set, a falsified or unknown active game.
+        let mut loose = sets();
+        loose[1] = ball(0.4);
+        assert!(Bank::restore(&state, loose).is_err());
+        assert!(Bank::restore(&state, sets()[..2].to_vec()).is_err());
+        for active in [j, 7] {
+            let mut bad = state.clone();
+            bad.active = active;
+            assert!(Bank::restore(&bad, sets()).is_err(), "active {active}");
+        }
     }
 
     #[test]

@@ -10,5 +10,5 @@
 mod bank;
 mod filter;
 
-pub use bank::{Bank, Event, GameKind, GameRecord, Guarantee, Pilot};
+pub use bank::{Bank, BankState, Event, GameKind, GameRecord, Guarantee, Pilot};
 pub use filter::SafetyFilter;

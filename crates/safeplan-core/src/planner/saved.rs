@@ -261,6 +261,21 @@ mod tests {
     }
 
     #[test]
+    fn planners_of_learned_sets_clipped_to_the_prior_ball_reload() {
+        // A learned game's set: boxes on a grid, intersected with the prior ball.
+        let p = solved(Dynamics::single_integrator(2, 1.0).unwrap(), Scheme::Nearest, 1000);
+        let boxes =
+            crate::sets::GridBoxField::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![3, 3], [-0.1, 0.0].repeat(9), [0.05, 0.1].repeat(9), 2)
+                .unwrap()
+                .with_ball(0.2, 8)
+                .unwrap();
+        let mut learned = p.derive(DisturbanceSet::Grid(boxes)).unwrap();
+        learned.solve(1000, None, &|| false).unwrap();
+        let back = Planner::from_bytes(&learned.to_bytes()).unwrap();
+        assert_eq!(back.sample_times(), learned.sample_times());
+    }
+
+    #[test]
     fn forged_contents_are_refused() {
         // A unicycle heading into a wall cannot turn away in time: some samples are outside the
         // capture basin. One claimed reachable (the kernel grown by forgery) is refused.
