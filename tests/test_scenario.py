@@ -69,6 +69,9 @@ def test_default_scenario_matches_design():
     assert sc.start.dtype == np.float64
     assert not sc.start.flags.writeable
     assert (sc.episodes, sc.alpha, sc.seed) == (8, 0.05, 0)
+    # Files default to the controller's sound defaults; the default scenario says the paper's.
+    assert (sc.guarantee, sc.sets) == ("prior", "boxes")
+    assert (default_scenario().guarantee, default_scenario().sets) == ("confidence", "ball")
     assert (sc.max_samples, sc.first_episode_samples) == (16000, 2000)
     assert sc.planner_options == {"scheme": "nearest"}
     assert set(sc.raw) == {"world", "goal", "dynamics", "disturbance", "start", "run", "planner"}
@@ -118,6 +121,12 @@ def test_optional_sections_and_keys_take_their_defaults():
     assert (sc.max_samples, sc.first_episode_samples) == (16000, 2000)
     assert sc.planner_options == {}
     np.testing.assert_allclose(sc.field([[0.55, 0.5]]), [[0.0, 0.1]], atol=1e-12)
+
+
+def test_guarantee_and_sets_are_checked(tmp_path):
+    rejected(tmp_path, edit(('guarantee = "confidence"', 'guarantee = "confident"')),
+             "[run] guarantee must be 'prior' or 'confidence'", "did you mean 'confidence'?")
+    rejected(tmp_path, edit(('sets = "ball"', "sets = 3")), "[run] sets must be a string")
 
 
 def test_every_obstacle_type_is_accepted():

@@ -2891,7 +2891,9 @@ def _planner_from_bytes(data: bytes) -> Planner:
     """
 
 def _lssvm_from_bytes(bytes: bytes) -> Lssvm:
-    """Rebuild an LS-SVM from the bytes of its ``__reduce__`` (unpickling).
+    """Rebuild an LS-SVM from the bytes of its ``__reduce__`` (unpickling). The bytes leave out
+    the smoother matrices, which are refactored here from the training inputs (the two
+    factorisations of a fit at fixed hyperparameters), with the GIL released.
 
     Raises
     ------

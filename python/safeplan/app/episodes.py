@@ -129,13 +129,12 @@ def run_scenario(
     out.mkdir(parents=True, exist_ok=True)
     s = scenario
     sup = true_bound(s.field, s.world)
-    # The episodes fly the paper's mode, a global learned ball, which holds only where the data
-    # cover the states flown (the route, here), under the paper's guarantee ("confidence": the
-    # learned game flown unfiltered, its own time claimed); the sound learned sets and the
-    # prior guarantee (the safety filter over the prior game) are the controller's defaults.
+    # The scenario's [run] guarantee and sets; the default scenario flies the paper's mode (a
+    # global learned ball, which holds only where the data cover the states flown, under the
+    # "confidence" guarantee), files default to the controller's sound defaults.
     controller = AnytimeController(
         s.world, s.dynamics, s.goal, conservative_bound=s.conservative_bound,
-        max_samples=s.max_samples, alpha=s.alpha, sets="ball", guarantee="confidence",
+        max_samples=s.max_samples, alpha=s.alpha, sets=s.sets, guarantee=s.guarantee,
         seed=s.seed, **s.planner_options,
     )
     episodes: list[dict[str, Any]] = []

@@ -63,6 +63,12 @@ required.
     ``alpha`` : number in (0, 1), default 0.05
         Significance level of the estimator's confidence bands.
     ``seed`` : int >= 0, default 0
+    ``guarantee`` : ``"prior"`` (default) or ``"confidence"``
+        What the runs' safety rests on (:class:`~safeplan.AnytimeController`):
+        the prior bound alone, or the learned sets at level ``1 - alpha``.
+    ``sets`` : ``"boxes"`` (default) or ``"ball"``
+        The learned games' sets: the sound state-dependent sets, or the paper's
+        global learned ball (conditional on the data covering the space).
 ``[planner]`` (optional)
     ``max_samples`` : int >= 10, default :data:`safeplan.controller.MAX_SAMPLES`
         Sample budget of every game.
@@ -140,6 +146,8 @@ state = [0.1, 0.1]
 episodes = 8                  # closed-loop episodes, learning between them
 alpha = 0.05                  # significance level of the estimator's confidence bands
 seed = 0                      # seeds the planners' samplers
+guarantee = "confidence"      # the paper's: the learned game flown, its own time claimed
+sets = "ball"                 # the paper's global learned ball (holds where the data cover)
 
 [planner]                     # optional
 max_samples = {MAX_SAMPLES:<16}# sample budget of every game
@@ -166,7 +174,9 @@ _FIELD_KEYS = {
     "vortex": (("center", "strength"), ("core_radius",)),
     "grid": (("lower", "upper", "values"), ()),
 }
-_RUN_DEFAULTS = {"episodes": 8, "alpha": 0.05, "seed": 0}
+_RUN_DEFAULTS = {"episodes": 8, "alpha": 0.05, "seed": 0, "guarantee": "prior", "sets": "boxes"}
+_GUARANTEES = ("prior", "confidence")
+_SETS = ("boxes", "ball")
 _PLANNER_DEFAULTS = {"max_samples": MAX_SAMPLES, "first_episode_samples": 2000}
 
 
@@ -191,6 +201,10 @@ class Scenario:
     episodes : int
     alpha : float
     seed : int
+    guarantee : {"prior", "confidence"}
+        The controller's guarantee (``AnytimeController(guarantee=...)``).
+    sets : {"boxes", "ball"}
+        The learned games' sets (``AnytimeController(sets=...)``).
     max_samples : int
         Sample budget of every game (``AnytimeController(max_samples=...)``).
     first_episode_samples : int
@@ -212,6 +226,8 @@ class Scenario:
     episodes: int
     alpha: float
     seed: int
+    guarantee: str
+    sets: str
     max_samples: int
     first_episode_samples: int
     planner_options: dict[str, Any]
@@ -462,7 +478,8 @@ class _Parser:
         return Scenario(
             world=world, goal=goal, dynamics=dynamics, field=field,
             conservative_bound=bound, start=start, episodes=run["episodes"],
-            alpha=run["alpha"], seed=run["seed"], max_samples=max_samples,
+            alpha=run["alpha"], seed=run["seed"], guarantee=run["guarantee"], sets=run["sets"],
+            max_samples=max_samples,
             first_episode_samples=first, planner_options=planner, source=self.source, raw=raw,
         )
 
@@ -628,10 +645,18 @@ class _Parser:
         alpha = self.number(s, "alpha", t["alpha"])
         if not 0.0 < alpha < 1.0:
             self.fail(s, f"alpha must lie in (0, 1), got {alpha:g}")
+        for key, allowed in (("guarantee", _GUARANTEES), ("sets", _SETS)):
+            value = self.string(s, key, t[key])
+            if value not in allowed:
+                names = " or ".join(f"'{a}'" for a in allowed)
+                self.fail(s, f"{key} must be {names}, got {value!r}"
+                             f"{_did_you_mean(value, allowed)}")
         return {
             "episodes": self.integer(s, "episodes", t["episodes"], minimum=1),
             "alpha": alpha,
             "seed": self.integer(s, "seed", t["seed"], minimum=0),
+            "guarantee": t["guarantee"],
+            "sets": t["sets"],
         }
 
     def planner(self, section: Any) -> dict[str, Any]:
