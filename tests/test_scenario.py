@@ -69,9 +69,8 @@ def test_default_scenario_matches_design():
     assert sc.start.dtype == np.float64
     assert not sc.start.flags.writeable
     assert (sc.episodes, sc.alpha, sc.seed) == (8, 0.05, 0)
-    # Files default to the controller's sound defaults; the default scenario says the paper's.
-    assert (sc.guarantee, sc.sets) == ("prior", "boxes")
-    assert (default_scenario().guarantee, default_scenario().sets) == ("confidence", "ball")
+    # The default scenario flies the paper's mode (files default to the sound one).
+    assert (sc.guarantee, sc.sets) == ("confidence", "ball")
     assert (sc.max_samples, sc.first_episode_samples) == (16000, 2000)
     assert sc.planner_options == {"scheme": "nearest"}
     assert set(sc.raw) == {"world", "goal", "dynamics", "disturbance", "start", "run", "planner"}
@@ -118,6 +117,7 @@ def test_optional_sections_and_keys_take_their_defaults():
     sc = parse_scenario(text)
     assert sc.world.robot_radius == 0.0
     assert (sc.episodes, sc.alpha, sc.seed) == (8, 0.05, 0)
+    assert (sc.guarantee, sc.sets) == ("prior", "boxes")
     assert (sc.max_samples, sc.first_episode_samples) == (16000, 2000)
     assert sc.planner_options == {}
     np.testing.assert_allclose(sc.field([[0.55, 0.5]]), [[0.0, 0.1]], atol=1e-12)
