@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON="${PYTHON:-python3}"
 
-if ! "$PYTHON" -c "import pytest, scipy, hypothesis, gymnasium, safeplan._core" 2>/dev/null; then
+if ! "$PYTHON" -c "import pytest, scipy, hypothesis, gymnasium, ray, safeplan._core" 2>/dev/null; then
   echo "==> installing safeplan with its test extras (pip install -e '.[test]')"
   "$PYTHON" -m pip install -e '.[test]'
 fi

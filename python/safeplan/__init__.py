@@ -38,6 +38,8 @@ from ._core import (
     __version__,
     adversaries,
 )
+from .app.campaign import CampaignResult, campaign
+from .app.campaign_spec import Campaign, load_campaign, parse_campaign
 from .app.scenario import Scenario, default_scenario, load_scenario, parse_scenario
 from .controller import ActiveGame, AnytimeController, Game
 from .estimator import Estimator
@@ -61,6 +63,8 @@ __all__ = [
     "AnytimeController",
     "Ball",
     "Box",
+    "Campaign",
+    "CampaignResult",
     "DimensionError",
     "DisturbanceBoxes",
     "DoubleIntegrator",
@@ -93,9 +97,12 @@ __all__ = [
     "World",
     "__version__",
     "adversaries",
+    "campaign",
     "default_scenario",
+    "load_campaign",
     "load_scenario",
     "monte_carlo",
+    "parse_campaign",
     "parse_scenario",
     "residuals",
     "sample_starts",

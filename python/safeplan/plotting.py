@@ -21,7 +21,7 @@ from matplotlib.patches import Polygon as PolygonPatch
 
 from ._core import Ball, Box, Polygon
 
-__all__ = ["plot_kernels", "plot_value", "plot_world"]
+__all__ = ["plot_campaign", "plot_kernels", "plot_value", "plot_world"]
 
 #: Colour of the region outside the capture basin (time to goal infinite).
 OUTSIDE_COLOR = "0.8"
@@ -350,3 +350,87 @@ def _plot_slice_of_world(ax, xs, ys, occupied, goal, lo, hi) -> list[Any]:
                            zorder=3))
     _frame(ax, lo, hi)
     return handles
+
+
+def plot_campaign(summary, task="rollouts"):
+    """Draw a campaign's summary (:func:`safeplan.app.campaign.summarize`) in two panels.
+
+    Rollouts: per adversary, the share of runs that failed (collided, exited or did not reach
+    the goal) and the largest ratio of flown to certified time, one bar per configuration
+    (scenario and options). Learning: per episode, the mean flown and guaranteed times of each
+    configuration, episodes with a collision or a failed claim marked.
+
+    Parameters
+    ----------
+    summary : sequence of dict
+        The rows of ``CampaignResult.summary`` (or of ``summary.csv``, read back).
+    task : {"rollouts", "learning"}, default "rollouts"
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    ValueError
+        An unknown ``task``, or an empty summary.
+    """
+    rows = list(summary)
+    if task not in ("rollouts", "learning"):
+        raise ValueError(f"task must be 'rollouts' or 'learning', got {task!r}")
+    if not rows:
+        raise ValueError("the summary is empty")
+    inner = "adversary" if task == "rollouts" else "episode"
+    skip = {inner, "runs", "errors", "reached", "collisions", "exits", "failures", "over_time",
+            "max_time_ratio", "mean_time", "failed_claims", "mean_guaranteed_time"}
+    config_keys = [k for k in rows[0] if k not in skip]
+
+    def config(row):
+        return ", ".join(f"{row[k]}" if k == "scenario" else f"{k}={row[k]}" for k in config_keys)
+
+    configs = list(dict.fromkeys(config(r) for r in rows))
+    inners = list(dict.fromkeys(r[inner] for r in rows))
+    plt = _pyplot()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12.0, 4.6), layout="constrained")
+    if task == "rollouts":
+        width = 0.8 / len(configs)
+        x = np.arange(len(inners))
+        for j, name in enumerate(configs):
+            mine = {r[inner]: r for r in rows if config(r) == name}
+            fail = [mine[a]["failures"] / max(1, mine[a]["runs"] - mine[a]["errors"])
+                    if a in mine else np.nan for a in inners]
+            ratio = [mine[a]["max_time_ratio"] if a in mine else np.nan for a in inners]
+            left.bar(x + (j - (len(configs) - 1) / 2) * width, fail, width, label=name)
+            right.bar(x + (j - (len(configs) - 1) / 2) * width, ratio, width, label=name)
+        for ax in (left, right):
+            ax.set_xticks(x, [str(a) for a in inners], rotation=60, ha="right", fontsize=8)
+            ax.set_xlabel("adversary")
+        right.axhline(1.0, color="0.3", lw=0.8, ls="--")
+        flown = sum(r["runs"] - r["errors"] for r in rows)
+        if not any(r["failures"] for r in rows):
+            left.text(0.5, 0.5, f"no failure in {flown} runs", transform=left.transAxes,
+                      ha="center", va="center", fontsize=12)
+        left.set_ylabel("share of runs failed")
+        left.set_ylim(0, max(0.05, float(np.nanmax([r["failures"] / max(1, r["runs"])
+                                                    for r in rows])) * 1.15))
+        right.set_ylabel("largest flown / certified time")
+        left.set_title("failures (collision, exit or goal not reached)")
+        right.set_title("time over the certificate")
+    else:
+        for name in configs:
+            mine = sorted((r for r in rows if config(r) == name), key=lambda r: r[inner])
+            ep = [r[inner] for r in mine]
+            (line,) = left.plot(ep, [r["mean_time"] for r in mine], marker="o", label=name)
+            right.plot(ep, [r["mean_guaranteed_time"] for r in mine], marker="o",
+                       color=line.get_color(), label=name)
+            bad = [r for r in mine if r["collisions"] or r["failed_claims"]]
+            left.plot([r[inner] for r in bad], [r["mean_time"] for r in bad], "x", color="red",
+                      ms=10, mew=2)
+        left.set_ylabel("mean flown time [s]")
+        right.set_ylabel("mean guaranteed time [s]")
+        left.set_title("flown time (red x: a collision or a failed claim)")
+        right.set_title("guaranteed time")
+        for ax in (left, right):
+            ax.set_xlabel("episode")
+    left.legend(fontsize=8)
+    return fig

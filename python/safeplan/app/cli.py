@@ -3,7 +3,9 @@
 ``safeplan demo`` runs the embedded default scenario end to end;
 ``safeplan run SCENARIO.toml`` runs a scenario file (the format is the docstring of
 :mod:`safeplan.app.scenario`; docs/design.md, "Python API and scenario files");
-``safeplan scenario [FILE]`` writes the default scenario, to edit; ``safeplan --version``.
+``safeplan scenario [FILE]`` writes the default scenario, to edit;
+``safeplan campaign CAMPAIGN.toml`` runs a campaign (the format is the docstring of
+:mod:`safeplan.app.campaign_spec`) on Ray, a process pool or serially; ``safeplan --version``.
 """
 
 from __future__ import annotations
@@ -77,6 +79,24 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--monte-carlo", type=_count(0), default=None, metavar="M",
                      help="random starts of the final evaluation (default: 200; 0 skips it)")
 
+    camp = commands.add_parser(
+        "campaign", help="run a campaign file: scenarios x seeds x options x adversaries",
+        description="Run the tasks of a campaign file (TOML, the format of "
+                    "help(safeplan.app.campaign_spec)) on a local Ray instance (or the cluster "
+                    "at --address / RAY_ADDRESS), a process pool without Ray, or serially. "
+                    "Writes results.csv (one row per rollout or episode), summary.csv, "
+                    "summary.png and report.md; a results.csv already in DIR is continued.")
+    camp.add_argument("campaign", metavar="CAMPAIGN.toml", help="campaign file")
+    camp.add_argument("--out", default=None, metavar="DIR",
+                      help="output folder (default: ./<campaign name>-out)")
+    camp.add_argument("--backend", choices=("auto", "ray", "processes", "serial"),
+                      default="auto", help="how to run the tasks (default: auto, Ray if "
+                                           "installed, else processes)")
+    camp.add_argument("--address", default=None, metavar="ADDR",
+                      help="a Ray cluster's address (default: RAY_ADDRESS, else a local one)")
+    camp.add_argument("--workers", type=_count(1), default=None, metavar="W",
+                      help="parallel tasks on this machine (default: its cores)")
+
     scenario = commands.add_parser(
         "scenario", help="write the default scenario to a file, to edit",
         description="Write the default scenario (TOML, commented) to FILE, or to standard "
@@ -128,6 +148,15 @@ def main(argv=None) -> int:
     try:
         if args.command == "scenario":
             _write_scenario(args.file, args.force)
+        elif args.command == "campaign":
+            from .campaign import campaign
+
+            out = args.out or f"{Path(args.campaign).stem}-out"
+            result = campaign(args.campaign, out, backend=args.backend, address=args.address,
+                              workers=args.workers)
+            print(f"{result.tasks} tasks ({result.ran} run on {result.backend}, "
+                  f"{result.skipped} already done, {result.failed} with an error); "
+                  f"{len(result.rows)} rows in {result.table}; {result.seconds:.1f} s")
         elif args.command == "run":
             from .episodes import MONTE_CARLO_STARTS, run_scenario
             from .scenario import load_scenario
