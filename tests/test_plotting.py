@@ -96,6 +96,10 @@ def test_plot_value_names_the_held_coordinates_and_takes_a_colour_scale(default_
     assert mesh.norm.vmin == 0.5 and mesh.norm.vmax == 3.0 and mesh.cmap.name.startswith("magma")
     with pytest.raises(ValueError, match=r"fixed must have shape \(1,\)"):
         plot_value(unicycle, ax=Figure().add_subplot(), resolution=11, fixed=[0.0, 1.0])
+    # Side by side: the colour bar and the legend only where asked for.
+    fig, ax = plot_value(unicycle, ax=Figure().add_subplot(), resolution=11, colorbar=False,
+                         legend=False)
+    assert len(fig.axes) == 1 and ax.get_legend() is None
 
 
 def test_plot_kernels_compares_basins_on_one_slice(default_world, default_goal):

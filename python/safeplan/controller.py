@@ -341,6 +341,12 @@ class AnytimeController:
         return [records[i] for i in order]
 
     @property
+    def games(self) -> list[Game]:
+        """The games in insertion order (0 is the prior game), each with its kind, bound,
+        status and planner (:class:`Game`); the list is a copy."""
+        return list(self._games)
+
+    @property
     def active_bound(self) -> float:
         """The bound of the game in use."""
         return self._active.bound

@@ -136,7 +136,7 @@ def _coordinate_names(planner: Any) -> list[str]:
 
 
 def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=True, fixed=None,
-               *, cmap="viridis", vmin=None, vmax=None):
+               *, cmap="viridis", vmin=None, vmax=None, colorbar=True, legend=True):
     """Draw a planner's time to goal on a slice through the state space, with the world.
 
     The slice spans the first two coordinates (``x``, ``y``); every other coordinate is held
@@ -167,6 +167,8 @@ def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=Tr
     vmin, vmax : float, optional
         Limits of the colour scale, seconds (default 0 and the largest finite time shown):
         give the same to compare planners side by side.
+    colorbar, legend : bool, default True
+        Draw the colour bar and the legend (side by side, draw them once).
 
     Returns
     -------
@@ -196,7 +198,8 @@ def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=Tr
                          vmin=0.0 if vmin is None else float(vmin),
                          vmax=top if vmax is None else float(vmax),
                          shading="nearest", rasterized=True)
-    fig.colorbar(mesh, ax=ax, label="time to goal [s]")
+    if colorbar:
+        fig.colorbar(mesh, ax=ax, label="time to goal [s]")
     handles = []
     if outside.any():
         handles.append(Patch(facecolor=OUTSIDE_COLOR, edgecolor="0.5",
@@ -210,9 +213,10 @@ def plot_value(planner, ax=None, resolution=151, trajectories=(), show_kernel=Tr
 
     handles += _draw_world(ax, planner, xs, ys, free, states, lo, hi)
     _plot_trajectories(ax, trajectories)
-    own, _ = ax.get_legend_handles_labels()
-    ax.legend(handles=own + handles, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncols=3,
-              fontsize="small", frameon=False)
+    if legend:
+        own, _ = ax.get_legend_handles_labels()
+        ax.legend(handles=own + handles, loc="upper center", bbox_to_anchor=(0.5, -0.12),
+                  ncols=3, fontsize="small", frameon=False)
     held = _held(planner, extra)
     n = len(np.asarray(planner.samples))
     ax.set_title(f"Time to goal, n = {n} samples" + (f"\n{held}" if held else ""))
