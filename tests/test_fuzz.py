@@ -25,6 +25,7 @@ import pickle
 import zlib
 
 import numpy as np
+import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
@@ -284,3 +285,38 @@ def test_pickled_planner_is_the_saved_planner():
     # The readers fuzzed above are what unpickling calls.
     loads = pickle.loads(pickle.dumps(_core._planner_from_bytes(saved_planner())))
     assert loads.__reduce__()[1][0] == saved_planner()
+
+
+@functools.cache
+def _bank():
+    """A bank of a prior game and a learned ball, with its planners."""
+    world = sp.World(lower=[0, 0], upper=[1, 1])
+    prior = sp.Planner(world, sp.SingleIntegrator(), sp.Ball([0.8, 0.8], 0.1),
+                       disturbance_bound=0.3, seed=0)
+    prior.solve(max_samples=400)
+    bank = _core.Bank(prior, max_samples=400, violation_tolerance=0.01)
+    bank.solved(0, "converged", 400)
+    learned = prior.derive(disturbance_bound=0.1)
+    learned.solve(max_samples=400)
+    bank.solved(bank.add("ball", learned), "converged", 400)
+    return bank
+
+
+@given(st.data())
+def test_damaged_and_forged_banks_are_refused_or_load_valid(data):
+    load, (original, planners) = _bank().__reduce__()
+    damaged = data.draw(mutations(original))
+    assume(damaged != original)
+    with pytest.raises(sp.InvalidParameterError):
+        load(damaged, planners)
+    tag, body = payload(original)
+    forged = data.draw(mutations(body))
+    assume(forged != body)
+    try:
+        back = load(seal(tag, forged), planners)
+    except (sp.InvalidParameterError, sp.DimensionError):
+        return
+    # What loads is a bank its planners can form: every game's set inside the prior's.
+    for game in back.games:
+        assert game["bound"] <= 0.3 + 1e-12
+    assert 0 <= back.active < len(back.games)
