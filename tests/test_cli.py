@@ -65,7 +65,11 @@ def test_demo_figures_and_report(demo, capsys):
     report = (out / "report.md").read_text()
     for name in FIGURES:
         assert f"]({name})" in report
-    assert "| episode | bound in use |" in report
+    assert "| episode | game | guarantee | bound in use |" in report
+    # Each episode says the game it flew and the guarantee it claimed.
+    for e in summary["episodes"]:
+        assert f"| {e['episode']} | {e['game']} | {e['guarantee']} |" in report
+        assert e["game"] in ("prior", "ball") and e["guarantee"] == "confidence"
     assert summary["figures"] == [*FIGURES, "report.md"]
 
 

@@ -63,8 +63,9 @@ def true_bound(field: Any, world: _core.World, resolution: int = 201) -> float:
 
 
 def _table_header() -> str:
-    return (f"{'episode':>7} {'bound':>13} {'samples':>8} {'T flown':>9} {'T guar.':>9} "
-            f"{'reached':>8} {'collided':>9} {'min clear':>10} {'fallbacks':>9}")
+    return (f"{'episode':>7} {'game':>6} {'guarantee':>10} {'bound':>13} {'samples':>8} "
+            f"{'T flown':>9} {'T guar.':>9} {'reached':>8} {'collided':>9} {'min clear':>10} "
+            f"{'fallbacks':>9}")
 
 
 def _table_row(e: dict[str, Any]) -> str:
@@ -74,7 +75,8 @@ def _table_row(e: dict[str, Any]) -> str:
     bound = f"{e['disturbance_bound']:.3f}"
     if e["bounds_used"][-1] != e["disturbance_bound"]:
         bound += f"→{e['bounds_used'][-1]:.3f}"
-    return (f"{e['episode']:>7} {bound:>13} {e['samples']:>8} "
+    return (f"{e['episode']:>7} {e['game']:>6} {e['guarantee']:>10} {bound:>13} "
+            f"{e['samples']:>8} "
             f"{secs(e['time_to_goal']):>9} {secs(e['guaranteed_time']):>9} "
             f"{str(e['reached']):>8} {str(e['collided']):>9} {e['min_clearance']:>10.4f} "
             f"{e['fallbacks']:>9}")
@@ -129,9 +131,9 @@ def run_scenario(
     out.mkdir(parents=True, exist_ok=True)
     s = scenario
     sup = true_bound(s.field, s.world)
-    # The scenario's [run] guarantee and sets; the default scenario flies the paper's mode (a
-    # global learned ball, which holds only where the data cover the states flown, under the
-    # "confidence" guarantee), files default to the controller's sound defaults.
+    # The scenario's [run] guarantee and sets: files default to the controller's sound ones;
+    # the default scenario flies the paper's mode (a global learned ball, which holds only where
+    # the data cover the states flown, under the "confidence" guarantee).
     controller = AnytimeController(
         s.world, s.dynamics, s.goal, conservative_bound=s.conservative_bound,
         max_samples=s.max_samples, alpha=s.alpha, sets=s.sets, guarantee=s.guarantee,
@@ -162,6 +164,7 @@ def run_scenario(
             controller.select(start)
             events_before = len(controller.events)
             bound = controller.active_bound
+            game = controller.active_game.kind
             planner = controller.active_planner
             run = controller.drive(start, s.field)
             guaranteed = float(run.certified_time)  # what the run's guarantee claimed
@@ -171,6 +174,7 @@ def run_scenario(
             runs.append(run)
             episodes.append({
                 "episode": k + 1,
+                "game": game,
                 "disturbance_bound": bound,
                 "bounds_used": used,
                 "max_bound_used": max(used),

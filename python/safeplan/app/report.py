@@ -125,15 +125,16 @@ def write_report(out: Path, scenario: Any, controller: Any, runs: list[Any],
         f"true sup |d| = {summary['true_bound']:.3f}, {len(eps)} episodes, "
         f"seed {scenario.seed}; episodes and evaluation took {summary['seconds']:.1f} s.",
         "",
-        "| episode | bound in use | samples | flown time [s] | guaranteed time [s] | reached "
-        "| collided | min clearance [m] | fallbacks |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| episode | game | guarantee | bound in use | samples | flown time [s] "
+        "| guaranteed time [s] | reached | collided | min clearance [m] | fallbacks |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for e in eps:
         def s(v: float | None) -> str:
             return "∞" if v is None else f"{v:.3f}"
 
-        lines.append(f"| {e['episode']} | {e['disturbance_bound']:.3f} | {e['samples']} | "
+        lines.append(f"| {e['episode']} | {e['game']} | {e['guarantee']} | "
+                     f"{e['disturbance_bound']:.3f} | {e['samples']} | "
                      f"{s(e['time_to_goal'])} | {s(e['guaranteed_time'])} | {e['reached']} | "
                      f"{e['collided']} | {e['min_clearance']:.4f} | {e['fallbacks']} |")
     lines += ["", f"Bank at the end: {', '.join(f'{b:.3f}' for b in summary['bank'])}. "
@@ -147,13 +148,14 @@ def write_report(out: Path, scenario: Any, controller: Any, runs: list[Any],
                      f"{refined:.3f} s: {100 * (1 - refined / first['time_to_goal']):.1f} points "
                      f"of the gain come from the finer plan, "
                      f"{100 * (refined - last['time_to_goal']) / first['time_to_goal']:.1f} from "
-                     "the learned bound.")
+                     "learning.")
         lines += [
             f"The last episode reached the goal {gain:.1f} % faster than the first. The first "
             f"was flown on a coarse plan ({first['samples']} samples) of the prior game, the "
-            f"last on the game in use then, at {last['samples']} samples.{split} With an "
-            "isotropic ball the robust feedback of a single integrator hardly depends on the "
-            "bound; the learned bound shows in the *guaranteed* time, which fell from "
+            f"last on the game in use then, at {last['samples']} samples.{split} A single "
+            "integrator faster than the current flies nearly the same path whatever it has "
+            "learned; what learning buys shows in the *guaranteed* time "
+            f"(under the `{last['guarantee']}` guarantee), which fell from "
             f"{first['guaranteed_time']:.3f} s to {last['guaranteed_time']:.3f} s.", "",
         ]
     mc = summary.get("monte_carlo") or {}
