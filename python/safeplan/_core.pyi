@@ -1169,6 +1169,12 @@ class Planner:
     seed : int, default 0, keyword-only
         Seed of every random choice (sampler shift or draws): a seed reproduces a run
         exactly. ``0 <= seed < 2**64``.
+    goal_lower, goal_upper : array_like, shape (state_dim - position_dim,), optional, keyword-only
+        Bounds the goal also puts on the state coordinates beyond the position (``inf`` /
+        ``-inf`` leave one free): a double integrator asked to arrive at rest gives
+        ``goal_lower=[-0.05, -0.05], goal_upper=[0.05, 0.05]`` on its velocity, a unicycle a
+        heading interval in ``[-π, π]``. The goal is then the region times this box. Give both
+        or neither.
     **options
         Settings of the algorithm, keyword-only, each with its default:
 
@@ -1342,8 +1348,14 @@ class Planner:
         disturbance_bound: float | None = None,
         disturbance: DisturbanceBoxes | None = None,
         seed: int = 0,
+        goal_lower: ArrayLike | None = None,
+        goal_upper: ArrayLike | None = None,
         **options: Unpack[_PlannerOptions],
     ) -> Self: ...
+    @property
+    def goal_bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """The goal's bounds on the state coordinates beyond the position, ``(lower, upper)``, or
+        ``None`` when the goal is a region of positions only."""
     def solve(
         self,
         max_samples: int | None = None,

@@ -19,6 +19,7 @@ pub mod controller;
 pub mod dynamics;
 pub mod error;
 pub mod estimator;
+pub mod goal_box;
 pub mod integrity;
 pub mod learned_set;
 pub mod planner;

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{wrap_angle, Dynamics};
 use crate::error::{Error, Result};
+use crate::goal_box::GoalBox;
 use crate::sets::{DisturbanceSet, Region};
 use crate::world::{GoalRegion, World};
 
@@ -18,6 +19,9 @@ pub struct Problem {
     pub dynamics: Dynamics,
     /// The goal region on the position coordinates.
     pub goal: GoalRegion,
+    /// Bounds the goal puts on the other coordinates (a speed, a heading), if any: the goal
+    /// is then `goal × goal_box` ([`Problem::in_goal`]).
+    pub goal_box: Option<GoalBox>,
     /// The disturbance set the game is played against.
     pub disturbance: DisturbanceSet,
     /// State box, lower corner.
@@ -110,6 +114,7 @@ impl Problem {
             world,
             dynamics,
             goal,
+            goal_box: None,
             disturbance,
             lower,
             upper,
@@ -124,6 +129,55 @@ impl Problem {
             length_scale,
             speed_scale,
         })
+    }
+
+    /// The problem with a goal that also bounds the coordinates beyond the position
+    /// (`lower`, `upper`: one value each, infinite for a free coordinate): the goal becomes the
+    /// position region times that box.
+    ///
+    /// # Errors
+    /// The errors of [`GoalBox::new`], or a box that misses the state box.
+    pub fn with_goal_box(mut self, lower: Vec<f64>, upper: Vec<f64>) -> Result<Self> {
+        let pd = self.position_dim();
+        let periodic = self.periodic[pd..].iter().map(Option::is_some).collect();
+        let b = GoalBox::new(lower, upper, periodic)?;
+        for (i, (&lo, &hi)) in b.lower.iter().zip(&b.upper).enumerate() {
+            if !b.periodic[i] && (hi < self.lower[pd + i] || lo > self.upper[pd + i]) {
+                return Err(Error::InvalidProblem(format!(
+                    "the goal's bounds [{lo}, {hi}] on state coordinate {} miss the state box [{}, {}]",
+                    pd + i,
+                    self.lower[pd + i],
+                    self.upper[pd + i]
+                )));
+            }
+        }
+        self.goal_box = Some(b);
+        Ok(self)
+    }
+
+    /// Whether the state `x` is in the goal: its position in the goal region and, with a goal
+    /// box, its other coordinates in the box.
+    pub fn in_goal(&self, x: &[f64]) -> bool {
+        let pd = self.position_dim();
+        self.goal.contains(&x[..pd]) && self.goal_box.as_ref().is_none_or(|b| b.contains(&x[pd..]))
+    }
+
+    /// First fraction `s ∈ [0, 1]` of the piece from state `a` to state `b` at which the state
+    /// is in the goal, its position at least `depth` inside the region (the chord's bulge; see
+    /// [`GoalRegion::first_entry_by`]). With a goal box, the position's interval inside the
+    /// (convex) region is intersected with the fractions at which the other coordinates, moving
+    /// linearly along the piece, are in the box.
+    pub fn goal_entry(&self, a: &[f64], b: &[f64], depth: f64) -> Option<f64> {
+        let pd = self.position_dim();
+        let (pa, pb) = (&a[..pd], &b[..pd]);
+        let enter = self.goal.first_entry_by(pa, pb, depth)?;
+        let Some(bx) = &self.goal_box else {
+            return Some(enter);
+        };
+        // The region is convex: the chord is inside it on one interval, left where the
+        // reversed chord enters.
+        let leave = 1.0 - self.goal.first_entry_by(pb, pa, depth).unwrap_or(0.0);
+        crate::goal_box::intersect(&[(enter, leave.max(enter))], &bx.inside(&a[pd..], &b[pd..])).first().map(|&(s, _)| s)
     }
 
     /// State dimension.
@@ -169,7 +223,10 @@ impl Problem {
             }
             ball => ball.clone(),
         };
-        let rebuilt = Problem::new(self.world.clone(), dynamics, self.goal.region().clone(), disturbance).map_err(corrupt)?;
+        let mut rebuilt = Problem::new(self.world.clone(), dynamics, self.goal.region().clone(), disturbance).map_err(corrupt)?;
+        if let Some(b) = &self.goal_box {
+            rebuilt = rebuilt.with_goal_box(b.lower.clone(), b.upper.clone()).map_err(corrupt)?;
+        }
         if postcard::to_allocvec(&rebuilt).ok() != postcard::to_allocvec(self).ok() {
             return Err(Error::Corrupt("inconsistent problem: its derived constants do not follow from its parts".into()));
         }

@@ -18,10 +18,10 @@ use safeplan_core::planner::{OptionValue, Planner, PlannerSettings, Status, SAMP
 use safeplan_core::sets::DisturbanceSet;
 use safeplan_core::sim::rollout::{rollout, Starts};
 
-use crate::convert::{py_float, py_float_sig, states, to_matrix, vector};
+use crate::convert::{py_float, py_float_sig, states, to_matrix, vector, VectorPair};
 use crate::disturbance::PyDisturbanceBoxes;
 use crate::dynamics::{dynamics_object, dynamics_of};
-use crate::errors::{IntoPy, InvalidParameterError, PlannerBusyError};
+use crate::errors::{DimensionError, IntoPy, InvalidParameterError, PlannerBusyError};
 use crate::geometry::{region_of, shape_object, PyWorld};
 use crate::sim::{native_disturbance, not_native, sim_settings, PyRollout};
 use pyo3::types::PyString;
@@ -217,6 +217,12 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 /// seed : int, default 0, keyword-only
 ///     Seed of every random choice (sampler shift or draws): a seed reproduces a run
 ///     exactly. ``0 <= seed < 2**64``.
+/// goal_lower, goal_upper : array_like, shape (state_dim - position_dim,), optional, keyword-only
+///     Bounds the goal also puts on the state coordinates beyond the position (``inf`` /
+///     ``-inf`` leave one free): a double integrator asked to arrive at rest gives
+///     ``goal_lower=[-0.05, -0.05], goal_upper=[0.05, 0.05]`` on its velocity, a unicycle a
+///     heading interval in ``[-π, π]``. The goal is then the region times this box. Give both
+///     or neither.
 /// **options
 ///     Settings of the algorithm, keyword-only, each with its default:
 ///
@@ -560,6 +566,12 @@ impl<'py> SolveWatch<'py> {
     }
 }
 
+/// Bounds of a goal box: a 1-D sequence of real numbers, infinities allowed.
+fn bounds(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    let v: Vec<f64> = obj.extract().map_err(|_| DimensionError::new_err(format!("{name} must be a 1-D sequence of numbers")))?;
+    Ok(v)
+}
+
 fn scalar_or_array<'py>(py: Python<'py>, v: Vec<f64>, single: bool) -> PyResult<Bound<'py, PyAny>> {
     if single {
         Ok(v[0].into_pyobject(py)?.into_any())
@@ -571,7 +583,8 @@ fn scalar_or_array<'py>(py: Python<'py>, v: Vec<f64>, single: bool) -> PyResult<
 #[pymethods]
 impl PyPlanner {
     #[new]
-    #[pyo3(signature = (world, dynamics, goal, *, disturbance_bound = None, disturbance = None, seed = 0, **options))]
+    #[pyo3(signature = (world, dynamics, goal, *, disturbance_bound = None, disturbance = None, seed = 0, goal_lower = None, goal_upper = None, **options))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         world: PyRef<'_, PyWorld>,
         dynamics: &Bound<'_, PyAny>,
@@ -579,6 +592,8 @@ impl PyPlanner {
         #[pyo3(from_py_with = crate::convert::optional_real)] disturbance_bound: Option<f64>,
         disturbance: Option<PyRef<'_, PyDisturbanceBoxes>>,
         seed: u64,
+        goal_lower: Option<&Bound<'_, PyAny>>,
+        goal_upper: Option<&Bound<'_, PyAny>>,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let settings = settings_from(options)?;
@@ -591,7 +606,22 @@ impl PyPlanner {
             (None, Some(boxes)) => boxes.set_for(settings.disturbance_directions),
             (r, None) => DisturbanceSet::Ball { radius: r.unwrap_or(0.0), directions: settings.disturbance_directions },
         };
-        Ok(PyPlanner::from_planner(Planner::new(world.world.clone(), dynamics, goal, disturbance, settings, seed).py()?))
+        let mut planner = Planner::new(world.world.clone(), dynamics, goal, disturbance, settings, seed).py()?;
+        match (goal_lower, goal_upper) {
+            (None, None) => {}
+            (Some(lo), Some(hi)) => planner = planner.with_goal_box(bounds(lo, "goal_lower")?, bounds(hi, "goal_upper")?).py()?,
+            _ => return Err(InvalidParameterError::new_err("give goal_lower and goal_upper together")),
+        }
+        Ok(PyPlanner::from_planner(planner))
+    }
+
+    /// The goal's bounds on the state coordinates beyond the position, ``(lower, upper)``, or
+    /// ``None`` when the goal is a region of positions only.
+    #[getter]
+    fn goal_bounds<'py>(&self, py: Python<'py>) -> Option<VectorPair<'py>> {
+        let view = self.view();
+        let b = view.problem().goal_box.as_ref()?;
+        Some((PyArray1::from_vec(py, b.lower.clone()), PyArray1::from_vec(py, b.upper.clone())))
     }
 
     /// Grow the samples in epochs and solve each epoch's game, within the budgets.

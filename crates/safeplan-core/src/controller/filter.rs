@@ -233,7 +233,7 @@ impl SafetyFilter {
             b.end.clear();
             b.end.extend_from_slice(&b.paths[at..at + n]);
             problem.wrap(&mut b.end);
-            if problem.goal.contains(&b.end[..pd]) {
+            if problem.in_goal(&b.end) {
                 continue;
             }
             let (value, _) = prior.certified_input(&b.end, &mut b.query)?;

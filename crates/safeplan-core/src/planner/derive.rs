@@ -30,6 +30,9 @@ impl Planner {
         }
         let goal = p.goal.region().clone();
         let mut derived = Planner::new(p.world.clone(), p.dynamics.clone(), goal, disturbance, self.settings.clone(), self.seed)?;
+        if let Some(b) = &p.goal_box {
+            derived = derived.with_goal_box(b.lower.clone(), b.upper.clone())?;
+        }
         derived.sampler = self.sampler.clone();
         derived.store = self.store.clone();
         Ok(derived)

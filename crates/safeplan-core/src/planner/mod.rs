@@ -121,6 +121,21 @@ impl Planner {
         })
     }
 
+    /// The planner of the same game with a goal that also bounds the coordinates beyond the
+    /// position ([`Problem::with_goal_box`]): e.g. a double integrator asked to arrive at rest,
+    /// `|v_i| ≤ 0.05`.
+    ///
+    /// # Errors
+    /// A planner that has drawn samples already, or the errors of [`Problem::with_goal_box`].
+    pub fn with_goal_box(mut self, lower: Vec<f64>, upper: Vec<f64>) -> Result<Self> {
+        if !self.store.is_empty() || self.work.is_some() || self.solution.is_some() {
+            return Err(Error::invalid("goal bounds", "must be set before the first solve"));
+        }
+        let problem = Arc::unwrap_or_clone(self.problem).with_goal_box(lower, upper)?;
+        self.problem = Arc::new(problem);
+        Ok(self)
+    }
+
     /// The game.
     pub fn problem(&self) -> &Problem {
         &self.problem

@@ -366,9 +366,14 @@ impl PlannerSettings {
         let pos = &x[..problem.position_dim()];
         match self.scheme {
             // The paper's dilated goal, but only where the goal is in sight: a dilation that
-            // reaches through a wall would mark the far side as arrived.
-            Scheme::Igame => problem.goal.distance(pos) <= dilation && problem.world.motion_free(pos, &problem.goal.closest_point(pos)),
-            Scheme::Nearest | Scheme::Barycentric => problem.goal.contains(pos),
+            // reaches through a wall would mark the far side as arrived. The goal box, if any,
+            // is not dilated.
+            Scheme::Igame => {
+                problem.goal.distance(pos) <= dilation
+                    && problem.world.motion_free(pos, &problem.goal.closest_point(pos))
+                    && problem.goal_box.as_ref().is_none_or(|b| b.contains(&x[problem.position_dim()..]))
+            }
+            Scheme::Nearest | Scheme::Barycentric => problem.in_goal(x),
         }
     }
 

@@ -17,8 +17,9 @@ use crate::problem::Problem;
 /// (`crate::integrity`); a grid of boxes may be intersected with the prior ball
 /// (`GridBoxField::ball`); the problem keeps the disturbance's norm and the stopping bounds of
 /// `Problem::cannot_stop`. Version 7: the solution keeps the nearest rule's capture basin
-/// (`GuardVeto::Nearest`) and the settings its `guard_veto`.
-const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x07";
+/// (`GuardVeto::Nearest`) and the settings its `guard_veto`. Version 8: the problem keeps the
+/// goal's bounds on the coordinates beyond the position (`Problem::goal_box`).
+const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x08";
 
 /// Samples at which a loaded solution's stored times are checked against the one-step lookahead
 /// (all of them up to this many, else this many spread evenly over the set).

@@ -140,9 +140,9 @@ pub fn branch(
         let state = &path[k * n..(k + 1) * n];
         let to = &state[..pd];
         if exact_hitting {
-            if let Some(frac) = problem.goal.first_entry_by(from, to, pad) {
+            let before = if k == 0 { &x[..n] } else { &path[(k - 1) * n..k * n] };
+            if let Some(frac) = problem.goal_entry(before, state, pad) {
                 // Collision, or leaving the state box (a speed bound), before the hit is death.
-                let before = if k == 0 { &x[..n] } else { &path[(k - 1) * n..k * n] };
                 let at_hit: Vec<f64> = (0..n).map(|i| before[i] + frac * (state[i] - before[i])).collect();
                 let hit = &at_hit[..pd];
                 if !problem.in_state_box(&at_hit) {

@@ -158,7 +158,7 @@ pub fn simulate(
         min_clearance: problem.world.clearance(&x[..pd]),
         ..Default::default()
     };
-    if problem.goal.contains(&x[..pd]) {
+    if problem.in_goal(&x) {
         out.reached = true;
         out.time_to_goal = 0.0;
         out.times.push(0.0);
@@ -199,7 +199,7 @@ pub fn simulate(
         rate(t + dt, &y, &u, &mut k4)?;
         (0..n).for_each(|i| next[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
         let (from, to) = (&x[..pd], &next[..pd]);
-        if let Some(s) = problem.goal.first_entry(from, to) {
+        if let Some(s) = problem.goal_entry(&x, &next, 0.0) {
             let hit: Vec<f64> = (0..pd).map(|i| from[i] + s * (to[i] - from[i])).collect();
             if problem.world.motion_free(from, &hit) {
                 out.reached = true;
