@@ -1,12 +1,13 @@
 """Soundness of the certificate: certified starts flown against the adversary suite.
 
-For each system (2-D single integrator, unicycle, planar double integrator) and each of two
-worlds with a robot radius, a box, a convex polygon and a disc, one planner is solved at its
-default settings (one epoch of ``--n`` samples, or the system's own default), ``--starts``
-starts are drawn inside its capture basin (``sample_starts``), and every start is flown with
-``monte_carlo`` against every member of ``sp.adversaries(planner)``: constant fields at the
-vertex and edge directions of the disturbance set, an obstacle-seeking field, bang-bang
-switching, random piecewise-constant fields, and the planner's own gradient adversary.
+For each system (2-D single integrator, unicycle at two speeds, planar double integrator) and
+each of three worlds (a and b with a robot radius, a box, a convex polygon and a disc; c a wall
+before the goal, the default scenario's kind), one planner is solved at its default settings
+(one epoch of ``--n`` samples, or the system's own default), ``--starts`` starts are drawn
+inside its capture basin (``sample_starts``), and every start is flown with ``monte_carlo``
+against every member of ``sp.adversaries(planner)``: constant fields at the vertex and edge
+directions of the disturbance set, an obstacle-seeking field, bang-bang switching, random
+piecewise-constant fields, and the planner's own gradient adversary.
 
 A certified start *fails* when its run does not reach the goal (collision, exit or
 time-out); its time is *exceeded* when the flown time is above the certified time. The script
@@ -53,12 +54,21 @@ def world_b() -> tuple[sp.World, sp.Ball]:
     return world, sp.Ball(center=[0.85, 0.3], radius=0.08)
 
 
-WORLDS = {"a": world_a, "b": world_b}
+def world_c() -> tuple[sp.World, sp.Ball]:
+    """A wall rising from the bottom edge, a disc goal behind it (no robot radius)."""
+    world = sp.World(lower=[0, 0], upper=[1, 1],
+                     obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.5])])
+    return world, sp.Ball(center=[0.8, 0.8], radius=0.15)
+
+
+WORLDS = {"a": world_a, "b": world_b, "c": world_c}
 
 # (dynamics, disturbance bound, samples)
 SYSTEMS = {
     "single": (lambda: sp.SingleIntegrator(dim=2, max_speed=1.0), 0.3, 16_000),
     "unicycle": (lambda: sp.Unicycle(speed=1.0, max_turn_rate=3.0), 0.15, 16_000),
+    # Half the speed, the same turn rate: a turn radius of a sixth of the workspace.
+    "unicycle-slow": (lambda: sp.Unicycle(speed=0.5, max_turn_rate=3.0), 0.03, 16_000),
     "double": (lambda: sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=0.6), 0.12, 12_000),
 }
 
