@@ -123,6 +123,24 @@ def test_optional_sections_and_keys_take_their_defaults():
     np.testing.assert_allclose(sc.field([[0.55, 0.5]]), [[0.0, 0.1]], atol=1e-12)
 
 
+def test_goal_state_bounds_reach_the_planner(tmp_path):
+    text = edit(('type = "single_integrator"    # x\' = u + d, |u| <= max_speed\nmax_speed = 1.0',
+                 'type = "double_integrator"\nmax_accel = 1.0\nmax_speed = 0.6'),
+                ("state = [0.1, 0.1]", "state = [0.1, 0.1, 0.0, 0.0]"),
+                ("center = [0.8, 0.8]\nradius = 0.1\n",
+                 "center = [0.8, 0.8]\nradius = 0.1\nstate_lower = [-0.1, -inf]\n"
+                 "state_upper = [0.1, inf]\n"),
+                ("conservative_bound = 0.5", "conservative_bound = 0.3"))
+    sc = parse_scenario(text)
+    assert sc.planner_options["goal_lower"] == [-0.1, float("-inf")]
+    planner = sp.Planner(sc.world, sc.dynamics, sc.goal, disturbance_bound=0.3,
+                         **sc.planner_options)
+    assert planner.goal_bounds[1].tolist() == [0.1, float("inf")]
+    rejected(tmp_path, text.replace("state_upper = [0.1, inf]\n", ""), "[goal] give state_lower")
+    rejected(tmp_path, text.replace("state_upper = [0.1, inf]", "state_upper = [0.1]"),
+             "[goal] state_upper must be a list of 2 numbers")
+
+
 def test_guarantee_and_sets_are_checked(tmp_path):
     rejected(tmp_path, edit(('guarantee = "confidence"', 'guarantee = "confident"')),
              "[run] guarantee must be 'prior' or 'confidence'", "did you mean 'confidence'?")

@@ -29,7 +29,11 @@ required.
         ``"polyhedron"`` (``vertices`` : number[k][3], 3-D worlds).
 ``[goal]`` (required)
     One shape table, as an obstacle (``type`` plus its keys); a ball needs
-    ``radius > 0``. It must have a free point inside the workspace.
+    ``radius > 0``. It must have a free point inside the workspace. Optionally
+    ``state_lower``, ``state_upper`` : number[state_dim - dim] bound the state
+    coordinates beyond the position at the goal (``inf`` leaves one free): e.g. a
+    double integrator asked to arrive at rest (the planner's ``goal_lower`` /
+    ``goal_upper``).
 ``[dynamics]`` (required)
     ``type`` : one of
         ``"single_integrator"``: ``max_speed`` : number > 0; ``dim`` : int, default dim.
@@ -461,13 +465,16 @@ class _Parser:
 
         world = self.world(raw["world"])
         dim = world.dim
-        goal = self.shape("goal", "", raw["goal"], dim, goal=True)
+        goal_raw = dict(raw["goal"])
+        bounds = {k: goal_raw.pop(k) for k in ("state_lower", "state_upper") if k in goal_raw}
+        goal = self.shape("goal", "", goal_raw, dim, goal=True)
         dynamics, authority = self.dynamics(raw["dynamics"], dim)
         field, bound = self.disturbance(raw["disturbance"], dim, dynamics, authority)
         run = self.run(raw.get("run", {}))
         planner = self.planner(raw.get("planner", {}))
         max_samples = planner.pop("max_samples")
         first = planner.pop("first_episode_samples")
+        planner.update(self.goal_bounds(bounds, dynamics.state_dim - dim))
         # The planner's own checks: the goal (in the workspace, with a free point), then the
         # options. Construction only validates, so this is cheap.
         self.native("goal", "", lambda: _core.Planner(
@@ -482,6 +489,24 @@ class _Parser:
             max_samples=max_samples,
             first_episode_samples=first, planner_options=planner, source=self.source, raw=raw,
         )
+
+    def goal_bounds(self, bounds: dict[str, Any], extra: int) -> dict[str, Any]:
+        """``goal_lower`` / ``goal_upper`` planner options from ``[goal] state_lower/upper``."""
+        if not bounds:
+            return {}
+        if len(bounds) != 2:
+            self.fail("goal", "give state_lower and state_upper together")
+        out = {}
+        for key, name in (("state_lower", "goal_lower"), ("state_upper", "goal_upper")):
+            value = bounds[key]
+            if not isinstance(value, list) or len(value) != extra or any(
+                    isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v)
+                    for v in value):
+                self.fail("goal", f"{key} must be a list of {extra} numbers (the state "
+                                  f"coordinates beyond the position; inf leaves one free), got "
+                                  f"{_describe(value)}")
+            out[name] = [float(v) for v in value]
+        return out
 
     def world(self, section: Any) -> _core.World:
         s = "world"
