@@ -295,3 +295,37 @@ def test_a_pickled_controller_flies_and_learns_as_the_original():
     assert d.bank == c.bank
     c.close()
     d.close()
+
+
+def test_control_passes_a_learned_input_only_where_the_prior_filter_admits_it():
+    # Under "prior", control() filters statelessly: the returned input is the learned game's
+    # only where the filter over the prior admits it, the prior's own input elsewhere.
+    world, dyn, goal = problem()
+    field = sp.VortexField(center=[0.5, 0.5], strength=0.2)
+    c = sp.AnytimeController(world, dyn, goal, conservative_bound=0.5, max_samples=4000)
+    for k in range(3):
+        c.advance(samples=2000 if k == 0 else None)
+        c.select(START)
+        c.drive(START, field)
+    c.advance()
+    prior = max((g for g in c.games if g.kind == "prior"), key=lambda g: g.samples).planner
+    filt = sp.SafetyFilter(prior)
+    # Beside the wall, where the learned game's tighter set lets it pass closer than the
+    # prior's bound allows (measured: 71 of 3 000 such states replaced).
+    rng = np.random.default_rng(4)
+    states = np.c_[rng.uniform(0.3, 0.4, 1000), rng.uniform(0.0, 0.8, 1000)]
+    states = states[np.isfinite(prior.time_to_goal(states))]
+    learned = replaced = 0
+    for x in states:
+        u = c.control(x)
+        game = c.active_game
+        if game.kind == "prior":
+            continue
+        raw = c.active_planner.control(x)
+        if np.array_equal(u, raw) and filt.admissible(x, raw):
+            learned += 1
+        else:
+            assert not filt.admissible(x, raw) and np.array_equal(u, prior.control(x))
+            replaced += 1
+    assert learned > 0 and replaced > 0, (learned, replaced)
+    c.close()

@@ -507,9 +507,13 @@ class AnytimeController:
         -------
         ndarray of shape (control_dim,)
             The game's robust feedback (:meth:`Planner.control`); hold it for at most the
-            game's step. It is not filtered (the filter needs the run's time and held
-            inputs): under ``"prior"`` fly with :meth:`drive`, or pass it through a
-            :class:`SafetyFilter` over the prior game.
+            game's step. Under ``"prior"``, a learned game's input passes the safety filter
+            over the prior game with the most samples that certifies the state
+            (:meth:`SafetyFilter.admissible`, held for half the prior's step): where its
+            motion could leave what the prior certifies, the prior's input is returned. This
+            keeps every call's successor certified by the prior; the time budget of a run (the
+            prior's guaranteed time at its start) needs the run's clock: fly with
+            :meth:`drive` for that.
 
         Raises
         ------
@@ -520,7 +524,15 @@ class AnytimeController:
         game = self._select(x)
         if game.samples == 0:
             raise NotFittedError("no game is solved yet: call advance() first")
-        return game.planner.control(x)
+        u = game.planner.control(x)
+        if self.guarantee == "prior" and game.kind != "prior":
+            priors = [self._games[i] for i, _ in self._bank.certifying(x, "prior")
+                      if self._games[i].kind == "prior"]
+            if priors:
+                prior = max(priors, key=lambda g: g.samples).planner
+                if not _core.SafetyFilter(prior).admissible(x, u):
+                    u = prior.control(x)
+        return u
 
     def certifying(self, state: ArrayLike) -> list[dict[str, Any]]:
         """The usable games that certify ``state`` (a finite time to goal there) under the
