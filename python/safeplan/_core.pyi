@@ -1486,8 +1486,8 @@ class Planner:
         measured evidence (certified starts flown
         against constant, switching, obstacle-seeking and gradient adversaries; accuracy against
         grid solvers) is in the README's "What a certificate means" and BENCHMARKS.md. Known
-        failure: for a slower, more agile unicycle (speed 0.5, turn rate 3) up to about 1 % of the runs
-        from certified starts fail at the basin's edge; check a new system against
+        failure: for a slower, more agile unicycle (speed 0.5, turn rate 3) up to about 1 % of
+        the runs from certified starts fail at the basin's edge; check a new system against
         :func:`adversaries` with :func:`monte_carlo` before relying on it.
         """
     @overload
