@@ -271,12 +271,8 @@ def test_the_set_grid_is_fine_enough_to_keep_what_paths_teach():
         assert np.all((ratio >= low) & (ratio <= high)), (nodes, ratio)
 
 
-def test_a_pickled_controller_flies_and_learns_as_the_original():
-    # Mid-learning, with a boxes game in the bank (a grid set clipped to the prior ball) and
-    # a fit possibly still running: the copy has the same bank, data and events, flies the
-    # same run, and refines to the same bank.
-    import pickle
-
+def learning_in_a_vortex():
+    """A controller after three runs from START in a vortex, with a learned boxes game."""
     world, dyn, goal = problem()
     field = sp.VortexField(center=[0.5, 0.5], strength=0.2)
     c = sp.AnytimeController(world, dyn, goal, conservative_bound=0.5, max_samples=4000)
@@ -284,6 +280,16 @@ def test_a_pickled_controller_flies_and_learns_as_the_original():
         c.advance(samples=2000 if k == 0 else None)
         c.select(START)
         c.drive(START, field)
+    return c, field
+
+
+def test_a_pickled_controller_flies_and_learns_as_the_original():
+    # Mid-learning, with a boxes game in the bank (a grid set clipped to the prior ball) and
+    # a fit possibly still running: the copy has the same bank, data and events, flies the
+    # same run, and refines to the same bank.
+    import pickle
+
+    c, field = learning_in_a_vortex()
     assert any(g["kind"] == "boxes" for g in c.bank)
     d = pickle.loads(pickle.dumps(c))
     assert d.bank == c.bank and d.events == c.events
@@ -300,13 +306,7 @@ def test_a_pickled_controller_flies_and_learns_as_the_original():
 def test_control_passes_a_learned_input_only_where_the_prior_filter_admits_it():
     # Under "prior", control() filters statelessly: the returned input is the learned game's
     # only where the filter over the prior admits it, the prior's own input elsewhere.
-    world, dyn, goal = problem()
-    field = sp.VortexField(center=[0.5, 0.5], strength=0.2)
-    c = sp.AnytimeController(world, dyn, goal, conservative_bound=0.5, max_samples=4000)
-    for k in range(3):
-        c.advance(samples=2000 if k == 0 else None)
-        c.select(START)
-        c.drive(START, field)
+    c, field = learning_in_a_vortex()
     c.advance()
     prior = max((g for g in c.games if g.kind == "prior"), key=lambda g: g.samples).planner
     filt = sp.SafetyFilter(prior)
