@@ -51,13 +51,10 @@ def test_a_start_that_failed_reaches_under_every_adversary(make, bound, n, start
         assert run.reached, (adversary.name, run.collided, run.exited)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known soundness gap (docs/design.md, 'Where the chain breaks'): the check one step "
-    "further asks the end states for a finite lookahead, not for a finite checked time, so the "
-    "chain of certificates is not inductive; a slow unicycle (turn radius a sixth of the "
-    "workspace) loses it at the basin's edge. Remove this mark when it is made inductive."))
 def test_a_slow_unicycle_keeps_every_certificate():
-    # Measured: 13 of 1 300 runs fail at n = 6 000 (the same starts), 20 of 2 600 at 24 000.
+    # Without cell probes (``cell_radius=0``) 13 of these 1 300 runs failed: the capture basin
+    # is a sliver between the wall and the workspace's edge, thinner than the sample spacing,
+    # and a chain of certificates broke there. With the default probes none does.
     world = sp.World(lower=[0, 0], upper=[1, 1],
                      obstacles=[sp.Box(lower=[0.4, -0.1], upper=[0.6, 0.5])])
     planner = sp.Planner(world, sp.Unicycle(speed=0.5, max_turn_rate=3.0),

@@ -1059,6 +1059,7 @@ class _PlannerOptions(TypedDict, total=False):
     rebuild_growth: float
     nearest_candidates: int | None
     guard_veto: Literal["nearest", "any"]
+    cell_radius: float | None
     min_inputs: int
     max_inputs: int
     disturbance_directions: int
@@ -1257,6 +1258,20 @@ class Planner:
             fell to 7–9 % (3-D) and 14 % (4-D) (BENCHMARKS.md, "The nearest guard's veto").
             Solved by two of Knuth's passes (the basin, then the values inside it), so not
             with ``solver="sweeps"``.
+        cell_radius : float or None, default None
+            With ``"nearest"`` or ``"barycentric"`` (and ``rebuild_growth = 1``), the radius
+            of each sample's cell probes, in dispersion bounds, in ``[0, 1]``: a sample's
+            input must be certified not only from the sample but from the ``2 N`` states this
+            far from it along each axis of the state metric (``N`` the state's dimension), the
+            same input from all of them, so that a sample's time holds for the states around
+            it that queries and closed loops reach. ``0`` turns the probes off. ``None`` picks
+            by the state's dimension: 0.1 for 3-D states, 0 otherwise. Without probes a slow
+            unicycle between a wall and the goal lost 64 of 5 200 certified runs to constant
+            fields (the capture basin was a sliver there, thinner than the sample spacing);
+            with them none, for a kernel 8 % smaller and a solve about 5 times as long. In 2-D
+            and 4-D no certified run has failed without them, and on the 4-D double integrator
+            they cut the kernel from 0.74 to 0.29 of the free states (BENCHMARKS.md, "Cell
+            probes").
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
         max_inputs : int, default 32
@@ -1676,6 +1691,10 @@ class Planner:
     def guard_veto(self) -> Literal["nearest", "any"]:
         """Which guards make a successor unreachable, ``"nearest"`` or ``"any"`` (no effect
         without a guard)."""
+    @property
+    def cell_radius(self) -> float:
+        """The radius of the cell probes in use, in dispersion bounds: the option, or the
+        default for this state's dimension (0.1 in 3-D, 0 otherwise); 0 without probes."""
     @property
     def seed(self) -> int:
         """The seed of every random choice (sampler shift or draws), as given."""

@@ -405,3 +405,85 @@ fn a_snapshot_taken_mid_epoch_reads_and_continues_as_the_last_completed_epoch() 
         assert_eq!(back.sample_times(), whole.sample_times());
     }
 }
+
+/// Squared Euclidean distance (no metric weights, no wrapping: a rough nearest sample).
+fn dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>()
+}
+
+/// A slow unicycle behind a wall (world c of `benches/soundness.py`), with the given settings.
+fn slow_unicycle(settings: PlannerSettings) -> Planner {
+    let world = World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![Region::new_box(vec![0.4, -0.1], vec![0.6, 0.5]).unwrap()], 0.0).unwrap();
+    Planner::new(
+        world,
+        Dynamics::unicycle(0.5, 3.0).unwrap(),
+        Region::new_ball(vec![0.8, 0.8], 0.15).unwrap(),
+        DisturbanceSet::Ball { radius: 0.03, directions: 8 },
+        settings,
+        0,
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_certified_sample_certifies_its_cell_probes_with_no_larger_time() {
+    let mut p = slow_unicycle(PlannerSettings::default());
+    assert_eq!(p.settings().cell_radius, Some(PlannerSettings::default_cell_radius(3)));
+    p.solve(3000, None, &|| false).unwrap();
+    let (t, dim) = (p.sample_times().to_vec(), 3);
+    let zeta = p.params().unwrap().dispersion;
+    let r = p.settings().cell_radius.unwrap() * zeta;
+    let metric = p.problem().metric.clone();
+    let (lower, upper) = (p.problem().lower.clone(), p.problem().upper.clone());
+    let mut probes = Vec::new();
+    let mut owners = Vec::new();
+    for (i, &ti) in t.iter().enumerate().filter(|(_, t)| t.is_finite() && **t > 0.0).step_by(7) {
+        for k in 0..2 * dim {
+            let mut y = p.samples()[i * dim..(i + 1) * dim].to_vec();
+            y[k / 2] += if k % 2 == 0 { -r } else { r } / metric[k / 2];
+            if k / 2 < 2 {
+                y[k / 2] = y[k / 2].clamp(lower[k / 2], upper[k / 2]);
+            }
+            if p.problem().is_free(&y) {
+                probes.extend_from_slice(&y);
+                owners.push(ti);
+            }
+        }
+    }
+    assert!(owners.len() > 500, "{} probes", owners.len());
+    // The sample's robust input is certified from each probe: the probe's own one-step
+    // lookahead (unchecked) is at most the sample's time.
+    let looked = p.bellman_values(&probes).unwrap();
+    for (v, ti) in looked.iter().zip(&owners) {
+        assert!(*v <= ti + 1e-9, "probe {v} above its sample's {ti}");
+    }
+    // Without the probes some certified sample's cell does not keep its time.
+    let mut plain = slow_unicycle(PlannerSettings { cell_radius: Some(0.0), ..Default::default() });
+    plain.solve(3000, None, &|| false).unwrap();
+    // Probes only add branches to a sample's row: no sample outside the plain game's basin
+    // is certified. (Times can fall where the nearest guard's veto drops a guard.)
+    assert!(
+        plain.sample_times().iter().zip(&t).all(|(a, b)| a.is_finite() || b.is_infinite()),
+        "probes only add branches to a sample's row"
+    );
+    let mut owners_plain = Vec::new();
+    let mut probes_plain = Vec::new();
+    let tp = plain.sample_times();
+    for y in probes.chunks_exact(dim) {
+        // The probe's nearest finite sample of the plain planner, by brute force.
+        let near = (0..tp.len())
+            .filter(|&i| tp[i].is_finite() && tp[i] > 0.0)
+            .min_by(|&a, &b| {
+                dist(&plain.samples()[a * dim..(a + 1) * dim], y).total_cmp(&dist(&plain.samples()[b * dim..(b + 1) * dim], y))
+            })
+            .unwrap();
+        probes_plain.extend_from_slice(y);
+        owners_plain.push(tp[near]);
+    }
+    let looked_plain = plain.bellman_values(&probes_plain).unwrap();
+    let broken = looked_plain.iter().zip(&owners_plain).filter(|(v, t)| **v > **t + 1e-9).count();
+    assert!(broken > 0, "without probes every probe kept its nearest sample's time");
+    // A saved planner with probes passes the loading check on its rows and restores exactly.
+    let q = Planner::from_bytes(&p.to_bytes()).unwrap();
+    assert_eq!(q.time_to_goal(&probes).unwrap(), p.time_to_goal(&probes).unwrap());
+}

@@ -10,11 +10,11 @@ use rayon::prelude::*;
 
 use super::graph::{EpochContext, Graph};
 use super::interpolation::Stencils;
-use super::params::{EpochParams, PlannerSettings, SolverKind};
+use super::params::{EpochParams, PlannerSettings};
 use super::patch::Patcher;
 use super::report::{EpochStats, Status};
 use super::sampling::{dispersion_bound, Sampler};
-use super::solve::{residual_range, Counted, Knuth, Solver, Sweeps};
+use super::solve::{residual_range, Solver};
 use super::spatial::SpatialIndex;
 use super::successor::SampleSet;
 use super::Planner;
@@ -318,16 +318,7 @@ impl Planner {
                         Stage::Building(g) => g,
                         _ => unreachable!("stage is Building"),
                     };
-                    let solver = match self.settings.solver_used() {
-                        kind if graph.veto_nearest => Solver::Vetoed(
-                            Box::new(Knuth::with_rule(&graph, Counted::First)),
-                            None,
-                            (kind == SolverKind::Sweeps).then_some(self.settings.max_sweeps),
-                        ),
-                        SolverKind::Knuth => Solver::Knuth(Box::new(Knuth::new(&graph))),
-                        _ if graph.needs_descent() => Solver::Bounded(Box::new(Knuth::new(&graph)), None, self.settings.max_sweeps),
-                        _ => Solver::Sweeps(Sweeps::new(&graph, self.settings.max_sweeps)),
-                    };
+                    let solver = Solver::for_graph(&self.settings, &graph);
                     work.stage = Stage::Solving(graph, solver);
                 }
             }
@@ -338,7 +329,15 @@ impl Planner {
                         Stage::Solving(g, s) => (g, s),
                         _ => unreachable!("stage is Solving"),
                     };
-                    work.stage = Stage::Verifying(graph, solver);
+                    let ctx = work.epoch.as_ref().expect("prepared").context(&self.problem, &self.settings, &self.store);
+                    work.stage = if ctx.cell_probes() > 0 && graph.probed.is_empty() {
+                        // The first pass found the inputs worth probing: the second builds
+                        // their rows with the cell probes and solves again.
+                        let probed = graph.inputs_to_probe(solver.values());
+                        Stage::Building(Box::new(Graph::with_probes(&ctx, graph.goal.clone(), probed)))
+                    } else {
+                        Stage::Verifying(graph, solver)
+                    };
                 }
             }
             Stage::Verifying(graph, solver) => {

@@ -48,6 +48,10 @@ pub struct Graph {
     pub basin: Vec<bool>,
     /// Weights parallel to `candidates` when interpolating (0 for hits).
     pub weights: Vec<f64>,
+    /// With cell probes ([`PlannerSettings::cell_radius`]), which inputs of which nodes are
+    /// probed (`node · groups + input`): the others' rows are dead. Empty for a graph without
+    /// probes (the first pass, which finds the inputs worth probing).
+    pub probed: Vec<bool>,
     /// When epochs patch (nearest rule, `rebuild_growth > 1`), one bit per branch (64 to a
     /// word): the branch's nearest sample is hidden by a wall (its candidate is a farther
     /// visible sample, or it has none). What patching needs to tell such branches from the ones
@@ -151,12 +155,121 @@ impl EpochContext<'_> {
         scratch.paths = paths;
     }
 
+    /// Probe points of a sample's cell ([`PlannerSettings::cell_radius`]).
+    pub fn cell_probes(&self) -> usize {
+        self.settings.cell_probes(self.problem.state_dim())
+    }
+
+    /// Writes probe `k` of the cell of `x` to `out`: `x` moved by the cell radius (in the state
+    /// metric) along axis `k / 2`, down for even `k`, up for odd, and wrapped.
+    pub fn probe_point(&self, x: &[f64], k: usize, out: &mut Vec<f64>) {
+        let r = self.settings.cell_radius.unwrap_or(0.0) * self.params.dispersion;
+        let axis = k / 2;
+        let sign = if k % 2 == 0 { -1.0 } else { 1.0 };
+        out.clear();
+        out.extend_from_slice(x);
+        out[axis] += sign * r / self.problem.metric[axis];
+        // The cell holds no states beyond the state box's bounds (a speed limit, the
+        // workspace's edge): the probe stays inside.
+        if self.problem.periodic[axis].is_none() {
+            out[axis] = out[axis].clamp(self.problem.lower[axis], self.problem.upper[axis]);
+        }
+        self.problem.wrap(out);
+    }
+
+    /// The branches of a sample's row: those of [`EpochContext::for_each_branch`] at `x`, then
+    /// for each input those of the same input from each cell probe (disturbance indices
+    /// `k · nd + d` for probe `k − 1`), inputs outermost. A probe outside the free states makes
+    /// its branches dead; a probe in the goal makes them goal hits at no cost.
+    ///
+    /// With `probed`, only the inputs it marks are computed, the others' branches are dead.
+    pub fn for_each_probed_branch(
+        &self,
+        x: &[f64],
+        probed: Option<&[bool]>,
+        scratch: &mut Scratch,
+        disturbances: &mut Vec<f64>,
+        mut f: impl FnMut(usize, usize, Outcome, &[u32], &[f64], bool),
+    ) {
+        let probes = self.cell_probes();
+        if probes == 0 {
+            return self.for_each_branch(x, scratch, disturbances, f);
+        }
+        let p = self.problem.dynamics.disturbance_dim();
+        let pd = self.problem.position_dim();
+        let nd = self.problem.disturbance.count(p);
+        let mut points = std::mem::take(&mut scratch.probes);
+        points.clear();
+        points.extend_from_slice(x);
+        let mut y = Vec::with_capacity(x.len());
+        for k in 0..probes {
+            self.probe_point(x, k, &mut y);
+            points.extend_from_slice(&y);
+        }
+        let n = x.len();
+        let kinds: Vec<u8> = points
+            .chunks_exact(n)
+            .enumerate()
+            .map(|(k, y)| match k {
+                0 => 0,
+                _ if !self.problem.is_free(y) => 1,
+                _ if self.settings.is_goal_state(self.problem, y, self.params.goal_dilation) => 2,
+                _ => 0,
+            })
+            .collect();
+        let mut extremes = std::mem::take(&mut scratch.probe_extremes);
+        extremes.clear();
+        let mut radii = Vec::with_capacity(probes + 1);
+        for y in points.chunks_exact(n) {
+            self.problem.disturbance.extreme_points(&y[..pd], p, disturbances);
+            extremes.extend_from_slice(disturbances);
+            radii.push(self.problem.world.clearance(&y[..pd]));
+        }
+        let per = nd * p;
+        for u in 0..self.input_count() {
+            // Once a branch of the input is dead the input is worth ∞ whatever its other
+            // branches lead to: the probes left are not computed (their branches are dead).
+            let mut dead = probed.is_some_and(|m| !m[u]);
+            for (k, y) in points.chunks_exact(n).enumerate() {
+                match kinds[k] {
+                    _ if dead => {
+                        for d in 0..nd {
+                            f(u, k * nd + d, Outcome::Dead, &[], &[], false);
+                        }
+                    }
+                    1 | 2 => {
+                        let o = if kinds[k] == 1 { Outcome::Dead } else { Outcome::Hit(0.0) };
+                        dead = kinds[k] == 1;
+                        for d in 0..nd {
+                            f(u, k * nd + d, o, &[], &[], false);
+                        }
+                    }
+                    _ => {
+                        let mut emitted = 0;
+                        self.input_branches(y, u, radii[k], scratch, &extremes[k * per..(k + 1) * per], |d, o, c, w, h, _| {
+                            dead |= o == Outcome::Dead;
+                            f(u, k * nd + d, o, c, w, h);
+                            emitted = d + 1;
+                            !dead
+                        });
+                        for d in emitted..nd {
+                            f(u, k * nd + d, Outcome::Dead, &[], &[], false);
+                        }
+                    }
+                }
+            }
+        }
+        scratch.probes = points;
+        scratch.probe_extremes = extremes;
+    }
+
     fn node_rows(
         &self,
         x: &[f64],
         groups: usize,
         per_group: usize,
         disturbance_first: bool,
+        probed: Option<&[bool]>,
         scratch: &mut Scratch,
         dist: &mut Vec<f64>,
     ) -> NodeRows {
@@ -166,7 +279,7 @@ impl EpochContext<'_> {
         let track_hidden = self.settings.patches();
         if !disturbance_first {
             // One branch per (u, d), visited in branch order: append directly.
-            self.for_each_branch(x, scratch, dist, |_, _, o, cands, w, hidden| {
+            let mut visit = |_, _, o, cands: &[u32], w: &[f64], hidden| {
                 let before = rows.candidates.len();
                 if hidden && track_hidden {
                     rows.hidden.push(rows.lens.len() as u32);
@@ -188,7 +301,11 @@ impl EpochContext<'_> {
                     }
                 }
                 rows.lens.push((rows.candidates.len() - before) as u32);
-            });
+            };
+            match probed {
+                Some(mask) => self.for_each_probed_branch(x, Some(mask), scratch, dist, &mut visit),
+                None => self.for_each_branch(x, scratch, dist, &mut visit),
+            }
             return rows;
         }
         // The paper's order: one branch per d, the union over inputs of their candidates.
@@ -235,7 +352,38 @@ impl Graph {
             basin: Vec::new(),
             weights: Vec::new(),
             hidden: Vec::new(),
+            probed: Vec::new(),
         }
+    }
+
+    /// The graph of the second pass of cell probes: the same nodes, each input's row holding
+    /// its branches from the cell probes too, built only for the inputs `probed`
+    /// ([`Graph::inputs_to_probe`] of the first pass).
+    pub fn with_probes(ctx: &EpochContext, goal: Vec<bool>, probed: Vec<bool>) -> Self {
+        let mut g = Graph::new(ctx, goal);
+        g.per_group *= 1 + ctx.cell_probes();
+        g.probed = probed;
+        g
+    }
+
+    /// The inputs worth probing after the first pass solved this graph to `t`: those whose row
+    /// is finite (a sample outside the first pass's capture basin has none). Probes only add
+    /// branches to a row, so under the same values a row worth ∞ stays so; the second pass's
+    /// values can differ (with the nearest guard's veto a guard that leaves the smaller basin
+    /// leaves the max too), so an input skipped here is dead where a full build might find
+    /// it finite: conservative, never the other way.
+    pub fn inputs_to_probe(&self, t: &[f64]) -> Vec<bool> {
+        (0..self.len() * self.groups)
+            .into_par_iter()
+            .map(|k| {
+                let i = k / self.groups;
+                if self.goal[i] || !t[i].is_finite() {
+                    return false;
+                }
+                let base = k * self.per_group;
+                (base..base + self.per_group).all(|b| self.branch_value(b, t).is_finite())
+            })
+            .collect()
     }
 
     /// Nodes whose rows are built.
@@ -268,15 +416,17 @@ impl Graph {
         let n = ctx.problem.state_dim();
         let (groups, per_group, df) = (self.groups, self.per_group, self.disturbance_first);
         let goal = &self.goal;
+        let probed = &self.probed;
         let rows: Vec<NodeRows> = (start..end)
             .into_par_iter()
             .map_init(
                 || (Scratch::default(), Vec::new()),
                 |(scratch, dist), i| {
-                    if goal[i] {
+                    if goal[i] || (!probed.is_empty() && !probed[i * groups..(i + 1) * groups].contains(&true)) {
                         NodeRows { lens: vec![0; groups * per_group], ..Default::default() }
                     } else {
-                        ctx.node_rows(&ctx.samples.states[i * n..(i + 1) * n], groups, per_group, df, scratch, dist)
+                        let mask = if probed.is_empty() { None } else { Some(&probed[i * groups..(i + 1) * groups]) };
+                        ctx.node_rows(&ctx.samples.states[i * n..(i + 1) * n], groups, per_group, df, mask, scratch, dist)
                     }
                 },
             )

@@ -201,6 +201,20 @@ pub struct PlannerSettings {
     /// values stay an upper bound away from the basin's edge (BENCHMARKS.md, "The nearest
     /// guard's veto").
     pub guard_veto: GuardVeto,
+    /// Radius of a sample's cell probes, in dispersion bounds (nearest and barycentric rules).
+    /// A sample's input must be certified not only from the sample but from the `2 N` points
+    /// this far from it along each axis of the state metric (`N` the state's dimension), the
+    /// same input from all of them; 0 turns the probes off. `None` (the default) picks by the
+    /// state's dimension when the problem is built
+    /// ([`PlannerSettings::default_cell_radius`]).
+    /// Why: a sample's value stands for the states near it, which queries and closed loops
+    /// visit; where the capture basin is a sliver thinner than the sample spacing (a slow
+    /// unicycle between a wall and an obstacle), a sample's value can be finite while the
+    /// states around it certify nothing, and the chain of certificates breaks there (64 of
+    /// 5 200 certified runs failed against constant fields). With the probes a sample's value
+    /// holds for the ball they span, so the planner steers clear of such slivers (BENCHMARKS.md,
+    /// "Cell probes").
+    pub cell_radius: Option<f64>,
     /// Fewest inputs in `U_n` (default 8).
     pub min_inputs: usize,
     /// Most inputs in `U_n` (default 32); `U_n` grows as `4 ln n`, in powers of two, between.
@@ -228,6 +242,7 @@ impl Default for PlannerSettings {
             rebuild_growth: 1.0,
             nearest_candidates: None,
             guard_veto: GuardVeto::Nearest,
+            cell_radius: None,
             min_inputs: 8,
             max_inputs: 32,
             disturbance_directions: 8,
@@ -255,7 +270,7 @@ pub enum OptionValue {
 }
 
 /// The names [`PlannerSettings::set`] accepts.
-pub const OPTION_NAMES: [&str; 15] = [
+pub const OPTION_NAMES: [&str; 16] = [
     "scheme",
     "solver",
     "sampler",
@@ -265,6 +280,7 @@ pub const OPTION_NAMES: [&str; 15] = [
     "rebuild_growth",
     "nearest_candidates",
     "guard_veto",
+    "cell_radius",
     "min_inputs",
     "max_inputs",
     "disturbance_directions",
@@ -330,6 +346,12 @@ impl PlannerSettings {
                 }
             }
             "guard_veto" => self.guard_veto = GuardVeto::parse(value.text(name)?)?,
+            "cell_radius" => {
+                self.cell_radius = match value {
+                    OptionValue::Absent => None,
+                    v => Some(v.real(name)?),
+                }
+            }
             "min_inputs" => self.min_inputs = value.count(name)?,
             "max_inputs" => self.max_inputs = value.count(name)?,
             "disturbance_directions" => self.disturbance_directions = value.count(name)?,
@@ -347,6 +369,9 @@ impl PlannerSettings {
     pub fn resolved(mut self, state_dim: usize) -> Self {
         if self.nearest_candidates.is_none() && self.scheme == Scheme::Nearest && self.rebuild_growth == 1.0 {
             self.nearest_candidates = Some(PlannerSettings::default_nearest_candidates(state_dim));
+        }
+        if self.cell_radius.is_none() {
+            self.cell_radius = Some(if self.has_cells() { PlannerSettings::default_cell_radius(state_dim) } else { 0.0 });
         }
         self
     }
@@ -413,6 +438,17 @@ impl PlannerSettings {
                 ));
             }
         }
+        if let Some(r) = self.cell_radius {
+            if !(r.is_finite() && (0.0..=1.0).contains(&r)) {
+                return Err(Error::invalid("cell_radius", format!("must be in [0, 1] (dispersion bounds), got {r}")));
+            }
+            if r > 0.0 && !self.has_cells() {
+                return Err(Error::invalid(
+                    "cell_radius",
+                    "probes the cells of the 'nearest' and 'barycentric' rules without patching (rebuild_growth = 1) only",
+                ));
+            }
+        }
         if self.min_inputs < 2 || self.max_inputs < self.min_inputs || self.max_inputs > 4096 {
             return Err(Error::invalid(
                 "min_inputs/max_inputs",
@@ -475,6 +511,37 @@ impl PlannerSettings {
         match state_dim {
             0..=2 => 1,
             _ => 2,
+        }
+    }
+
+    /// The cell probes' radius when `cell_radius` is not given: 0.1 for 3-D states, 0 (no
+    /// probes) otherwise. Measured on the slow unicycle of `benches/soundness.py` (world c,
+    /// 12 000 samples, 5 200 certified runs against the adversary suite): failures 64 → 0 and
+    /// times exceeded 83 → 30 for a kernel 3 % smaller; on the other 3-D cases of that bench no
+    /// failure either, kernels 5–19 % smaller. A larger radius costs more (0.25: kernels 15–56 %
+    /// smaller, the B2 unicycle's error against hj-reachability 0.0155 → 0.049 s) for times that
+    /// are no longer exceeded. In 2-D no certified run has failed without probes; the 4-D double
+    /// integrator has not failed either, and probes at 0.1 cut its kernel from 0.74 to 0.29
+    /// (BENCHMARKS.md, "Cell probes").
+    pub fn default_cell_radius(state_dim: usize) -> f64 {
+        match state_dim {
+            3 => 0.15,
+            _ => 0.0,
+        }
+    }
+
+    /// Whether the rule's samples stand for cells that can be probed (the nearest and
+    /// barycentric rules, in the controller's order, without patching).
+    pub fn has_cells(&self) -> bool {
+        matches!(self.scheme, Scheme::Nearest | Scheme::Barycentric) && self.rebuild_growth == 1.0
+    }
+
+    /// Probe points per sample: `2 N` with a positive cell radius, else none.
+    pub fn cell_probes(&self, state_dim: usize) -> usize {
+        if self.cell_radius.unwrap_or(0.0) > 0.0 {
+            2 * state_dim
+        } else {
+            0
         }
     }
 

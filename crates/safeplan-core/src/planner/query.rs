@@ -184,12 +184,28 @@ impl Planner {
     /// One-step lookahead at `x`: the value and the index of the robust input; the inputs in
     /// the order of the robust key ([`ranked_inputs`]) and each input's worst branch value are
     /// written to `rank`.
-    fn lookahead(&self, sol: &Solution, x: &[f64], scratch: &mut Scratch, dist: &mut Vec<f64>, rank: &mut Ranking) -> (f64, usize) {
+    ///
+    /// With `cells`, the lookahead of a sample's row in the graph: each input's branches from
+    /// the cell probes too ([`EpochContext::for_each_probed_branch`]).
+    fn lookahead(
+        &self,
+        sol: &Solution,
+        x: &[f64],
+        scratch: &mut Scratch,
+        dist: &mut Vec<f64>,
+        rank: &mut Ranking,
+        cells: bool,
+    ) -> (f64, usize) {
         let ctx = sol.epoch.context(&self.problem, &self.settings, &self.store);
         let nu = ctx.input_count();
-        let nd = self.problem.disturbance.count(self.problem.dynamics.disturbance_dim());
+        let nd = self.problem.disturbance.count(self.problem.dynamics.disturbance_dim()) * if cells { 1 + ctx.cell_probes() } else { 1 };
         let mut q = vec![f64::INFINITY; nu * nd];
-        ctx.for_each_branch(x, scratch, dist, |u, d, o, cands, weights, _| q[u * nd + d] = self.branch_value(sol, o, cands, weights));
+        let value = |u: usize, d: usize, o, cands: &[u32], weights: &[f64], _| q[u * nd + d] = self.branch_value(sol, o, cands, weights);
+        if cells {
+            ctx.for_each_probed_branch(x, None, scratch, dist, value);
+        } else {
+            ctx.for_each_branch(x, scratch, dist, value);
+        }
         ranked_inputs(&q, nd, rank);
         let best = rank.order[0];
         let value = if !self.problem.is_free(x) {
@@ -217,7 +233,7 @@ impl Planner {
     /// run into an obstacle. The paper's order (`max_d min_u`) names no input to check.
     fn checked_lookahead(&self, sol: &Solution, x: &[f64], s: &mut QueryScratch) -> (f64, usize) {
         let QueryScratch { scratch, dist, rank, check, ends, .. } = s;
-        let (value, best) = self.lookahead(sol, x, scratch, dist, rank);
+        let (value, best) = self.lookahead(sol, x, scratch, dist, rank, false);
         if !value.is_finite() || value == 0.0 || self.settings.scheme.disturbance_first() {
             return (value, best);
         }
@@ -328,7 +344,18 @@ impl Planner {
     /// # Errors
     /// As [`Planner::time_to_goal`].
     pub fn bellman_values(&self, states: &[f64]) -> Result<Vec<f64>> {
-        self.batch(states, |sol, x, s| self.lookahead(sol, x, &mut s.scratch, &mut s.dist, &mut s.rank).0)
+        self.batch(states, |sol, x, s| self.lookahead(sol, x, &mut s.scratch, &mut s.dist, &mut s.rank, false).0)
+    }
+
+    /// The Bellman step of the graph's rows at `states` (samples, or states treated as
+    /// samples): [`Planner::bellman_values`] with each input's branches from the cell probes
+    /// too ([`PlannerSettings::cell_radius`](super::params::PlannerSettings::cell_radius)), what
+    /// the stored sample times satisfy.
+    ///
+    /// # Errors
+    /// As [`Planner::time_to_goal`].
+    pub fn sample_bellman_values(&self, states: &[f64]) -> Result<Vec<f64>> {
+        self.batch(states, |sol, x, s| self.lookahead(sol, x, &mut s.scratch, &mut s.dist, &mut s.rank, true).0)
     }
 
     /// The robust feedback at `states`, row-major `m × control_dim`.
@@ -386,6 +413,14 @@ impl Planner {
             .collect();
         let mut graph = Graph::new(&ctx, goal);
         graph.build_more(&ctx, n)?;
+        if ctx.cell_probes() > 0 {
+            // The second pass of the cell probes, as the epoch built it.
+            let mut solver = super::solve::Solver::for_graph(&self.settings, &graph);
+            solver.work(&mut graph, std::time::Instant::now() + std::time::Duration::from_secs(86_400 * 365));
+            let probed = graph.inputs_to_probe(solver.values());
+            graph = Graph::with_probes(&ctx, graph.goal.clone(), probed);
+            graph.build_more(&ctx, n)?;
+        }
         graph.basin.clone_from(&sol.basin);
         Ok(graph)
     }

@@ -18,8 +18,9 @@ use crate::problem::Problem;
 /// (`GridBoxField::ball`); the problem keeps the disturbance's norm and the stopping bounds of
 /// `Problem::cannot_stop`. Version 7: the solution keeps the nearest rule's capture basin
 /// (`GuardVeto::Nearest`) and the settings its `guard_veto`. Version 8: the problem keeps the
-/// goal's bounds on the coordinates beyond the position (`Problem::goal_box`).
-const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x08";
+/// goal's bounds on the coordinates beyond the position (`Problem::goal_box`). Version 9: the
+/// settings keep the cell probes' radius (`PlannerSettings::cell_radius`).
+const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x09";
 
 /// Samples at which a loaded solution's stored times are checked against the one-step lookahead
 /// (all of them up to this many, else this many spread evenly over the set).
@@ -120,9 +121,15 @@ impl Planner {
         Ok(p)
     }
 
-    /// Whether the loaded solution's times agree with the one-step lookahead on them (the
+    /// Whether the loaded solution's times are no lower than the one-step lookahead on them (the
     /// Bellman equation the solve left them in, up to its residual) at up to
     /// [`CHECKED_SAMPLES`] samples.
+    ///
+    /// Why one-sided: times with `T ≥ B(T)` are upper bounds of the game's (follow the
+    /// minimising inputs: each step costs at least `κ > 0` of `T` and ends in the goal), so a
+    /// forged time below the lookahead is what makes a certificate false. Times above it are
+    /// conservative, and the cell probes' second pass leaves some there: it skips the probes of
+    /// the inputs the first pass found worth ∞.
     fn check_solution(&self) -> Result<()> {
         let Some(sol) = &self.solution else { return Ok(()) };
         let dim = self.problem.state_dim();
@@ -130,13 +137,13 @@ impl Planner {
         let rows: Vec<usize> =
             if n <= CHECKED_SAMPLES { (0..n).collect() } else { (0..CHECKED_SAMPLES).map(|j| j * n / CHECKED_SAMPLES).collect() };
         let states: Vec<f64> = rows.iter().flat_map(|&i| self.store[i * dim..(i + 1) * dim].iter().copied()).collect();
-        let looked = self.bellman_values(&states)?;
+        let looked = self.sample_bellman_values(&states)?;
         for (&i, &t) in rows.iter().zip(&looked) {
             let v = sol.values[i];
-            let agrees = if v.is_infinite() || t.is_infinite() { v == t } else { (t - v).abs() <= sol.residual + 1e-9 * (1.0 + v) };
+            let agrees = v.is_infinite() || (t.is_finite() && v >= t - sol.residual - 1e-9 * (1.0 + t));
             if !agrees {
                 return Err(Error::Corrupt(format!(
-                    "inconsistent planner: the stored time to goal of sample {i} ({v}) is not the one-step lookahead on the stored times ({t})"
+                    "inconsistent planner: the stored time to goal of sample {i} ({v}) is below the one-step lookahead on the stored times ({t})"
                 )));
             }
         }

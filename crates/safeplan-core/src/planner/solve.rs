@@ -9,6 +9,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::graph::{Graph, HIT};
+use super::params::{PlannerSettings, SolverKind};
 
 /// Nodes per parallel chunk of a sweep.
 const SWEEP_CHUNK: usize = 16_384;
@@ -52,6 +53,21 @@ pub enum Solver {
 }
 
 impl Solver {
+    /// The solver the settings choose for `graph`: the two passes of the rule vetoed by the
+    /// nearest guard, Knuth's pass, Knuth's upper bound then sweeps (interpolation), or sweeps.
+    pub fn for_graph(settings: &PlannerSettings, graph: &Graph) -> Solver {
+        match settings.solver_used() {
+            kind if graph.veto_nearest => Solver::Vetoed(
+                Box::new(Knuth::with_rule(graph, Counted::First)),
+                None,
+                (kind == SolverKind::Sweeps).then_some(settings.max_sweeps),
+            ),
+            SolverKind::Knuth => Solver::Knuth(Box::new(Knuth::new(graph))),
+            _ if graph.needs_descent() => Solver::Bounded(Box::new(Knuth::new(graph)), None, settings.max_sweeps),
+            _ => Solver::Sweeps(Sweeps::new(graph, settings.max_sweeps)),
+        }
+    }
+
     /// Works until done or past `deadline`; returns whether the fixed point is reached.
     pub fn work(&mut self, graph: &mut Graph, deadline: Instant) -> bool {
         match self {

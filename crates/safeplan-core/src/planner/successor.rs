@@ -59,6 +59,10 @@ pub struct Scratch {
     hull: Vec<f64>,
     /// The motions of one input under every disturbance: `nd × substeps` states.
     pub paths: Vec<f64>,
+    /// A sample and its cell probes, row-major.
+    pub(crate) probes: Vec<f64>,
+    /// The disturbance set's extreme points at each of them.
+    pub(crate) probe_extremes: Vec<f64>,
 }
 
 /// Whether the motion from `x` under input `u` stays free for *every* disturbance of the
