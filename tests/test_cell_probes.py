@@ -24,9 +24,9 @@ def slow_unicycle(**options):
 def test_the_default_radius_follows_the_state_dimension():
     world, goal = wall_world()
     assert slow_unicycle().cell_radius == 0.15
-    assert sp.Planner(world, sp.SingleIntegrator(dim=2), goal, disturbance_bound=0.1).cell_radius == 0
-    di = sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=0.6)
-    assert sp.Planner(world, di, goal, disturbance_bound=0.1).cell_radius == 0
+    for dynamics in (sp.SingleIntegrator(dim=2),
+                     sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=0.6)):
+        assert sp.Planner(world, dynamics, goal, disturbance_bound=0.1).cell_radius == 0
     assert slow_unicycle(scheme="igame").cell_radius == 0
     assert slow_unicycle(cell_radius=0.3).cell_radius == 0.3
     assert slow_unicycle(cell_radius=None).cell_radius == 0.15

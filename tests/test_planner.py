@@ -933,8 +933,9 @@ def test_higher_dimensional_dynamics(dynamics, in_goal, start, speed_limit, cont
     t = planner.sample_times
     finite = np.isfinite(t) & (t > 0)
     # Measured 0.17 (unicycle) and 0.19 (double integrator); the unicycle's default guard of 3
-    # (the nearest rule's default for 3-D states) leaves 0.0997 at these 3000 samples.
-    assert finite.mean() > 0.08
+    # (the nearest rule's default for 3-D states) left 0.0997 at these 3000 samples, and its
+    # cell probes (the 3-D default) leave 0.051.
+    assert finite.mean() > 0.04
     dist = np.linalg.norm(planner.samples[finite, :2] - CENTER, axis=1) - RADIUS
     assert (t[finite] * speed_limit >= dist).all()
     if isinstance(dynamics, sp.Unicycle):

@@ -801,10 +801,10 @@ impl PyPlanner {
     /// the claim converges with the samples; flown times can exceed ``T`` by some percent. The
     /// measured evidence (certified starts flown
     /// against constant, switching, obstacle-seeking and gradient adversaries; accuracy against
-    /// grid solvers) is in the README's "What a certificate means" and BENCHMARKS.md. Known
-    /// failure: for a slower, more agile unicycle (speed 0.5, turn rate 3) up to about 1 % of
-    /// the runs from certified starts fail at the basin's edge; check a new system against
-    /// :func:`adversaries` with :func:`monte_carlo` before relying on it.
+    /// grid solvers) is in the README's "What a certificate means" and BENCHMARKS.md. Cell
+    /// probes (``cell_radius``, on by default for 3-D states) removed the one failure found,
+    /// a slower unicycle at the basin's edge; check a new system against :func:`adversaries`
+    /// with :func:`monte_carlo` before relying on it.
     fn time_to_goal<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let (v, single) = self.evaluate(py, states, |p, s| p.time_to_goal(s))?;
         scalar_or_array(py, v, single)
