@@ -48,6 +48,12 @@ pub struct Graph {
     pub basin: Vec<bool>,
     /// Weights parallel to `candidates` when interpolating (0 for hits).
     pub weights: Vec<f64>,
+    /// With cell probes, the length of a branch's segments: a branch `(x, u, d)` holds the
+    /// motions under `d` from the sample and from each probe, one segment of exactly this many
+    /// candidates each (a motion's guards, the nearest first, padded with it), and is worth the
+    /// largest of its segments' values (each vetoed by its own nearest). 0: a branch is one
+    /// motion.
+    pub segment: usize,
     /// With cell probes ([`PlannerSettings::cell_radius`]), which inputs of which nodes are
     /// probed (`node · groups + input`): the others' rows are dead. Empty for a graph without
     /// probes (the first pass, which finds the inputs worth probing).
@@ -263,6 +269,42 @@ impl EpochContext<'_> {
         scratch.probe_extremes = extremes;
     }
 
+    /// The rows of a probed node (see [`Graph::with_probes`]): per input and disturbance, the
+    /// motions from the sample and its probes merged into one branch of segments.
+    fn merged_rows(&self, x: &[f64], probed: &[bool], scratch: &mut Scratch, dist: &mut Vec<f64>, rows: &mut NodeRows) {
+        let nd = self.problem.disturbance.count(self.problem.dynamics.disturbance_dim());
+        let seg = self.settings.guard().max(1);
+        let nu = self.input_count();
+        // Per branch: dead, latest hit, and its segments (appended in the order of the probes).
+        let mut dead = vec![false; nu * nd];
+        let mut hit = vec![f64::NEG_INFINITY; nu * nd];
+        let mut segments: Vec<Vec<u32>> = vec![Vec::new(); nu * nd];
+        self.for_each_probed_branch(x, Some(probed), scratch, dist, |u, b, o, cands, _, _| {
+            let at = u * nd + b % nd;
+            match o {
+                Outcome::Dead => dead[at] = true,
+                Outcome::Hit(c) => hit[at] = hit[at].max(c),
+                Outcome::Candidates => {
+                    let list = &mut segments[at];
+                    list.extend(cands.iter().take(seg).copied());
+                    list.extend(std::iter::repeat_n(cands[0], seg.saturating_sub(cands.len())));
+                }
+            }
+        });
+        for at in 0..nu * nd {
+            let before = rows.candidates.len();
+            if !dead[at] {
+                if !segments[at].is_empty() {
+                    rows.candidates.extend_from_slice(&segments[at]);
+                } else if hit[at].is_finite() {
+                    rows.candidates.push(HIT | rows.hits.len() as u32);
+                    rows.hits.push(hit[at]);
+                }
+            }
+            rows.lens.push((rows.candidates.len() - before) as u32);
+        }
+    }
+
     fn node_rows(
         &self,
         x: &[f64],
@@ -303,7 +345,7 @@ impl EpochContext<'_> {
                 rows.lens.push((rows.candidates.len() - before) as u32);
             };
             match probed {
-                Some(mask) => self.for_each_probed_branch(x, Some(mask), scratch, dist, &mut visit),
+                Some(mask) => self.merged_rows(x, mask, scratch, dist, &mut rows),
                 None => self.for_each_branch(x, scratch, dist, &mut visit),
             }
             return rows;
@@ -353,16 +395,25 @@ impl Graph {
             weights: Vec::new(),
             hidden: Vec::new(),
             probed: Vec::new(),
+            segment: 0,
         }
     }
 
     /// The graph of the second pass of cell probes: the same nodes, each input's row holding
     /// its branches from the cell probes too, built only for the inputs `probed`
     /// ([`Graph::inputs_to_probe`] of the first pass).
+    ///
+    /// Each branch merges the motions under one disturbance from the sample and its probes
+    /// ([`Graph::segment`]), so the graph has as many branches as the first pass's: a branch
+    /// is dead if any of its motions is, a goal hit (at the latest of their times) if all of
+    /// them hit, and otherwise the max over the segments of the others (a hit costs at most
+    /// `κ`, below any sampled successor's `κ + T`). The max needs the guarded rule's reading,
+    /// even with one guard.
     pub fn with_probes(ctx: &EpochContext, goal: Vec<bool>, probed: Vec<bool>) -> Self {
         let mut g = Graph::new(ctx, goal);
-        g.per_group *= 1 + ctx.cell_probes();
         g.probed = probed;
+        g.segment = ctx.settings.guard().max(1);
+        g.guarded = true;
         g
     }
 
@@ -468,7 +519,7 @@ impl Graph {
                 None => f64::INFINITY,
                 // A branch is one motion: a hit, or sampled candidates only.
                 Some(&c) if c & HIT != 0 => self.hits[(c & !HIT) as usize],
-                Some(_) if self.veto_nearest => vetoed_value(self.kappa, &self.candidates[s..e], t, &self.basin),
+                Some(_) if self.veto_nearest => vetoed_value(self.kappa, &self.candidates[s..e], t, &self.basin, self.segment),
                 Some(_) => guarded_value(self.kappa, self.candidates[s..e].iter().map(|&y| t[y as usize])),
             };
         }
@@ -632,15 +683,15 @@ pub(crate) fn set_bit(words: &mut [u64], b: usize, on: bool) {
 /// The guarded rule vetoed by the nearest guard alone: ∞ if the first guard (the nearest
 /// visible sample) is outside the nearest rule's capture basin, else `κ` plus the largest value
 /// of the guards inside it (∞ if one of them is: the max over them is a superior function, so
-/// Knuth's pass solves it).
+/// Knuth's pass solves it). With `segment > 0` the guards are segments of that many, each with
+/// its own nearest first ([`Graph::segment`]): any of them outside the basin vetoes.
 #[inline]
-pub fn vetoed_value(kappa: f64, guards: &[u32], t: &[f64], basin: &[bool]) -> f64 {
-    match guards.first() {
-        Some(&first) if basin[first as usize] => {
-            kappa + guards.iter().filter(|&&y| basin[y as usize]).map(|&y| t[y as usize]).fold(f64::NEG_INFINITY, f64::max)
-        }
-        _ => f64::INFINITY,
+pub fn vetoed_value(kappa: f64, guards: &[u32], t: &[f64], basin: &[bool], segment: usize) -> f64 {
+    let step = if segment == 0 { guards.len().max(1) } else { segment };
+    if guards.is_empty() || guards.iter().step_by(step).any(|&first| !basin[first as usize]) {
+        return f64::INFINITY;
     }
+    kappa + guards.iter().filter(|&&y| basin[y as usize]).map(|&y| t[y as usize]).fold(f64::NEG_INFINITY, f64::max)
 }
 
 #[cfg(test)]
@@ -651,11 +702,11 @@ mod tests {
     fn only_the_nearest_guard_vetoes_and_guards_outside_the_basin_are_ignored() {
         let t = [0.5, 0.9, f64::INFINITY, 0.7];
         let basin = [true, true, false, true];
-        assert_eq!(vetoed_value(0.1, &[0, 2, 3], &t, &basin), 0.1 + 0.7);
-        assert_eq!(vetoed_value(0.1, &[2, 0, 1], &t, &basin), f64::INFINITY);
+        assert_eq!(vetoed_value(0.1, &[0, 2, 3], &t, &basin, 0), 0.1 + 0.7);
+        assert_eq!(vetoed_value(0.1, &[2, 0, 1], &t, &basin, 0), f64::INFINITY);
         // A guard inside the basin whose value is unknown (∞) keeps the branch unresolved.
         let t = [0.5, f64::INFINITY, f64::INFINITY, 0.7];
-        assert_eq!(vetoed_value(0.1, &[0, 1], &t, &basin), f64::INFINITY);
+        assert_eq!(vetoed_value(0.1, &[0, 1], &t, &basin, 0), f64::INFINITY);
     }
 
     #[test]

@@ -201,7 +201,7 @@ pub struct PlannerSettings {
     /// values stay an upper bound away from the basin's edge (BENCHMARKS.md, "The nearest
     /// guard's veto").
     pub guard_veto: GuardVeto,
-    /// Radius of a sample's cell probes, in dispersion bounds (nearest and barycentric rules).
+    /// Radius of a sample's cell probes, in dispersion bounds (nearest rule).
     /// A sample's input must be certified not only from the sample but from the `2 N` points
     /// this far from it along each axis of the state metric (`N` the state's dimension), the
     /// same input from all of them; 0 turns the probes off. `None` (the default) picks by the
@@ -445,7 +445,7 @@ impl PlannerSettings {
             if r > 0.0 && !self.has_cells() {
                 return Err(Error::invalid(
                     "cell_radius",
-                    "probes the cells of the 'nearest' and 'barycentric' rules without patching (rebuild_growth = 1) only",
+                    "probes the cells of the 'nearest' rule without patching (rebuild_growth = 1) only",
                 ));
             }
         }
@@ -530,10 +530,11 @@ impl PlannerSettings {
         }
     }
 
-    /// Whether the rule's samples stand for cells that can be probed (the nearest and
-    /// barycentric rules, in the controller's order, without patching).
+    /// Whether the rule's samples stand for cells that can be probed (the nearest rule without
+    /// patching: a probed branch is the max over its motions' guards, which interpolation's
+    /// weights do not compose with).
     pub fn has_cells(&self) -> bool {
-        matches!(self.scheme, Scheme::Nearest | Scheme::Barycentric) && self.rebuild_growth == 1.0
+        self.scheme == Scheme::Nearest && self.rebuild_growth == 1.0
     }
 
     /// Probe points per sample: `2 N` with a positive cell radius, else none.

@@ -298,7 +298,7 @@ impl Planner {
             Outcome::Dead => f64::INFINITY,
             Outcome::Hit(c) => c,
             Outcome::Candidates if weights.is_empty() && self.settings.vetoes_by_nearest() => {
-                vetoed_value(kappa, cands, &sol.values, &sol.basin)
+                vetoed_value(kappa, cands, &sol.values, &sol.basin, 0)
             }
             Outcome::Candidates if weights.is_empty() && self.settings.guarded() => {
                 guarded_value(kappa, cands.iter().map(|&y| sol.values[y as usize]))

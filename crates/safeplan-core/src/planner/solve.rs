@@ -259,17 +259,23 @@ pub enum Counted {
 }
 
 impl Counted {
-    /// The candidates of `list` (one branch's, hits excluded) that count, in order.
-    fn select<'a>(&'a self, list: &'a [u32]) -> impl Iterator<Item = u32> + 'a {
-        let (take, dead) = match self {
-            Counted::All => (list.len(), false),
-            Counted::First => (1, false),
-            Counted::Inside(inside) => (list.len(), list.first().is_some_and(|&c| c & HIT == 0 && !inside[c as usize])),
+    /// The candidates of `list` (one branch's, hits excluded) that count, in order. With
+    /// `segment > 0` the branch is segments of that many candidates ([`Graph::segment`]), each
+    /// with its own nearest first.
+    fn select<'a>(&'a self, list: &'a [u32], segment: usize) -> impl Iterator<Item = u32> + 'a {
+        let step = if segment == 0 { list.len().max(1) } else { segment };
+        let sampled = list.first().is_some_and(|&c| c & HIT == 0);
+        let dead = match self {
+            Counted::Inside(inside) => sampled && list.iter().step_by(step).any(|&c| !inside[c as usize]),
+            _ => false,
         };
-        list.iter().copied().filter(|&c| c & HIT == 0).take(if dead { 0 } else { take }).filter(move |&c| match self {
-            Counted::Inside(inside) => inside[c as usize],
-            _ => true,
-        })
+        let firsts_only = matches!(self, Counted::First);
+        list.iter().enumerate().filter(move |&(k, &c)| c & HIT == 0 && !dead && (!firsts_only || k % step == 0)).map(|(_, &c)| c).filter(
+            move |&c| match self {
+                Counted::Inside(inside) => inside[c as usize],
+                _ => true,
+            },
+        )
     }
 }
 
@@ -325,7 +331,7 @@ impl Knuth {
                                 self.branch_value[b] = self.branch_value[b].min(graph.hits[(c & !HIT) as usize]);
                             }
                         }
-                        for c in self.counted.select(list) {
+                        for c in self.counted.select(list, graph.segment) {
                             self.reverse_offsets[c as usize + 1] += 1;
                             self.branch_pending[b] += 1;
                         }
@@ -351,7 +357,7 @@ impl Knuth {
                     let end = chunk_end(graph, start, branches);
                     for b in start..end {
                         let list = &graph.candidates[graph.offsets[b] as usize..graph.offsets[b + 1] as usize];
-                        for c in self.counted.select(list) {
+                        for c in self.counted.select(list, graph.segment) {
                             self.reverse[self.fill[c as usize]] = b as u32;
                             self.fill[c as usize] += 1;
                         }
