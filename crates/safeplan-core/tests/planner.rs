@@ -487,3 +487,21 @@ fn a_certified_sample_certifies_its_cell_probes_with_no_larger_time() {
     let q = Planner::from_bytes(&p.to_bytes()).unwrap();
     assert_eq!(q.time_to_goal(&probes).unwrap(), p.time_to_goal(&probes).unwrap());
 }
+
+#[test]
+fn probed_graphs_solve_to_the_same_values_by_knuth_and_by_sweeps() {
+    // The second pass's branches are segments of guards, each vetoed by its own nearest: the
+    // sweeps read them through `Graph::branch_value`, Knuth's passes through what they wait for.
+    let mut knuth = slow_unicycle(PlannerSettings::default());
+    let mut sweeps = slow_unicycle(PlannerSettings { solver: safeplan_core::planner::SolverKind::Sweeps, ..Default::default() });
+    knuth.solve(2000, None, &|| false).unwrap();
+    sweeps.solve(2000, None, &|| false).unwrap();
+    let (a, b) = (knuth.sample_times(), sweeps.sample_times());
+    assert!(a.iter().filter(|t| t.is_finite() && **t > 0.0).count() > 500);
+    assert_eq!(a, b);
+    let mut graph = knuth.graph().unwrap();
+    assert!(graph.segment > 0);
+    let mut solver = Solver::for_graph(knuth.settings(), &graph);
+    assert!(solver.work(&mut graph, Instant::now() + Duration::from_secs(3600)));
+    assert_eq!(solver.values(), a, "the rebuilt graph reproduces the times");
+}

@@ -704,6 +704,10 @@ mod tests {
         let basin = [true, true, false, true];
         assert_eq!(vetoed_value(0.1, &[0, 2, 3], &t, &basin, 0), 0.1 + 0.7);
         assert_eq!(vetoed_value(0.1, &[2, 0, 1], &t, &basin, 0), f64::INFINITY);
+        // Segments of two (a probed branch): each segment's nearest vetoes, not the others.
+        assert_eq!(vetoed_value(0.1, &[0, 2, 3, 1], &t, &basin, 2), 0.1 + 0.9);
+        assert_eq!(vetoed_value(0.1, &[0, 3, 2, 1], &t, &basin, 2), f64::INFINITY);
+        assert_eq!(vetoed_value(0.1, &[0, 3, 2, 1], &t, &basin, 0), 0.1 + 0.9);
         // A guard inside the basin whose value is unknown (∞) keeps the branch unresolved.
         let t = [0.5, f64::INFINITY, f64::INFINITY, 0.7];
         assert_eq!(vetoed_value(0.1, &[0, 1], &t, &basin, 0), f64::INFINITY);
