@@ -1,5 +1,6 @@
 //! Builds and solves the default world once (for profilers and the memory figures of
-//! BENCHMARKS.md): `cargo run --release --example profile_build -- 16000 [single|unicycle|double]`.
+//! BENCHMARKS.md):
+//! `cargo run --release --example profile_build -- 16000 [single|unicycle|double] [cell_radius]`.
 use safeplan_core::{
     dynamics::Dynamics,
     planner::{Planner, PlannerSettings},
@@ -17,7 +18,9 @@ fn main() {
     };
     let world = World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![Region::new_box(vec![0.4, -0.1], vec![0.6, 0.7]).unwrap()], 0.0).unwrap();
     let goal = Region::new_ball(vec![0.8, 0.8], 0.1).unwrap();
-    let settings = PlannerSettings { initial_samples: n, ..Default::default() };
+    // A third argument sets the cell probes' radius (default: the dimension's).
+    let cell_radius = std::env::args().nth(3).and_then(|s| s.parse().ok());
+    let settings = PlannerSettings { initial_samples: n, cell_radius, ..Default::default() };
     let mut p = Planner::new(world, dynamics, goal, DisturbanceSet::Ball { radius: r, directions: 8 }, settings, 0).unwrap();
     let t = std::time::Instant::now();
     let report = p.solve(n, None, &|| false).unwrap();

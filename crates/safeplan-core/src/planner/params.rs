@@ -514,15 +514,16 @@ impl PlannerSettings {
         }
     }
 
-    /// The cell probes' radius when `cell_radius` is not given: 0.1 for 3-D states, 0 (no
+    /// The cell probes' radius when `cell_radius` is not given: 0.15 for 3-D states, 0 (no
     /// probes) otherwise. Measured on the slow unicycle of `benches/soundness.py` (world c,
-    /// 12 000 samples, 5 200 certified runs against the adversary suite): failures 64 → 0 and
-    /// times exceeded 83 → 30 for a kernel 3 % smaller; on the other 3-D cases of that bench no
-    /// failure either, kernels 5–19 % smaller. A larger radius costs more (0.25: kernels 15–56 %
-    /// smaller, the B2 unicycle's error against hj-reachability 0.0155 → 0.049 s) for times that
-    /// are no longer exceeded. In 2-D no certified run has failed without probes; the 4-D double
-    /// integrator has not failed either, and probes at 0.1 cut its kernel from 0.74 to 0.29
-    /// (BENCHMARKS.md, "Cell probes").
+    /// 5 200 certified runs against the adversary suite at each of 6 000 and 12 000 samples):
+    /// failures 64 → 0 at 12 000, times exceeded in 15 runs and by at most 3 % (without probes
+    /// by up to 95 %), the kernel 0.634 → 0.555; 0.10 left 1 failure at 6 000. On the other 3-D
+    /// cases of that bench no failure either, kernels 9–35 % smaller; the B2 unicycle's error
+    /// against hj-reachability 0.0155 → 0.0336 s (conservative), the solve about twice as long.
+    /// In 2-D no certified run has failed without probes; the 4-D double integrator has not
+    /// failed either, and probes at 0.1 cut its kernel from 0.74 to 0.29 (BENCHMARKS.md, "Cell
+    /// probes").
     pub fn default_cell_radius(state_dim: usize) -> f64 {
         match state_dim {
             3 => 0.15,
