@@ -1266,8 +1266,8 @@ class Planner:
             same input from all of them, so that a sample's time holds for the states around
             it that queries and closed loops reach. ``0`` turns the probes off. ``None`` picks
             by the state's dimension: 0.1 for 3-D states, 0 otherwise. Without probes a slow
-            unicycle between a wall and the goal lost 64 of 5 200 certified runs to constant
-            fields (the capture basin was a sliver there, thinner than the sample spacing);
+            unicycle between a wall and the goal lost 85 of 5 200 certified runs to the
+            adversaries (the capture basin was a sliver there, thinner than the sample spacing);
             with them none, for a kernel 12 % smaller and a solve about twice as long. In 2-D
             and 4-D no certified run has failed without them, and on the 4-D double integrator
             they cut the kernel from 0.74 to 0.29 of the free states (BENCHMARKS.md, "Cell

@@ -210,8 +210,8 @@ pub struct PlannerSettings {
     /// Why: a sample's value stands for the states near it, which queries and closed loops
     /// visit; where the capture basin is a sliver thinner than the sample spacing (a slow
     /// unicycle between a wall and an obstacle), a sample's value can be finite while the
-    /// states around it certify nothing, and the chain of certificates breaks there (64 of
-    /// 5 200 certified runs failed against constant fields). With the probes a sample's value
+    /// states around it certify nothing, and the chain of certificates breaks there (85 of
+    /// 5 200 certified runs failed against the adversary suite). With the probes a sample's value
     /// holds for the ball they span, so the planner steers clear of such slivers (BENCHMARKS.md,
     /// "Cell probes").
     pub cell_radius: Option<f64>,
@@ -517,8 +517,8 @@ impl PlannerSettings {
     /// The cell probes' radius when `cell_radius` is not given: 0.15 for 3-D states, 0 (no
     /// probes) otherwise. Measured on the slow unicycle of `benches/soundness.py` (world c,
     /// 5 200 certified runs against the adversary suite at each of 6 000 and 12 000 samples):
-    /// failures 64 → 0 at 12 000, times exceeded in 15 runs and by at most 3 % (without probes
-    /// by up to 95 %), the kernel 0.634 → 0.555; 0.10 left 1 failure at 6 000. On the other 3-D
+    /// failures 85 → 0 at 12 000, times exceeded in 15 runs and by at most 3 % (without probes
+    /// in 257, by up to 157 %), the kernel 0.634 → 0.555; 0.10 left 1 failure at 6 000. On the other 3-D
     /// cases of that bench no failure either, kernels 9–35 % smaller; the B2 unicycle's error
     /// against hj-reachability 0.0155 → 0.0336 s (conservative), the solve about twice as long.
     /// In 2-D no certified run has failed without probes; the 4-D double integrator has not
