@@ -65,6 +65,16 @@ pub struct Graph {
     pub hidden: Vec<u64>,
 }
 
+/// Where a cell probe lies: free (its motions are computed), outside the free states (the
+/// input is dead: the sample's cell reaches an obstacle or the workspace's edge), or in the
+/// goal (arrived).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ProbeKind {
+    Free,
+    Blocked,
+    InGoal,
+}
+
 /// One node's rows, built in parallel and appended in order.
 #[derive(Default)]
 struct NodeRows {
@@ -183,10 +193,11 @@ impl EpochContext<'_> {
         self.problem.wrap(out);
     }
 
-    /// The branches of a sample's row: those of [`EpochContext::for_each_branch`] at `x`, then
-    /// for each input those of the same input from each cell probe (disturbance indices
-    /// `k · nd + d` for probe `k − 1`), inputs outermost. A probe outside the free states makes
-    /// its branches dead; a probe in the goal makes them goal hits at no cost.
+    /// The branches of a sample's row, inputs outermost: for each input its branches from the
+    /// sample, as [`EpochContext::for_each_branch`] gives them, then from each cell probe
+    /// (branch index `k · nd + d` for the motion from point `k` under disturbance `d`, point 0
+    /// the sample). A probe outside the free states makes its branches dead; a probe in the
+    /// goal makes them goal hits at no cost.
     ///
     /// With `probed`, only the inputs it marks are computed, the others' branches are dead.
     pub fn for_each_probed_branch(
@@ -213,14 +224,14 @@ impl EpochContext<'_> {
             points.extend_from_slice(&y);
         }
         let n = x.len();
-        let kinds: Vec<u8> = points
+        let kinds: Vec<ProbeKind> = points
             .chunks_exact(n)
             .enumerate()
             .map(|(k, y)| match k {
-                0 => 0,
-                _ if !self.problem.is_free(y) => 1,
-                _ if self.settings.is_goal_state(self.problem, y, self.params.goal_dilation) => 2,
-                _ => 0,
+                0 => ProbeKind::Free,
+                _ if !self.problem.is_free(y) => ProbeKind::Blocked,
+                _ if self.settings.is_goal_state(self.problem, y, self.params.goal_dilation) => ProbeKind::InGoal,
+                _ => ProbeKind::Free,
             })
             .collect();
         let mut extremes = std::mem::take(&mut scratch.probe_extremes);
@@ -243,14 +254,14 @@ impl EpochContext<'_> {
                             f(u, k * nd + d, Outcome::Dead, &[], &[], false);
                         }
                     }
-                    1 | 2 => {
-                        let o = if kinds[k] == 1 { Outcome::Dead } else { Outcome::Hit(0.0) };
-                        dead = kinds[k] == 1;
+                    ProbeKind::Blocked | ProbeKind::InGoal => {
+                        let o = if kinds[k] == ProbeKind::Blocked { Outcome::Dead } else { Outcome::Hit(0.0) };
+                        dead = kinds[k] == ProbeKind::Blocked;
                         for d in 0..nd {
                             f(u, k * nd + d, o, &[], &[], false);
                         }
                     }
-                    _ => {
+                    ProbeKind::Free => {
                         let mut emitted = 0;
                         self.input_branches(y, u, radii[k], scratch, &extremes[k * per..(k + 1) * per], |d, o, c, w, h, _| {
                             dead |= o == Outcome::Dead;
