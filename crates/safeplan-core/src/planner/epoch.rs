@@ -330,13 +330,11 @@ impl Planner {
                         _ => unreachable!("stage is Solving"),
                     };
                     let ctx = work.epoch.as_ref().expect("prepared").context(&self.problem, &self.settings, &self.store);
-                    work.stage = if ctx.cell_probes() > 0 && graph.probed.is_empty() {
-                        // The first pass found the inputs worth probing: the second builds
-                        // their rows with the cell probes and solves again.
-                        let probed = graph.inputs_to_probe(solver.values());
-                        Stage::Building(Box::new(Graph::with_probes(&ctx, graph.goal.clone(), probed)))
-                    } else {
-                        Stage::Verifying(graph, solver)
+                    // With cell probes the first pass found the inputs worth probing: the
+                    // second builds their rows with the probes and solves again.
+                    work.stage = match graph.probe_pass(&ctx, solver.values()) {
+                        Some(next) => Stage::Building(Box::new(next)),
+                        None => Stage::Verifying(graph, solver),
                     };
                 }
             }

@@ -420,12 +420,19 @@ impl Graph {
     /// them hit, and otherwise the max over the segments of the others (a hit costs at most
     /// `κ`, below any sampled successor's `κ + T`). The max needs the guarded rule's reading,
     /// even with one guard.
-    pub fn with_probes(ctx: &EpochContext, goal: Vec<bool>, probed: Vec<bool>) -> Self {
+    fn with_probes(ctx: &EpochContext, goal: Vec<bool>, probed: Vec<bool>) -> Self {
         let mut g = Graph::new(ctx, goal);
         g.probed = probed;
         g.segment = ctx.settings.guard().max(1);
         g.guarded = true;
         g
+    }
+
+    /// After the first pass solved this graph to `t`: the second pass's graph of cell probes
+    /// (rows not built yet), or `None` without probes or after the second pass. The one step
+    /// from the first pass to the second, for epochs and for [`super::Planner::graph`].
+    pub fn probe_pass(&self, ctx: &EpochContext, t: &[f64]) -> Option<Graph> {
+        (ctx.cell_probes() > 0 && self.probed.is_empty()).then(|| Graph::with_probes(ctx, self.goal.clone(), self.inputs_to_probe(t)))
     }
 
     /// The inputs worth probing after the first pass solved this graph to `t`: those whose row
@@ -434,7 +441,7 @@ impl Graph {
     /// values can differ (with the nearest guard's veto a guard that leaves the smaller basin
     /// leaves the max too), so an input skipped here is dead where a full build might find
     /// it finite: conservative, never the other way.
-    pub fn inputs_to_probe(&self, t: &[f64]) -> Vec<bool> {
+    fn inputs_to_probe(&self, t: &[f64]) -> Vec<bool> {
         (0..self.len() * self.groups)
             .into_par_iter()
             .map(|k| {

@@ -417,9 +417,10 @@ impl Planner {
             // The second pass of the cell probes, as the epoch built it.
             let mut solver = super::solve::Solver::for_graph(&self.settings, &graph);
             solver.work(&mut graph, std::time::Instant::now() + std::time::Duration::from_secs(86_400 * 365));
-            let probed = graph.inputs_to_probe(solver.values());
-            graph = Graph::with_probes(&ctx, graph.goal.clone(), probed);
-            graph.build_more(&ctx, n)?;
+            if let Some(next) = graph.probe_pass(&ctx, solver.values()) {
+                graph = next;
+                graph.build_more(&ctx, n)?;
+            }
         }
         graph.basin.clone_from(&sol.basin);
         Ok(graph)
