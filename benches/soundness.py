@@ -1,6 +1,7 @@
 """Soundness of the certificate: certified starts flown against the adversary suite.
 
-For each system (2-D single integrator, unicycle at two speeds, planar double integrator) and
+For each system (2-D single integrator, unicycle at two speeds, planar double integrator; the
+variants ``double-slow``, ``double-fast`` and ``unicycle-agile`` on request) and
 each of three worlds (a and b with a robot radius, a box, a convex polygon and a disc; c a wall
 before the goal, the default scenario's kind), one planner is solved at its default settings
 (one epoch of ``--n`` samples, or the system's own default), ``--starts`` starts are drawn
@@ -70,7 +71,12 @@ SYSTEMS = {
     # Half the speed, the same turn rate: a turn radius of a sixth of the workspace.
     "unicycle-slow": (lambda: sp.Unicycle(speed=0.5, max_turn_rate=3.0), 0.03, 16_000),
     "double": (lambda: sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=0.6), 0.12, 12_000),
+    # Variants looked for failures (not in the default run, see --systems).
+    "double-slow": (lambda: sp.DoubleIntegrator(dim=2, max_accel=0.5, max_speed=0.6), 0.05, 12_000),
+    "double-fast": (lambda: sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0), 0.1, 12_000),
+    "unicycle-agile": (lambda: sp.Unicycle(speed=0.5, max_turn_rate=5.0), 0.05, 12_000),
 }
+DEFAULT_SYSTEMS = ["double", "single", "unicycle", "unicycle-slow"]
 
 
 def kernel_share(planner: sp.Planner, world: sp.World, goal: sp.Ball, seed: int = 5) -> float:
@@ -129,7 +135,7 @@ def run(system: str, world_name: str, starts_count: int, n: int | None,
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--systems", nargs="+", choices=sorted(SYSTEMS), default=sorted(SYSTEMS))
+    ap.add_argument("--systems", nargs="+", choices=sorted(SYSTEMS), default=DEFAULT_SYSTEMS)
     ap.add_argument("--worlds", nargs="+", choices=sorted(WORLDS), default=sorted(WORLDS))
     ap.add_argument("--starts", type=int, default=200)
     ap.add_argument("--n", type=int, default=None, help="samples (default: the system's own)")
