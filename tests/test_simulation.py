@@ -52,6 +52,24 @@ def test_rollout_reports_trajectory_and_outcome(planner):
     assert np.isclose(np.linalg.norm(run.states[-1] - [0.8, 0.8]), 0.1, atol=1e-9)
 
 
+@pytest.mark.parametrize("fraction", [0.25, 0.3, 0.5, 1.0, 1.5, 2.0])
+def test_records_never_straddle_a_control_update(planner, fraction):
+    # Residuals of a record assume one held control per interval: a sensor period of 0.3
+    # control periods once recorded intervals across updates, off by up to 0.26 here.
+    current = sp.UniformField([0.2, -0.1])
+    period = planner.step_secs / 2
+    run = planner.rollout([0.1, 0.1], current, sensor_period_secs=fraction * period)
+    assert run.reached
+    steps = np.diff(run.times[:-1]) / period
+    if fraction < 1:
+        assert np.allclose(1 / steps, np.round(1 / steps)), steps[:4]
+    else:
+        assert np.allclose(steps, np.round(steps)), steps[:4]
+    x, d = sp.residuals(run.times, run.states, run.controls, planner.dynamics, method="flow")
+    if fraction <= 1:
+        assert np.abs(d - [0.2, -0.1]).max() < 1e-9
+
+
 def test_callback_errors_propagate(planner):
     def broken(t, x):
         raise RuntimeError("controller exploded")

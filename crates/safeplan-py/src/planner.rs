@@ -984,7 +984,9 @@ impl PyPlanner {
     /// control_period_secs : float, optional
     ///     How long a control is held; default ``step_secs / 2``.
     /// sensor_period_secs : float, optional
-    ///     Recording period; default the control period.
+    ///     Recording period; default the control period. Rounded to a divisor of the
+    ///     control period when finer, to a multiple when coarser, so that no recorded
+    ///     interval straddles a control update (what :func:`residuals` needs).
     /// max_time_secs : float, optional
     ///     Time-out; default 20 s.
     /// allow_uncertified : bool, default False

@@ -92,6 +92,24 @@ impl SimSettings {
     }
 }
 
+/// RK4 steps between recorded states: `ratio` (the sensor period in steps) rounded to a
+/// divisor of the control period's `per_control` steps when finer, to a multiple when coarser.
+///
+/// So every control update falls on a recorded state, or every record on a control update:
+/// a residual over a finer record's interval sees one held control (`residuals` is exact for a
+/// constant disturbance then); a record that straddled a control update mixed two controls
+/// and gave residuals off by up to twice the control authority.
+fn sensor_steps(ratio: f64, per_control: usize) -> usize {
+    let ratio = ratio.max(1.0);
+    if ratio >= per_control as f64 {
+        return per_control * (ratio / per_control as f64).round().max(1.0) as usize;
+    }
+    (1..=per_control)
+        .filter(|k| per_control % k == 0)
+        .min_by(|a, b| (*a as f64 - ratio).abs().total_cmp(&(*b as f64 - ratio).abs()))
+        .unwrap_or(1)
+}
+
 /// One closed-loop run.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Rollout {
@@ -167,7 +185,7 @@ pub fn simulate(
         return Ok(out);
     }
     let steps_per_control = (settings.control_period_secs / settings.dt_secs).round().max(1.0) as usize;
-    let steps_per_sensor = (settings.sensor_period_secs / settings.dt_secs).round().max(1.0) as usize;
+    let steps_per_sensor = sensor_steps(settings.sensor_period_secs / settings.dt_secs, steps_per_control);
     let dt = settings.control_period_secs / steps_per_control as f64;
     let total = (settings.max_time_secs / dt).ceil() as usize;
     let mut u = Vec::new();
