@@ -244,9 +244,11 @@ def test_learned_sets_never_exceed_the_prior_bound():
 def test_the_set_grid_is_fine_enough_to_keep_what_paths_teach():
     # Data along two paths (one per route around the block) cover a tube about three data
     # spacings wide. A node keeps a learned set only if its neighbours are covered too, so on
-    # the fixed 41 x 41 grid once used almost nothing was learned: guaranteed times measured
-    # 1.6 % and 1.1 % below the prior's. The grid now has a spacing of a quarter of the
-    # coverage radius (133 per axis here): measured 12.0 % and 13.1 % below.
+    # the fixed 41 x 41 grid once used nothing is learned: guaranteed times equal the prior's.
+    # The grid has a spacing of a quarter of the coverage radius, here capped at 200 per axis:
+    # measured 1.6 % and 3.4 % below the prior's. (Before the sensor samples were aligned with
+    # the control updates the residuals were wrong by up to 0.26, the fit smooth, the coverage
+    # radius 0.03 and the gains 12-13 %: they came from noise.)
     world, dyn, goal = block_between_two_routes()
     truth = current_along_the_lower_route()
     prior = sp.Planner(world, dyn, goal, disturbance_bound=0.5, seed=0)
@@ -259,9 +261,9 @@ def test_the_set_grid_is_fine_enough_to_keep_what_paths_teach():
     x, y = np.vstack([d[0] for d in data]), np.vstack([d[1] for d in data])
     est = sp.Estimator().fit(x, y)
     grid = sp.controller.set_grid(np.zeros(2), np.ones(2), est.coverage_radius())
-    assert grid == 133
+    assert grid == 200
     prior_times = prior.time_to_goal(starts)
-    for nodes, low, high in ((sp.controller.SET_GRID, 0.97, 1.0), (grid, 0.8, 0.95)):
+    for nodes, low, high in ((sp.controller.SET_GRID, 0.995, 1.0), (grid, 0.95, 0.995)):
         boxes = est.disturbance_field([0, 0], [1, 1], (nodes, nodes), prior_bound=0.5)
         # Sound where the data are: the truth lies in every set there.
         assert all(boxes.contains(p, d) for p, d in zip(x[::5], truth(x[::5])))

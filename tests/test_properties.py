@@ -123,8 +123,9 @@ def test_interpolated_learned_sets_contain_each_corner_nodes_set(nx, ny, lower, 
         low, high = field.bounds(p)
         for a in (i, i + 1):
             for b in (j, j + 1):
-                assert np.all(low <= node_lo[a, b] + 1e-12), (p, a, b)
-                assert np.all(high >= node_hi[a, b] - 1e-12), (p, a, b)
+                # Two code paths to the same node's set: rounding measured up to 3.6e-12.
+                assert np.all(low <= node_lo[a, b] + 1e-9), (p, a, b)
+                assert np.all(high >= node_hi[a, b] - 1e-9), (p, a, b)
 
 
 # --- collision queries against brute force --------------------------------------------------------

@@ -543,3 +543,21 @@ fn estimator_lowrank_fit_equals_the_exact_path() {
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
+
+#[test]
+fn a_constant_field_gets_the_widest_bandwidth_the_data_allow() {
+    // Exact residuals of a constant current along a curved path: every bandwidth fits, and the
+    // smallest score among them is rounding noise. It chose 0.02 at 300 samples (a learned set
+    // covering a tube of 0.005); the smoothest of the ties is the one the data confirm.
+    for n in [40, 100, 300] {
+        let x: Vec<f64> = (0..n)
+            .flat_map(|i| {
+                let t = i as f64 / (n - 1) as f64;
+                [0.3 + 0.2 * (3.0 * t).sin(), t]
+            })
+            .collect();
+        let y: Vec<f64> = (0..n).flat_map(|_| [0.7, 0.0]).collect();
+        let est = Estimator::fit(&x, n, 2, &y, 2, &EstimatorSettings::default()).unwrap();
+        assert!(est.bandwidth().iter().all(|&s| s > 1.0), "n = {n}: bandwidth {:?}", est.bandwidth());
+    }
+}

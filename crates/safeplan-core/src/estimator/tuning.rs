@@ -310,6 +310,41 @@ struct Eval {
     score: f64,
 }
 
+/// Relative margin of the LOO score within which candidates count as ties.
+const TIE_MARGIN: f64 = 0.01;
+
+/// The widest bandwidth whose score is within [`TIE_MARGIN`] of the best (its best `γ`).
+///
+/// Where the data cannot tell bandwidths apart (a constant or linear field, exact residuals,
+/// a heavily regularised fit), the smallest score among ties is rounding noise, and took
+/// bandwidths from 0.01 to 1.9 on the same constant field; the smoothest model the data allow
+/// is the one they confirm.
+fn smoothest_near_best(log: &[Eval], zero: f64) -> Eval {
+    let best = log[argmin_by_score(log)];
+    if !best.score.is_finite() {
+        return best;
+    }
+    let limit = (best.score * (1.0 + TIE_MARGIN)).max(zero);
+    log.iter()
+        .filter(|e| e.score <= limit)
+        .copied()
+        .max_by(|a, b| a.ls.total_cmp(&b.ls).then(b.score.total_cmp(&a.score)))
+        .unwrap_or(best)
+}
+
+/// A score that is rounding noise: a LOO residual of `1e-6` of the targets' size, in the
+/// score's units (the weighted mean of `y²` or of `|y|` scaled to match).
+fn numerical_zero(target: &Target<'_>, n: usize) -> f64 {
+    let (rel, power) = match target.cost {
+        Cost::Mse => (1e-12, 2),
+        Cost::Mae => (1e-6, 1),
+    };
+    let size: f64 = (0..target.k)
+        .map(|j| target.weights[j] * target.y[j * n..(j + 1) * n].iter().map(|v| v.abs().powi(power)).sum::<f64>() / n as f64)
+        .sum();
+    rel * size
+}
+
 /// Index of the candidate with the smallest score (the first among ties).
 fn argmin_by_score(v: &[Eval]) -> usize {
     let scores: Vec<f64> = v.iter().map(|e| e.score).collect();
@@ -377,7 +412,7 @@ pub(crate) fn tune(
             }
         }
     }
-    let best = log[argmin_by_score(&log)];
+    let best = smoothest_near_best(&log, numerical_zero(target, n));
     if !best.score.is_finite() {
         return Err(Error::Singular("leave-one-out tuning found no (γ, σ) with a finite error: the data are degenerate".into()));
     }
