@@ -325,11 +325,7 @@ fn smoothest_near_best(log: &[Eval], zero: f64) -> Eval {
         return best;
     }
     let limit = (best.score * (1.0 + TIE_MARGIN)).max(zero);
-    log.iter()
-        .filter(|e| e.score <= limit)
-        .copied()
-        .max_by(|a, b| a.ls.total_cmp(&b.ls).then(b.score.total_cmp(&a.score)))
-        .unwrap_or(best)
+    log.iter().filter(|e| e.score <= limit).copied().max_by(|a, b| a.ls.total_cmp(&b.ls).then(b.score.total_cmp(&a.score))).unwrap_or(best)
 }
 
 /// A score that is rounding noise: a LOO residual of `1e-6` of the targets' size, in the
