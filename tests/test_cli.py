@@ -7,7 +7,7 @@ import pytest
 from matplotlib.image import imread
 
 from safeplan.app.cli import main
-from safeplan.app.scenario import DEFAULT_SCENARIO
+from safeplan.app.scenario import DEFAULT_SCENARIO, DEMO_SCENARIO
 
 EPISODE_KEYS = {"disturbance_bound", "reached", "collided", "time_to_goal", "min_clearance"}
 FIGURES = ("value.png", "disturbance.png", "episodes.png")
@@ -37,16 +37,20 @@ def test_demo_learns_gets_faster_and_stays_safe(demo):
     assert {"bank", "collisions", "true_bound"} <= summary.keys()
     assert summary["collisions"] == 0 and not any(e["collided"] for e in episodes)
     assert all(e["reached"] for e in episodes)
-    # The bank holds at least two distinct bounds and the one in use decreases ...
-    assert len(set(summary["bank"])) >= 2
-    used = [b for e in episodes for b in e["bounds_used"]]
-    assert used[0] == 0.5 and used[-1] < 0.5
-    assert all(later <= earlier for earlier, later in zip(used, used[1:]))
-    # ... but never below the true sup |d| of the vortex.
-    assert summary["true_bound"] == pytest.approx(0.2, abs=1e-3)
-    assert min(used) >= summary["true_bound"]
-    # The last episode is at least 5 % faster than the first (measured: 7.3 %).
-    assert episodes[-1]["time_to_goal"] <= 0.95 * episodes[0]["time_to_goal"]
+    assert summary["true_bound"] == pytest.approx(0.1, abs=1e-3)
+    # The first episode flies the prior game; learned games follow, every flight under the
+    # prior's guarantee and within the time it claimed.
+    assert episodes[0]["game"] == "prior" and episodes[-1]["game"] == "boxes"
+    assert all(e["guarantee"] == "prior" for e in episodes)
+    assert all(e["time_to_goal"] <= e["guaranteed_time"] for e in episodes)
+    # The gain from learning itself: the last flight against the prior game refined to the
+    # same samples (measured: 1.949 s against 2.423 s, 19.6 % faster).
+    refined = summary["prior_refined_time_to_goal"]
+    assert episodes[-1]["samples"] == 16000
+    assert episodes[-1]["time_to_goal"] <= 0.9 * refined
+    # Learning keeps helping after the first learned game (measured: 2.118 s, then 1.949 s).
+    learned = [e["time_to_goal"] for e in episodes if e["game"] == "boxes"]
+    assert min(learned[1:]) < learned[0]
 
 
 def test_demo_monte_carlo_of_the_final_controller(demo):
@@ -54,8 +58,8 @@ def test_demo_monte_carlo_of_the_final_controller(demo):
     mc = summary["monte_carlo"]
     assert mc["final"]["runs"] == 200
     assert mc["final"]["collisions"] == 0 and mc["final"]["reached"] == 200
-    # Within 10 % of a game planned with the true bound (measured: 1.000).
-    assert abs(mc["mean_time_ratio"] - 1.0) <= 0.10
+    # Within 12 % of a game planned with the true bound (measured: 1.080).
+    assert abs(mc["mean_time_ratio"] - 1.0) <= 0.12
 
 
 def test_demo_figures_and_report(demo, capsys):
@@ -69,7 +73,8 @@ def test_demo_figures_and_report(demo, capsys):
     # Each episode says the game it flew and the guarantee it claimed.
     for e in summary["episodes"]:
         assert f"| {e['episode']} | {e['game']} | {e['guarantee']} |" in report
-        assert e["game"] in ("prior", "ball") and e["guarantee"] == "confidence"
+        assert e["game"] in ("prior", "boxes") and e["guarantee"] == "prior"
+    assert "faster than the prior game's at equal samples" in report
     assert summary["figures"] == [*FIGURES, "report.md"]
 
 
@@ -198,21 +203,21 @@ def test_version(capsys):
     assert capsys.readouterr().out.strip() == f"safeplan {safeplan.__version__}"
 
 
-def test_scenario_writes_the_default_to_edit(tmp_path, capsys):
-    from safeplan.app.scenario import default_scenario, load_scenario
+def test_scenario_writes_the_demos_to_edit(tmp_path, capsys):
+    from safeplan.app.scenario import demo_scenario, load_scenario
 
     path = tmp_path / "mine.toml"
     assert main(["scenario", str(path)]) == 0
-    assert path.read_text() == DEFAULT_SCENARIO
+    assert path.read_text() == DEMO_SCENARIO
     assert f"safeplan run {path}" in capsys.readouterr().out
-    written, default = load_scenario(path), default_scenario()
+    written, default = load_scenario(path), demo_scenario()
     assert written.raw == default.raw and np.array_equal(written.start, default.start)
     # An existing file is kept unless --force.
     path.write_text("# mine\n")
     assert main(["scenario", str(path)]) == 1
     assert "exists; pass --force" in capsys.readouterr().err and path.read_text() == "# mine\n"
-    assert main(["scenario", str(path), "--force"]) == 0 and path.read_text() == DEFAULT_SCENARIO
+    assert main(["scenario", str(path), "--force"]) == 0 and path.read_text() == DEMO_SCENARIO
     # Without a file, to standard output.
     capsys.readouterr()
     assert main(["scenario"]) == 0
-    assert capsys.readouterr().out == DEFAULT_SCENARIO
+    assert capsys.readouterr().out == DEMO_SCENARIO

@@ -7,8 +7,10 @@ import safeplan as sp
 from checks import raises_documented
 from safeplan.app.scenario import (
     DEFAULT_SCENARIO,
+    DEMO_SCENARIO,
     Scenario,
     default_scenario,
+    demo_scenario,
     load_scenario,
     parse_scenario,
 )
@@ -120,6 +122,7 @@ def test_optional_sections_and_keys_take_their_defaults():
     assert (sc.guarantee, sc.sets) == ("prior", "boxes")
     assert (sc.max_samples, sc.first_episode_samples) == (16000, 2000)
     assert sc.planner_options == {}
+    assert sc.sensor_period_secs is None
     np.testing.assert_allclose(sc.field([[0.55, 0.5]]), [[0.0, 0.1]], atol=1e-12)
 
 
@@ -145,6 +148,22 @@ def test_guarantee_and_sets_are_checked(tmp_path):
     rejected(tmp_path, edit(('guarantee = "confidence"', 'guarantee = "confident"')),
              "[run] guarantee must be 'prior' or 'confidence'", "did you mean 'confidence'?")
     rejected(tmp_path, edit(('sets = "ball"', "sets = 3")), "[run] sets must be a string")
+
+
+def test_the_sensor_period_is_checked(tmp_path):
+    assert parse_scenario(edit(("seed = 0 ", "sensor_period_secs = 0.02\nseed = 0 "))
+                          ).sensor_period_secs == 0.02
+    for bad, fragment in (("0", "> 0, got 0"), ("-1", "> 0, got -1"), ('"fast"', "a number")):
+        rejected(tmp_path, edit(("seed = 0 ", f"sensor_period_secs = {bad}\nseed = 0 ")),
+                 "[run] sensor_period_secs", fragment)
+
+
+def test_the_demo_scenario_is_a_double_integrator_learning_under_the_prior():
+    sc = demo_scenario()
+    assert sc.source == "<demo>" and sc.dynamics.state_dim == 4
+    assert (sc.guarantee, sc.sets, sc.sensor_period_secs) == ("prior", "boxes", 0.025)
+    assert sc.field.sup_norm <= sc.conservative_bound
+    assert parse_scenario(DEMO_SCENARIO).raw == sc.raw
 
 
 def test_every_obstacle_type_is_accepted():

@@ -40,7 +40,7 @@ from ._core import (
 )
 from .app.campaign import CampaignResult, campaign
 from .app.campaign_spec import Campaign, load_campaign, parse_campaign
-from .app.scenario import Scenario, default_scenario, load_scenario, parse_scenario
+from .app.scenario import Scenario, default_scenario, demo_scenario, load_scenario, parse_scenario
 from .controller import ActiveGame, AnytimeController, Game
 from .estimator import Estimator
 from .exceptions import (
@@ -99,6 +99,7 @@ __all__ = [
     "adversaries",
     "campaign",
     "default_scenario",
+    "demo_scenario",
     "load_campaign",
     "load_scenario",
     "monte_carlo",

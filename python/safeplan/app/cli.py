@@ -1,9 +1,9 @@
 """The ``safeplan`` command line.
 
-``safeplan demo`` runs the embedded default scenario end to end;
+``safeplan demo`` runs the embedded demo scenario end to end;
 ``safeplan run SCENARIO.toml`` runs a scenario file (the format is the docstring of
 :mod:`safeplan.app.scenario`; docs/design.md, "Python API and scenario files");
-``safeplan scenario [FILE]`` writes the default scenario, to edit;
+``safeplan scenario [FILE]`` writes the demo's scenario, to edit;
 ``safeplan campaign CAMPAIGN.toml`` runs a campaign (the format is the docstring of
 :mod:`safeplan.app.campaign_spec`) on Ray, a process pool or serially; ``safeplan --version``.
 """
@@ -53,9 +53,10 @@ def _parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     demo = commands.add_parser(
-        "demo", help="run the embedded default scenario end to end",
-        description="The default world with a vortex current of strength 0.2 and the prior "
-                    "bound R = 0.5: plan, drive, learn the current, re-plan, for 8 episodes; "
+        "demo", help="run the embedded demo scenario end to end",
+        description="A double integrator in the default world with a vortex current of "
+                    "strength 0.1 and the prior bound R = 0.3: plan, drive, learn the "
+                    "current, re-plan, for 8 episodes, safe under the prior bound throughout; "
                     "then a Monte Carlo evaluation. Writes summary.json, value.png, "
                     "disturbance.png, episodes.png and report.md.")
     demo.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
@@ -98,8 +99,8 @@ def _parser() -> argparse.ArgumentParser:
                       help="parallel tasks on this machine (default: its cores)")
 
     scenario = commands.add_parser(
-        "scenario", help="write the default scenario to a file, to edit",
-        description="Write the default scenario (TOML, commented) to FILE, or to standard "
+        "scenario", help="write the demo's scenario to a file, to edit",
+        description="Write the demo's scenario (TOML, commented) to FILE, or to standard "
                     "output without FILE; an existing FILE is kept unless --force.")
     scenario.add_argument("file", nargs="?", default=None, metavar="FILE",
                           help="where to write it (default: standard output)")
@@ -108,15 +109,15 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _write_scenario(file: str | None, force: bool) -> None:
-    from .scenario import DEFAULT_SCENARIO
+    from .scenario import DEMO_SCENARIO
 
     if file is None:
-        sys.stdout.write(DEFAULT_SCENARIO)
+        sys.stdout.write(DEMO_SCENARIO)
         return
     path = Path(file)
     if path.exists() and not force:
         raise FileExistsError(f"{path} exists; pass --force to overwrite it")
-    path.write_text(DEFAULT_SCENARIO, encoding="utf-8")
+    path.write_text(DEMO_SCENARIO, encoding="utf-8")
     print(f"wrote {path}; run it with: safeplan run {path}")
 
 

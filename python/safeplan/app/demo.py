@@ -1,11 +1,12 @@
-"""The embedded demo: the default scenario, run end to end.
+"""The embedded demo: :data:`~safeplan.app.scenario.DEMO_SCENARIO`, run end to end.
 
-The default world (benchmark B2 of docs/design.md: a wall between start and
-goal) with a single integrator, a true vortex current of strength 0.2 unknown
-to the robot, and the prior bound ``R = 0.5``: the robot plans against the
-prior, drives, learns the current from its own residuals, re-plans with the
-tighter bound it certifies, and gets faster without ever colliding (see
-:mod:`safeplan.app.episodes`).
+The default world (benchmark B2 of docs/design.md: a wall between start and goal) with a
+double integrator, a true vortex current of strength 0.1 unknown to the robot, and the
+prior bound ``R = 0.3`` on its acceleration: the robot plans against the prior, drives,
+learns the current from its own residuals, and flies learned games whose inputs pass the
+safety filter over the prior game, so that its safety still rests on ``|d| <= R`` alone (see
+:mod:`safeplan.app.episodes`). Planned against ``R``, it must brake early before the
+wall's corner; where the learned sets are tighter it carries more speed.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .episodes import MONTE_CARLO_STARTS, run_scenario
-from .scenario import default_scenario
+from .scenario import demo_scenario
 
 __all__ = ["run_demo"]
 
@@ -29,7 +30,7 @@ def run_demo(
     monte_carlo_starts: int | None = None,
     progress: bool = True,
 ) -> dict[str, Any]:
-    """Runs the default scenario and writes its results into ``out_dir``.
+    """Runs the demo scenario and writes its results into ``out_dir``.
 
     Parameters
     ----------
@@ -38,7 +39,7 @@ def run_demo(
     episodes, max_samples : int, optional
         Override the scenario's values (8 episodes,
         :data:`safeplan.controller.MAX_SAMPLES` samples per game). A
-        ``max_samples`` below the first plan's 2000 samples lowers that plan to
+        ``max_samples`` below the first plan's 4000 samples lowers that plan to
         ``max_samples``.
     monte_carlo_starts : int, optional
         Starts of the final evaluation (default 200).
@@ -49,7 +50,7 @@ def run_demo(
     dict
         The contents of ``summary.json`` (see :func:`safeplan.app.episodes.run_scenario`).
     """
-    scenario = dataclasses.replace(default_scenario(), seed=int(seed))
+    scenario = dataclasses.replace(demo_scenario(), seed=int(seed))
     if episodes is not None:
         scenario = dataclasses.replace(scenario, episodes=int(episodes))
     if max_samples is not None:

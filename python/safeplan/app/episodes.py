@@ -166,7 +166,9 @@ def run_scenario(
             bound = controller.active_bound
             game = controller.active_game.kind
             planner = controller.active_planner
-            run = controller.drive(start, s.field)
+            sensing = ({} if s.sensor_period_secs is None else
+                       {"sensor_period_secs": s.sensor_period_secs})
+            run = controller.drive(start, s.field, **sensing)
             guaranteed = float(run.certified_time)  # what the run's guarantee claimed
             fallbacks = sum(e["event"] == "fallback" for e in controller.events[events_before:])
             used = [bound] + [e["to"] for e in controller.events[events_before:]
@@ -267,7 +269,9 @@ def _print_footer(summary: dict[str, Any], out: Path) -> None:
         print(f"Monte Carlo, {f['runs']} starts in the final kernel: {f['reached']} reached, "
               f"{f['collisions']} collisions; mean time {f['mean_time_to_goal'][0]:.3f} s = "
               f"{mc['mean_time_ratio']:.3f} x a game planned with the true bound")
-    print(f"bank: {', '.join(f'{b:.3f}' for b in summary['bank'])}; "
+    from .report import bank_summary
+
+    print(f"bank: {bank_summary(summary['bank_details'])}; "
           f"collisions: {summary['collisions']}; {summary['seconds']:.1f} s")
     print(f"wrote {out / 'summary.json'}" + (f" and {out / 'report.md'}"
                                             if "figures" in summary else ""))

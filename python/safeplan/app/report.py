@@ -6,7 +6,8 @@ Three figures, each with axes in physical units and a legend:
   obstacles, the goal, the capture-basin boundary and every episode's path;
 * ``disturbance.png`` — along the last episode's path, each disturbance
   component as estimated (with its 95 % pointwise confidence band) against the
-  truth, and the bound of the game in use;
+  truth, and the set of the game in use there (its learned bounds, or ``±`` its
+  bound);
 * ``episodes.png`` — per episode, the bound in use against the true sup |d|, and
   the flown and guaranteed times to goal.
 """
@@ -20,7 +21,17 @@ import numpy as np
 
 from ..plotting import _pyplot, plot_value
 
-__all__ = ["write_report"]
+__all__ = ["bank_summary", "write_report"]
+
+
+def bank_summary(details: list[dict[str, Any]]) -> str:
+    """The bank in one line: each game's kind and bound, retired or falsified ones marked
+    (a learned set's bound is its largest ``|d|``, the prior's where the data do not reach)."""
+    def one(g: dict[str, Any]) -> str:
+        marks = [m for m in ("retired", "falsified") if g.get(m)]
+        return f"{g['kind']} {g['bound']:.3f}" + (f" ({', '.join(marks)})" if marks else "")
+
+    return ", ".join(one(g) for g in details)
 
 
 def _value_figure(controller: Any, runs: list[Any], path: Path) -> None:
@@ -51,9 +62,16 @@ def _disturbance_figure(controller: Any, scenario: Any, run: Any, path: Path) ->
             ax.plot(arc, mean, color="tab:blue", lw=1.4, label="LS-SVM estimate")
             ax.fill_between(arc, lo, hi, color="tab:blue", alpha=0.25,
                             label=f"{100 * (1 - scenario.alpha):.0f} % confidence band")
-        b = controller.active_bound
-        ax.axhline(b, color="tab:red", ls="--", lw=1.0, label=f"bound in use ±{b:.3f}")
-        ax.axhline(-b, color="tab:red", ls="--", lw=1.0)
+        game = controller.active_game
+        if game.kind == "boxes":
+            # A state-dependent set: its bounds where the path went, the prior's where uncovered.
+            low, high = (np.asarray(a)[:, j] for a in game.set.bounds(pos))
+            ax.plot(arc, high, color="tab:red", ls="--", lw=1.0, label="learned set in use")
+            ax.plot(arc, low, color="tab:red", ls="--", lw=1.0)
+        else:
+            b = controller.active_bound
+            ax.axhline(b, color="tab:red", ls="--", lw=1.0, label=f"bound in use ±{b:.3f}")
+            ax.axhline(-b, color="tab:red", ls="--", lw=1.0)
         ax.set_ylabel(f"d_{names[j] if j < 3 else j} [m/s]")
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper right", fontsize="small", ncols=2)
@@ -137,7 +155,7 @@ def write_report(out: Path, scenario: Any, controller: Any, runs: list[Any],
                      f"{e['disturbance_bound']:.3f} | {e['samples']} | "
                      f"{s(e['time_to_goal'])} | {s(e['guaranteed_time'])} | {e['reached']} | "
                      f"{e['collided']} | {e['min_clearance']:.4f} | {e['fallbacks']} |")
-    lines += ["", f"Bank at the end: {', '.join(f'{b:.3f}' for b in summary['bank'])}. "
+    lines += ["", f"Bank at the end: {bank_summary(summary['bank_details'])}. "
               f"Collisions: {summary['collisions']}.", ""]
     if first["time_to_goal"] and last["time_to_goal"]:
         gain = 100 * (1 - last["time_to_goal"] / first["time_to_goal"])
@@ -148,15 +166,18 @@ def write_report(out: Path, scenario: Any, controller: Any, runs: list[Any],
                      f"{refined:.3f} s: {100 * (1 - refined / first['time_to_goal']):.1f} points "
                      f"of the gain come from the finer plan, "
                      f"{100 * (refined - last['time_to_goal']) / first['time_to_goal']:.1f} from "
-                     "learning.")
+                     "learning: the last flight is "
+                     f"{100 * (1 - last['time_to_goal'] / refined):.1f} % "
+                     "faster than the prior game's at equal samples.")
         lines += [
             f"The last episode reached the goal {gain:.1f} % faster than the first. The first "
             f"was flown on a coarse plan ({first['samples']} samples) of the prior game, the "
-            f"last on the game in use then, at {last['samples']} samples.{split} A single "
-            "integrator faster than the current flies nearly the same path whatever it has "
-            "learned; what learning buys shows in the *guaranteed* time "
-            f"(under the `{last['guarantee']}` guarantee), which fell from "
-            f"{first['guaranteed_time']:.3f} s to {last['guaranteed_time']:.3f} s.", "",
+            f"last on the game in use then, at {last['samples']} samples.{split} The time "
+            f"guaranteed under the `{last['guarantee']}` guarantee went from "
+            f"{first['guaranteed_time']:.3f} s to {last['guaranteed_time']:.3f} s"
+            + (" (under `prior` it is the prior game's: learned inputs pass its safety "
+               "filter, so the claim never rests on the learned sets)."
+               if last["guarantee"] == "prior" else "."), "",
         ]
     mc = summary.get("monte_carlo") or {}
     if mc:

@@ -73,6 +73,9 @@ required.
     ``sets`` : ``"boxes"`` (default) or ``"ball"``
         The learned games' sets: the sound state-dependent sets, or the paper's
         global learned ball (conditional on the data covering the space).
+    ``sensor_period_secs`` : number > 0, default the control period
+        How often a run's state is sensed (one residual each); the simulator rounds
+        it to a divisor or a multiple of the control period.
 ``[planner]`` (optional)
     ``max_samples`` : int >= 10, default :data:`safeplan.controller.MAX_SAMPLES`
         Sample budget of every game.
@@ -107,8 +110,10 @@ else:  # pragma: no cover - exercised on Python < 3.11 only
 
 __all__ = [
     "DEFAULT_SCENARIO",
+    "DEMO_SCENARIO",
     "Scenario",
     "default_scenario",
+    "demo_scenario",
     "load_scenario",
     "parse_scenario",
 ]
@@ -159,6 +164,56 @@ first_episode_samples = 2000  # samples of the first plan, before any data
 scheme = "nearest"            # any other key is a keyword option of safeplan.Planner
 """
 
+#: The embedded scenario of ``safeplan demo``, as TOML text: the default world with a double
+#: integrator, which must brake before the wall's corner by as much as the bound it plans
+#: against, so that a bound learned along its path lets it fly faster (a single integrator
+#: flies the same geodesic whatever it learns: README, "The main job").
+DEMO_SCENARIO = f"""\
+# safeplan demo scenario: the unit square with a wall rising from the bottom edge, a disk
+# goal behind it, a double integrator (a robot that must brake) and a vortex current it does
+# not know. Format: the docstring of safeplan.app.scenario (help(safeplan.app.scenario)).
+
+[world]
+lower = [0.0, 0.0]            # workspace box, lower corner
+upper = [1.0, 1.0]            # workspace box, upper corner
+robot_radius = 0.0            # a point robot
+obstacles = [
+  {{ type = "box", lower = [0.4, -0.1], upper = [0.6, 0.7] }},   # the wall
+]
+
+[goal]                        # in workspace (position) coordinates
+type = "ball"
+center = [0.8, 0.8]
+radius = 0.1
+
+[dynamics]
+type = "double_integrator"    # p'' = a + d, |a| <= max_accel, |v_i| <= max_speed
+max_accel = 1.0
+max_speed = 1.0
+
+[disturbance]                 # the TRUE field, unknown to the controller; used by the simulator
+conservative_bound = 0.3      # R, the prior bound |d| <= R on the acceleration
+type = "vortex"               # d(x) = strength R90 (x - center) / max(|x - center|, core_radius)
+center = [0.5, 0.5]
+strength = 0.1                # |d| <= strength everywhere
+core_radius = 0.1
+
+[start]
+state = [0.1, 0.1, 0.0, 0.0]  # position, then velocity: at rest
+
+[run]
+episodes = 8                  # closed-loop episodes, learning between them
+alpha = 0.05                  # significance level of the estimator's confidence bands
+seed = 0                      # seeds the planners' samplers
+guarantee = "prior"           # safety rests on |d| <= R alone; learned inputs pass a filter
+sets = "boxes"                # learned sets where the data cover, the prior ball elsewhere
+sensor_period_secs = 0.025    # a state sensed every 25 ms (four times per control period)
+
+[planner]                     # optional
+max_samples = {MAX_SAMPLES:<16}# sample budget of every game
+first_episode_samples = 4000  # samples of the first plan, before any data
+"""
+
 _SECTIONS = ("world", "goal", "dynamics", "disturbance", "start", "run", "planner")
 _REQUIRED_SECTIONS = ("world", "goal", "dynamics", "disturbance", "start")
 _SHAPE_KEYS = {
@@ -178,7 +233,8 @@ _FIELD_KEYS = {
     "vortex": (("center", "strength"), ("core_radius",)),
     "grid": (("lower", "upper", "values"), ()),
 }
-_RUN_DEFAULTS = {"episodes": 8, "alpha": 0.05, "seed": 0, "guarantee": "prior", "sets": "boxes"}
+_RUN_DEFAULTS = {"episodes": 8, "alpha": 0.05, "seed": 0, "guarantee": "prior", "sets": "boxes",
+                 "sensor_period_secs": None}
 _GUARANTEES = ("prior", "confidence")
 _SETS = ("boxes", "ball")
 _PLANNER_DEFAULTS = {"max_samples": MAX_SAMPLES, "first_episode_samples": 2000}
@@ -209,6 +265,9 @@ class Scenario:
         The controller's guarantee (``AnytimeController(guarantee=...)``).
     sets : {"boxes", "ball"}
         The learned games' sets (``AnytimeController(sets=...)``).
+    sensor_period_secs : float or None
+        The runs' sensor period (``drive(sensor_period_secs=...)``); ``None``: the
+        control period.
     max_samples : int
         Sample budget of every game (``AnytimeController(max_samples=...)``).
     first_episode_samples : int
@@ -237,6 +296,7 @@ class Scenario:
     planner_options: dict[str, Any]
     source: str
     raw: dict[str, Any]
+    sensor_period_secs: float | None = None
 
 
 def load_scenario(path: str | PathLike[str]) -> Scenario:
@@ -272,6 +332,11 @@ def load_scenario(path: str | PathLike[str]) -> Scenario:
 def default_scenario() -> Scenario:
     """The embedded :data:`DEFAULT_SCENARIO`, parsed (``source = "<default>"``)."""
     return parse_scenario(DEFAULT_SCENARIO, "<default>")
+
+
+def demo_scenario() -> Scenario:
+    """The embedded :data:`DEMO_SCENARIO` of ``safeplan demo``, parsed (``source = "<demo>"``)."""
+    return parse_scenario(DEMO_SCENARIO, "<demo>")
 
 
 def parse_scenario(text: str, source: str = "<string>") -> Scenario:
@@ -488,6 +553,7 @@ class _Parser:
             alpha=run["alpha"], seed=run["seed"], guarantee=run["guarantee"], sets=run["sets"],
             max_samples=max_samples,
             first_episode_samples=first, planner_options=planner, source=self.source, raw=raw,
+            sensor_period_secs=run["sensor_period_secs"],
         )
 
     def goal_bounds(self, bounds: dict[str, Any], extra: int) -> dict[str, Any]:
@@ -682,6 +748,8 @@ class _Parser:
             "seed": self.integer(s, "seed", t["seed"], minimum=0),
             "guarantee": t["guarantee"],
             "sets": t["sets"],
+            "sensor_period_secs": (None if t["sensor_period_secs"] is None else
+                                   self.positive(s, "sensor_period_secs", t["sensor_period_secs"])),
         }
 
     def planner(self, section: Any) -> dict[str, Any]:
