@@ -18,6 +18,7 @@ from ._core import (
     Adversary,
     Ball,
     Box,
+    ControlAffineDynamics,
     DisturbanceBoxes,
     DoubleIntegrator,
     GameSet,
@@ -41,6 +42,7 @@ from ._core import (
 from .app.campaign import CampaignResult, campaign
 from .app.campaign_spec import Campaign, load_campaign, parse_campaign
 from .app.scenario import Scenario, default_scenario, demo_scenario, load_scenario, parse_scenario
+from .control_affine import control_affine
 from .controller import ActiveGame, AnytimeController, Game
 from .estimator import Estimator
 from .exceptions import (
@@ -65,6 +67,7 @@ __all__ = [
     "Box",
     "Campaign",
     "CampaignResult",
+    "ControlAffineDynamics",
     "DimensionError",
     "DisturbanceBoxes",
     "DoubleIntegrator",
@@ -98,6 +101,7 @@ __all__ = [
     "__version__",
     "adversaries",
     "campaign",
+    "control_affine",
     "default_scenario",
     "demo_scenario",
     "load_campaign",

@@ -33,6 +33,7 @@ __all__ = [
     "LinearDynamics",
     "Unicycle",
     "DoubleIntegrator",
+    "ControlAffineDynamics",
     "Planner",
     "SolveReport",
     "Rollout",
@@ -63,7 +64,9 @@ __version__: str
 """Version of the native module (the Rust crate's version)."""
 
 _Shape: TypeAlias = Box | Ball | Polygon | Polyhedron
-_Dynamics: TypeAlias = SingleIntegrator | LinearDynamics | Unicycle | DoubleIntegrator
+_Dynamics: TypeAlias = (
+    SingleIntegrator | LinearDynamics | Unicycle | DoubleIntegrator | ControlAffineDynamics
+)
 _Field: TypeAlias = UniformField | VortexField | GridField
 _Disturbance: TypeAlias = _Field | Adversary | Literal["adversarial"] | None
 
@@ -1043,6 +1046,181 @@ class DoubleIntegrator:
     def __reduce__(self) -> tuple[Callable[[bytes], _Dynamics], tuple[bytes]]:
         """Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``."""
 
+@final
+class ControlAffineDynamics:
+    """Control-affine dynamics ``x' = f(x) + G(x) u + E d`` given as tables of ``f`` and ``G``.
+
+    Build one from functions with :func:`safeplan.control_affine`, which evaluates them in one
+    batch on the grid and checks the table against them; this class holds the table. ``f`` and
+    ``G`` are interpolated multilinearly between the nodes of a regular grid over the state box
+    (clamped outside it; angles wrapped first), ``E`` is constant, and the planner steps the
+    interpolant with the midpoint rule. Every constant the planner needs (the
+    bound on ``|x'|``, the Lipschitz constant, the metric weights) is computed exactly for the
+    interpolant from its nodes; a declared ``max_speed`` or ``lipschitz`` below the table's own
+    is an error, above it is used.
+
+    Parameters
+    ----------
+    position_dim : int
+        The first ``position_dim`` coordinates are the position, 2 or 3 (the world's).
+    state_lower, state_upper : array_like, shape (n,)
+        The table's box over the whole state, ``n <= 6``; its positions must cover the
+        world's box, and its other coordinates are the planner's state box. An angle's box is
+        ``[-pi, pi]``.
+    f_values : array_like, shape (k_1, ..., k_n, n)
+        ``f`` at the grid nodes ``np.linspace(state_lower[i], state_upper[i], k_i)``,
+        ``k_i >= 2``, in NumPy's C order (``np.meshgrid(..., indexing="ij")``).
+    G_values : array_like, shape (k_1, ..., k_n, n, m)
+        ``G`` at the same nodes, ``m <= 6``.
+    E : array_like, shape (n, p)
+        How the disturbance enters.
+    control_set : Ball or Box
+        The controls, of dimension ``m``.
+    angles : sequence of int, default ()
+        Indices of the coordinates that are angles (period ``2 pi``, wrapped into
+        ``[-pi, pi)``); not positions.
+    max_speed, lipschitz : float, optional
+        Declared bounds on ``|f + G u|`` and on its Lipschitz constant in ``x``.
+
+    Raises
+    ------
+    DimensionError
+        The arrays' shapes do not agree.
+    InvalidParameterError
+        Non-finite values, an empty box, fewer than two nodes on an axis, more than
+        4 000 000 nodes, an angle whose box is not ``[-pi, pi]``, or a declared constant
+        below the table's own.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import safeplan as sp
+    >>> th = np.linspace(-np.pi, np.pi, 65)
+    >>> f = np.zeros((2, 2, 65, 3)); f[..., 0] = np.cos(th); f[..., 1] = np.sin(th)
+    >>> G = np.zeros((2, 2, 65, 3, 1)); G[..., 2, 0] = 1.0
+    >>> car = sp.ControlAffineDynamics(2, [0, 0, -np.pi], [1, 1, np.pi], f, G,
+    ...                                E=np.eye(3)[:, :2], control_set=sp.Box([-2.0], [2.0]),
+    ...                                angles=[2])
+    >>> car.rate([[0.0, 0.0, 0.0]], [[0.5]])
+    array([[1. , 0. , 0.5]])
+    """
+
+    def __new__(
+        cls,
+        position_dim: int,
+        state_lower: ArrayLike,
+        state_upper: ArrayLike,
+        f_values: ArrayLike,
+        G_values: ArrayLike,
+        E: ArrayLike,
+        control_set: Ball | Box,
+        angles: Sequence[int] = (),
+        max_speed: float | None = None,
+        lipschitz: float | None = None,
+    ) -> Self: ...
+    @property
+    def control_set(self) -> Ball | Box:
+        """The control set, as a new :class:`Ball` or :class:`Box` of dimension ``control_dim``.
+
+        The ball ``|u| <= max_speed`` (``max_accel``) of the integrators, the interval
+        ``[-max_turn_rate, max_turn_rate]`` (a :class:`Box`) of :class:`Unicycle`, the given
+        set of :class:`LinearDynamics`.
+        """
+    @property
+    def state_dim(self) -> int:
+        """Dimension of the state ``x``.
+
+        ``dim`` for :class:`SingleIntegrator`, ``n`` for :class:`LinearDynamics`, 3 for
+        :class:`Unicycle` ``(x, y, theta)`` and ``2 dim`` for :class:`DoubleIntegrator`
+        (positions first).
+        """
+    @property
+    def control_dim(self) -> int:
+        """Dimension of a control ``u``.
+
+        ``dim`` for the integrators, ``m`` (the columns of ``B``) for :class:`LinearDynamics`
+        and 1 (the turn rate) for :class:`Unicycle`.
+        """
+    @property
+    def disturbance_dim(self) -> int:
+        """Dimension of the disturbance ``d`` (the columns of ``E``).
+
+        ``dim`` for the integrators, ``p`` for :class:`LinearDynamics` and 2 (a planar
+        velocity) for :class:`Unicycle`.
+        """
+    @property
+    def periods(self) -> list[float | None]:
+        """The period of each state coordinate, ``None`` where it is not periodic.
+
+        A unicycle's heading has the period ``2 pi``; the other coordinates of the built-in dynamics
+        are not periodic."""
+    @property
+    def control_authority(self) -> float | None:
+        """The largest disturbance norm the controls can always overcome.
+
+        ``None`` where it is not known in closed form (linear dynamics). A disturbance bound at or
+        above it makes the goal unreachable from every state outside it."""
+    @property
+    def control_authority_parameter(self) -> str | None:
+        """The name of the parameter that sets :attr:`control_authority`.
+
+        For example ``"max_speed"`` for a single integrator; ``None`` where the control authority is
+        ``None``."""
+    @property
+    def disturbance_matrix(self) -> NDArray[np.float64]:
+        """``E``, through which the disturbance enters, shape ``(state_dim, disturbance_dim)``.
+
+        The identity for :class:`SingleIntegrator`, the given ``E`` (default the identity) for
+        :class:`LinearDynamics`, ``[[1, 0], [0, 1], [0, 0]]`` for :class:`Unicycle` and
+        ``[[0], [I]]`` for :class:`DoubleIntegrator`. A new array on every access.
+        """
+    def rate(
+        self, states: ArrayLike, controls: ArrayLike, disturbances: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """The rate ``x' = g(x, u) + E d`` at a batch of states, controls and disturbances.
+
+        Parameters
+        ----------
+        states : array_like, shape (m, state_dim)
+            States, one per row.
+        controls : array_like, shape (m, control_dim)
+            One control per state. Controls are not clipped to the control set.
+        disturbances : array_like, shape (m, disturbance_dim), optional
+            One disturbance per state; ``d = 0`` when omitted.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m, state_dim)
+            The time derivative of each state.
+
+        Raises
+        ------
+        DimensionError
+            An argument is not of its two-dimensional shape (a single state must be
+            passed as ``(1, state_dim)``), or the row counts differ.
+        InvalidParameterError
+            A value is not a finite number.
+
+        Examples
+        --------
+        >>> import safeplan as sp
+        >>> sp.SingleIntegrator(dim=2).rate([[0.0, 0.0]], [[1.0, 0.0]], [[0.0, -0.3]])
+        array([[ 1. , -0.3]])
+        """
+    @property
+    def nodes(self) -> list[int]:
+        """Grid nodes per state coordinate."""
+    @property
+    def state_box(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The table's box, ``(state_lower, state_upper)``, new arrays."""
+    @property
+    def constants(self) -> dict[str, Any]:
+        """The constants the planner uses: ``max_speed`` (``sup |f + G u|``), ``lipschitz``
+        and ``metric_weights``, each the declared value where larger than the table's own.
+        """
+    def __reduce__(self) -> tuple[Callable[[bytes], _Dynamics], tuple[bytes]]:
+        """Pickle support: ``(_dynamics_from_bytes, (saved bytes,))``."""
+
 # ---------------------------------------------------------------------------------------
 # Planner
 # ---------------------------------------------------------------------------------------
@@ -1721,7 +1899,7 @@ class Planner:
     def goal(self) -> Box | Ball | Polygon | Polyhedron:
         """The goal region (a new, equal shape object)."""
     @property
-    def dynamics(self) -> SingleIntegrator | LinearDynamics | Unicycle | DoubleIntegrator:
+    def dynamics(self) -> _Dynamics:
         """The dynamics (a new, equal object)."""
     @property
     def report(self) -> SolveReport:

@@ -4,6 +4,7 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
+use crate::control_affine::ControlAffine;
 use crate::error::{ensure_finite, ensure_len, Error, Result};
 use crate::sets::{norm, ControlSet};
 use crate::world::World;
@@ -58,6 +59,9 @@ pub enum Dynamics {
         /// Per-axis speed bound.
         max_speed: f64,
     },
+    /// `ẋ = f(x) + G(x) u + E d` of the user's own, `f` and `G` tabulated on a grid over the
+    /// state box ([`ControlAffine`]).
+    ControlAffine(Box<ControlAffine>),
 }
 
 fn positive(name: &str, v: f64) -> Result<()> {
@@ -166,6 +170,27 @@ impl Dynamics {
             }
             Dynamics::Unicycle { speed, max_turn_rate } => Dynamics::unicycle(*speed, *max_turn_rate),
             Dynamics::DoubleIntegrator { dim, max_accel, max_speed } => Dynamics::double_integrator(*dim, *max_accel, *max_speed),
+            Dynamics::ControlAffine(t) => {
+                let region = match &t.control_set {
+                    ControlSet::Ball { center, radius } => crate::sets::Region::new_ball(center.clone(), *radius)?,
+                    ControlSet::Box { lower, upper } => crate::sets::Region::new_box(lower.clone(), upper.clone())?,
+                };
+                Ok(Dynamics::ControlAffine(Box::new(ControlAffine::new(
+                    t.position_dim,
+                    t.lower.clone(),
+                    t.upper.clone(),
+                    t.nodes.clone(),
+                    t.f.clone(),
+                    t.g.clone(),
+                    t.m,
+                    t.e.clone(),
+                    t.p,
+                    ControlSet::from_region(&region)?,
+                    t.angles.clone(),
+                    t.declared_speed,
+                    t.declared_lipschitz,
+                )?)))
+            }
         }
     }
 
@@ -176,6 +201,7 @@ impl Dynamics {
             Dynamics::Linear { n, .. } => *n,
             Dynamics::Unicycle { .. } => 3,
             Dynamics::DoubleIntegrator { dim, .. } => 2 * dim,
+            Dynamics::ControlAffine(t) => t.n,
         }
     }
 
@@ -185,6 +211,7 @@ impl Dynamics {
             Dynamics::SingleIntegrator { dim, .. } | Dynamics::DoubleIntegrator { dim, .. } => *dim,
             Dynamics::Linear { n, .. } => *n,
             Dynamics::Unicycle { .. } => 2,
+            Dynamics::ControlAffine(t) => t.position_dim,
         }
     }
 
@@ -199,6 +226,7 @@ impl Dynamics {
             Dynamics::SingleIntegrator { dim, .. } | Dynamics::DoubleIntegrator { dim, .. } => *dim,
             Dynamics::Linear { p, .. } => *p,
             Dynamics::Unicycle { .. } => 2,
+            Dynamics::ControlAffine(t) => t.p,
         }
     }
 
@@ -209,6 +237,7 @@ impl Dynamics {
             Dynamics::Linear { .. } => "LinearDynamics",
             Dynamics::Unicycle { .. } => "Unicycle",
             Dynamics::DoubleIntegrator { .. } => "DoubleIntegrator",
+            Dynamics::ControlAffine(_) => "ControlAffineDynamics",
         }
     }
 
@@ -219,6 +248,7 @@ impl Dynamics {
             Dynamics::Linear { control_set, .. } => control_set.clone(),
             Dynamics::Unicycle { max_turn_rate, .. } => ControlSet::Box { lower: vec![-max_turn_rate], upper: vec![*max_turn_rate] },
             Dynamics::DoubleIntegrator { dim, max_accel, .. } => ControlSet::Ball { center: vec![0.0; *dim], radius: *max_accel },
+            Dynamics::ControlAffine(t) => t.control_set.clone(),
         }
     }
 
@@ -227,6 +257,7 @@ impl Dynamics {
         let (n, p) = (self.state_dim(), self.disturbance_dim());
         match self {
             Dynamics::Linear { e, .. } => e.clone(),
+            Dynamics::ControlAffine(t) => t.e.clone(),
             Dynamics::DoubleIntegrator { dim, .. } => (0..n * p).map(|k| if k / p == dim + k % p { 1.0 } else { 0.0 }).collect(),
             _ => (0..n * p).map(|k| if k / p == k % p { 1.0 } else { 0.0 }).collect(),
         }
@@ -257,6 +288,7 @@ impl Dynamics {
                 out[..*dim].copy_from_slice(&x[*dim..2 * dim]);
                 out[*dim..2 * dim].copy_from_slice(&u[..*dim]);
             }
+            Dynamics::ControlAffine(t) => t.known_rate(x, u, out),
         }
     }
 
@@ -270,6 +302,11 @@ impl Dynamics {
                     out[i] += (0..p).map(|j| e[i * p + j] * d[j]).sum::<f64>();
                 }
             }
+            Dynamics::ControlAffine(t) => {
+                for i in 0..n {
+                    out[i] += (0..p).map(|j| t.e[i * p + j] * d[j]).sum::<f64>();
+                }
+            }
             Dynamics::DoubleIntegrator { dim, .. } => (0..*dim).for_each(|i| out[dim + i] += d[i]),
             _ => (0..p).for_each(|i| out[i] += d[i]),
         }
@@ -280,8 +317,16 @@ impl Dynamics {
     /// box leaves unbounded.
     pub fn periods(&self) -> Vec<Option<f64>> {
         let mut period = vec![None; self.state_dim()];
-        if let Dynamics::Unicycle { .. } = self {
-            period[2] = Some(std::f64::consts::TAU);
+        match self {
+            Dynamics::Unicycle { .. } => period[2] = Some(std::f64::consts::TAU),
+            Dynamics::ControlAffine(t) => {
+                for (p, &angle) in period.iter_mut().zip(&t.angles) {
+                    if angle {
+                        *p = Some(std::f64::consts::TAU);
+                    }
+                }
+            }
+            _ => {}
         }
         period
     }
@@ -302,6 +347,10 @@ impl Dynamics {
                     hi.push(*max_speed);
                 }
             }
+            Dynamics::ControlAffine(t) => {
+                lo.extend_from_slice(&t.lower[t.position_dim..]);
+                hi.extend_from_slice(&t.upper[t.position_dim..]);
+            }
             _ => {}
         }
         (lo, hi, self.periods())
@@ -319,6 +368,24 @@ impl Dynamics {
                 format!("{} with {}-D positions", self.name(), self.position_dim()),
             ));
         }
+        if let Dynamics::ControlAffine(t) = self {
+            // The table must cover the workspace: beyond it the interpolant is clamped, a model
+            // the user never gave.
+            let pd = t.position_dim;
+            let slack = |i: usize| 1e-9 * (t.upper[i] - t.lower[i]);
+            if (0..pd).any(|i| world.lower()[i] < t.lower[i] - slack(i) || world.upper()[i] > t.upper[i] + slack(i)) {
+                return Err(Error::invalid(
+                    "dynamics",
+                    format!(
+                        "the table's positions {:?}..{:?} do not cover the workspace {:?}..{:?}",
+                        &t.lower[..pd],
+                        &t.upper[..pd],
+                        world.lower(),
+                        world.upper()
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -333,6 +400,7 @@ impl Dynamics {
         match self {
             Dynamics::SingleIntegrator { dim, .. } => vec![1.0; *dim],
             Dynamics::Linear { n, .. } => vec![1.0; *n],
+            Dynamics::ControlAffine(t) => t.metric_weights(),
             Dynamics::Unicycle { speed, max_turn_rate } => vec![1.0, 1.0, speed / max_turn_rate],
             Dynamics::DoubleIntegrator { dim, max_accel, max_speed } => {
                 let mut w = vec![1.0; *dim];
@@ -350,6 +418,7 @@ impl Dynamics {
         match self {
             Dynamics::SingleIntegrator { max_speed, .. } | Dynamics::DoubleIntegrator { max_speed, .. } => *max_speed,
             Dynamics::Unicycle { speed, .. } => *speed,
+            Dynamics::ControlAffine(t) => t.nominal_speed(),
             Dynamics::Linear { b, n, m, control_set, .. } => {
                 let mut u = vec![0.0; *m];
                 let mut best: f64 = 0.0;
@@ -370,7 +439,7 @@ impl Dynamics {
             Dynamics::SingleIntegrator { max_speed, .. } => Some(*max_speed),
             Dynamics::Unicycle { speed, .. } => Some(*speed),
             Dynamics::DoubleIntegrator { max_accel, .. } => Some(*max_accel),
-            Dynamics::Linear { .. } => None,
+            Dynamics::Linear { .. } | Dynamics::ControlAffine(_) => None,
         }
     }
 
@@ -381,7 +450,7 @@ impl Dynamics {
             Dynamics::SingleIntegrator { .. } => Some("max_speed"),
             Dynamics::Unicycle { .. } => Some("speed"),
             Dynamics::DoubleIntegrator { .. } => Some("max_accel"),
-            Dynamics::Linear { .. } => None,
+            Dynamics::Linear { .. } | Dynamics::ControlAffine(_) => None,
         }
     }
 
@@ -406,6 +475,7 @@ impl Dynamics {
                 let _ = (m, p);
                 drift + fro(b) * control_set.max_norm() + fro(e) * disturbance_sup
             }
+            Dynamics::ControlAffine(t) => t.speed_bound(disturbance_sup),
         }
     }
 
@@ -425,7 +495,8 @@ impl Dynamics {
     /// obstacle lies beyond the plane through its nearest point).
     pub fn stopping(&self, x: &[f64], toward: &[f64], disturbance_sup: f64) -> (f64, f64) {
         match self {
-            Dynamics::SingleIntegrator { .. } | Dynamics::Linear { .. } => (0.0, 0.0),
+            // A table has no closed form: no pruning by stopping distance (it only saves work).
+            Dynamics::SingleIntegrator { .. } | Dynamics::Linear { .. } | Dynamics::ControlAffine(_) => (0.0, 0.0),
             Dynamics::DoubleIntegrator { dim, max_accel, .. } => {
                 let approach: f64 = (0..*dim).map(|i| x[dim + i] * toward[i]).sum();
                 let brake = max_accel - disturbance_sup;
@@ -468,6 +539,7 @@ impl Dynamics {
             Dynamics::Unicycle { speed, .. } => speed + disturbance_sup,
             Dynamics::DoubleIntegrator { dim, max_speed, .. } => (*dim as f64).sqrt() * max_speed,
             Dynamics::Linear { .. } => self.speed_bound(world, disturbance_sup),
+            Dynamics::ControlAffine(t) => t.position_speed_bound(disturbance_sup),
         }
     }
 
@@ -475,7 +547,7 @@ impl Dynamics {
     /// obstacle is near enough to matter.
     pub fn max_stopping_distance(&self, disturbance_sup: f64) -> f64 {
         match self {
-            Dynamics::SingleIntegrator { .. } | Dynamics::Linear { .. } => 0.0,
+            Dynamics::SingleIntegrator { .. } | Dynamics::Linear { .. } | Dynamics::ControlAffine(_) => 0.0,
             Dynamics::DoubleIntegrator { dim, max_speed, .. } => {
                 let mut x = vec![*max_speed; 2 * dim];
                 x[..*dim].fill(0.0);
@@ -493,6 +565,7 @@ impl Dynamics {
             Dynamics::Unicycle { speed, .. } => *speed,
             Dynamics::DoubleIntegrator { .. } => 1.0,
             Dynamics::Linear { a, .. } => a.iter().map(|v| v * v).sum::<f64>().sqrt(),
+            Dynamics::ControlAffine(t) => t.lipschitz(),
         }
     }
 
@@ -509,6 +582,8 @@ impl Dynamics {
             Dynamics::DoubleIntegrator { max_accel, .. } => max_accel + disturbance_sup,
             // ẍ = A ẋ for constant u and d.
             Dynamics::Linear { a, .. } => a.iter().map(|v| v * v).sum::<f64>().sqrt() * speed_bound,
+            // ẍ = J ẋ for constant u and d, |J| ≤ ℓ.
+            Dynamics::ControlAffine(t) => t.lipschitz() * speed_bound,
         }
     }
 
@@ -553,6 +628,7 @@ impl Dynamics {
             // cap a huge turn rate asked for 2^64 pieces per branch.
             Dynamics::Unicycle { max_turn_rate, .. } => ((max_turn_rate * h / 0.2).ceil() as usize).clamp(1, MAX_SUBSTEPS),
             Dynamics::DoubleIntegrator { .. } => 4,
+            Dynamics::ControlAffine(t) => t.substeps(h),
         };
         let tau = h / substeps as f64;
         let linear = match self {
@@ -638,6 +714,7 @@ impl Stepper {
                         next[dim + i] = cur[dim + i] + tau * acc;
                     }
                 }
+                Dynamics::ControlAffine(t) => t.midpoint(cur, u, d, tau, next),
             }
             path.extend_from_slice(next);
             std::mem::swap(&mut cur, &mut next);

@@ -15,6 +15,7 @@
 //! and a CRC-32), which the bindings also put around the dynamics, fields and adversaries they
 //! pickle.
 
+pub mod control_affine;
 pub mod controller;
 pub mod dynamics;
 pub mod error;

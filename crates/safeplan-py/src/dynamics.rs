@@ -1,11 +1,12 @@
-//! The dynamics classes: `SingleIntegrator`, `LinearDynamics`, `Unicycle`, `DoubleIntegrator`.
+//! The dynamics classes: `SingleIntegrator`, `LinearDynamics`, `Unicycle`, `DoubleIntegrator`,
+//! `ControlAffineDynamics`.
 
 use numpy::PyArray2;
 use pyo3::prelude::*;
 use safeplan_core::dynamics::Dynamics;
 use safeplan_core::sets::ControlSet;
 
-use crate::convert::{matrix, py_float, py_floats, py_rows, to_matrix, vector};
+use crate::convert::{array, matrix, py_float, py_floats, py_rows, to_matrix, vector};
 use crate::errors::{DimensionError, IntoPy, InvalidParameterError};
 use crate::geometry::{region_of, region_repr, shape_object};
 
@@ -199,6 +200,10 @@ pub fn repr(d: &Dynamics) -> String {
         Dynamics::DoubleIntegrator { dim, max_accel, max_speed } => {
             format!("DoubleIntegrator(dim={dim}, max_accel={}, max_speed={})", py_float(*max_accel), py_float(*max_speed))
         }
+        Dynamics::ControlAffine(t) => format!(
+            "ControlAffineDynamics(state_dim={}, control_dim={}, disturbance_dim={}, position_dim={}, nodes={:?})",
+            t.n, t.m, t.p, t.position_dim, t.nodes
+        ),
     }
 }
 
@@ -424,6 +429,159 @@ dynamics_methods!(PyDoubleIntegrator, {
     }
 });
 
+/// Control-affine dynamics ``x' = f(x) + G(x) u + E d`` given as tables of ``f`` and ``G``.
+///
+/// Build one from functions with :func:`safeplan.control_affine`, which evaluates them in one
+/// batch on the grid and checks the table against them; this class holds the table. ``f`` and
+/// ``G`` are interpolated multilinearly between the nodes of a regular grid over the state box
+/// (clamped outside it; angles wrapped first), ``E`` is constant, and the planner steps the
+/// interpolant with the midpoint rule. Every constant the planner needs (the
+/// bound on ``|x'|``, the Lipschitz constant, the metric weights) is computed exactly for the
+/// interpolant from its nodes; a declared ``max_speed`` or ``lipschitz`` below the table's own
+/// is an error, above it is used.
+///
+/// Parameters
+/// ----------
+/// position_dim : int
+///     The first ``position_dim`` coordinates are the position, 2 or 3 (the world's).
+/// state_lower, state_upper : array_like, shape (n,)
+///     The table's box over the whole state, ``n <= 6``; its positions must cover the
+///     world's box, and its other coordinates are the planner's state box. An angle's box is
+///     ``[-pi, pi]``.
+/// f_values : array_like, shape (k_1, ..., k_n, n)
+///     ``f`` at the grid nodes ``np.linspace(state_lower[i], state_upper[i], k_i)``,
+///     ``k_i >= 2``, in NumPy's C order (``np.meshgrid(..., indexing="ij")``).
+/// G_values : array_like, shape (k_1, ..., k_n, n, m)
+///     ``G`` at the same nodes, ``m <= 6``.
+/// E : array_like, shape (n, p)
+///     How the disturbance enters.
+/// control_set : Ball or Box
+///     The controls, of dimension ``m``.
+/// angles : sequence of int, default ()
+///     Indices of the coordinates that are angles (period ``2 pi``, wrapped into
+///     ``[-pi, pi)``); not positions.
+/// max_speed, lipschitz : float, optional
+///     Declared bounds on ``|f + G u|`` and on its Lipschitz constant in ``x``.
+///
+/// Raises
+/// ------
+/// DimensionError
+///     The arrays' shapes do not agree.
+/// InvalidParameterError
+///     Non-finite values, an empty box, fewer than two nodes on an axis, more than
+///     4 000 000 nodes, an angle whose box is not ``[-pi, pi]``, or a declared constant
+///     below the table's own.
+///
+/// Examples
+/// --------
+/// >>> import numpy as np
+/// >>> import safeplan as sp
+/// >>> th = np.linspace(-np.pi, np.pi, 65)
+/// >>> f = np.zeros((2, 2, 65, 3)); f[..., 0] = np.cos(th); f[..., 1] = np.sin(th)
+/// >>> G = np.zeros((2, 2, 65, 3, 1)); G[..., 2, 0] = 1.0
+/// >>> car = sp.ControlAffineDynamics(2, [0, 0, -np.pi], [1, 1, np.pi], f, G,
+/// ...                                E=np.eye(3)[:, :2], control_set=sp.Box([-2.0], [2.0]),
+/// ...                                angles=[2])
+/// >>> car.rate([[0.0, 0.0, 0.0]], [[0.5]])
+/// array([[1. , 0. , 0.5]])
+#[pyclass(module = "safeplan._core", name = "ControlAffineDynamics", frozen, from_py_object)]
+#[derive(Clone)]
+pub struct PyControlAffineDynamics {
+    pub(crate) dynamics: Dynamics,
+}
+
+dynamics_methods!(PyControlAffineDynamics, {
+    #[new]
+    #[pyo3(signature = (position_dim, state_lower, state_upper, f_values, G_values, E, control_set, angles = Vec::new(), max_speed = None, lipschitz = None))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn new(
+        position_dim: usize,
+        state_lower: &Bound<'_, PyAny>,
+        state_upper: &Bound<'_, PyAny>,
+        f_values: &Bound<'_, PyAny>,
+        G_values: &Bound<'_, PyAny>,
+        E: &Bound<'_, PyAny>,
+        control_set: &Bound<'_, PyAny>,
+        angles: Vec<usize>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] max_speed: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::optional_real)] lipschitz: Option<f64>,
+    ) -> PyResult<Self> {
+        let lower = vector(state_lower, "state_lower", None)?;
+        let n = lower.len();
+        let upper = vector(state_upper, "state_upper", Some(n))?;
+        let f = array(f_values, "f_values")?;
+        if f.shape.len() != n + 1 || f.shape[n] != n {
+            return Err(DimensionError::new_err(format!(
+                "f_values must have shape (k_1, ..., k_{n}, {n}), got {}",
+                crate::convert::shape_str(&f.shape)
+            )));
+        }
+        let nodes = f.shape[..n].to_vec();
+        let g = array(G_values, "G_values")?;
+        if g.shape.len() != n + 2 || g.shape[..n] != nodes[..] || g.shape[n] != n {
+            let want = nodes.iter().map(|k| k.to_string()).chain([n.to_string(), "m".into()]).collect::<Vec<_>>().join(", ");
+            return Err(DimensionError::new_err(format!("G_values must have shape ({want}), got {}", crate::convert::shape_str(&g.shape))));
+        }
+        let m = g.shape[n + 1];
+        let (e, erows, p) = matrix(E, "E", None)?;
+        if erows != n {
+            return Err(DimensionError::new_err(format!("E must have {n} rows (the state's), got {erows}")));
+        }
+        let control_set = ControlSet::from_region(&region_of(control_set, "control_set")?).py()?;
+        if let Some(&bad) = angles.iter().find(|&&i| i >= n) {
+            return Err(InvalidParameterError::new_err(format!("angles must be indices below {n}, got {bad}")));
+        }
+        let flags = (0..n).map(|i| angles.contains(&i)).collect();
+        let table = safeplan_core::control_affine::ControlAffine::new(
+            position_dim,
+            lower,
+            upper,
+            nodes,
+            f.data,
+            g.data,
+            m,
+            e,
+            p,
+            control_set,
+            flags,
+            max_speed,
+            lipschitz,
+        )
+        .py()?;
+        Ok(PyControlAffineDynamics { dynamics: Dynamics::ControlAffine(Box::new(table)) })
+    }
+
+    /// Grid nodes per state coordinate.
+    #[getter]
+    fn nodes(&self) -> Vec<usize> {
+        match &self.dynamics {
+            Dynamics::ControlAffine(t) => t.nodes.clone(),
+            _ => unreachable!("a ControlAffineDynamics holds a table"),
+        }
+    }
+
+    /// The table's box, ``(state_lower, state_upper)``, new arrays.
+    #[getter]
+    fn state_box<'py>(&self, py: Python<'py>) -> (Bound<'py, numpy::PyArray1<f64>>, Bound<'py, numpy::PyArray1<f64>>) {
+        match &self.dynamics {
+            Dynamics::ControlAffine(t) => (numpy::PyArray1::from_slice(py, &t.lower), numpy::PyArray1::from_slice(py, &t.upper)),
+            _ => unreachable!("a ControlAffineDynamics holds a table"),
+        }
+    }
+
+    /// The constants the planner uses: ``max_speed`` (``sup |f + G u|``), ``lipschitz``
+    /// and ``metric_weights``, each the declared value where larger than the table's own.
+    #[getter]
+    fn constants(&self, py: Python<'_>) -> PyResult<Py<pyo3::types::PyDict>> {
+        let Dynamics::ControlAffine(t) = &self.dynamics else { unreachable!("a ControlAffineDynamics holds a table") };
+        let d = pyo3::types::PyDict::new(py);
+        d.set_item("max_speed", t.speed_bound(0.0))?;
+        d.set_item("lipschitz", t.lipschitz())?;
+        d.set_item("metric_weights", t.metric_weights())?;
+        Ok(d.unbind())
+    }
+});
+
 /// Reads any dynamics object.
 pub fn dynamics_of(obj: &Bound<'_, PyAny>) -> PyResult<Dynamics> {
     if let Ok(d) = obj.extract::<PySingleIntegrator>() {
@@ -438,7 +596,12 @@ pub fn dynamics_of(obj: &Bound<'_, PyAny>) -> PyResult<Dynamics> {
     if let Ok(d) = obj.extract::<PyDoubleIntegrator>() {
         return Ok(d.dynamics);
     }
-    Err(InvalidParameterError::new_err("dynamics must be a SingleIntegrator, LinearDynamics, Unicycle or DoubleIntegrator"))
+    if let Ok(d) = obj.extract::<PyControlAffineDynamics>() {
+        return Ok(d.dynamics);
+    }
+    Err(InvalidParameterError::new_err(
+        "dynamics must be a SingleIntegrator, LinearDynamics, Unicycle, DoubleIntegrator or ControlAffineDynamics",
+    ))
 }
 
 /// The Python object of a dynamics value.
@@ -449,6 +612,7 @@ pub fn dynamics_object(py: Python<'_>, d: &Dynamics) -> PyResult<Py<PyAny>> {
         Dynamics::Linear { .. } => Py::new(py, PyLinearDynamics { dynamics })?.into_any(),
         Dynamics::Unicycle { .. } => Py::new(py, PyUnicycle { dynamics })?.into_any(),
         Dynamics::DoubleIntegrator { .. } => Py::new(py, PyDoubleIntegrator { dynamics })?.into_any(),
+        Dynamics::ControlAffine(_) => Py::new(py, PyControlAffineDynamics { dynamics })?.into_any(),
     })
 }
 

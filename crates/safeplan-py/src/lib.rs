@@ -42,6 +42,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<dynamics::PyLinearDynamics>()?;
     m.add_class::<dynamics::PyUnicycle>()?;
     m.add_class::<dynamics::PyDoubleIntegrator>()?;
+    m.add_class::<dynamics::PyControlAffineDynamics>()?;
     m.add_class::<planner::PyPlanner>()?;
     m.add_class::<planner::PySolveReport>()?;
     m.add_class::<sim::PyUniformField>()?;

@@ -25,8 +25,19 @@ __all__ = ["bank_summary", "write_report"]
 
 
 def bank_summary(details: list[dict[str, Any]]) -> str:
-    """The bank in one line: each game's kind and bound, retired or falsified ones marked
-    (a learned set's bound is its largest ``|d|``, the prior's where the data do not reach)."""
+    """The bank in one line: each game's kind and bound, retired or falsified ones marked.
+
+    Parameters
+    ----------
+    details : list of dict
+        :attr:`AnytimeController.bank` (``kind``, ``bound``, ``retired``, ``falsified``).
+        A learned set's bound is its largest ``|d|``: the prior's where the data do not
+        reach.
+
+    Returns
+    -------
+    str
+    """
     def one(g: dict[str, Any]) -> str:
         marks = [m for m in ("retired", "falsified") if g.get(m)]
         return f"{g['kind']} {g['bound']:.3f}" + (f" ({', '.join(marks)})" if marks else "")
