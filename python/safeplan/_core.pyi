@@ -1076,7 +1076,7 @@ class ControlAffineDynamics:
         How the disturbance enters.
     control_set : Ball or Box
         The controls, of dimension ``m``.
-    angles : sequence of int, default ()
+    angles : sequence of int, optional
         Indices of the coordinates that are angles (period ``2 pi``, wrapped into
         ``[-pi, pi)``); not positions.
     max_speed, lipschitz : float, optional
@@ -1114,7 +1114,7 @@ class ControlAffineDynamics:
         G_values: ArrayLike,
         E: ArrayLike,
         control_set: Ball | Box,
-        angles: Sequence[int] = (),
+        angles: Sequence[int] | None = None,
         max_speed: float | None = None,
         lipschitz: float | None = None,
     ) -> Self: ...

@@ -116,7 +116,7 @@ def control_affine(
     n = len(lower)
     if len(upper) != n:
         raise DimensionError(f"state_upper must have {n} values like state_lower, got {len(upper)}")
-    counts = [int(nodes)] * n if np.isscalar(nodes) else [int(k) for k in nodes]  # type: ignore[arg-type]
+    counts = [int(nodes)] * n if isinstance(nodes, (int, np.integer)) else [int(k) for k in nodes]
     if len(counts) != n:
         raise DimensionError(f"nodes must be one int or {n} ints, got {len(counts)}")
     if any(k < 2 for k in counts):

@@ -162,6 +162,12 @@ impl Problem {
         self.goal.contains(&x[..pd]) && self.goal_box.as_ref().is_none_or(|b| b.contains(&x[pd..]))
     }
 
+    /// Whether a state is in the goal with its position at least `depth` inside the region.
+    pub fn in_goal_by(&self, x: &[f64], depth: f64) -> bool {
+        let pd = self.position_dim();
+        self.goal.signed_distance(&x[..pd]) <= -depth && self.goal_box.as_ref().is_none_or(|b| b.contains(&x[pd..]))
+    }
+
     /// First fraction `s ∈ [0, 1]` of the piece from state `a` to state `b` at which the state
     /// is in the goal, its position at least `depth` inside the region (the chord's bulge; see
     /// [`GoalRegion::first_entry_by`]). With a goal box, the position's interval inside the

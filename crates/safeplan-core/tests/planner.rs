@@ -505,3 +505,30 @@ fn probed_graphs_solve_to_the_same_values_by_knuth_and_by_sweeps() {
     assert!(solver.work(&mut graph, Instant::now() + Duration::from_secs(3600)));
     assert_eq!(solver.values(), a, "the rebuilt graph reproduces the times");
 }
+
+#[test]
+fn a_state_just_short_of_the_goal_heading_at_it_is_certified() {
+    // A goal 0.08 from the workspace's top edge: a unicycle 0.01 below it, heading up, enters
+    // it at once, but a whole step would carry it on out of the workspace. The swept check of
+    // every disturbance stops where all the motions are in the goal; it once swept the whole
+    // step and refused every input.
+    let world = World::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![Region::new_box(vec![0.4, 0.0], vec![0.6, 0.55]).unwrap()], 0.0).unwrap();
+    let goal = Region::new_ball(vec![0.8, 0.8], 0.12).unwrap();
+    let mut car = Planner::new(
+        world,
+        Dynamics::unicycle(1.0, 2.0).unwrap(),
+        goal,
+        DisturbanceSet::Ball { radius: 0.1, directions: 8 },
+        PlannerSettings::default(),
+        0,
+    )
+    .unwrap();
+    car.solve(6000, None, &|| false).unwrap();
+    let step = car.params().unwrap().step;
+    assert!(step > 0.2, "a long step is what made the sweep leave the box: {step}");
+    for y in [0.67, 0.675, 0.679] {
+        let t = car.time_to_goal(&[0.8, y, std::f64::consts::FRAC_PI_2]).unwrap()[0];
+        // At worst 0.9 of the speed up, and the hit counts a little inside (the bulge).
+        assert!(t.is_finite() && t < (0.68 - y) / 0.9 + 0.003, "y = {y}: {t}");
+    }
+}

@@ -457,7 +457,7 @@ dynamics_methods!(PyDoubleIntegrator, {
 ///     How the disturbance enters.
 /// control_set : Ball or Box
 ///     The controls, of dimension ``m``.
-/// angles : sequence of int, default ()
+/// angles : sequence of int, optional
 ///     Indices of the coordinates that are angles (period ``2 pi``, wrapped into
 ///     ``[-pi, pi)``); not positions.
 /// max_speed, lipschitz : float, optional
@@ -492,7 +492,7 @@ pub struct PyControlAffineDynamics {
 
 dynamics_methods!(PyControlAffineDynamics, {
     #[new]
-    #[pyo3(signature = (position_dim, state_lower, state_upper, f_values, G_values, E, control_set, angles = Vec::new(), max_speed = None, lipschitz = None))]
+    #[pyo3(signature = (position_dim, state_lower, state_upper, f_values, G_values, E, control_set, angles = None, max_speed = None, lipschitz = None))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
         position_dim: usize,
@@ -502,7 +502,7 @@ dynamics_methods!(PyControlAffineDynamics, {
         G_values: &Bound<'_, PyAny>,
         E: &Bound<'_, PyAny>,
         control_set: &Bound<'_, PyAny>,
-        angles: Vec<usize>,
+        angles: Option<Vec<usize>>,
         #[pyo3(from_py_with = crate::convert::optional_real)] max_speed: Option<f64>,
         #[pyo3(from_py_with = crate::convert::optional_real)] lipschitz: Option<f64>,
     ) -> PyResult<Self> {
@@ -528,6 +528,7 @@ dynamics_methods!(PyControlAffineDynamics, {
             return Err(DimensionError::new_err(format!("E must have {n} rows (the state's), got {erows}")));
         }
         let control_set = ControlSet::from_region(&region_of(control_set, "control_set")?).py()?;
+        let angles = angles.unwrap_or_default();
         if let Some(&bad) = angles.iter().find(|&&i| i >= n) {
             return Err(InvalidParameterError::new_err(format!("angles must be indices below {n}, got {bad}")));
         }

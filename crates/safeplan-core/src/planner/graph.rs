@@ -153,7 +153,8 @@ impl EpochContext<'_> {
         let mut paths = std::mem::take(&mut scratch.paths);
         paths.clear();
         self.stepper.step_all(x, input, &disturbances[..nd * p], p, &mut paths);
-        if nd > 1 && !swept_free(self.problem, x, &paths, nd, pieces, free_radius, pad, scratch) {
+        let goal_cut = self.settings.scheme.exact_hitting();
+        if nd > 1 && !swept_free(self.problem, x, &paths, nd, pieces, free_radius, pad, goal_cut, scratch) {
             for d in 0..nd {
                 if !f(d, Outcome::Dead, &[], &[], false, &[]) {
                     break;

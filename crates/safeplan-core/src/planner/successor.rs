@@ -71,6 +71,14 @@ pub struct Scratch {
 /// the convex hull of the vertex motions' positions at the piece's two ends.
 ///
 /// `pad` widens every check by how far a curved motion strays from the chords of its pieces.
+///
+/// With `goal_cut` (exact goal hitting) the sweep stops after the first piece at whose end every
+/// vertex motion is inside the goal by the bulge: the goal is convex and positions (and the
+/// goal box's coordinates) are affine in the disturbance at a given time, so every motion of the
+/// polytope has entered the goal by then, and what it does afterwards does not matter. Without
+/// the cut a state just short of the goal, heading at it, lost every input whose step would
+/// have carried it on out of the workspace.
+#[allow(clippy::too_many_arguments)]
 pub fn swept_free(
     problem: &Problem,
     x: &[f64],
@@ -79,17 +87,27 @@ pub fn swept_free(
     pieces: usize,
     free_radius: f64,
     pad: f64,
+    goal_cut: bool,
     s: &mut Scratch,
 ) -> bool {
     let n = problem.state_dim();
     let pd = problem.position_dim();
+    let mut swept = pieces;
+    if goal_cut {
+        if let Some(k) =
+            (0..pieces).find(|&k| (0..nd).all(|d| problem.in_goal_by(&paths[(d * pieces + k) * n..(d * pieces + k + 1) * n], pad)))
+        {
+            swept = k + 1;
+        }
+    }
     s.fan.clear();
     for d in 0..nd {
-        for k in 0..pieces {
+        for k in 0..swept {
             let at = (d * pieces + k) * n;
             s.fan.extend_from_slice(&paths[at..at + pd]);
         }
     }
+    let pieces = swept;
     let origin = &x[..pd];
     let reach = s.fan.chunks_exact(pd).map(|q| crate::sets::dist(q, origin)).fold(0.0, f64::max);
     if free_radius > reach + pad {
