@@ -186,3 +186,36 @@ def test_a_goal_on_the_full_state_asks_the_table_to_arrive_at_rest():
     assert free.time_to_goal(fast) == 0.0 and rest.time_to_goal(fast) > 0.1
     still = [0.3, 0.3, 0.0, 0.0]
     assert free.time_to_goal(still) < rest.time_to_goal(still) < np.inf
+
+
+def test_a_state_dependent_e_drives_the_table_and_its_residuals():
+    # A unicycle pushed along its heading only (a gust on its forward speed): E(x) = (cos θ,
+    # sin θ, 0). The table's rate matches, flow residuals recover a constant gust, and central
+    # differences, which divide by one E, are refused.
+    def E(X):
+        out = np.zeros((len(X), 3, 1))
+        out[:, 0, 0], out[:, 1, 0] = np.cos(X[:, 2]), np.sin(X[:, 2])
+        return out
+
+    dyn = sp.control_affine(unicycle_f, unicycle_G, E=E, control_set=sp.Box([-2.0], [2.0]),
+                            state_lower=[0, 0, -np.pi], state_upper=[1, 1, np.pi],
+                            nodes=[2, 2, 257], angles=[2])
+    assert dyn.disturbance_varies and dyn.disturbance_dim == 1
+    X = np.array([[0.5, 0.5, 0.3], [0.2, 0.8, -2.0]])
+    rate = dyn.rate(X, np.array([[0.5], [-1.0]]), np.array([[0.2], [0.2]]))
+    np.testing.assert_allclose(rate[:, :2], 1.2 * np.c_[np.cos(X[:, 2]), np.sin(X[:, 2])],
+                               atol=1e-4)
+    world, goal = world_and_goal()
+    p = sp.Planner(world, dyn, goal, disturbance_bound=0.2, seed=0)
+    p.solve(max_samples=2000)
+    start = sp.sample_starts(p, 1, seed=0)[0]
+    run = p.rollout(start, sp.UniformField([0.15]))
+    assert run.reached and not run.collided
+    _, d = sp.residuals(run.times, run.states, run.controls, dyn, method="flow")
+    assert np.abs(d - 0.15).max() < 1e-3
+    with pytest.raises(sp.InvalidParameterError, match="method='flow'"):
+        sp.residuals(run.times, run.states, run.controls, dyn)
+    with pytest.raises(sp.InvalidParameterError, match="from E at the state"):
+        sp.control_affine(unicycle_f, unicycle_G, E=E, control_set=sp.Box([-2.0], [2.0]),
+                          state_lower=[0, 0, -np.pi], state_upper=[1, 1, np.pi],
+                          nodes=[2, 2, 9], angles=[2], tolerance=0.05)

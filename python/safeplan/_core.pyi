@@ -1072,8 +1072,10 @@ class ControlAffineDynamics:
         ``k_i >= 2``, in NumPy's C order (``np.meshgrid(..., indexing="ij")``).
     G_values : array_like, shape (k_1, ..., k_n, n, m)
         ``G`` at the same nodes, ``m <= 6``.
-    E : array_like, shape (n, p)
-        How the disturbance enters.
+    E : array_like, shape (n, p) or (k_1, ..., k_n, n, p)
+        How the disturbance enters: constant, or its values at the nodes (then
+        :attr:`disturbance_matrix` is ``E`` at the box's centre, and residuals need
+        ``method="flow"``).
     control_set : Ball or Box
         The controls, of dimension ``m``.
     angles : sequence of int, optional
@@ -1213,6 +1215,9 @@ class ControlAffineDynamics:
     @property
     def state_box(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The table's box, ``(state_lower, state_upper)``, new arrays."""
+    @property
+    def disturbance_varies(self) -> bool:
+        """Whether ``E`` depends on the state (given as a table)."""
     @property
     def constants(self) -> dict[str, Any]:
         """The constants the planner uses: ``max_speed`` (``sup |f + G u|``), ``lipschitz``

@@ -1,12 +1,13 @@
 """Your own robot: control-affine dynamics from vectorised NumPy functions.
 
-:func:`control_affine` evaluates ``f`` and ``G`` in one batch on a regular grid over the
-state box and returns a :class:`~safeplan.ControlAffineDynamics`, the table the native
-planner steps (multilinear interpolation, the midpoint rule). Before returning it checks
-the table against the functions on random states: the interpolant must stay within
-``tolerance`` of them (else: more nodes), and the declared ``max_speed`` and ``lipschitz``
-must hold for the functions (else: the declared constant is wrong). The certificate is then
-about the interpolant, which differs from the functions by at most the measured error.
+:func:`control_affine` evaluates ``f``, ``G`` (and ``E`` if it is a function) in one batch
+on a regular grid over the state box and returns a :class:`~safeplan.ControlAffineDynamics`,
+the table the native planner steps (multilinear interpolation, the midpoint rule). Before
+returning it checks the table against the functions on random states: the interpolant must
+stay within ``tolerance`` of them (else: more nodes), and the declared ``max_speed`` and
+``lipschitz`` must hold for the functions (else: the declared constant is wrong). The
+certificate is then about the interpolant, which differs from the functions by at most the
+measured error.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ CHECK_STATES = 4000
 def control_affine(
     f: Callable[[NDArray[np.float64]], ArrayLike],
     G: Callable[[NDArray[np.float64]], ArrayLike],
-    E: ArrayLike,
+    E: ArrayLike | Callable[[NDArray[np.float64]], ArrayLike],
     control_set: Any,
     state_lower: ArrayLike,
     state_upper: ArrayLike,
@@ -53,9 +54,10 @@ def control_affine(
         with every grid node at once and with the check states, never one state at a time.
     G : callable
         ``G(X) -> (k, n, m)``, vectorised likewise.
-    E : array_like, shape (n, p)
-        How the disturbance enters (constant: residuals are turned into disturbances
-        through it).
+    E : array_like of shape (n, p), or callable
+        How the disturbance enters: a constant matrix, or ``E(X) -> (k, n, p)``, vectorised
+        like ``f``, tabulated on the same grid (residuals then need ``method="flow"``, the
+        one :class:`AnytimeController` uses).
     control_set : Ball or Box
         The controls, of dimension ``m``.
     state_lower, state_upper : array_like, shape (n,)
@@ -131,12 +133,18 @@ def control_affine(
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n)
     fv, gv = _evaluate(f, G, grid, n)
     m = gv.shape[2]
+    e_table: Any = E
+    if callable(E):
+        ev = _evaluate_e(E, grid, n)
+        e_table = ev.reshape(*counts, n, ev.shape[2])
     dyn = _core.ControlAffineDynamics(
-        position_dim, lower, upper, fv.reshape(*counts, n), gv.reshape(*counts, n, m), E,
+        position_dim, lower, upper, fv.reshape(*counts, n), gv.reshape(*counts, n, m), e_table,
         control_set, angles=list(angles), max_speed=max_speed, lipschitz=lipschitz)
     rng = np.random.default_rng(seed)
     states = lower + rng.uniform(size=(CHECK_STATES, n)) * (upper - lower)
     _check_table(dyn, f, G, states, tol)
+    if callable(E):
+        _check_e(dyn, E, states, tol)
     _check_declared(dyn, f, G, states, max_speed, lipschitz, rng)
     return dyn
 
@@ -157,6 +165,38 @@ def _evaluate(f: Callable, G: Callable, X: NDArray[np.float64], n: int
             bad = np.argwhere(~np.isfinite(v.reshape(len(X), -1)))[0, 0]
             raise InvalidParameterError(f"{name} is not finite at the state {X[bad].tolist()}")
     return fv, gv
+
+
+def _evaluate_e(E: Callable, X: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+    """``E(X)``, shape and values checked."""
+    ev = np.asarray(E(X), dtype=np.float64)
+    if ev.ndim != 3 or ev.shape[:2] != (len(X), n):
+        raise DimensionError(f"E must return shape ({len(X)}, {n}, p) for {len(X)} states, "
+                             f"got {ev.shape}")
+    if not np.all(np.isfinite(ev)):
+        bad = np.argwhere(~np.isfinite(ev.reshape(len(X), -1)))[0, 0]
+        raise InvalidParameterError(f"E is not finite at the state {X[bad].tolist()}")
+    return ev
+
+
+def _check_e(dyn: _core.ControlAffineDynamics, E: Callable, X: NDArray[np.float64],
+             tol: float) -> None:
+    """The table of ``E`` against the function: column ``j`` is the rate of the unit
+    disturbance ``e_j`` less the rate without disturbance."""
+    n, m, p = dyn.state_dim, dyn.control_dim, dyn.disturbance_dim
+    truth = _evaluate_e(E, X, n)
+    zero_u, zero_d = np.zeros((len(X), m)), np.zeros((len(X), p))
+    base = dyn.rate(X, zero_u, zero_d)
+    table = np.stack([dyn.rate(X, zero_u, np.tile(np.eye(p)[j], (len(X), 1))) - base
+                      for j in range(p)], axis=2)
+    err = np.linalg.norm((table - truth).reshape(len(X), -1), axis=1)
+    scale = max(float(np.abs(truth).max()), 1e-300)
+    worst = int(np.argmax(err))
+    if err[worst] > tol * scale:
+        raise InvalidParameterError(
+            f"the table of {dyn.nodes} nodes is {err[worst]:.3g} from E at the state "
+            f"{X[worst].tolist()}, above tolerance {tol:g} x max |E| {scale:.4g}: give more "
+            "nodes on the coordinates along which E curves")
 
 
 def _vertices(dyn: _core.ControlAffineDynamics) -> NDArray[np.float64]:

@@ -86,8 +86,8 @@ def residuals(
         Mismatched lengths or widths, or fewer than 3 samples.
     InvalidParameterError
         NaN or infinite values, times that are not strictly increasing (repeated
-        times included: drop duplicated sensor readings first), or an unknown
-        ``ends``.
+        times included: drop duplicated sensor readings first), an unknown
+        ``ends``, or ``method="central"`` for dynamics whose ``E`` depends on the state.
     """
     if ends not in ("drop", "one_sided"):
         raise InvalidParameterError(f"ends must be 'drop' or 'one_sided', got {ends!r}")
@@ -125,6 +125,10 @@ def residuals(
         )
     if method == "flow":
         return _flow_residuals(steps, x, u, dynamics, periodic)
+    if getattr(dynamics, "disturbance_varies", False):
+        raise InvalidParameterError(
+            "E depends on the state in these dynamics: use method='flow' (central differences "
+            "divide by one E)")
     hm, hp = steps[:-1, None], steps[1:, None]
     xdot = (hm**2 * x[2:] - hp**2 * x[:-2] + (hp**2 - hm**2) * x[1:-1]) / (hm * hp * (hm + hp))
     xi = x[1:-1]

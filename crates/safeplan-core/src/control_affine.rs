@@ -15,7 +15,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ensure_finite, ensure_len, Error, Result};
-use crate::sets::{norm, ControlSet};
+use crate::sets::ControlSet;
 
 /// Most state coordinates a table may have (the planner's stack buffers hold six).
 pub const MAX_TABLE_DIM: usize = 6;
@@ -43,8 +43,11 @@ pub struct ControlAffine {
     pub f: Vec<f64>,
     /// `G` at the nodes, `n × m` row-major per node.
     pub g: Vec<f64>,
-    /// `E`, row-major `n × p`.
+    /// `E`, row-major `n × p`; where `E` depends on the state ([`ControlAffine::e_nodes`]), its
+    /// value at the box's centre.
     pub e: Vec<f64>,
+    /// `E` at the nodes, `n × p` row-major per node, where it depends on the state.
+    pub e_nodes: Option<Vec<f64>>,
     /// The control set.
     pub control_set: ControlSet,
     /// Which coordinates are angles (period `2π`, table box `[−π, π]`).
@@ -73,6 +76,7 @@ impl ControlAffine {
         g: Vec<f64>,
         m: usize,
         e: Vec<f64>,
+        e_nodes: Option<Vec<f64>>,
         p: usize,
         control_set: ControlSet,
         angles: Vec<bool>,
@@ -133,6 +137,10 @@ impl ControlAffine {
         ensure_finite("f", &f)?;
         ensure_finite("G", &g)?;
         ensure_finite("E", &e)?;
+        if let Some(table) = &e_nodes {
+            ensure_len("E", table, total * n * p)?;
+            ensure_finite("E", table)?;
+        }
         let table = ControlAffine {
             n,
             m,
@@ -144,11 +152,19 @@ impl ControlAffine {
             f,
             g,
             e,
+            e_nodes,
             control_set,
             angles,
             declared_speed: None,
             declared_lipschitz: None,
         };
+        let mut table = table;
+        if table.e_nodes.is_some() {
+            let centre: Vec<f64> = (0..n).map(|i| 0.5 * (table.lower[i] + table.upper[i])).collect();
+            let mut e = vec![0.0; n * p];
+            table.disturbance_matrix_at(&centre, &mut e);
+            table.e = e;
+        }
         for (name, declared, own) in
             [("max_speed", declared_speed, table.table_speed()), ("lipschitz", declared_lipschitz, table.table_lipschitz())]
         {
@@ -221,11 +237,55 @@ impl ControlAffine {
         }
     }
 
-    /// The full rate `f(x) + G(x) u + E d`.
+    /// `E(x)`, row-major `n × p`, into `out`: the constant `E`, or its table interpolated.
+    pub fn disturbance_matrix_at(&self, x: &[f64], out: &mut [f64]) {
+        let width = self.n * self.p;
+        let Some(table) = &self.e_nodes else {
+            out[..width].copy_from_slice(&self.e);
+            return;
+        };
+        let n = self.n;
+        let mut stride = [0usize; MAX_TABLE_DIM];
+        let mut s = 1;
+        for i in (0..n).rev() {
+            stride[i] = s;
+            s *= self.nodes[i];
+        }
+        let mut cell = [0usize; MAX_TABLE_DIM];
+        let mut weight = [0.0f64; MAX_TABLE_DIM];
+        for i in 0..n {
+            let v = if self.angles[i] { crate::dynamics::wrap_angle(x[i]) } else { x[i] };
+            let k = self.nodes[i];
+            let t = ((v - self.lower[i]) / (self.upper[i] - self.lower[i]) * (k - 1) as f64).clamp(0.0, (k - 1) as f64);
+            cell[i] = (t.floor() as usize).min(k - 2);
+            weight[i] = t - cell[i] as f64;
+        }
+        out[..width].fill(0.0);
+        for corner in 0..(1usize << n) {
+            let (mut w, mut index) = (1.0, 0);
+            for i in 0..n {
+                let up = (corner >> i) & 1 == 1;
+                w *= if up { weight[i] } else { 1.0 - weight[i] };
+                index += (cell[i] + usize::from(up)) * stride[i];
+            }
+            if w != 0.0 {
+                out[..width].iter_mut().zip(&table[index * width..(index + 1) * width]).for_each(|(a, b)| *a += w * b);
+            }
+        }
+    }
+
+    /// The full rate `f(x) + G(x) u + E(x) d`.
     pub fn rate(&self, x: &[f64], u: &[f64], d: &[f64], out: &mut [f64]) {
         self.known_rate(x, u, out);
+        let mut e_buf = [0.0f64; MAX_TABLE_DIM * MAX_TABLE_DIM];
+        let e: &[f64] = if self.e_nodes.is_some() {
+            self.disturbance_matrix_at(x, &mut e_buf[..self.n * self.p]);
+            &e_buf[..self.n * self.p]
+        } else {
+            &self.e
+        };
         for i in 0..self.n {
-            out[i] += (0..self.p).map(|j| self.e[i * self.p + j] * d[j]).sum::<f64>();
+            out[i] += (0..self.p).map(|j| e[i * self.p + j] * d[j]).sum::<f64>();
         }
     }
 
@@ -314,18 +374,58 @@ impl ControlAffine {
         sum.sqrt()
     }
 
+    /// `sup ‖E(x)‖` (Frobenius) of the rows `rows` over the box: the largest over the nodes.
+    fn e_norm(&self, rows: std::ops::Range<usize>) -> f64 {
+        let p = self.p;
+        let width = self.n * p;
+        let norm_of = |e: &[f64]| rows.clone().flat_map(|i| e[i * p..(i + 1) * p].iter()).map(|v| v * v).sum::<f64>().sqrt();
+        match &self.e_nodes {
+            None => norm_of(&self.e),
+            Some(table) => table.chunks_exact(width).map(norm_of).fold(0.0, f64::max),
+        }
+    }
+
+    /// Lipschitz constant of `E(x)` in `x` (Frobenius), from its table: 0 for a constant `E`.
+    pub fn e_lipschitz(&self) -> f64 {
+        let Some(table) = &self.e_nodes else {
+            return 0.0;
+        };
+        let n = self.n;
+        let width = n * self.p;
+        let mut stride = vec![0usize; n];
+        let mut s = 1;
+        for i in (0..n).rev() {
+            stride[i] = s;
+            s *= self.nodes[i];
+        }
+        let mut sum = 0.0;
+        for axis in 0..n {
+            let spacing = (self.upper[axis] - self.lower[axis]) / (self.nodes[axis] - 1) as f64;
+            let mut worst: f64 = 0.0;
+            for node in 0..self.node_count() {
+                if (node / stride[axis]) % self.nodes[axis] == self.nodes[axis] - 1 {
+                    continue;
+                }
+                let next = node + stride[axis];
+                let de: f64 = (0..width).map(|k| (table[next * width + k] - table[node * width + k]).powi(2)).sum::<f64>().sqrt();
+                worst = worst.max(de / spacing);
+            }
+            sum += worst * worst;
+        }
+        sum.sqrt()
+    }
+
     /// `sup |f + G u + E d|` over the box, the controls and `|d| ≤ disturbance_sup` (the
     /// declared speed if larger).
     pub fn speed_bound(&self, disturbance_sup: f64) -> f64 {
         let own = self.declared_speed.unwrap_or(0.0).max(self.table_speed());
-        own + frobenius(&self.e) * disturbance_sup
+        own + self.e_norm(0..self.n) * disturbance_sup
     }
 
     /// `sup` of the position's speed over the box, the controls and `|d| ≤ disturbance_sup`.
     pub fn position_speed_bound(&self, disturbance_sup: f64) -> f64 {
         let pd = self.position_dim;
-        let e_pos = &self.e[..pd * self.p];
-        self.node_speed(0..pd) + frobenius(e_pos) * disturbance_sup
+        self.node_speed(0..pd) + self.e_norm(0..pd) * disturbance_sup
     }
 
     /// The position's speed under full control without disturbance (the time scale of the
@@ -366,10 +466,6 @@ impl ControlAffine {
     }
 }
 
-fn frobenius(m: &[f64]) -> f64 {
-    norm(m)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -391,8 +487,23 @@ mod tests {
         }
         let e = vec![1.0, 0.0, 0.0, 1.0, 0.0, 0.0];
         let control = ControlSet::Box { lower: vec![-2.0], upper: vec![2.0] };
-        ControlAffine::new(2, vec![0.0, 0.0, -pi], vec![1.0, 1.0, pi], nodes, f, g, 1, e, 2, control, vec![false, false, true], None, None)
-            .unwrap()
+        ControlAffine::new(
+            2,
+            vec![0.0, 0.0, -pi],
+            vec![1.0, 1.0, pi],
+            nodes,
+            f,
+            g,
+            1,
+            e,
+            None,
+            2,
+            control,
+            vec![false, false, true],
+            None,
+            None,
+        )
+        .unwrap()
     }
 
     #[test]
@@ -438,6 +549,7 @@ mod tests {
                 t.g.clone(),
                 1,
                 t.e.clone(),
+                None,
                 2,
                 t.control_set.clone(),
                 t.angles.clone(),

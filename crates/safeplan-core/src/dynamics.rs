@@ -184,6 +184,7 @@ impl Dynamics {
                     t.g.clone(),
                     t.m,
                     t.e.clone(),
+                    t.e_nodes.clone(),
                     t.p,
                     ControlSet::from_region(&region)?,
                     t.angles.clone(),
@@ -303,8 +304,10 @@ impl Dynamics {
                 }
             }
             Dynamics::ControlAffine(t) => {
+                let mut e = [0.0; MAX_STATE * MAX_STATE];
+                t.disturbance_matrix_at(x, &mut e[..n * p]);
                 for i in 0..n {
-                    out[i] += (0..p).map(|j| t.e[i * p + j] * d[j]).sum::<f64>();
+                    out[i] += (0..p).map(|j| e[i * p + j] * d[j]).sum::<f64>();
                 }
             }
             Dynamics::DoubleIntegrator { dim, .. } => (0..*dim).for_each(|i| out[dim + i] += d[i]),
@@ -558,6 +561,29 @@ impl Dynamics {
         }
     }
 
+    /// The Lipschitz constant in `x` of the rate under disturbances of norm at most
+    /// `disturbance_sup`: [`Dynamics::lipschitz`], plus `ℓ_E · disturbance_sup` where `E`
+    /// depends on the state.
+    pub fn lipschitz_under(&self, disturbance_sup: f64) -> f64 {
+        match self {
+            Dynamics::ControlAffine(t) => t.lipschitz() + t.e_lipschitz() * disturbance_sup,
+            _ => self.lipschitz(),
+        }
+    }
+
+    /// `E(x)`, row-major `state_dim × disturbance_dim`: [`Dynamics::disturbance_matrix`]
+    /// everywhere but for a table whose `E` depends on the state.
+    pub fn disturbance_matrix_at(&self, x: &[f64]) -> Vec<f64> {
+        match self {
+            Dynamics::ControlAffine(t) => {
+                let mut e = vec![0.0; t.n * t.p];
+                t.disturbance_matrix_at(x, &mut e);
+                e
+            }
+            _ => self.disturbance_matrix(),
+        }
+    }
+
     /// The Lipschitz constant `ℓ` of `f` in `x`.
     pub fn lipschitz(&self) -> f64 {
         match self {
@@ -582,8 +608,8 @@ impl Dynamics {
             Dynamics::DoubleIntegrator { max_accel, .. } => max_accel + disturbance_sup,
             // ẍ = A ẋ for constant u and d.
             Dynamics::Linear { a, .. } => a.iter().map(|v| v * v).sum::<f64>().sqrt() * speed_bound,
-            // ẍ = J ẋ for constant u and d, |J| ≤ ℓ.
-            Dynamics::ControlAffine(t) => t.lipschitz() * speed_bound,
+            // ẍ = J ẋ for constant u and d, |J| ≤ ℓ + ℓ_E |d|.
+            Dynamics::ControlAffine(t) => (t.lipschitz() + t.e_lipschitz() * disturbance_sup) * speed_bound,
         }
     }
 

@@ -102,7 +102,7 @@ impl Problem {
         }
         let (lower, upper, periodic) = dynamics.state_bounds(&world);
         let speed_bound = dynamics.speed_bound(&world, sup);
-        let lipschitz = dynamics.lipschitz();
+        let lipschitz = dynamics.lipschitz_under(sup);
         let path_accel = dynamics.path_acceleration(sup, speed_bound);
         let metric = dynamics.metric_weights();
         let max_stopping_distance = dynamics.max_stopping_distance(true_sup);

@@ -453,8 +453,10 @@ dynamics_methods!(PyDoubleIntegrator, {
 ///     ``k_i >= 2``, in NumPy's C order (``np.meshgrid(..., indexing="ij")``).
 /// G_values : array_like, shape (k_1, ..., k_n, n, m)
 ///     ``G`` at the same nodes, ``m <= 6``.
-/// E : array_like, shape (n, p)
-///     How the disturbance enters.
+/// E : array_like, shape (n, p) or (k_1, ..., k_n, n, p)
+///     How the disturbance enters: constant, or its values at the nodes (then
+///     :attr:`disturbance_matrix` is ``E`` at the box's centre, and residuals need
+///     ``method="flow"``).
 /// control_set : Ball or Box
 ///     The controls, of dimension ``m``.
 /// angles : sequence of int, optional
@@ -523,10 +525,20 @@ dynamics_methods!(PyControlAffineDynamics, {
             return Err(DimensionError::new_err(format!("G_values must have shape ({want}), got {}", crate::convert::shape_str(&g.shape))));
         }
         let m = g.shape[n + 1];
-        let (e, erows, p) = matrix(E, "E", None)?;
-        if erows != n {
-            return Err(DimensionError::new_err(format!("E must have {n} rows (the state's), got {erows}")));
-        }
+        let ev = array(E, "E")?;
+        let (e, e_nodes, p) = if ev.shape.len() == 2 && ev.shape[0] == n {
+            let p = ev.shape[1];
+            (ev.data, None, p)
+        } else if ev.shape.len() == n + 2 && ev.shape[..n] == nodes[..] && ev.shape[n] == n {
+            let p = ev.shape[n + 1];
+            (vec![0.0; n * p], Some(ev.data), p)
+        } else {
+            let table = nodes.iter().map(|k| k.to_string()).chain([n.to_string(), "p".into()]).collect::<Vec<_>>().join(", ");
+            return Err(DimensionError::new_err(format!(
+                "E must have shape ({n}, p) or ({table}), got {}",
+                crate::convert::shape_str(&ev.shape)
+            )));
+        };
         let control_set = ControlSet::from_region(&region_of(control_set, "control_set")?).py()?;
         let angles = angles.unwrap_or_default();
         if let Some(&bad) = angles.iter().find(|&&i| i >= n) {
@@ -542,6 +554,7 @@ dynamics_methods!(PyControlAffineDynamics, {
             g.data,
             m,
             e,
+            e_nodes,
             p,
             control_set,
             flags,
@@ -568,6 +581,12 @@ dynamics_methods!(PyControlAffineDynamics, {
             Dynamics::ControlAffine(t) => (numpy::PyArray1::from_slice(py, &t.lower), numpy::PyArray1::from_slice(py, &t.upper)),
             _ => unreachable!("a ControlAffineDynamics holds a table"),
         }
+    }
+
+    /// Whether ``E`` depends on the state (given as a table).
+    #[getter]
+    fn disturbance_varies(&self) -> bool {
+        matches!(&self.dynamics, Dynamics::ControlAffine(t) if t.e_nodes.is_some())
     }
 
     /// The constants the planner uses: ``max_speed`` (``sup |f + G u|``), ``lipschitz``

@@ -383,7 +383,7 @@ pub fn gradient_direction(planner: &Planner, x: &[f64]) -> Result<Vec<f64>> {
     let problem = planner.problem();
     let n = problem.state_dim();
     let p = problem.dynamics.disturbance_dim();
-    let e = problem.dynamics.disturbance_matrix();
+    let e = problem.dynamics.disturbance_matrix_at(x);
     let step = planner.params().ok_or(Error::NotSolved)?.step;
     let delta = 0.5 * step * problem.speed_bound;
     let mut probes = Vec::with_capacity(2 * n * n);
