@@ -187,7 +187,7 @@ def test_drive_holds_the_certified_input_between_certified_states():
                               initial_samples=8000, seed=0) as c:
         c.advance(samples=8000)
         planner = c.active_planner
-        for start in ([0.3765, 0.1925, -0.7264, 0.7369], [0.993, 0.4913, -0.312, 0.8748]):
+        for start in ([0.0629, 0.4896, 0.5594, -0.8121], [0.9176, 0.4838, -0.8255, 0.8995]):
             assert planner.in_kernel(start)
             rolled = planner.rollout(start)
             assert held_steps(planner, rolled)

@@ -379,16 +379,17 @@ def test_double_integrator_closed_loop():
     _assert_all_reach(runs["adversarial"])
 
 
-@pytest.mark.parametrize("start", [[0.3765, 0.1925, -0.7264, 0.7369],
-                                   [0.993, 0.4913, -0.312, 0.8748]])
+@pytest.mark.parametrize("start", [[0.0629, 0.4896, 0.5594, -0.8121],
+                                   [0.9176, 0.4838, -0.8255, 0.8995]])
 def test_rollout_holds_the_certified_input_between_certified_states(start):
     # The feedback runs every h/2, the certificate covers a step h from the state where an
     # input was chosen; a state in between can find no input certified (T = inf) although the
     # step's end is. The rollout then holds the last certified input for the rest of its step
     # instead of the stateless feedback's. Measured over 400 kernel starts (seed 44) with the
     # certificate checked one step further (and the default guard of 2 vetoed by the nearest):
-    # such holds occur, 24 of the starts have one where the stateless input differs, and these
-    # are two of them. (Before the check, two kernel starts of 1500 failed
+    # such holds occur, 24 of the starts had one where the stateless input differs; since the
+    # swept check stops at the goal (states short of it no longer lose every input) 2 of 400
+    # do, these two. (Before the check, two kernel starts of 1500 failed
     # with the stateless feedback only; with it, none of 1500 fails either way.)
     planner, _, _ = higher_runs("double-integrator")
     assert planner.in_kernel(start)
