@@ -188,69 +188,22 @@ impl ControlAffine {
         self.nodes.iter().product()
     }
 
-    /// `f(x)` and `G(x)` by multilinear interpolation (clamped to the box), into `f` and `g`.
-    pub fn interpolate(&self, x: &[f64], f: &mut [f64], g: &mut [f64]) {
-        let (n, m) = (self.n, self.m);
-        let mut cell = [0usize; MAX_TABLE_DIM];
-        let mut weight = [0.0f64; MAX_TABLE_DIM];
+    /// Node strides of the grid (the last axis varies fastest).
+    fn strides(&self) -> [usize; MAX_TABLE_DIM] {
         let mut stride = [0usize; MAX_TABLE_DIM];
         let mut s = 1;
-        for i in (0..n).rev() {
+        for i in (0..self.n).rev() {
             stride[i] = s;
             s *= self.nodes[i];
         }
-        for i in 0..n {
-            let v = if self.angles[i] { crate::dynamics::wrap_angle(x[i]) } else { x[i] };
-            let k = self.nodes[i];
-            let t = ((v - self.lower[i]) / (self.upper[i] - self.lower[i]) * (k - 1) as f64).clamp(0.0, (k - 1) as f64);
-            let c = (t.floor() as usize).min(k - 2);
-            cell[i] = c;
-            weight[i] = t - c as f64;
-        }
-        f[..n].fill(0.0);
-        g[..n * m].fill(0.0);
-        for corner in 0..(1usize << n) {
-            let mut w = 1.0;
-            let mut index = 0;
-            for i in 0..n {
-                let up = (corner >> i) & 1 == 1;
-                w *= if up { weight[i] } else { 1.0 - weight[i] };
-                index += (cell[i] + usize::from(up)) * stride[i];
-            }
-            if w == 0.0 {
-                continue;
-            }
-            let fv = &self.f[index * n..(index + 1) * n];
-            let gv = &self.g[index * n * m..(index + 1) * n * m];
-            f[..n].iter_mut().zip(fv).for_each(|(a, b)| *a += w * b);
-            g[..n * m].iter_mut().zip(gv).for_each(|(a, b)| *a += w * b);
-        }
+        stride
     }
 
-    /// The known rate `f(x) + G(x) u`.
-    pub fn known_rate(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
-        let (n, m) = (self.n, self.m);
-        let mut g = [0.0f64; MAX_TABLE_DIM * MAX_TABLE_DIM];
-        self.interpolate(x, out, &mut g[..n * m]);
-        for i in 0..n {
-            out[i] += (0..m).map(|j| g[i * m + j] * u[j]).sum::<f64>();
-        }
-    }
-
-    /// `E(x)`, row-major `n × p`, into `out`: the constant `E`, or its table interpolated.
-    pub fn disturbance_matrix_at(&self, x: &[f64], out: &mut [f64]) {
-        let width = self.n * self.p;
-        let Some(table) = &self.e_nodes else {
-            out[..width].copy_from_slice(&self.e);
-            return;
-        };
+    /// The corners of the grid cell of `x` (clamped to the box; angles wrapped first) with
+    /// their multilinear weights, `(weight, node)` for the first `2^n` entries.
+    fn corners(&self, x: &[f64]) -> [(f64, usize); 1 << MAX_TABLE_DIM] {
         let n = self.n;
-        let mut stride = [0usize; MAX_TABLE_DIM];
-        let mut s = 1;
-        for i in (0..n).rev() {
-            stride[i] = s;
-            s *= self.nodes[i];
-        }
+        let stride = self.strides();
         let mut cell = [0usize; MAX_TABLE_DIM];
         let mut weight = [0.0f64; MAX_TABLE_DIM];
         for i in 0..n {
@@ -260,32 +213,76 @@ impl ControlAffine {
             cell[i] = (t.floor() as usize).min(k - 2);
             weight[i] = t - cell[i] as f64;
         }
-        out[..width].fill(0.0);
-        for corner in 0..(1usize << n) {
+        let mut out = [(0.0, 0usize); 1 << MAX_TABLE_DIM];
+        for (corner, slot) in out.iter_mut().enumerate().take(1 << n) {
             let (mut w, mut index) = (1.0, 0);
             for i in 0..n {
                 let up = (corner >> i) & 1 == 1;
                 w *= if up { weight[i] } else { 1.0 - weight[i] };
                 index += (cell[i] + usize::from(up)) * stride[i];
             }
+            *slot = (w, index);
+        }
+        out
+    }
+
+    /// A node-major table of `width` values per node blended over `corners`, into `out`.
+    fn blend(&self, corners: &[(f64, usize)], table: &[f64], width: usize, out: &mut [f64]) {
+        out[..width].fill(0.0);
+        for &(w, index) in &corners[..1 << self.n] {
             if w != 0.0 {
                 out[..width].iter_mut().zip(&table[index * width..(index + 1) * width]).for_each(|(a, b)| *a += w * b);
             }
         }
     }
 
-    /// The full rate `f(x) + G(x) u + E(x) d`.
+    /// `f(x)` and `G(x)` by multilinear interpolation (clamped to the box), into `f` and `g`.
+    pub fn interpolate(&self, x: &[f64], f: &mut [f64], g: &mut [f64]) {
+        let corners = self.corners(x);
+        self.blend(&corners, &self.f, self.n, f);
+        self.blend(&corners, &self.g, self.n * self.m, g);
+    }
+
+    /// The known rate `f(x) + G(x) u`.
+    pub fn known_rate(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
+        self.known_rate_at(&self.corners(x), u, out);
+    }
+
+    /// `f + G u` blended over the corners of a cell.
+    fn known_rate_at(&self, corners: &[(f64, usize)], u: &[f64], out: &mut [f64]) {
+        let (n, m) = (self.n, self.m);
+        let mut g = [0.0f64; MAX_TABLE_DIM * MAX_TABLE_DIM];
+        self.blend(corners, &self.f, n, out);
+        self.blend(corners, &self.g, n * m, &mut g);
+        for i in 0..n {
+            out[i] += (0..m).map(|j| g[i * m + j] * u[j]).sum::<f64>();
+        }
+    }
+
+    /// `E(x)`, row-major `n × p`, into `out`: the constant `E`, or its table interpolated.
+    pub fn disturbance_matrix_at(&self, x: &[f64], out: &mut [f64]) {
+        let width = self.n * self.p;
+        match &self.e_nodes {
+            None => out[..width].copy_from_slice(&self.e),
+            Some(table) => self.blend(&self.corners(x), table, width, out),
+        }
+    }
+
+    /// The full rate `f(x) + G(x) u + E(x) d` (one cell lookup for all three).
     pub fn rate(&self, x: &[f64], u: &[f64], d: &[f64], out: &mut [f64]) {
-        self.known_rate(x, u, out);
+        let (n, p) = (self.n, self.p);
+        let corners = self.corners(x);
+        self.known_rate_at(&corners, u, out);
         let mut e_buf = [0.0f64; MAX_TABLE_DIM * MAX_TABLE_DIM];
-        let e: &[f64] = if self.e_nodes.is_some() {
-            self.disturbance_matrix_at(x, &mut e_buf[..self.n * self.p]);
-            &e_buf[..self.n * self.p]
-        } else {
-            &self.e
+        let e: &[f64] = match &self.e_nodes {
+            Some(table) => {
+                self.blend(&corners, table, n * p, &mut e_buf);
+                &e_buf[..n * p]
+            }
+            None => &self.e,
         };
-        for i in 0..self.n {
-            out[i] += (0..self.p).map(|j| e[i * self.p + j] * d[j]).sum::<f64>();
+        for i in 0..n {
+            out[i] += (0..p).map(|j| e[i * p + j] * d[j]).sum::<f64>();
         }
     }
 
@@ -345,33 +342,35 @@ impl ControlAffine {
         self.node_speed(0..self.n)
     }
 
-    /// Lipschitz constant of `f + G u` in `x` over the box and the controls, from the table:
-    /// the root sum of squares of the axes' largest difference quotients.
-    pub fn table_lipschitz(&self) -> f64 {
-        let (n, m) = (self.n, self.m);
-        let umax = self.control_set.max_norm();
-        let mut stride = vec![0usize; n];
-        let mut s = 1;
-        for i in (0..n).rev() {
-            stride[i] = s;
-            s *= self.nodes[i];
-        }
+    /// The root sum of squares over the axes of the largest difference quotient
+    /// `change(node, next) / spacing` between neighbouring nodes along each axis.
+    fn axis_quotients(&self, change: impl Fn(usize, usize) -> f64) -> f64 {
+        let stride = self.strides();
         let mut sum = 0.0;
-        for axis in 0..n {
+        for axis in 0..self.n {
             let spacing = (self.upper[axis] - self.lower[axis]) / (self.nodes[axis] - 1) as f64;
             let mut worst: f64 = 0.0;
             for node in 0..self.node_count() {
                 if (node / stride[axis]) % self.nodes[axis] == self.nodes[axis] - 1 {
                     continue;
                 }
-                let next = node + stride[axis];
-                let df: f64 = (0..n).map(|i| (self.f[next * n + i] - self.f[node * n + i]).powi(2)).sum::<f64>().sqrt();
-                let dg: f64 = (0..n * m).map(|k| (self.g[next * n * m + k] - self.g[node * n * m + k]).powi(2)).sum::<f64>().sqrt();
-                worst = worst.max((df + dg * umax) / spacing);
+                worst = worst.max(change(node, node + stride[axis]) / spacing);
             }
             sum += worst * worst;
         }
         sum.sqrt()
+    }
+
+    /// Lipschitz constant of `f + G u` in `x` over the box and the controls, from the table:
+    /// the root sum of squares of the axes' largest difference quotients.
+    pub fn table_lipschitz(&self) -> f64 {
+        let (n, m) = (self.n, self.m);
+        let umax = self.control_set.max_norm();
+        self.axis_quotients(|node, next| {
+            let df: f64 = (0..n).map(|i| (self.f[next * n + i] - self.f[node * n + i]).powi(2)).sum::<f64>().sqrt();
+            let dg: f64 = (0..n * m).map(|k| (self.g[next * n * m + k] - self.g[node * n * m + k]).powi(2)).sum::<f64>().sqrt();
+            df + dg * umax
+        })
     }
 
     /// `sup ‖E(x)‖` (Frobenius) of the rows `rows` over the box: the largest over the nodes.
@@ -390,29 +389,10 @@ impl ControlAffine {
         let Some(table) = &self.e_nodes else {
             return 0.0;
         };
-        let n = self.n;
-        let width = n * self.p;
-        let mut stride = vec![0usize; n];
-        let mut s = 1;
-        for i in (0..n).rev() {
-            stride[i] = s;
-            s *= self.nodes[i];
-        }
-        let mut sum = 0.0;
-        for axis in 0..n {
-            let spacing = (self.upper[axis] - self.lower[axis]) / (self.nodes[axis] - 1) as f64;
-            let mut worst: f64 = 0.0;
-            for node in 0..self.node_count() {
-                if (node / stride[axis]) % self.nodes[axis] == self.nodes[axis] - 1 {
-                    continue;
-                }
-                let next = node + stride[axis];
-                let de: f64 = (0..width).map(|k| (table[next * width + k] - table[node * width + k]).powi(2)).sum::<f64>().sqrt();
-                worst = worst.max(de / spacing);
-            }
-            sum += worst * worst;
-        }
-        sum.sqrt()
+        let width = self.n * self.p;
+        self.axis_quotients(|node, next| {
+            (0..width).map(|k| (table[next * width + k] - table[node * width + k]).powi(2)).sum::<f64>().sqrt()
+        })
     }
 
     /// `sup |f + G u + E d|` over the box, the controls and `|d| ≤ disturbance_sup` (the

@@ -295,17 +295,14 @@ impl Dynamics {
 
     /// The full rate `g(x, u) + E d`, written into `out`.
     pub fn rate(&self, x: &[f64], u: &[f64], d: &[f64], out: &mut [f64]) {
+        if let Dynamics::ControlAffine(t) = self {
+            // One cell lookup for f, G and E.
+            return t.rate(x, u, d, out);
+        }
         self.known_rate(x, u, out);
         let (n, p) = (self.state_dim(), self.disturbance_dim());
         match self {
             Dynamics::Linear { e, .. } => {
-                for i in 0..n {
-                    out[i] += (0..p).map(|j| e[i * p + j] * d[j]).sum::<f64>();
-                }
-            }
-            Dynamics::ControlAffine(t) => {
-                let mut e = [0.0; MAX_STATE * MAX_STATE];
-                t.disturbance_matrix_at(x, &mut e[..n * p]);
                 for i in 0..n {
                     out[i] += (0..p).map(|j| e[i * p + j] * d[j]).sum::<f64>();
                 }
