@@ -83,8 +83,12 @@ def main() -> None:
                         help="currents of drift")
     parser.add_argument("--cell-radius", type=float, default=None,
                         help="the planner's cell_radius (default: its own, 0 in 2-D)")
+    parser.add_argument("--no-steering", action="store_true",
+                        help="the nearest sample's time without steering margins")
     args = parser.parse_args()
-    options = {} if args.cell_radius is None else {"cell_radius": args.cell_radius}
+    options: dict = {} if args.cell_radius is None else {"cell_radius": args.cell_radius}
+    if args.no_steering:
+        options["steering"] = False
     for n in args.n:
         for r in args.bounds:
             print(b2(r, n, options), flush=True)

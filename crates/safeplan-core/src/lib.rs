@@ -27,6 +27,7 @@ pub mod planner;
 pub mod problem;
 pub mod sets;
 pub mod sim;
+pub mod steering;
 pub mod world;
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ use crate::dynamics::{wrap_angle, Dynamics};
 use crate::error::{Error, Result};
 use crate::goal_box::GoalBox;
 use crate::sets::{DisturbanceSet, Region};
+use crate::steering::Steering;
 use crate::world::{GoalRegion, World};
 
 /// A validated time-optimal approach–evasion problem.
@@ -50,6 +51,9 @@ pub struct Problem {
     /// Characteristic speed `v` ([`Dynamics::nominal_speed`]); `L / v` is the time scale of
     /// the step.
     pub speed_scale: f64,
+    /// Velocities the robot holds against every disturbance of the set, where its control sets
+    /// the state's velocity ([`Steering::for_dynamics`]): the nearest rule's steering margins.
+    pub steering: Option<Steering>,
 }
 
 impl Problem {
@@ -110,6 +114,7 @@ impl Problem {
         let length_scale = (0..world.dim()).map(|i| world.upper()[i] - world.lower()[i]).fold(0.0, f64::max);
         let nominal = dynamics.nominal_speed();
         let speed_scale = if nominal > 0.0 { nominal } else { speed_bound };
+        let steering = Steering::for_dynamics(&dynamics, sup);
         Ok(Problem {
             world,
             dynamics,
@@ -128,6 +133,7 @@ impl Problem {
             position_speed_bound,
             length_scale,
             speed_scale,
+            steering,
         })
     }
 

@@ -24,7 +24,7 @@ use crate::dynamics::{dynamics_object, dynamics_of};
 use crate::errors::{DimensionError, IntoPy, InvalidParameterError, PlannerBusyError};
 use crate::geometry::{region_of, shape_object, PyWorld};
 use crate::sim::{native_disturbance, not_native, sim_settings, PyRollout};
-use pyo3::types::PyString;
+use pyo3::types::{PyBool, PyString};
 
 /// Length of one piece of work between checks for Ctrl-C.
 const SLICE: Duration = Duration::from_millis(50);
@@ -158,6 +158,8 @@ pub fn _solve_report_from_bytes(data: Vec<u8>) -> PyResult<PySolveReport> {
 fn option_value(value: &Bound<'_, PyAny>) -> OptionValue {
     if value.is_none() {
         OptionValue::Absent
+    } else if let Ok(b) = value.cast::<PyBool>() {
+        OptionValue::Bool(b.is_true())
     } else if let Ok(text) = value.cast::<PyString>() {
         OptionValue::Text(text.to_string_lossy().into_owned())
     } else if let Ok(i) = value.extract::<i64>() {
@@ -312,13 +314,25 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///         far from it along each axis of the state metric (``N`` the state's dimension), the
 ///         same input from all of them, so that a sample's time holds for the states around
 ///         it that queries and closed loops reach. ``0`` turns the probes off. ``None`` picks
-///         by the state's dimension: 0.1 for 3-D states, 0 otherwise. Without probes a slow
-///         unicycle between a wall and the goal lost 85 of 5 200 certified runs to the
+///         by the state's dimension: 0.15 for 3-D states, 0 otherwise (and with ``steering``).
+///         Without probes a slow unicycle between a wall and the goal lost 85 of 5 200
+///         certified runs to the
 ///         adversaries (the capture basin was a sliver there, thinner than the sample spacing);
 ///         with them none, for a kernel 12 % smaller and a solve about twice as long. In 2-D
 ///         and 4-D no certified run has failed without them, and on the 4-D double integrator
 ///         they cut the kernel from 0.74 to 0.29 of the free states (BENCHMARKS.md, "Cell
 ///         probes").
+///     steering : bool or None, default None
+///         With ``"nearest"`` (no guard, no cell probes, ``rebuild_growth = 1``): whether a
+///         successor is worth, instead of its nearest sample's time, the least over its 4
+///         nearest visible samples of the sample's time plus the time to steer to it in a
+///         straight line against every disturbance of the set. Only for a control that sets
+///         the state's velocity (:class:`SingleIntegrator`, :class:`LinearDynamics` with
+///         ``A = 0`` and ``B`` of full row rank); ``None`` turns it on there. With the
+///         nearest sample's time alone the minimum over the inputs seeks the successors
+///         whose nearest sample lies a little nearer the goal, and where the disturbance set
+///         is small nothing offsets it: certified times came out below the true minimum and
+///         were exceeded in closed loop (BENCHMARKS.md, "Steering margins").
 ///     min_inputs : int, default 8
 ///         Fewest inputs in ``U_n``, ``>= 2``.
 ///     max_inputs : int, default 32
@@ -1150,10 +1164,17 @@ impl PyPlanner {
     }
 
     /// The radius of the cell probes in use, in dispersion bounds: the option, or the
-    /// default for this state's dimension (0.1 in 3-D, 0 otherwise); 0 without probes.
+    /// default for this state's dimension (0.15 in 3-D, 0 otherwise); 0 without probes.
     #[getter]
     fn cell_radius(&self) -> f64 {
         self.view().settings().cell_radius.unwrap_or(0.0)
+    }
+
+    /// Whether successors carry steering margins (the option, or its default for these
+    /// dynamics: on for a control that sets the state's velocity, with the plain nearest rule).
+    #[getter]
+    fn steering(&self) -> bool {
+        self.view().settings().steers()
     }
 
     /// The seed of every random choice (sampler shift or draws), as given.

@@ -48,6 +48,12 @@ pub struct Graph {
     pub basin: Vec<bool>,
     /// Weights parallel to `candidates` when interpolating (0 for hits).
     pub weights: Vec<f64>,
+    /// Whether branches carry steering margins: `κ + min_j (T(y_j) + m_j)`
+    /// ([`PlannerSettings::steering`]).
+    pub steered: bool,
+    /// The margins `m_j`, parallel to `candidates` when `steered` (0 for hits). Single
+    /// precision: a margin is a fraction of a step, and the graph holds several per branch.
+    pub margins: Vec<f32>,
     /// With cell probes, the length of a branch's segments: a branch `(x, u, d)` holds the
     /// motions under `d` from the sample and from each probe, one segment of exactly this many
     /// candidates each (a motion's guards, the nearest first, padded with it), and is worth the
@@ -82,6 +88,7 @@ struct NodeRows {
     candidates: Vec<u32>,
     hits: Vec<f64>,
     weights: Vec<f64>,
+    margins: Vec<f32>,
     /// Branches (within the node) whose nearest sample is hidden.
     hidden: Vec<u32>,
 }
@@ -329,6 +336,7 @@ impl EpochContext<'_> {
     ) -> NodeRows {
         let branches = groups * per_group;
         let interpolating = self.settings.scheme.interpolates();
+        let steered = self.settings.steers();
         let mut rows = NodeRows { lens: Vec::with_capacity(branches), ..Default::default() };
         let track_hidden = self.settings.patches();
         if !disturbance_first {
@@ -346,11 +354,17 @@ impl EpochContext<'_> {
                         if interpolating {
                             rows.weights.push(0.0);
                         }
+                        if steered {
+                            rows.margins.push(0.0);
+                        }
                     }
                     Outcome::Candidates => {
                         rows.candidates.extend_from_slice(cands);
                         if interpolating {
                             rows.weights.extend_from_slice(w);
+                        }
+                        if steered {
+                            rows.margins.extend(w.iter().map(|&m| margin_f32(m)));
                         }
                     }
                 }
@@ -405,6 +419,8 @@ impl Graph {
             veto_nearest: ctx.settings.vetoes_by_nearest(),
             basin: Vec::new(),
             weights: Vec::new(),
+            steered: ctx.settings.steers(),
+            margins: Vec::new(),
             hidden: Vec::new(),
             probed: Vec::new(),
             segment: 0,
@@ -522,6 +538,7 @@ impl Graph {
             self.candidates.extend(r.candidates.iter().map(|&c| if c & HIT != 0 { HIT | ((c & !HIT) + base) } else { c }));
             self.hits.extend_from_slice(&r.hits);
             self.weights.extend_from_slice(&r.weights);
+            self.margins.extend_from_slice(&r.margins);
         }
         Ok(())
     }
@@ -532,6 +549,9 @@ impl Graph {
         let (s, e) = (self.offsets[b] as usize, self.offsets[b + 1] as usize);
         if self.interpolating {
             return self.stencil_value(s, e, t);
+        }
+        if self.steered {
+            return steered_value(self.kappa, &self.candidates[s..e], &self.margins[s..e], &self.hits, t);
         }
         if self.guarded {
             return match self.candidates[s..e].first() {
@@ -552,6 +572,13 @@ impl Graph {
             }
         }
         best_hit.min(self.kappa + best_t)
+    }
+
+    /// The steering margin of candidate `y` of branch `b` (0 if it is not one).
+    #[inline]
+    pub fn margin_of(&self, b: usize, y: u32) -> f64 {
+        let (s, e) = (self.offsets[b] as usize, self.offsets[b + 1] as usize);
+        self.candidates[s..e].iter().position(|&c| c == y).map_or(0.0, |k| self.margins[s + k] as f64)
     }
 
     /// Whether Knuth's pass gives only an upper bound (the max over a stencil's vertices),
@@ -649,6 +676,7 @@ impl Graph {
             + self.candidates.capacity() * 4
             + self.hits.capacity() * 8
             + self.weights.capacity() * 8
+            + self.margins.capacity() * 4
             + self.goal.capacity()
             + self.hidden.capacity() * 8
     }
@@ -660,6 +688,7 @@ impl Graph {
             + self.candidates.len() * 4
             + self.hits.len() * 8
             + self.weights.len() * 8
+            + self.margins.len() * 4
             + self.goal.len()
             + self.hidden.len() * 8
     }
@@ -670,6 +699,7 @@ impl Graph {
         self.candidates.shrink_to_fit();
         self.hits.shrink_to_fit();
         self.weights.shrink_to_fit();
+        self.margins.shrink_to_fit();
         self.goal.shrink_to_fit();
         self.hidden.shrink_to_fit();
     }
@@ -689,6 +719,30 @@ impl Graph {
 #[inline]
 pub fn guarded_value(kappa: f64, guards: impl Iterator<Item = f64>) -> f64 {
     kappa + guards.fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// A branch with steering margins: the least goal-hit cost, or `κ` plus the least of
+/// `T(y) + m` over its sampled candidates. A superior function of each candidate's value plus
+/// its margin, so Knuth's pass solves it, updating the branch as each candidate settles.
+#[inline]
+pub fn steered_value(kappa: f64, candidates: &[u32], margins: &[f32], hits: &[f64], t: &[f64]) -> f64 {
+    let mut best = f64::INFINITY;
+    for (&c, &m) in candidates.iter().zip(margins) {
+        best = best.min(if c & HIT != 0 { hits[(c & !HIT) as usize] } else { kappa + t[c as usize] + m as f64 });
+    }
+    best
+}
+
+/// A margin in single precision, rounded up: the values stay upper bounds.
+#[inline]
+pub fn margin_f32(m: f64) -> f32 {
+    let r = m as f32;
+    if (r as f64) < m && r.is_finite() {
+        // The next larger float (margins are positive, so its bits are one more).
+        f32::from_bits(r.to_bits() + 1)
+    } else {
+        r
+    }
 }
 
 pub(crate) fn set_bit(words: &mut [u64], b: usize, on: bool) {

@@ -97,9 +97,20 @@ impl Planner {
                 return Err(Error::invalid("disturbance_directions", "the disturbance set and the settings disagree"));
             }
         }
-        let settings = settings.resolved(dynamics.state_dim());
         settings.validate()?;
         let problem = Problem::new(world, dynamics, goal, disturbance)?;
+        if settings.steers() && problem.steering.is_none() {
+            return Err(Error::invalid(
+                "steering",
+                format!(
+                    "needs a control that sets the state's velocity with authority left over the disturbance \
+                     (the single integrator, linear dynamics with A = 0 and B of full row rank), not {}",
+                    problem.dynamics.name()
+                ),
+            ));
+        }
+        let settings = settings.resolved(problem.state_dim(), problem.steering.is_some());
+        settings.validate()?;
         if problem.state_dim() > MAX_DIM {
             return Err(Error::invalid("dynamics", format!("state dimension {} exceeds the supported {MAX_DIM}", problem.state_dim())));
         }

@@ -215,6 +215,21 @@ pub struct PlannerSettings {
     /// holds for the ball they span, so the planner steers clear of such slivers (BENCHMARKS.md,
     /// "Cell probes").
     pub cell_radius: Option<f64>,
+    /// Nearest rule: whether a successor is worth, instead of its nearest sample's time, the
+    /// least over its [`STEERING_CANDIDATES`] nearest visible samples of the sample's time plus
+    /// the time to steer from the successor to it in a straight line against every disturbance
+    /// ([`crate::steering::Steering`]). `None` (the default) turns it on where the dynamics allow
+    /// it (a control that sets the state's velocity: the single integrator, linear dynamics
+    /// without `A x`) and the rule is the plain nearest one (no guard, no cell probes, no
+    /// patching).
+    /// Why: with the nearest sample's time the minimum over the inputs seeks the successors
+    /// whose nearest sample happens to lie nearer the goal, and where the disturbance set is
+    /// small nothing offsets it: on B2 at `r = 0.01` the certified times were below the true
+    /// minimum by 0.011–0.013 s on average and flown up to 1.086× the claim, and with a known
+    /// current of 0.7 the claim was 9 % below the physical minimum. With the margin the values
+    /// are upper bounds that fall by at least a step along every step of a run
+    /// (docs/design.md, "Steering margins"; BENCHMARKS.md, "Steering margins").
+    pub steering: Option<bool>,
     /// Fewest inputs in `U_n` (default 8).
     pub min_inputs: usize,
     /// Most inputs in `U_n` (default 32); `U_n` grows as `4 ln n`, in powers of two, between.
@@ -243,6 +258,7 @@ impl Default for PlannerSettings {
             nearest_candidates: None,
             guard_veto: GuardVeto::Nearest,
             cell_radius: None,
+            steering: None,
             min_inputs: 8,
             max_inputs: 32,
             disturbance_directions: 8,
@@ -265,12 +281,20 @@ pub enum OptionValue {
     Int(i64),
     /// A real number.
     Float(f64),
+    /// A truth value.
+    Bool(bool),
     /// A value of another type, by its type's name (always refused).
     Other(String),
 }
 
+/// How many nearest samples of a successor compete, each with its steering margin, for its
+/// value under [`PlannerSettings::steering`]. Measured on B2 at 16 000 samples (mean `T − T*`
+/// at `r = 0.01` / `0.3`): 3 candidates +0.0075 / +0.042 s, 4 +0.0060 / +0.038, 6 +0.0048 /
+/// +0.035, 8 +0.0040 / +0.034, the solve growing with them (4.3, 6.3, 7.5 s at 4, 6, 8).
+pub const STEERING_CANDIDATES: usize = 4;
+
 /// The names [`PlannerSettings::set`] accepts.
-pub const OPTION_NAMES: [&str; 16] = [
+pub const OPTION_NAMES: [&str; 17] = [
     "scheme",
     "solver",
     "sampler",
@@ -281,6 +305,7 @@ pub const OPTION_NAMES: [&str; 16] = [
     "nearest_candidates",
     "guard_veto",
     "cell_radius",
+    "steering",
     "min_inputs",
     "max_inputs",
     "disturbance_directions",
@@ -296,6 +321,7 @@ impl OptionValue {
             OptionValue::Text(t) => format!("the text {t:?}"),
             OptionValue::Int(i) => format!("the integer {i}"),
             OptionValue::Float(f) => format!("the number {f}"),
+            OptionValue::Bool(b) => format!("the truth value {b}"),
             OptionValue::Other(t) => format!("a value of type {t}"),
         };
         Error::invalid(format!("option {name}"), format!("expected {expected}, got {got}"))
@@ -352,6 +378,13 @@ impl PlannerSettings {
                     v => Some(v.real(name)?),
                 }
             }
+            "steering" => {
+                self.steering = match value {
+                    OptionValue::Absent => None,
+                    OptionValue::Bool(b) => Some(*b),
+                    v => return Err(v.wrong(name, "True, False or None")),
+                }
+            }
             "min_inputs" => self.min_inputs = value.count(name)?,
             "max_inputs" => self.max_inputs = value.count(name)?,
             "disturbance_directions" => self.disturbance_directions = value.count(name)?,
@@ -363,10 +396,23 @@ impl PlannerSettings {
         Ok(())
     }
 
-    /// The settings as a planner of states of `state_dim` dimensions uses them: the nearest
-    /// rule's guard resolved by the dimension where it is not given
-    /// ([`PlannerSettings::default_nearest_candidates`]; unresolved when patching).
-    pub fn resolved(mut self, state_dim: usize) -> Self {
+    /// The settings as a planner of states of `state_dim` dimensions uses them: steering
+    /// margins on where `can_steer` (the problem has a [`crate::steering::Steering`]) and the
+    /// rule allows them, the nearest rule's guard resolved by the dimension where it is not
+    /// given ([`PlannerSettings::default_nearest_candidates`]; unresolved when patching; 1
+    /// with steering), no cell probes with steering.
+    pub fn resolved(mut self, state_dim: usize, can_steer: bool) -> Self {
+        if self.steering.is_none() {
+            let plain = self.scheme == Scheme::Nearest
+                && self.rebuild_growth == 1.0
+                && self.nearest_candidates.is_none_or(|k| k == 1)
+                && self.cell_radius.is_none_or(|r| r == 0.0);
+            self.steering = Some(can_steer && plain);
+        }
+        if self.steers() {
+            self.nearest_candidates.get_or_insert(1);
+            self.cell_radius.get_or_insert(0.0);
+        }
         if self.nearest_candidates.is_none() && self.scheme == Scheme::Nearest && self.rebuild_growth == 1.0 {
             self.nearest_candidates = Some(PlannerSettings::default_nearest_candidates(state_dim));
         }
@@ -447,6 +493,22 @@ impl PlannerSettings {
                     "cell_radius",
                     "probes the cells of the 'nearest' rule without patching (rebuild_growth = 1) only",
                 ));
+            }
+        }
+        if self.steers() {
+            let clash = if self.scheme != Scheme::Nearest {
+                Some(format!("the {:?} scheme", self.scheme.name()))
+            } else if self.rebuild_growth > 1.0 {
+                Some("patching (rebuild_growth > 1)".to_string())
+            } else if self.guard() > 1 {
+                Some(format!("a guard of {} samples (nearest_candidates)", self.guard()))
+            } else if self.cell_radius.unwrap_or(0.0) > 0.0 {
+                Some("cell probes (cell_radius > 0)".to_string())
+            } else {
+                None
+            };
+            if let Some(clash) = clash {
+                return Err(Error::invalid("steering", format!("margins the plain 'nearest' rule only, not {clash}")));
             }
         }
         if self.min_inputs < 2 || self.max_inputs < self.min_inputs || self.max_inputs > 4096 {
@@ -545,6 +607,12 @@ impl PlannerSettings {
         } else {
             0
         }
+    }
+
+    /// Whether successors carry steering margins ([`PlannerSettings::steering`]; false before
+    /// the problem resolves the default).
+    pub fn steers(&self) -> bool {
+        self.steering == Some(true)
     }
 
     /// The nearest rule's guard (1 before the problem resolves the default).

@@ -19,8 +19,10 @@ use crate::problem::Problem;
 /// `Problem::cannot_stop`. Version 7: the solution keeps the nearest rule's capture basin
 /// (`GuardVeto::Nearest`) and the settings its `guard_veto`. Version 8: the problem keeps the
 /// goal's bounds on the coordinates beyond the position (`Problem::goal_box`). Version 9: the
-/// settings keep the cell probes' radius (`PlannerSettings::cell_radius`).
-const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x09";
+/// settings keep the cell probes' radius (`PlannerSettings::cell_radius`). Version 10: the
+/// problem keeps its steering disc (`Problem::steering`) and the settings whether successors
+/// carry steering margins (`PlannerSettings::steering`).
+const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x0a";
 
 /// Samples at which a loaded solution's stored times are checked against the one-step lookahead
 /// (all of them up to this many, else this many spread evenly over the set).
@@ -158,7 +160,7 @@ fn check_saved(saved: &Saved) -> Result<()> {
     problem.check_rebuilds()?;
     let dim = problem.state_dim();
     let settings = &saved.settings;
-    if settings.validate().is_err() || settings.clone().resolved(dim) != *settings {
+    if settings.validate().is_err() || settings.clone().resolved(dim, problem.steering.is_some()) != *settings {
         return bad("settings out of range".into());
     }
     if let crate::sets::DisturbanceSet::Ball { directions, .. } = &problem.disturbance {

@@ -227,7 +227,8 @@ impl Sweeps {
 /// rule with the same unreachable set, from which sweeps then descend.
 ///
 /// Nodes are settled in increasing `T`. A branch's value is `min(hit cost, κ + T(y))` for the
-/// first settled candidate y (later ones are larger). A node's tentative value combines its
+/// first settled candidate y (later ones are larger); with steering margins `κ + T(y) + m_y`
+/// is taken at every candidate's settling, each at least `κ` above the settled value. A node's tentative value combines its
 /// branches' current values; since every later candidate is at least the current settled value
 /// and the operators are monotone, the smallest tentative value in the heap is final.
 pub struct Knuth {
@@ -337,8 +338,8 @@ impl Knuth {
                         }
                         // A min rule resolves on its first settled candidate; a stencil or a
                         // guarded branch, read as the max over its candidates (an upper bound),
-                        // on its last.
-                        if !graph.resolves_on_last() {
+                        // on its last; a branch with steering margins takes every candidate.
+                        if !graph.resolves_on_last() && !graph.steered {
                             self.branch_pending[b] = self.branch_pending[b].min(1);
                         }
                     }
@@ -400,16 +401,19 @@ impl Knuth {
             }
             self.settled[y] = true;
             self.t[y] = v;
-            let candidate = graph.kappa + v;
             for r in self.reverse_offsets[y]..self.reverse_offsets[y + 1] {
                 let b = self.reverse[r] as usize;
                 if self.branch_pending[b] == 0 {
                     continue;
                 }
                 self.branch_pending[b] -= 1;
-                if self.branch_pending[b] > 0 {
+                let candidate = if graph.steered {
+                    graph.kappa + v + graph.margin_of(b, y as u32)
+                } else if self.branch_pending[b] > 0 {
                     continue;
-                }
+                } else {
+                    graph.kappa + v
+                };
                 if candidate < self.branch_value[b] {
                     self.branch_value[b] = candidate;
                     let i = b / per_node;

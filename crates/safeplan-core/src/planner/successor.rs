@@ -7,8 +7,8 @@ use super::simplex_stencil::SimplexStencil;
 use super::spatial::SpatialIndex;
 use crate::dynamics::Stepper;
 
-use super::params::PlannerSettings;
 use super::params::{EpochParams, Scheme};
+use super::params::{PlannerSettings, STEERING_CANDIDATES};
 use crate::problem::Problem;
 
 /// The sample set of one epoch, with what the successor rule needs to query it.
@@ -33,7 +33,7 @@ pub enum Outcome {
     Hit(f64),
     /// `κ + min T(y)` over the candidates written to the scratch list (for the guarded
     /// nearest rule the max over them, [`super::graph::Graph::guarded`]), or with weights
-    /// `κ + Σ w T(y)`.
+    /// `κ + Σ w T(y)` (interpolation) or `κ + min (T(y) + w)` (steering margins).
     Candidates,
 }
 
@@ -308,6 +308,24 @@ pub fn targets(
                     s.candidates.push(y);
                 } else {
                     s.hidden = true;
+                }
+            }
+        }
+        Scheme::Nearest if settings.steers() => {
+            // The nearest visible samples, each with the time to steer to it: the successor is
+            // worth the least of `T(y) + margin` (a sample it cannot steer to does not count).
+            let steering = problem.steering.as_ref().expect("steering settings are resolved against the problem");
+            samples.index.nearest_k(&s.end, STEERING_CANDIDATES, &mut s.neighbours);
+            for k in 0..s.neighbours.len() {
+                let y = s.neighbours[k].0;
+                if !visible(y) {
+                    continue;
+                }
+                let yi = y as usize;
+                let margin = steering.time(&s.end[..n], &samples.states[yi * n..(yi + 1) * n]);
+                if margin.is_finite() {
+                    s.candidates.push(y);
+                    s.weights.push(margin);
                 }
             }
         }
