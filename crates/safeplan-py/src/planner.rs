@@ -314,7 +314,7 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///         far from it along each axis of the state metric (``N`` the state's dimension), the
 ///         same input from all of them, so that a sample's time holds for the states around
 ///         it that queries and closed loops reach. ``0`` turns the probes off. ``None`` picks
-///         by the state's dimension: 0.15 for 3-D states, 0 otherwise (and with ``steering``).
+///         by the state's dimension: 0.15 for 3-D states, 0 otherwise (and 0 with ``steering``).
 ///         Without probes a slow unicycle between a wall and the goal lost 85 of 5 200
 ///         certified runs to the
 ///         adversaries (the capture basin was a sliver there, thinner than the sample spacing);
@@ -328,11 +328,15 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///         nearest visible samples of the sample's time plus the time to steer to it in a
 ///         straight line against every disturbance of the set. Only for a control that sets
 ///         the state's velocity (:class:`SingleIntegrator`, :class:`LinearDynamics` with
-///         ``A = 0`` and ``B`` of full row rank); ``None`` turns it on there. With the
-///         nearest sample's time alone the minimum over the inputs seeks the successors
-///         whose nearest sample lies a little nearer the goal, and where the disturbance set
-///         is small nothing offsets it: certified times came out below the true minimum and
-///         were exceeded in closed loop (BENCHMARKS.md, "Steering margins").
+///         ``A = 0`` and ``B`` of full row rank); ``None`` is off. With the nearest
+///         sample's time alone the minimum over the inputs seeks the successors whose nearest
+///         sample lies a little nearer the goal, and where the disturbance set is small
+///         nothing offsets it: certified times came out below the true minimum and were
+///         exceeded by up to 12 % in closed loop; with the margins every such case measured
+///         was conservative and kept. Not the default: any finite candidate makes a successor
+///         finite, and in a wall with a narrow gap against a large set the capture basin
+///         doubled and certified starts there were flown up to 2.8 times their claim
+///         (BENCHMARKS.md, "Steering margins").
 ///     min_inputs : int, default 8
 ///         Fewest inputs in ``U_n``, ``>= 2``.
 ///     max_inputs : int, default 32
@@ -1170,8 +1174,7 @@ impl PyPlanner {
         self.view().settings().cell_radius.unwrap_or(0.0)
     }
 
-    /// Whether successors carry steering margins (the option, or its default for these
-    /// dynamics: on for a control that sets the state's velocity, with the plain nearest rule).
+    /// Whether successors carry steering margins (the option, or its default, off).
     #[getter]
     fn steering(&self) -> bool {
         self.view().settings().steers()

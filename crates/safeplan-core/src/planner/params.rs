@@ -218,17 +218,19 @@ pub struct PlannerSettings {
     /// Nearest rule: whether a successor is worth, instead of its nearest sample's time, the
     /// least over its [`STEERING_CANDIDATES`] nearest visible samples of the sample's time plus
     /// the time to steer from the successor to it in a straight line against every disturbance
-    /// ([`crate::steering::Steering`]). `None` (the default) turns it on where the dynamics allow
-    /// it (a control that sets the state's velocity: the single integrator, linear dynamics
-    /// without `A x`) and the rule is the plain nearest one (no guard, no cell probes, no
-    /// patching).
+    /// ([`crate::steering::Steering`]). Only where the dynamics allow it (a control that sets
+    /// the state's velocity: the single integrator, linear dynamics without `A x`) and with the
+    /// plain nearest rule (no guard, no cell probes, no patching). `None` (the default) is off.
     /// Why: with the nearest sample's time the minimum over the inputs seeks the successors
     /// whose nearest sample happens to lie nearer the goal, and where the disturbance set is
     /// small nothing offsets it: on B2 at `r = 0.01` the certified times were below the true
     /// minimum by 0.011–0.013 s on average and flown up to 1.086× the claim, and with a known
-    /// current of 0.7 the claim was 9 % below the physical minimum. With the margin the values
-    /// are upper bounds that fall by at least a step along every step of a run
-    /// (docs/design.md, "Steering margins"; BENCHMARKS.md, "Steering margins").
+    /// current of 0.7 the claim was 9 % below the physical minimum; with the margins every such
+    /// case was conservative and kept. Why not the default: any finite candidate makes the
+    /// successor finite, and in a wall with a gap of 0.12 against `|d| ≤ 0.5` at 3 000 samples
+    /// the capture basin doubled (0.47 → 0.91 of the square) and certified starts there were
+    /// flown up to 2.8× their claim under constant fields (docs/design.md, "Steering margins";
+    /// BENCHMARKS.md, "Steering margins").
     pub steering: Option<bool>,
     /// Fewest inputs in `U_n` (default 8).
     pub min_inputs: usize,
@@ -397,18 +399,12 @@ impl PlannerSettings {
     }
 
     /// The settings as a planner of states of `state_dim` dimensions uses them: steering
-    /// margins on where `can_steer` (the problem has a [`crate::steering::Steering`]) and the
-    /// rule allows them, the nearest rule's guard resolved by the dimension where it is not
+    /// margins off unless asked for, the nearest rule's guard resolved by the dimension where it is not
     /// given ([`PlannerSettings::default_nearest_candidates`]; unresolved when patching; 1
     /// with steering), no cell probes with steering.
-    pub fn resolved(mut self, state_dim: usize, can_steer: bool) -> Self {
-        if self.steering.is_none() {
-            let plain = self.scheme == Scheme::Nearest
-                && self.rebuild_growth == 1.0
-                && self.nearest_candidates.is_none_or(|k| k == 1)
-                && self.cell_radius.is_none_or(|r| r == 0.0);
-            self.steering = Some(can_steer && plain);
-        }
+    pub fn resolved(mut self, state_dim: usize) -> Self {
+        // Off unless asked for: see `PlannerSettings::steering` for the case it breaks.
+        self.steering.get_or_insert(false);
         if self.steers() {
             self.nearest_candidates.get_or_insert(1);
             self.cell_radius.get_or_insert(0.0);
