@@ -18,7 +18,7 @@ Usage::
 
     python benches/time_claims.py                         # default settings
     python benches/time_claims.py --cell-radius 0.15      # with cell probes in 2-D
-    python benches/time_claims.py --steering              # with steering margins
+    python benches/time_claims.py --no-steering           # without steering margins
 """
 
 from __future__ import annotations
@@ -84,12 +84,12 @@ def main() -> None:
                         help="currents of drift")
     parser.add_argument("--cell-radius", type=float, default=None,
                         help="the planner's cell_radius (default: its own, 0 in 2-D)")
-    parser.add_argument("--steering", action="store_true",
-                        help="with steering margins (steering=True)")
+    parser.add_argument("--no-steering", action="store_true",
+                        help="the nearest sample's time without steering margins")
     args = parser.parse_args()
     options: dict = {} if args.cell_radius is None else {"cell_radius": args.cell_radius}
-    if args.steering:
-        options["steering"] = True
+    if args.no_steering:
+        options["steering"] = False
     for n in args.n:
         for r in args.bounds:
             print(b2(r, n, options), flush=True)

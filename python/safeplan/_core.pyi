@@ -1461,16 +1461,15 @@ class Planner:
             With ``"nearest"`` (no guard, no cell probes, ``rebuild_growth = 1``): whether a
             successor is worth, instead of its nearest sample's time, the least over its 4
             nearest visible samples of the sample's time plus the time to steer to it in a
-            straight line against every disturbance of the set. Only for a control that sets
-            the state's velocity (:class:`SingleIntegrator`, :class:`LinearDynamics` with
-            ``A = 0`` and ``B`` of full row rank); ``None`` is off. With the nearest
-            sample's time alone the minimum over the inputs seeks the successors whose nearest
-            sample lies a little nearer the goal, and where the disturbance set is small
-            nothing offsets it: certified times came out below the true minimum and were
-            exceeded by up to 12 % in closed loop; with the margins every such case measured
-            was conservative and kept. Not the default: any finite candidate makes a successor
-            finite, and in a wall with a narrow gap against a large set the capture basin
-            doubled and certified starts there were flown up to 2.8 times their claim
+            straight line against every disturbance of the set (lost if its nearest visible
+            sample is outside the nearest rule's capture basin, which is therefore unchanged).
+            Only for a control that sets the state's velocity (:class:`SingleIntegrator`,
+            :class:`LinearDynamics` with ``A = 0`` and ``B`` of full row rank); ``None`` turns
+            it on there. With the nearest sample's time alone the minimum over the inputs seeks
+            the successors whose nearest sample lies a little nearer the goal, and where the
+            disturbance set is small nothing offsets it: certified times came out below the
+            true minimum and were exceeded by up to 12 % in closed loop; with the margins every
+            case measured was conservative and kept, for about three times the solve time
             (BENCHMARKS.md, "Steering margins").
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
@@ -1897,7 +1896,8 @@ class Planner:
         default for this state's dimension (0.15 in 3-D, 0 otherwise); 0 without probes."""
     @property
     def steering(self) -> bool:
-        """Whether successors carry steering margins (the option, or its default, off)."""
+        """Whether successors carry steering margins (the option, or its default: on for a
+        control that sets the state's velocity, with the plain nearest rule)."""
     @property
     def seed(self) -> int:
         """The seed of every random choice (sampler shift or draws), as given."""

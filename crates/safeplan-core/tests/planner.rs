@@ -39,10 +39,10 @@ fn far() -> Option<Instant> {
 
 #[test]
 fn knuth_and_sweeps_reach_the_same_fixed_point() {
-    // The nearest rule with steering margins and without.
-    for (scheme, steering) in [(Scheme::Igame, None), (Scheme::Nearest, Some(true)), (Scheme::Nearest, None)] {
+    // The nearest rule with its steering margins (the single integrator's default) and without.
+    for (scheme, steering) in [(Scheme::Igame, None), (Scheme::Nearest, None), (Scheme::Nearest, Some(false))] {
         let mut p = planner(b2_world(), scheme, PlannerSettings { initial_samples: 3000, steering, ..Default::default() }, 1);
-        assert_eq!(p.settings().steers(), steering == Some(true));
+        assert_eq!(p.settings().steers(), scheme == Scheme::Nearest && steering.is_none());
         p.solve(3000, None, &|| false).unwrap();
         let mut graph = p.graph().unwrap();
         let mut knuth = Solver::Knuth(Box::new(Knuth::new(&graph)));

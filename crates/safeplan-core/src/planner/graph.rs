@@ -551,7 +551,13 @@ impl Graph {
             return self.stencil_value(s, e, t);
         }
         if self.steered {
-            return steered_value(self.kappa, &self.candidates[s..e], &self.margins[s..e], &self.hits, t);
+            let vetoed = self.veto_nearest
+                && self.candidates[s..e].first().is_some_and(|&c| c & HIT == 0 && !self.basin.get(c as usize).copied().unwrap_or(true));
+            return if vetoed {
+                f64::INFINITY
+            } else {
+                steered_value(self.kappa, &self.candidates[s..e], &self.margins[s..e], &self.hits, t)
+            };
         }
         if self.guarded {
             return match self.candidates[s..e].first() {
@@ -723,7 +729,9 @@ pub fn guarded_value(kappa: f64, guards: impl Iterator<Item = f64>) -> f64 {
 
 /// A branch with steering margins: the least goal-hit cost, or `κ` plus the least of
 /// `T(y) + m` over its sampled candidates. A superior function of each candidate's value plus
-/// its margin, so Knuth's pass solves it, updating the branch as each candidate settles.
+/// its margin, so Knuth's pass solves it, updating the branch as each candidate settles. The
+/// veto by the nearest candidate (outside the nearest rule's capture basin: ∞) is applied by
+/// the caller: it is not a superior function, hence the two passes of [`Graph::veto_nearest`].
 #[inline]
 pub fn steered_value(kappa: f64, candidates: &[u32], margins: &[f32], hits: &[f64], t: &[f64]) -> f64 {
     let mut best = f64::INFINITY;

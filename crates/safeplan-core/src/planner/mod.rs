@@ -109,7 +109,7 @@ impl Planner {
                 ),
             ));
         }
-        let settings = settings.resolved(problem.state_dim());
+        let settings = settings.resolved(problem.state_dim(), problem.steering.is_some());
         settings.validate()?;
         if problem.state_dim() > MAX_DIM {
             return Err(Error::invalid("dynamics", format!("state dimension {} exceeds the supported {MAX_DIM}", problem.state_dim())));

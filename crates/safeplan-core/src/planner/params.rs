@@ -218,18 +218,21 @@ pub struct PlannerSettings {
     /// Nearest rule: whether a successor is worth, instead of its nearest sample's time, the
     /// least over its [`STEERING_CANDIDATES`] nearest visible samples of the sample's time plus
     /// the time to steer from the successor to it in a straight line against every disturbance
-    /// ([`crate::steering::Steering`]). Only where the dynamics allow it (a control that sets
-    /// the state's velocity: the single integrator, linear dynamics without `A x`) and with the
-    /// plain nearest rule (no guard, no cell probes, no patching). `None` (the default) is off.
+    /// ([`crate::steering::Steering`]), the nearest visible sample vetoing as the nearest guard
+    /// does (outside the nearest rule's capture basin, the successor is lost). Only where the
+    /// dynamics allow it (a control that sets the state's velocity: the single integrator,
+    /// linear dynamics without `A x`) and with the plain nearest rule (no guard, no cell
+    /// probes, no patching); `None` (the default) turns it on there.
     /// Why: with the nearest sample's time the minimum over the inputs seeks the successors
     /// whose nearest sample happens to lie nearer the goal, and where the disturbance set is
     /// small nothing offsets it: on B2 at `r = 0.01` the certified times were below the true
     /// minimum by 0.011–0.013 s on average and flown up to 1.086× the claim, and with a known
     /// current of 0.7 the claim was 9 % below the physical minimum; with the margins every such
-    /// case was conservative and kept. Why not the default: any finite candidate makes the
+    /// case was conservative and kept. Why the veto: without it any finite candidate made a
     /// successor finite, and in a wall with a gap of 0.12 against `|d| ≤ 0.5` at 3 000 samples
     /// the capture basin doubled (0.47 → 0.91 of the square) and certified starts there were
-    /// flown up to 2.8× their claim under constant fields (docs/design.md, "Steering margins";
+    /// flown up to 2.8× their claim under constant fields; with it the basin is the nearest
+    /// rule's and the worst flown / certified 0.92 (docs/design.md, "Steering margins";
     /// BENCHMARKS.md, "Steering margins").
     pub steering: Option<bool>,
     /// Fewest inputs in `U_n` (default 8).
@@ -399,12 +402,18 @@ impl PlannerSettings {
     }
 
     /// The settings as a planner of states of `state_dim` dimensions uses them: steering
-    /// margins off unless asked for, the nearest rule's guard resolved by the dimension where it is not
+    /// margins on where `can_steer` (the problem has a [`crate::steering::Steering`]) and the
+    /// rule is the plain nearest one, the nearest rule's guard resolved by the dimension where it is not
     /// given ([`PlannerSettings::default_nearest_candidates`]; unresolved when patching; 1
     /// with steering), no cell probes with steering.
-    pub fn resolved(mut self, state_dim: usize) -> Self {
-        // Off unless asked for: see `PlannerSettings::steering` for the case it breaks.
-        self.steering.get_or_insert(false);
+    pub fn resolved(mut self, state_dim: usize, can_steer: bool) -> Self {
+        if self.steering.is_none() {
+            let plain = self.scheme == Scheme::Nearest
+                && self.rebuild_growth == 1.0
+                && self.nearest_candidates.is_none_or(|k| k == 1)
+                && self.cell_radius.is_none_or(|r| r == 0.0);
+            self.steering = Some(can_steer && plain);
+        }
         if self.steers() {
             self.nearest_candidates.get_or_insert(1);
             self.cell_radius.get_or_insert(0.0);
@@ -626,9 +635,11 @@ impl PlannerSettings {
         self.guard() > 1
     }
 
-    /// Whether only the nearest guard vetoes a successor ([`GuardVeto::Nearest`] with a guard).
+    /// Whether only the nearest guard vetoes a successor ([`GuardVeto::Nearest`] with a guard),
+    /// or the nearest steerable sample a successor with steering margins: the capture basin is
+    /// then the nearest rule's, found by a first pass.
     pub fn vetoes_by_nearest(&self) -> bool {
-        self.guarded() && self.guard_veto == GuardVeto::Nearest
+        (self.guarded() && self.guard_veto == GuardVeto::Nearest) || self.steers()
     }
 
     /// Whether epochs between rebuilds patch the previous graph (nearest rule, `rebuild_growth > 1`).

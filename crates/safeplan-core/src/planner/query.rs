@@ -299,6 +299,8 @@ impl Planner {
             Outcome::Hit(c) => c,
             // The graph's margins, rounded as it stores them, so that the lookahead at a sample
             // is the graph's Bellman operator there.
+            // The nearest candidate outside the nearest rule's basin vetoes, as in the graph.
+            Outcome::Candidates if self.settings.steers() && !sol.basin.get(cands[0] as usize).copied().unwrap_or(true) => f64::INFINITY,
             Outcome::Candidates if self.settings.steers() => cands
                 .iter()
                 .zip(weights)

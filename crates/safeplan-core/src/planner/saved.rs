@@ -160,7 +160,7 @@ fn check_saved(saved: &Saved) -> Result<()> {
     problem.check_rebuilds()?;
     let dim = problem.state_dim();
     let settings = &saved.settings;
-    if settings.validate().is_err() || settings.clone().resolved(dim) != *settings {
+    if settings.validate().is_err() || settings.clone().resolved(dim, problem.steering.is_some()) != *settings {
         return bad("settings out of range".into());
     }
     if let crate::sets::DisturbanceSet::Ball { directions, .. } = &problem.disturbance {
