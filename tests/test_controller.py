@@ -246,9 +246,10 @@ def test_the_set_grid_is_fine_enough_to_keep_what_paths_teach():
     # spacings wide. A node keeps a learned set only if its neighbours are covered too, so on
     # the fixed 41 x 41 grid once used nothing is learned: guaranteed times equal the prior's.
     # The grid has a spacing of a quarter of the coverage radius, here capped at 200 per axis:
-    # measured 1.6 % and 3.4 % below the prior's. (Before the sensor samples were aligned with
-    # the control updates the residuals were wrong by up to 0.26, the fit smooth, the coverage
-    # radius 0.03 and the gains 12-13 %: they came from noise.)
+    # measured 7.0 % and 5.5 % below the prior's with the steering margins (1.6 % and 3.4 %
+    # without: a smaller learned set also shortens the margins). (Before the sensor samples
+    # were aligned with the control updates the residuals were wrong by up to 0.26, the fit
+    # smooth, the coverage radius 0.03 and the gains 12-13 %: they came from noise.)
     world, dyn, goal = block_between_two_routes()
     truth = current_along_the_lower_route()
     prior = sp.Planner(world, dyn, goal, disturbance_bound=0.5, seed=0)
@@ -263,7 +264,7 @@ def test_the_set_grid_is_fine_enough_to_keep_what_paths_teach():
     grid = sp.controller.set_grid(np.zeros(2), np.ones(2), est.coverage_radius())
     assert grid == 200
     prior_times = prior.time_to_goal(starts)
-    for nodes, low, high in ((sp.controller.SET_GRID, 0.995, 1.0), (grid, 0.95, 0.995)):
+    for nodes, low, high in ((sp.controller.SET_GRID, 0.995, 1.0), (grid, 0.9, 0.98)):
         boxes = est.disturbance_field([0, 0], [1, 1], (nodes, nodes), prior_bound=0.5)
         # Sound where the data are: the truth lies in every set there.
         assert all(boxes.contains(p, d) for p, d in zip(x[::5], truth(x[::5])))

@@ -140,12 +140,15 @@ def test_igame_error_falls_with_samples(world, sizes, seeds):
 
 @pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize(("world", "mean_tol", "max_tol", "rel_tol", "min_tol", "below_tol"), [
-    # Measured, seeds 0 / 1: mean |dT| 0.0090 / 0.0100, max |dT| 0.035 / 0.034, mean relative
-    # error +1.5 % / +1.7 %, min dT -18.7 / -19.4 ms, fraction below T* 15 % / 9.8 %.
-    ("B1", 0.015, 0.05, 0.03, -0.03, 0.2),
-    # Measured, seeds 0 / 1: mean |dT| 0.0238 / 0.0230, max |dT| 0.101 / 0.106, mean relative
-    # error +3.0 % / +2.9 %, min dT -10.3 / -10.8 ms, fraction below T* 6.9 % / 7.1 %.
-    ("B2", 0.035, 0.15, 0.05, -0.02, 0.12),
+    # Measured with the steering margins (the single integrator's default), seeds 0 / 1: mean
+    # |dT| 0.0295 / 0.0297, max |dT| 0.072 / 0.073, mean relative error +4.6 % / +4.7 %, min dT
+    # 0.0 / 0.0 ms, fraction below T* 0 / 0. (Without them mean |dT| 0.0090 / 0.0100, min dT
+    # -18.7 / -19.4 ms, 15 % / 9.8 % of the points below T*.)
+    ("B1", 0.04, 0.1, 0.07, -1e-3, 0.002),
+    # Measured, seeds 0 / 1: mean |dT| 0.0419 / 0.0409, max |dT| 0.129 / 0.131, mean relative
+    # error +5.7 % / +5.6 %, min dT 0.0 / 0.0 ms, fraction below T* 0 / 0. (Without the margins
+    # 0.0238 / 0.0230, min dT -10.3 / -10.8 ms, 6.9 % / 7.1 % below T*.)
+    ("B2", 0.055, 0.17, 0.08, -1e-3, 0.002),
 ])
 def test_nearest_accuracy_at_8000_samples(world, seed, mean_tol, max_tol, rel_tol, min_tol,
                                           below_tol):
@@ -157,8 +160,8 @@ def test_nearest_accuracy_at_8000_samples(world, seed, mean_tol, max_tol, rel_to
     assert np.abs(err).max() <= max_tol
     rel = err[truth[finite] > 0] / truth[finite][truth[finite] > 0]
     assert 0 < rel.mean() <= rel_tol  # pessimistic on average
-    # Values are approximations: at a minority of points they come out below T* by about a
-    # dispersion over (1 - r) (the rounding to the nearest sample), never by more.
+    # With the steering margins the values are upper bounds: no point below T* (without them a
+    # minority came out below by about a dispersion over (1 - r), the nearest sample's rounding).
     assert err.min() >= min_tol
     assert np.mean(t[outside] < truth[outside]) <= below_tol
 
@@ -463,7 +466,8 @@ def test_report_fields():
     assert report.status == "converged"
     assert report.samples == 3000
     assert report.epochs == len(epoch_sizes(3000)) == 4  # 1000, 1500, 2250, 3000
-    assert report.sweeps == report.epochs  # one Knuth pass per epoch
+    # One Knuth pass per epoch; two with steering margins (the basin, then the values).
+    assert report.sweeps == report.epochs * (2 if planner.steering else 1)
     assert report.residual == 0
     assert report.seconds > 0
     assert report.graph_bytes > 0

@@ -130,10 +130,12 @@ def test_b2_accuracy_of_the_default_scheme():
     # Truly reachable points claimed unreachable: measured 0 of 2312.
     assert np.mean(~finite) <= 0.02
     err = t[finite] - truth[finite]
-    # Measured mean |dT| 0.0175 s, max |dT| 0.070 s, mean dT +0.0171 s (conservative).
-    assert np.abs(err).mean() <= 0.03
-    assert np.abs(err).max() <= 0.1
-    assert err.mean() > 0
+    # Measured with the steering margins (the default here): mean |dT| 0.0371 s, max |dT|
+    # 0.105 s, mean dT +0.0371 s, least dT +0.0000: an upper bound at every point. (Without
+    # them 0.0175 / 0.070 / +0.0171 s, with some points below T*.)
+    assert np.abs(err).mean() <= 0.05
+    assert np.abs(err).max() <= 0.15
+    assert err.min() >= -1e-3
 
 
 def test_b3_kernel_is_a_safety_certificate():
@@ -273,9 +275,11 @@ def test_solvers_agree(bench, scheme, solvers):
     # The solver option is in effect: Knuth counts one pass per epoch, sweeps many (measured
     # 63-80 nearest, 24-36 igame); barycentric's "auto" is sweeps.
     if solvers[0] == "knuth":
-        # One pass per epoch; two for the nearest's veto (the basin, then the values).
-        assert ra.sweeps == ra.epochs * (2 if options.get("guard_veto", "nearest") == "nearest"
-                                         and options.get("nearest_candidates", 1) > 1 else 1)
+        # One pass per epoch; two for the nearest's veto (the basin, then the values), of a
+        # guard or of steering margins.
+        vetoed = (options.get("guard_veto", "nearest") == "nearest"
+                  and options.get("nearest_candidates", 1) > 1) or first.steering
+        assert ra.sweeps == ra.epochs * (2 if vetoed else 1)
     assert rb.sweeps > 2 * rb.epochs
 
 

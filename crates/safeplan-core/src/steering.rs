@@ -26,7 +26,8 @@ pub struct Steering {
 
 impl Steering {
     /// The disc for `dynamics` against disturbances of norm at most `disturbance_sup`, if the
-    /// control sets the state's velocity and some authority is left: `None` for systems with
+    /// control sets the state's velocity and the disc holds the robot still (it contains the
+    /// zero velocity): `None` for a drift the robot cannot stem, and for systems with
     /// state-dependent or partial control (the unicycle, the double integrator, `A ≠ 0`, tables
     /// of the user's functions), which then take the nearest sample's time without margin.
     pub fn for_dynamics(dynamics: &Dynamics, disturbance_sup: f64) -> Option<Steering> {
@@ -58,7 +59,12 @@ impl Steering {
             }
             _ => return None,
         };
-        (radius.is_finite() && radius > 0.0 && center.iter().all(|c: &f64| c.is_finite())).then_some(Steering { center, radius })
+        // Only where the robot can hold every state: with a drift beyond the authority left (a
+        // current stronger than the control less the disturbance) it steers only downstream, most
+        // of a successor's nearest samples are out of reach, and the rule lost the capture basin
+        // (B3, a current of 0.9 against |u| ≤ 1, |d| ≤ 0.3: 93 % of the reachable states).
+        let drift = center.iter().map(|c: &f64| c * c).sum::<f64>().sqrt();
+        (radius.is_finite() && drift < radius).then_some(Steering { center, radius })
     }
 
     /// An upper bound on the time to steer from `from` to `to` in a straight line against every
@@ -110,6 +116,8 @@ mod tests {
         let dynamics = Dynamics::linear(vec![0.0; 4], 2, vec![1.0, 0.0, 0.0, 1.0], 2, vec![0.7, 0.0], None, ball).unwrap();
         let s = Steering::for_dynamics(&dynamics, 0.1).unwrap();
         assert!((s.radius - 0.9).abs() < 1e-12);
+        // A current the robot cannot stem leaves it no steering (it could only drift downstream).
+        assert!(Steering::for_dynamics(&dynamics, 0.3).is_none());
         assert!((s.time(&[0.0, 0.0], &[1.0, 0.0]) - 1.0 / 1.6).abs() < 1e-12);
         assert!((s.time(&[0.0, 0.0], &[-1.0, 0.0]) - 1.0 / 0.2).abs() < 1e-12);
         // Across the current: |λ e − c| = ρ with e ⟂ c gives λ = sqrt(ρ² − c²).

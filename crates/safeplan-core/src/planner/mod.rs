@@ -103,8 +103,9 @@ impl Planner {
             return Err(Error::invalid(
                 "steering",
                 format!(
-                    "needs a control that sets the state's velocity with authority left over the disturbance \
-                     (the single integrator, linear dynamics with A = 0 and B of full row rank), not {}",
+                    "needs a control that sets the state's velocity and can hold the robot still against every \
+                     disturbance (the single integrator, linear dynamics with A = 0, B of full row rank and a drift \
+                     below the authority left), not {}",
                     problem.dynamics.name()
                 ),
             ));
