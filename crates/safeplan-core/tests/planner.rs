@@ -209,10 +209,12 @@ fn b1_nearest_scheme_is_accurate_and_improves() {
 #[test]
 fn state_dependent_boxes_drive_the_game() {
     // A degenerate box field at a constant d0 everywhere is a known drift: the same game as
-    // linear dynamics with offset d0 and no disturbance.
+    // linear dynamics with offset d0 and no disturbance. Compared without steering margins: a
+    // box set's margins take the set's largest norm, not the drift's direction, so with them
+    // the box game is only conservative against the linear one.
     let d0 = [0.2, -0.1];
     let field = GridBoxField::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![2, 2], d0.repeat(4), d0.repeat(4), 2).unwrap();
-    let settings = PlannerSettings { scheme: Scheme::Nearest, ..Default::default() };
+    let settings = PlannerSettings { scheme: Scheme::Nearest, steering: Some(false), ..Default::default() };
     let mut boxes =
         Planner::new(b2_world(), Dynamics::single_integrator(2, 1.0).unwrap(), goal(), DisturbanceSet::Grid(field), settings.clone(), 2)
             .unwrap();
