@@ -551,13 +551,9 @@ impl Graph {
             return self.stencil_value(s, e, t);
         }
         if self.steered {
-            let vetoed = self.veto_nearest
-                && self.candidates[s..e].first().is_some_and(|&c| c & HIT == 0 && !self.basin.get(c as usize).copied().unwrap_or(true));
-            return if vetoed {
-                f64::INFINITY
-            } else {
-                steered_value(self.kappa, &self.candidates[s..e], &self.margins[s..e], &self.hits, t)
-            };
+            let basin: &[bool] = if self.veto_nearest { &self.basin } else { &[] };
+            let margins = self.margins[s..e].iter().map(|&m| m as f64);
+            return steered_value(self.kappa, &self.candidates[s..e], margins, &self.hits, t, basin);
         }
         if self.guarded {
             return match self.candidates[s..e].first() {
@@ -728,15 +724,19 @@ pub fn guarded_value(kappa: f64, guards: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// A branch with steering margins: the least goal-hit cost, or `κ` plus the least of
-/// `T(y) + m` over its sampled candidates. A superior function of each candidate's value plus
-/// its margin, so Knuth's pass solves it, updating the branch as each candidate settles. The
-/// veto by the nearest candidate (outside the nearest rule's capture basin: ∞) is applied by
-/// the caller: it is not a superior function, hence the two passes of [`Graph::veto_nearest`].
+/// `T(y) + m` over its sampled candidates; ∞ if its first candidate (the nearest steerable
+/// sample) is outside `basin`, the nearest rule's capture basin (no veto with an empty one). The
+/// min is a superior function of each candidate's value plus its margin, so Knuth's pass solves
+/// it, updating the branch as each candidate settles; the veto is not, hence the two passes of
+/// [`Graph::veto_nearest`]. Graph and queries share it, with the margins as the graph stores them.
 #[inline]
-pub fn steered_value(kappa: f64, candidates: &[u32], margins: &[f32], hits: &[f64], t: &[f64]) -> f64 {
+pub fn steered_value(kappa: f64, candidates: &[u32], margins: impl Iterator<Item = f64>, hits: &[f64], t: &[f64], basin: &[bool]) -> f64 {
+    if candidates.first().is_some_and(|&c| c & HIT == 0 && !basin.get(c as usize).copied().unwrap_or(true)) {
+        return f64::INFINITY;
+    }
     let mut best = f64::INFINITY;
-    for (&c, &m) in candidates.iter().zip(margins) {
-        best = best.min(if c & HIT != 0 { hits[(c & !HIT) as usize] } else { kappa + t[c as usize] + m as f64 });
+    for (&c, m) in candidates.iter().zip(margins) {
+        best = best.min(if c & HIT != 0 { hits[(c & !HIT) as usize] } else { kappa + t[c as usize] + m });
     }
     best
 }

@@ -5,7 +5,7 @@
 use rayon::prelude::*;
 
 use super::epoch::Solution;
-use super::graph::{guarded_value, margin_f32, vetoed_value, Graph};
+use super::graph::{guarded_value, margin_f32, steered_value, vetoed_value, Graph};
 use super::successor::{Outcome, Scratch};
 use super::Planner;
 use crate::error::{ensure_len, Error, Result};
@@ -297,15 +297,11 @@ impl Planner {
         match o {
             Outcome::Dead => f64::INFINITY,
             Outcome::Hit(c) => c,
-            // The graph's margins, rounded as it stores them, so that the lookahead at a sample
-            // is the graph's Bellman operator there.
-            // The nearest candidate outside the nearest rule's basin vetoes, as in the graph.
-            Outcome::Candidates if self.settings.steers() && !sol.basin.get(cands[0] as usize).copied().unwrap_or(true) => f64::INFINITY,
-            Outcome::Candidates if self.settings.steers() => cands
-                .iter()
-                .zip(weights)
-                .map(|(&y, &m)| kappa + sol.values[y as usize] + margin_f32(m) as f64)
-                .fold(f64::INFINITY, f64::min),
+            // As the graph values the branch, its margins rounded as it stores them, so that the
+            // lookahead at a sample is the graph's Bellman operator there.
+            Outcome::Candidates if self.settings.steers() => {
+                steered_value(kappa, cands, weights.iter().map(|&m| margin_f32(m) as f64), &[], &sol.values, &sol.basin)
+            }
             Outcome::Candidates if weights.is_empty() && self.settings.vetoes_by_nearest() => {
                 vetoed_value(kappa, cands, &sol.values, &sol.basin, 0)
             }

@@ -228,8 +228,8 @@ impl Sweeps {
 ///
 /// Nodes are settled in increasing `T`. A branch's value is `min(hit cost, κ + T(y))` for the
 /// first settled candidate y (later ones are larger); with steering margins `κ + T(y) + m_y`
-/// is taken at every candidate's settling, each at least `κ` above the settled value. A node's tentative value combines its
-/// branches' current values; since every later candidate is at least the current settled value
+/// is taken at every candidate's settling, each at least `κ` above the settled value. A node's
+/// tentative value combines its branches' current values; since every later candidate is at least the current settled value
 /// and the operators are monotone, the smallest tentative value in the heap is final.
 pub struct Knuth {
     /// Values: final for settled nodes, ∞ for the rest.
