@@ -330,7 +330,8 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///         sample is outside the nearest rule's capture basin, which is therefore unchanged).
 ///         Only for a control that sets the state's velocity and can hold the robot still
 ///         (:class:`SingleIntegrator`, :class:`LinearDynamics` with ``A = 0``, ``B`` of full
-///         row rank and a drift the control can stem); ``None`` turns it on there. With the nearest sample's time alone the minimum over the inputs seeks
+///         row rank and a drift the control can stem); ``None`` turns it on there. With the
+///         nearest sample's time alone the minimum over the inputs seeks
 ///         the successors whose nearest sample lies a little nearer the goal, and where the
 ///         disturbance set is small nothing offsets it: certified times came out below the
 ///         true minimum and were exceeded by up to 12 % in closed loop; with the margins every
