@@ -576,13 +576,6 @@ impl Graph {
         best_hit.min(self.kappa + best_t)
     }
 
-    /// The steering margin of candidate `y` of branch `b` (0 if it is not one).
-    #[inline]
-    pub fn margin_of(&self, b: usize, y: u32) -> f64 {
-        let (s, e) = (self.offsets[b] as usize, self.offsets[b + 1] as usize);
-        self.candidates[s..e].iter().position(|&c| c == y).map_or(0.0, |k| self.margins[s + k] as f64)
-    }
-
     /// Whether Knuth's pass gives only an upper bound (the max over a stencil's vertices),
     /// from which sweeps descend to the fixed point.
     pub fn needs_descent(&self) -> bool {

@@ -240,6 +240,9 @@ pub struct Knuth {
     branch_pending: Vec<u32>,
     reverse_offsets: Vec<usize>,
     reverse: Vec<u32>,
+    /// The margin of each reverse entry's candidate in its branch, with steering margins
+    /// (read in order beside `reverse`, where the branch's own list would be a cache miss).
+    reverse_margin: Vec<f32>,
     fill: Vec<usize>,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
     setup: Setup,
@@ -260,10 +263,10 @@ pub enum Counted {
 }
 
 impl Counted {
-    /// The candidates of `list` (one branch's, hits excluded) that count, in order. With
-    /// `segment > 0` the branch is segments of that many candidates ([`Graph::segment`]), each
-    /// with its own nearest first.
-    fn select<'a>(&'a self, list: &'a [u32], segment: usize) -> impl Iterator<Item = u32> + 'a {
+    /// The candidates of `list` (one branch's, hits excluded) that count, in order, with their
+    /// positions in `list`. With `segment > 0` the branch is segments of that many candidates
+    /// ([`Graph::segment`]), each with its own nearest first.
+    fn select<'a>(&'a self, list: &'a [u32], segment: usize) -> impl Iterator<Item = (usize, u32)> + 'a {
         let step = if segment == 0 { list.len().max(1) } else { segment };
         let sampled = list.first().is_some_and(|&c| c & HIT == 0);
         let dead = match self {
@@ -271,12 +274,14 @@ impl Counted {
             _ => false,
         };
         let firsts_only = matches!(self, Counted::First);
-        list.iter().enumerate().filter(move |&(k, &c)| c & HIT == 0 && !dead && (!firsts_only || k % step == 0)).map(|(_, &c)| c).filter(
-            move |&c| match self {
+        list.iter()
+            .enumerate()
+            .filter(move |&(k, &c)| c & HIT == 0 && !dead && (!firsts_only || k % step == 0))
+            .map(|(k, &c)| (k, c))
+            .filter(move |&(_, c)| match self {
                 Counted::Inside(inside) => inside[c as usize],
                 _ => true,
-            },
-        )
+            })
     }
 }
 
@@ -310,6 +315,7 @@ impl Knuth {
             branch_pending: vec![0; branches],
             reverse_offsets: vec![0; n + 1],
             reverse: Vec::new(),
+            reverse_margin: Vec::new(),
             fill: Vec::new(),
             heap: BinaryHeap::new(),
             setup: Setup::Count(0),
@@ -332,7 +338,7 @@ impl Knuth {
                                 self.branch_value[b] = self.branch_value[b].min(graph.hits[(c & !HIT) as usize]);
                             }
                         }
-                        for c in self.counted.select(list, graph.segment) {
+                        for (_, c) in self.counted.select(list, graph.segment) {
                             self.reverse_offsets[c as usize + 1] += 1;
                             self.branch_pending[b] += 1;
                         }
@@ -351,15 +357,23 @@ impl Knuth {
                         }
                         self.fill = self.reverse_offsets[..n].to_vec();
                         self.reverse = vec![0; self.reverse_offsets[n]];
+                        if graph.steered {
+                            self.reverse_margin = vec![0.0; self.reverse_offsets[n]];
+                        }
                         self.setup = Setup::Fill(0);
                     }
                 }
                 Setup::Fill(start) => {
                     let end = chunk_end(graph, start, branches);
                     for b in start..end {
-                        let list = &graph.candidates[graph.offsets[b] as usize..graph.offsets[b + 1] as usize];
-                        for c in self.counted.select(list, graph.segment) {
-                            self.reverse[self.fill[c as usize]] = b as u32;
+                        let start = graph.offsets[b] as usize;
+                        let list = &graph.candidates[start..graph.offsets[b + 1] as usize];
+                        for (k, c) in self.counted.select(list, graph.segment) {
+                            let slot = self.fill[c as usize];
+                            self.reverse[slot] = b as u32;
+                            if graph.steered {
+                                self.reverse_margin[slot] = graph.margins[start + k];
+                            }
                             self.fill[c as usize] += 1;
                         }
                     }
@@ -403,15 +417,19 @@ impl Knuth {
             self.t[y] = v;
             for r in self.reverse_offsets[y]..self.reverse_offsets[y + 1] {
                 let b = self.reverse[r] as usize;
-                if self.branch_pending[b] == 0 {
-                    continue;
-                }
-                self.branch_pending[b] -= 1;
+                // With margins every candidate counts once (a node settles once), so the
+                // count, a cache miss per entry, is not needed.
                 let candidate = if graph.steered {
-                    graph.kappa + v + graph.margin_of(b, y as u32)
-                } else if self.branch_pending[b] > 0 {
-                    continue;
+                    graph.kappa + v + self.reverse_margin[r] as f64
                 } else {
+                    let pending = &mut self.branch_pending[b];
+                    if *pending == 0 {
+                        continue;
+                    }
+                    *pending -= 1;
+                    if *pending > 0 {
+                        continue;
+                    }
                     graph.kappa + v
                 };
                 if candidate < self.branch_value[b] {
