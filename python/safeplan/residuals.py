@@ -144,40 +144,13 @@ def residuals(
     return xi.copy(), np.ascontiguousarray(d.T)
 
 
-#: RK4 steps per interval of the flow residuals (a unicycle turning at 4 rad/s over a 0.15 s
-#: control period: position error below 1e-7).
-_FLOW_SUBSTEPS = 8
-
-
-def _flow(dynamics: Any, x: NDArray[np.float64], u: NDArray[np.float64],
-          d: NDArray[np.float64], dt: NDArray[np.float64]) -> NDArray[np.float64]:
-    """RK4 of ``x' = g(x, u) + E d`` with ``u`` and ``d`` held, each row for its own ``dt``."""
-    h = dt / _FLOW_SUBSTEPS
-    for _ in range(_FLOW_SUBSTEPS):
-        k1 = dynamics.rate(x, u, d)
-        k2 = dynamics.rate(x + 0.5 * h * k1, u, d)
-        k3 = dynamics.rate(x + 0.5 * h * k2, u, d)
-        k4 = dynamics.rate(x + h * k3, u, d)
-        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return x
-
-
 def _flow_residuals(steps: NDArray[np.float64], x: NDArray[np.float64], u: NDArray[np.float64],
                     dynamics: Any, periodic: list[int],
                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The ``method="flow"`` samples: one per interval (``x`` unwrapped)."""
-    dt = steps[:, None]
-    start, control = x[:-1], u[:-1]
-    p = int(dynamics.disturbance_dim)
-    zero = np.zeros((len(start), p))
-    free = _flow(dynamics, start, control, zero, dt)
-    sensitivity = np.empty((len(start), x.shape[1], p))
-    for j in range(p):
-        unit = zero.copy()
-        unit[:, j] = 1.0
-        sensitivity[:, :, j] = _flow(dynamics, start, control, unit, dt) - free
-    d = np.einsum("mpn,mn->mp", np.linalg.pinv(sensitivity), x[1:] - free)
-    middle = _flow(dynamics, start, control, d, 0.5 * dt)
+    """The ``method="flow"`` samples: one per interval (``x`` unwrapped), by the native
+    dynamics (RK4 with the held control and a constant disturbance, least squares through
+    the flow's sensitivity to it)."""
+    middle, d = dynamics._flow_residuals(x[:-1], u[:-1], x[1:], steps)
     for i in periodic:  # back into the range the sensor reports, [-P/2, P/2)
         period = dynamics.periods[i]
         middle[:, i] = (middle[:, i] + 0.5 * period) % period - 0.5 * period

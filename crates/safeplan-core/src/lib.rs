@@ -20,6 +20,7 @@ pub mod controller;
 pub mod dynamics;
 pub mod error;
 pub mod estimator;
+pub mod flow_residual;
 pub mod goal_box;
 pub mod integrity;
 pub mod learned_set;

@@ -41,6 +41,43 @@ fn rate<'py>(
     to_matrix(py, out, n)
 }
 
+/// Two arrays returned together.
+type ArrayPair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// The flow residuals of `k` sensor intervals (`safeplan.residuals(method="flow")`): from row
+/// `i` of `starts` (periodic coordinates unwrapped) with row `i` of `controls` held for
+/// `dts[i]` to row `i` of `ends`. Returns `(middles, disturbances)`, `(k, state_dim)` and
+/// `(k, disturbance_dim)`. The caller has checked the shapes and values.
+fn flow_residuals<'py>(
+    d: &Dynamics,
+    py: Python<'py>,
+    starts: &Bound<'py, PyAny>,
+    controls: &Bound<'py, PyAny>,
+    ends: &Bound<'py, PyAny>,
+    dts: Vec<f64>,
+) -> PyResult<ArrayPair<'py>> {
+    let (n, m, p) = (d.state_dim(), d.control_dim(), d.disturbance_dim());
+    let (x0, rows, _) = matrix(starts, "starts", Some(n))?;
+    let (u, urows, _) = matrix(controls, "controls", Some(m))?;
+    let (x1, erows, _) = matrix(ends, "ends", Some(n))?;
+    if urows != rows || erows != rows || dts.len() != rows {
+        return Err(DimensionError::new_err(format!("starts, controls, ends and dts must have {rows} rows")));
+    }
+    let (mut middles, mut disturbances) = (Vec::with_capacity(rows * n), Vec::with_capacity(rows * p));
+    for k in 0..rows {
+        let (middle, w) = safeplan_core::flow_residual::flow_residual(
+            d,
+            &x0[k * n..(k + 1) * n],
+            &u[k * m..(k + 1) * m],
+            &x1[k * n..(k + 1) * n],
+            dts[k],
+        );
+        middles.extend(middle);
+        disturbances.extend(w);
+    }
+    Ok((to_matrix(py, middles, n)?, to_matrix(py, disturbances, p)?))
+}
+
 /// Implements the common `#[pymethods]` of a dynamics class.
 macro_rules! dynamics_methods {
     ($ty:ident, { $($own:tt)* }) => {
@@ -145,6 +182,11 @@ macro_rules! dynamics_methods {
             #[pyo3(signature = (states, controls, disturbances = None))]
             fn rate<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>, controls: &Bound<'py, PyAny>, disturbances: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
                 rate(&self.dynamics, py, states, controls, disturbances)
+            }
+
+            /// Flow residuals of sensor intervals, for ``safeplan.residuals(method="flow")``.
+            fn _flow_residuals<'py>(&self, py: Python<'py>, starts: &Bound<'py, PyAny>, controls: &Bound<'py, PyAny>, ends: &Bound<'py, PyAny>, dts: Vec<f64>) -> PyResult<ArrayPair<'py>> {
+                flow_residuals(&self.dynamics, py, starts, controls, ends, dts)
             }
 
             /// The control set, as a new :class:`Ball` or :class:`Box` of dimension ``control_dim``.
