@@ -365,10 +365,14 @@ def ratio_cell(ratio: float | None, bound: str, spec: str) -> str:
 
 
 def parse_options(items: list[str]) -> dict:
-    """``NAME=VALUE`` strings as Planner keyword options (numbers where they parse)."""
+    """``NAME=VALUE`` strings as Planner keyword options (numbers where they parse, and
+    ``true`` / ``false`` as booleans)."""
     options: dict = {}
     for item in items:
         name, value = item.split("=", 1)
+        if value.lower() in ("true", "false"):
+            options[name] = value.lower() == "true"
+            continue
         try:
             options[name] = int(value)
         except ValueError:
