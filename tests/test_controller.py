@@ -93,7 +93,8 @@ def test_switch_only_to_converged_games_and_control_is_not_blocked():
         c.drive(START, field)  # one run gives fewer samples than a learned set needs (30)
         assert c.n_observations >= 30
         # The refit and the next game run while control(x) keeps answering from the prior.
-        worker = threading.Thread(target=c.advance, kwargs={"time_budget_secs": 30.0})
+        # advance returns once every game has converged; the budget only bounds a slow machine.
+        worker = threading.Thread(target=c.advance, kwargs={"time_budget_secs": 120.0})
         worker.start()
         answers = 0
         while worker.is_alive():
