@@ -1,6 +1,7 @@
 //! Builds and solves the default world once (for profilers and the memory figures of
 //! BENCHMARKS.md):
-//! `cargo run --release --example profile_build -- 16000 [single|unicycle|double] [cell_radius]`.
+//! `cargo run --release --example profile_build -- 16000 [single|unicycle|double] [cell_radius]
+//! [steering|no-steering]`.
 use safeplan_core::{
     dynamics::Dynamics,
     planner::{Planner, PlannerSettings},
@@ -20,7 +21,13 @@ fn main() {
     let goal = Region::new_ball(vec![0.8, 0.8], 0.1).unwrap();
     // A third argument sets the cell probes' radius (default: the dimension's).
     let cell_radius = std::env::args().nth(3).and_then(|s| s.parse().ok());
-    let settings = PlannerSettings { initial_samples: n, cell_radius, ..Default::default() };
+    // A fourth argument turns the steering margins on or off (default: the dynamics').
+    let steering = match std::env::args().nth(4).as_deref() {
+        Some("steering") => Some(true),
+        Some("no-steering") => Some(false),
+        _ => None,
+    };
+    let settings = PlannerSettings { initial_samples: n, cell_radius, steering, ..Default::default() };
     let mut p = Planner::new(world, dynamics, goal, DisturbanceSet::Ball { radius: r, directions: 8 }, settings, 0).unwrap();
     let t = std::time::Instant::now();
     let report = p.solve(n, None, &|| false).unwrap();
