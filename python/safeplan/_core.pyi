@@ -1470,7 +1470,7 @@ class Planner:
             the successors whose nearest sample lies a little nearer the goal, and where the
             disturbance set is small nothing offsets it: certified times came out below the
             true minimum and were exceeded by up to 12 % in closed loop; with the margins every
-            case measured was conservative and kept, for about three times the solve time
+            case measured was conservative and kept, for about twice the solve time
             (BENCHMARKS.md, "Steering margins").
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
