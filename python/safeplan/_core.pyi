@@ -1471,7 +1471,9 @@ class Planner:
             disturbance set is small nothing offsets it: certified times came out below the
             true minimum and were exceeded by up to 12 % in closed loop; with the margins every
             case measured was conservative and kept, for about twice the solve time
-            (BENCHMARKS.md, "Steering margins").
+            (BENCHMARKS.md, "Steering margins"), except in one random world with obstacles
+            near the routes, where flights took up to 13.8 times their claim (an open defect;
+            ``benches/steering_claims.py``).
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
         max_inputs : int, default 32
