@@ -829,27 +829,9 @@ mod tests {
 
     /// RK4 on the full rate, the reference for the exact steppers.
     fn rk4(dynamics: &Dynamics, x: &[f64], u: &[f64], d: &[f64], h: f64, steps: usize) -> Vec<f64> {
-        let n = x.len();
-        let dt = h / steps as f64;
-        let mut s = x.to_vec();
-        let f = |y: &[f64]| {
-            let mut o = vec![0.0; n];
-            dynamics.rate(y, u, d, &mut o);
-            o
-        };
-        for _ in 0..steps {
-            let k1 = f(&s);
-            let y2: Vec<f64> = (0..n).map(|i| s[i] + 0.5 * dt * k1[i]).collect();
-            let k2 = f(&y2);
-            let y3: Vec<f64> = (0..n).map(|i| s[i] + 0.5 * dt * k2[i]).collect();
-            let k3 = f(&y3);
-            let y4: Vec<f64> = (0..n).map(|i| s[i] + dt * k3[i]).collect();
-            let k4 = f(&y4);
-            for i in 0..n {
-                s[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
-        }
-        s
+        let mut out = vec![0.0; x.len()];
+        crate::flow_residual::held_rk4(dynamics, x, u, d, h, steps, &mut out);
+        out
     }
 
     fn check_against_rk4(dynamics: Dynamics, x: &[f64], u: &[f64], d: &[f64]) {

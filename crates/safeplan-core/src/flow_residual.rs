@@ -14,11 +14,17 @@ pub const FLOW_SUBSTEPS: usize = 8;
 /// RK4 of `x' = g(x, u) + E d` from `x` with `u` and `d` held for `dt`, in `FLOW_SUBSTEPS`
 /// steps, written to `out`.
 fn flow(dynamics: &Dynamics, x: &[f64], u: &[f64], d: &[f64], dt: f64, out: &mut [f64]) {
+    held_rk4(dynamics, x, u, d, dt, FLOW_SUBSTEPS, out);
+}
+
+/// RK4 of `x' = g(x, u) + E d` from `x` with `u` and `d` held for `dt`, in `steps` steps,
+/// written to `out` (also the reference the exact steppers are tested against).
+pub(crate) fn held_rk4(dynamics: &Dynamics, x: &[f64], u: &[f64], d: &[f64], dt: f64, steps: usize, out: &mut [f64]) {
     let n = x.len();
-    let h = dt / FLOW_SUBSTEPS as f64;
+    let h = dt / steps as f64;
     out.copy_from_slice(x);
     let (mut k1, mut k2, mut k3, mut k4, mut y) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    for _ in 0..FLOW_SUBSTEPS {
+    for _ in 0..steps {
         dynamics.rate(out, u, d, &mut k1);
         (0..n).for_each(|i| y[i] = out[i] + 0.5 * h * k1[i]);
         dynamics.rate(&y, u, d, &mut k2);
