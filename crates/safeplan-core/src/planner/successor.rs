@@ -72,12 +72,15 @@ pub struct Scratch {
 ///
 /// `pad` widens every check by how far a curved motion strays from the chords of its pieces.
 ///
-/// With `goal_cut` (exact goal hitting) the sweep stops after the first piece at whose end every
-/// vertex motion is inside the goal by the bulge: the goal is convex and positions (and the
-/// goal box's coordinates) are affine in the disturbance at a given time, so every motion of the
-/// polytope has entered the goal by then, and what it does afterwards does not matter. Without
-/// the cut a state just short of the goal, heading at it, lost every input whose step would
-/// have carried it on out of the workspace.
+/// With `goal_cut` (exact goal hitting) the sweep stops at the first time, within a piece, at
+/// which every vertex motion's chord is inside the goal by the bulge: the goal is convex and
+/// positions (and the goal box's coordinates) are affine in the disturbance at a given time, so
+/// every motion of the polytope has entered the goal by then, and what it does afterwards does
+/// not matter. Without the cut a state just short of the goal, heading at it, lost every input
+/// whose step would have carried it on out of the workspace; cut at piece ends only, it lost
+/// them where the step is one piece (the single integrator), and in a world whose large step
+/// (`h` = 0.14) put the goal at the workspace's edge its values beside the goal were 0.3 s for
+/// a hundredth of a second's travel, and flown runs from certified starts were late.
 #[allow(clippy::too_many_arguments)]
 pub fn swept_free(
     problem: &Problem,
@@ -93,18 +96,39 @@ pub fn swept_free(
     let n = problem.state_dim();
     let pd = problem.position_dim();
     let mut swept = pieces;
+    // The fraction of the last swept piece at which every vertex motion is in the goal.
+    let mut cut = 1.0;
     if goal_cut {
-        if let Some(k) =
-            (0..pieces).find(|&k| (0..nd).all(|d| problem.in_goal_by(&paths[(d * pieces + k) * n..(d * pieces + k + 1) * n], pad)))
-        {
+        let piece = |d: usize, k: usize| &paths[(d * pieces + k) * n..(d * pieces + k + 1) * n];
+        let start = |d: usize, k: usize| if k == 0 { &x[..n] } else { piece(d, k - 1) };
+        if let Some((k, f)) = (0..pieces).find_map(|k| {
+            let (mut enter, mut leave) = (0.0f64, 1.0f64);
+            for d in 0..nd {
+                let (a, b) = (start(d, k), piece(d, k));
+                // The goal is convex: a chord is inside it on one interval.
+                let e = problem.goal_entry(a, b, pad)?;
+                let l = 1.0 - problem.goal_entry(b, a, pad)?;
+                enter = enter.max(e);
+                leave = leave.min(l);
+            }
+            (enter <= leave).then_some((k, enter))
+        }) {
             swept = k + 1;
+            cut = f;
         }
     }
     s.fan.clear();
     for d in 0..nd {
         for k in 0..swept {
             let at = (d * pieces + k) * n;
-            s.fan.extend_from_slice(&paths[at..at + pd]);
+            if k + 1 == swept && cut < 1.0 {
+                // Positions are affine in the disturbance at a given time, and the goal is
+                // convex: at this fraction of the piece every motion of the set is in it.
+                let from = if k == 0 { &x[..pd] } else { &paths[at - n..at - n + pd] };
+                s.fan.extend((0..pd).map(|i| from[i] + cut * (paths[at + i] - from[i])));
+            } else {
+                s.fan.extend_from_slice(&paths[at..at + pd]);
+            }
         }
     }
     let pieces = swept;
