@@ -551,9 +551,8 @@ impl Graph {
             return self.stencil_value(s, e, t);
         }
         if self.steered {
-            let basin: &[bool] = if self.veto_nearest { &self.basin } else { &[] };
             let margins = self.margins[s..e].iter().map(|&m| m as f64);
-            return steered_value(self.kappa, &self.candidates[s..e], margins, &self.hits, t, basin);
+            return steered_value(self.kappa, &self.candidates[s..e], margins, &self.hits, t);
         }
         if self.guarded {
             return match self.candidates[s..e].first() {
@@ -716,22 +715,28 @@ pub fn guarded_value(kappa: f64, guards: impl Iterator<Item = f64>) -> f64 {
     kappa + guards.fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// A branch with steering margins: the least goal-hit cost, or `κ` plus the least of
-/// `T(y) + m` over its sampled candidates; ∞ if its first candidate (the nearest steerable
-/// sample) is outside `basin`, the nearest rule's capture basin (no veto with an empty one). The
-/// min is a superior function of each candidate's value plus its margin, so Knuth's pass solves
-/// it, updating the branch as each candidate settles; the veto is not, hence the two passes of
-/// [`Graph::veto_nearest`]. Graph and queries share it, with the margins as the graph stores them.
+/// A branch with steering margins: its goal-hit cost, or `κ` plus the larger of the first
+/// candidate's time (the nearest steerable sample's: the plain nearest rule) and the least of
+/// `T(y) + m` over the candidates. The margins only raise the nearest rule's value, never lower
+/// it: a candidate behind the nearest lends its time only by the steering argument, which
+/// assumes the input it uses is also free from the successor, and near obstacles it is not
+/// (`benches/steering_claims.py`: certified starts flown at 13.8 times their claim when the
+/// least alone was taken). A function of the candidates that Knuth's pass solves: ∞ until the
+/// first candidate settles, then falling as the others do, each at least `κ` above it. Its
+/// capture basin is the nearest rule's. Graph and queries share it, with the margins as the
+/// graph stores them.
 #[inline]
-pub fn steered_value(kappa: f64, candidates: &[u32], margins: impl Iterator<Item = f64>, hits: &[f64], t: &[f64], basin: &[bool]) -> f64 {
-    if candidates.first().is_some_and(|&c| c & HIT == 0 && !basin.get(c as usize).copied().unwrap_or(true)) {
-        return f64::INFINITY;
-    }
+pub fn steered_value(kappa: f64, candidates: &[u32], margins: impl Iterator<Item = f64>, hits: &[f64], t: &[f64]) -> f64 {
+    let floor = match candidates.first() {
+        None => return f64::INFINITY,
+        Some(&c) if c & HIT == 0 => kappa + t[c as usize],
+        Some(_) => f64::NEG_INFINITY,
+    };
     let mut best = f64::INFINITY;
     for (&c, m) in candidates.iter().zip(margins) {
         best = best.min(if c & HIT != 0 { hits[(c & !HIT) as usize] } else { kappa + t[c as usize] + m });
     }
-    best
+    floor.max(best)
 }
 
 /// A margin in single precision, rounded up: the values stay upper bounds.

@@ -635,11 +635,11 @@ impl PlannerSettings {
         self.guard() > 1
     }
 
-    /// Whether only the nearest guard vetoes a successor ([`GuardVeto::Nearest`] with a guard),
-    /// or the nearest steerable sample a successor with steering margins: the capture basin is
-    /// then the nearest rule's, found by a first pass.
+    /// Whether only the nearest guard vetoes a successor ([`GuardVeto::Nearest`] with a guard):
+    /// the capture basin is then the nearest rule's, found by a first pass. (Steering margins
+    /// need no veto: their rule is never below the nearest rule's, so its basin is the same.)
     pub fn vetoes_by_nearest(&self) -> bool {
-        (self.guarded() && self.guard_veto == GuardVeto::Nearest) || self.steers()
+        self.guarded() && self.guard_veto == GuardVeto::Nearest
     }
 
     /// Whether epochs between rebuilds patch the previous graph (nearest rule, `rebuild_growth > 1`).

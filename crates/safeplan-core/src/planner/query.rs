@@ -300,7 +300,7 @@ impl Planner {
             // As the graph values the branch, its margins rounded as it stores them, so that the
             // lookahead at a sample is the graph's Bellman operator there.
             Outcome::Candidates if self.settings.steers() => {
-                steered_value(kappa, cands, weights.iter().map(|&m| margin_f32(m) as f64), &[], &sol.values, &sol.basin)
+                steered_value(kappa, cands, weights.iter().map(|&m| margin_f32(m) as f64), &[], &sol.values)
             }
             Outcome::Candidates if weights.is_empty() && self.settings.vetoes_by_nearest() => {
                 vetoed_value(kappa, cands, &sol.values, &sol.basin, 0)

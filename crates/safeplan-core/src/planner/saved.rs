@@ -21,8 +21,10 @@ use crate::problem::Problem;
 /// goal's bounds on the coordinates beyond the position (`Problem::goal_box`). Version 9: the
 /// settings keep the cell probes' radius (`PlannerSettings::cell_radius`). Version 10: the
 /// problem keeps its steering disc (`Problem::steering`) and the settings whether successors
-/// carry steering margins (`PlannerSettings::steering`).
-const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x0a";
+/// carry steering margins (`PlannerSettings::steering`). Version 11: a solution with steering
+/// margins keeps no capture basin (their rule is never below the nearest rule's, which needs
+/// no veto), and its values follow the new rule.
+const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x0b";
 
 /// Samples at which a loaded solution's stored times are checked against the one-step lookahead
 /// (all of them up to this many, else this many spread evenly over the set).

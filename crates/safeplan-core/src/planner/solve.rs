@@ -227,8 +227,10 @@ impl Sweeps {
 /// rule with the same unreachable set, from which sweeps then descend.
 ///
 /// Nodes are settled in increasing `T`. A branch's value is `min(hit cost, κ + T(y))` for the
-/// first settled candidate y (later ones are larger); with steering margins `κ + T(y) + m_y`
-/// is taken at every candidate's settling, each at least `κ` above the settled value. A node's
+/// first settled candidate y (later ones are larger). With steering margins a branch is ∞ until
+/// its first candidate (the nearest) settles, at `max(κ + T(first), least κ + T(y) + m_y of the
+/// candidates settled so far)`, and then takes each later candidate's `κ + T(y) + m_y`, each
+/// at least `κ` above the settled value ([`super::graph::steered_value`]). A node's
 /// tentative value combines its branches' current values; since every later candidate is at least the current settled value
 /// and the operators are monotone, the smallest tentative value in the heap is final.
 pub struct Knuth {
@@ -241,8 +243,12 @@ pub struct Knuth {
     reverse_offsets: Vec<usize>,
     reverse: Vec<u32>,
     /// The margin of each reverse entry's candidate in its branch, with steering margins
-    /// (read in order beside `reverse`, where the branch's own list would be a cache miss).
+    /// (read in order beside `reverse`, where the branch's own list would be a cache miss),
+    /// negative (sign bit set) for the branch's first candidate.
     reverse_margin: Vec<f32>,
+    /// With steering margins, the least `κ + T(y) + m_y` of the candidates a branch settled
+    /// before its first candidate (the branch is ∞ until then).
+    early: Vec<f64>,
     fill: Vec<usize>,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
     setup: Setup,
@@ -316,6 +322,7 @@ impl Knuth {
             reverse_offsets: vec![0; n + 1],
             reverse: Vec::new(),
             reverse_margin: Vec::new(),
+            early: Vec::new(),
             fill: Vec::new(),
             heap: BinaryHeap::new(),
             setup: Setup::Count(0),
@@ -359,6 +366,7 @@ impl Knuth {
                         self.reverse = vec![0; self.reverse_offsets[n]];
                         if graph.steered {
                             self.reverse_margin = vec![0.0; self.reverse_offsets[n]];
+                            self.early = vec![f64::INFINITY; branches];
                         }
                         self.setup = Setup::Fill(0);
                     }
@@ -372,7 +380,8 @@ impl Knuth {
                             let slot = self.fill[c as usize];
                             self.reverse[slot] = b as u32;
                             if graph.steered {
-                                self.reverse_margin[slot] = graph.margins[start + k];
+                                let m = graph.margins[start + k];
+                                self.reverse_margin[slot] = if k == 0 { -m } else { m };
                             }
                             self.fill[c as usize] += 1;
                         }
@@ -420,7 +429,18 @@ impl Knuth {
                 // With margins every candidate counts once (a node settles once), so the
                 // count, a cache miss per entry, is not needed.
                 let candidate = if graph.steered {
-                    graph.kappa + v + self.reverse_margin[r] as f64
+                    let m = self.reverse_margin[r];
+                    let candidate = graph.kappa + v + m.abs() as f64;
+                    if m.is_sign_negative() {
+                        // The first candidate: the branch opens at the nearest rule's value at least.
+                        (graph.kappa + v).max(candidate.min(self.early[b]))
+                    } else if self.branch_value[b] == f64::INFINITY {
+                        // Before the first: kept, not yet a value of the branch.
+                        self.early[b] = self.early[b].min(candidate);
+                        continue;
+                    } else {
+                        candidate
+                    }
                 } else {
                     let pending = &mut self.branch_pending[b];
                     if *pending == 0 {
