@@ -25,10 +25,11 @@ def planner():
 def test_python_controller_and_field_match_the_native_path(planner):
     native = sp.simulate(planner, [0.1, 0.1], FIELD)
     calls = []
+    hold = sp.HoldRule()
 
     def controller(t, x):
         calls.append(t)
-        return planner.control(x)
+        return hold.apply(t, planner.time_to_goal(x), planner.control(x), planner.step_secs)
 
     def field(t, position):
         return FIELD(position[None])[0]
@@ -178,6 +179,16 @@ def test_hold_rule_holds_the_certified_input_for_its_step():
     np.testing.assert_array_equal(hold.apply(0.1, math.inf, [2.0, 0.0], 0.1), [2.0, 0.0])
     hold.reset()
     np.testing.assert_array_equal(hold.apply(0.01, math.inf, [3.0, 0.0], 0.1), [3.0, 0.0])
+
+
+def test_hold_rule_takes_a_new_input_only_within_the_held_inputs_budget():
+    hold = sp.HoldRule()
+    np.testing.assert_array_equal(hold.apply(0.0, 1.0, [1.0, 0.0], 0.1), [1.0, 0.0])
+    # Half a step on, the held input still guarantees 0.95 s: a new one worth more is refused.
+    np.testing.assert_array_equal(hold.apply(0.05, 0.97, [2.0, 0.0], 0.1), [1.0, 0.0])
+    np.testing.assert_array_equal(hold.apply(0.05, 0.94, [2.0, 0.0], 0.1), [2.0, 0.0])
+    # After a whole step of the held input, any certified input.
+    np.testing.assert_array_equal(hold.apply(0.16, 5.0, [3.0, 0.0], 0.1), [3.0, 0.0])
 
 
 def test_gradient_adversary_drives_a_python_controller_as_the_native_loop(planner):

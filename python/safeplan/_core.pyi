@@ -2433,10 +2433,13 @@ class HoldRule:
 
     A finite time to goal at the state where an input was chosen certifies that input for a
     whole step ``h`` against every disturbance of the set; the states in between need not be
-    certified themselves. The rule: apply the feedback's input where it is certified (and
-    remember it), else hold the last certified input until its step has elapsed. It is the
-    rule :meth:`Planner.rollout` and :func:`safeplan.monte_carlo` apply, for controllers
-    driven from Python (:meth:`safeplan.AnytimeController.drive` uses it).
+    certified themselves, or only for more time than the held input has left. The rule: apply
+    the feedback's input where its time to goal is within the held input's budget (its own time
+    less the time since it was chosen) or the held input's step has elapsed, and remember it;
+    else hold the last certified input until its step has elapsed. So the guaranteed time never
+    rises along a run. It is the rule :meth:`Planner.rollout` and :func:`safeplan.monte_carlo`
+    apply, for controllers driven from Python (:meth:`safeplan.AnytimeController.drive` uses
+    it).
 
     Examples
     --------
@@ -2445,7 +2448,11 @@ class HoldRule:
     >>> rule.apply(0.0, 1.2, [1.0, 0.0], 0.3)
     array([1., 0.])
     >>> rule.apply(0.1, float("inf"), [0.0, 1.0], 0.3)
-    array([1., 0.])"""
+    array([1., 0.])
+    >>> rule.apply(0.2, 1.1, [0.0, 1.0], 0.3)
+    array([1., 0.])
+    >>> rule.apply(0.2, 0.9, [0.0, 1.0], 0.3)
+    array([0., 1.])"""
 
     def __init__(self) -> None: ...
     def apply(
@@ -2468,8 +2475,9 @@ class HoldRule:
         Returns
         -------
         numpy.ndarray of float64, shape (control_dim,)
-            ``control`` where ``value`` is finite (then remembered); else the last certified input
-            while its step has not elapsed; else ``control``.
+            ``control`` where ``value`` is finite and at most the held input's budget, or the held
+            input's step has elapsed (then remembered); else the held input while its step has not
+            elapsed; else ``control``.
 
         Raises
         ------

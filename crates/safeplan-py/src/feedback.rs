@@ -11,10 +11,13 @@ use crate::convert::vector;
 ///
 /// A finite time to goal at the state where an input was chosen certifies that input for a
 /// whole step ``h`` against every disturbance of the set; the states in between need not be
-/// certified themselves. The rule: apply the feedback's input where it is certified (and
-/// remember it), else hold the last certified input until its step has elapsed. It is the
-/// rule :meth:`Planner.rollout` and :func:`safeplan.monte_carlo` apply, for controllers
-/// driven from Python (:meth:`safeplan.AnytimeController.drive` uses it).
+/// certified themselves, or only for more time than the held input has left. The rule: apply
+/// the feedback's input where its time to goal is within the held input's budget (its own time
+/// less the time since it was chosen) or the held input's step has elapsed, and remember it;
+/// else hold the last certified input until its step has elapsed. So the guaranteed time never
+/// rises along a run. It is the rule :meth:`Planner.rollout` and :func:`safeplan.monte_carlo`
+/// apply, for controllers driven from Python (:meth:`safeplan.AnytimeController.drive` uses
+/// it).
 ///
 /// Examples
 /// --------
@@ -24,6 +27,10 @@ use crate::convert::vector;
 /// array([1., 0.])
 /// >>> rule.apply(0.1, float("inf"), [0.0, 1.0], 0.3)
 /// array([1., 0.])
+/// >>> rule.apply(0.2, 1.1, [0.0, 1.0], 0.3)
+/// array([1., 0.])
+/// >>> rule.apply(0.2, 0.9, [0.0, 1.0], 0.3)
+/// array([0., 1.])
 #[pyclass(module = "safeplan._core", name = "HoldRule")]
 #[derive(Default)]
 pub struct PyHoldRule {
@@ -54,8 +61,9 @@ impl PyHoldRule {
     /// Returns
     /// -------
     /// numpy.ndarray of float64, shape (control_dim,)
-    ///     ``control`` where ``value`` is finite (then remembered); else the last certified input
-    ///     while its step has not elapsed; else ``control``.
+    ///     ``control`` where ``value`` is finite and at most the held input's budget, or the held
+    ///     input's step has elapsed (then remembered); else the held input while its step has not
+    ///     elapsed; else ``control``.
     ///
     /// Raises
     /// ------

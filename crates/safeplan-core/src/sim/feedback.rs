@@ -1,12 +1,17 @@
 //! The closed-loop feedback of a planner, applied more often than its time step `h`.
 //!
 //! A finite value at the state where an input was chosen certifies that input for a whole step
-//! against every disturbance of the set; the states in between need not be certified
-//! themselves (their lookahead can find every input unreachable, when the step's end state is
-//! certified through its samples but the intermediate state's own successors are not). Where
-//! no input is certified, the last certified input is held until its step has elapsed, as the
-//! certificate prescribes, instead of an arbitrary one ([`HoldRule`], the one statement of
-//! this rule, which the Python controller uses too).
+//! against every disturbance of the set: the value at the step's end is at most the value at its
+//! start less `h`. The states in between are not covered by that argument. Their lookahead can
+//! find every input unreachable (the step's end state is certified through its samples, the
+//! intermediate state's own successors are not), or certify an input only with a larger value
+//! than the budget left: near obstacles the value between samples jumps (one world of the
+//! learning campaigns: 0.94 s at a start, 2.1 s half a step later on the run), and adopting that
+//! input gave up the claim (certified starts flown at 1.7 times their claim). So a new input is
+//! taken only where its value is within the budget the held one left, its certified value less
+//! the time since; else the held input runs until its step has elapsed, as the certificate
+//! prescribes ([`HoldRule`], the one statement of this rule, which the Python controller uses
+//! too).
 
 use crate::error::Result;
 use crate::planner::{Planner, QueryScratch};
@@ -14,27 +19,39 @@ use crate::planner::{Planner, QueryScratch};
 /// Slack on the comparison of elapsed time with the step (round-off of summed periods).
 const HOLD_SLACK: f64 = 1e-12;
 
-/// The rule "hold the last certified input until its step has elapsed".
+/// Slack on the comparison of a new input's value with the held one's budget (round-off).
+const BUDGET_SLACK: f64 = 1e-9;
+
+/// The rule "hold the last certified input until its step has elapsed, unless a new input
+/// certifies as much".
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct HoldRule {
-    /// When the last certified input was chosen, the step it was certified for, and the input.
-    certified: Option<(f64, f64, Vec<f64>)>,
+    /// When the last certified input was chosen, its value there, the step it was certified
+    /// for, and the input.
+    certified: Option<(f64, f64, f64, Vec<f64>)>,
 }
 
 impl HoldRule {
     /// The input to apply at time `t`, given the feedback's `input` there with its guaranteed
     /// time to goal `value` and the time step `step` of the game that certified it: `input`
-    /// itself where `value` is finite (it is then remembered), the last certified input while
-    /// its step has not elapsed, else `input`.
+    /// itself where `value` is finite and at most the held input's budget (its value less the
+    /// time since it was chosen), or where the held input's step has elapsed (it is then
+    /// remembered); else the held input while its step has not elapsed; else `input`.
     pub fn apply(&mut self, t: f64, value: f64, input: Vec<f64>, step: f64) -> Vec<f64> {
-        if value.is_finite() {
-            self.certified = Some((t, step, input.clone()));
-            return input;
+        let running = match &self.certified {
+            Some((since, held_value, held_step, held)) if t - since < held_step - HOLD_SLACK => {
+                Some((held_value - (t - since), held))
+            }
+            _ => None,
+        };
+        match running {
+            Some((budget, _)) if value <= budget + BUDGET_SLACK => {}
+            Some((_, held)) => return held.clone(),
+            None if value.is_finite() => {}
+            None => return input,
         }
-        match &self.certified {
-            Some((since, step, held)) if t - since < step - HOLD_SLACK => held.clone(),
-            _ => input,
-        }
+        self.certified = Some((t, value, step, input.clone()));
+        input
     }
 
     /// Forgets the held input (a new run starts).
@@ -85,5 +102,20 @@ mod tests {
         assert_eq!(rule.apply(0.1, f64::INFINITY, vec![2.0], 0.1), vec![2.0]);
         rule.reset();
         assert_eq!(rule.apply(0.01, f64::INFINITY, vec![3.0], 0.1), vec![3.0]);
+    }
+
+    #[test]
+    fn a_new_input_is_taken_only_within_the_held_inputs_budget() {
+        let mut rule = HoldRule::default();
+        assert_eq!(rule.apply(0.0, 1.0, vec![1.0], 0.1), vec![1.0]);
+        // Half a step later the budget is 0.95: a value above it keeps the held input.
+        assert_eq!(rule.apply(0.05, 0.97, vec![2.0], 0.1), vec![1.0]);
+        // One within it is taken, and its own budget counts from now.
+        assert_eq!(rule.apply(0.06, 0.93, vec![3.0], 0.1), vec![3.0]);
+        assert_eq!(rule.apply(0.1, 0.9, vec![4.0], 0.1), vec![3.0]);
+        assert_eq!(rule.apply(0.12, 0.90, vec![5.0], 0.1), vec![3.0]);
+        assert_eq!(rule.apply(0.12, 0.86, vec![5.0], 0.1), vec![5.0]);
+        // Once the held input's step has elapsed any certified input is taken.
+        assert_eq!(rule.apply(0.22, 2.0, vec![6.0], 0.1), vec![6.0]);
     }
 }
