@@ -123,6 +123,12 @@ def test_the_progress_callback_may_query_the_planner():
     readings, refusals = [], []
 
     def callback(report):
+        if report.samples == 0:
+            # A progress report before the first epoch completed (a loaded machine): there is
+            # nothing to query yet, and the queries say so.
+            with pytest.raises(sp.NotFittedError):
+                planner.time_to_goal(POINTS)
+            return
         reading = read(planner)
         assert reading is not None  # nothing publishes while the callback runs
         assert reading[0] == report.samples

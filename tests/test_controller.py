@@ -179,8 +179,8 @@ def test_bad_advance_budget():
 def test_drive_holds_the_certified_input_between_certified_states():
     # The double integrator's prior game at 8000 samples (as tests/test_schemes.py's
     # higher_runs plans it): on the way from these two kernel starts a state certifies no
-    # input while the last certified one's step lasts; drive holds that input, as
-    # Planner.rollout does, and flies the same run.
+    # input, or one only for more than the held input's budget, while the last certified
+    # one's step lasts; drive holds that input, as Planner.rollout does, and flies the same run.
     world = sp.World([0, 0], [1, 1], [sp.Box([0.4, -0.1], [0.6, 0.7])])
     goal = sp.Ball([0.8, 0.8], 0.1)
     dyn = sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=1.0)
@@ -188,7 +188,7 @@ def test_drive_holds_the_certified_input_between_certified_states():
                               initial_samples=8000, seed=0) as c:
         c.advance(samples=8000)
         planner = c.active_planner
-        for start in ([0.0629, 0.4896, 0.5594, -0.8121], [0.9176, 0.4838, -0.8255, 0.8995]):
+        for start in ([0.0629, 0.4896, 0.5594, -0.8121], [0.1226, 0.2581, -0.1885, 0.9384]):
             assert planner.in_kernel(start)
             rolled = planner.rollout(start)
             assert held_steps(planner, rolled)
@@ -247,8 +247,10 @@ def test_the_set_grid_is_fine_enough_to_keep_what_paths_teach():
     # spacings wide. A node keeps a learned set only if its neighbours are covered too, so on
     # the fixed 41 x 41 grid once used nothing is learned: guaranteed times equal the prior's.
     # The grid has a spacing of a quarter of the coverage radius, here capped at 200 per axis:
-    # measured 7.0 % and 5.5 % below the prior's with the steering margins (1.6 % and 3.4 %
-    # without: a smaller learned set also shortens the margins). (Before the sensor samples
+    # measured 1.2 % and 1.5 % below the prior's with the steering margins (1.6 % and 3.4 %
+    # without; 7.0 % and 5.5 % when the margins could lower the nearest sample's time, whose
+    # claims failed near obstacles: a smaller learned set shortens the margins, but no longer
+    # below the nearest sample's time). (Before the sensor samples
     # were aligned with the control updates the residuals were wrong by up to 0.26, the fit
     # smooth, the coverage radius 0.03 and the gains 12-13 %: they came from noise.)
     world, dyn, goal = block_between_two_routes()
@@ -265,7 +267,7 @@ def test_the_set_grid_is_fine_enough_to_keep_what_paths_teach():
     grid = sp.controller.set_grid(np.zeros(2), np.ones(2), est.coverage_radius())
     assert grid == 200
     prior_times = prior.time_to_goal(starts)
-    for nodes, low, high in ((sp.controller.SET_GRID, 0.995, 1.0), (grid, 0.9, 0.98)):
+    for nodes, low, high in ((sp.controller.SET_GRID, 0.995, 1.0), (grid, 0.9, 0.993)):
         boxes = est.disturbance_field([0, 0], [1, 1], (nodes, nodes), prior_bound=0.5)
         # Sound where the data are: the truth lies in every set there.
         assert all(boxes.contains(p, d) for p, d in zip(x[::5], truth(x[::5])))

@@ -140,15 +140,16 @@ def test_igame_error_falls_with_samples(world, sizes, seeds):
 
 @pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize(("world", "mean_tol", "max_tol", "rel_tol", "min_tol", "below_tol"), [
-    # Measured with the steering margins (the single integrator's default), seeds 0 / 1: mean
-    # |dT| 0.0295 / 0.0297, max |dT| 0.072 / 0.073, mean relative error +4.6 % / +4.7 %, min dT
-    # 0.0 / 0.0 ms, fraction below T* 0 / 0. (Without them mean |dT| 0.0090 / 0.0100, min dT
-    # -18.7 / -19.4 ms, 15 % / 9.8 % of the points below T*.)
-    ("B1", 0.04, 0.1, 0.07, -1e-3, 0.002),
-    # Measured, seeds 0 / 1: mean |dT| 0.0419 / 0.0409, max |dT| 0.129 / 0.131, mean relative
-    # error +5.7 % / +5.6 %, min dT 0.0 / 0.0 ms, fraction below T* 0 / 0. (Without the margins
-    # 0.0238 / 0.0230, min dT -10.3 / -10.8 ms, 6.9 % / 7.1 % below T*.)
-    ("B2", 0.055, 0.17, 0.08, -1e-3, 0.002),
+    # Measured with the steering margins (the single integrator's default; they only raise the
+    # nearest sample's time), seeds 0 / 1: mean |dT| 0.0414 / 0.0426, max |dT| 0.096 / 0.097,
+    # mean relative error +6.5 % / +6.6 %, min dT 0.0 / 0.0 ms, fraction below T* 0 / 0. (When
+    # the margins could lower it: 0.0295 / 0.0297, but claims failed near obstacles; without
+    # margins 0.0090 / 0.0100, min dT -18.7 / -19.4 ms, 15 % / 9.8 % of the points below T*.)
+    ("B1", 0.05, 0.1, 0.08, -1e-3, 0.002),
+    # Measured, seeds 0 / 1: mean |dT| 0.0549 / 0.0560, max |dT| 0.158 / 0.165, mean relative
+    # error +7.5 % / +7.6 %, min dT 0.0 / 0.0 ms, fraction below T* 0 / 0. (Before: 0.0419 /
+    # 0.0409; without the margins 0.0238 / 0.0230, min dT -10.3 / -10.8 ms, 6.9 % / 7.1 % below.)
+    ("B2", 0.065, 0.19, 0.09, -1e-3, 0.002),
 ])
 def test_nearest_accuracy_at_8000_samples(world, seed, mean_tol, max_tol, rel_tol, min_tol,
                                           below_tol):
@@ -466,8 +467,9 @@ def test_report_fields():
     assert report.status == "converged"
     assert report.samples == 3000
     assert report.epochs == len(epoch_sizes(3000)) == 4  # 1000, 1500, 2250, 3000
-    # One Knuth pass per epoch; two with steering margins (the basin, then the values).
-    assert report.sweeps == report.epochs * (2 if planner.steering else 1)
+    # One Knuth pass per epoch (steering margins need no basin pass: their rule is never below
+    # the nearest rule's).
+    assert report.sweeps == report.epochs
     assert report.residual == 0
     assert report.seconds > 0
     assert report.graph_bytes > 0

@@ -275,10 +275,9 @@ def test_solvers_agree(bench, scheme, solvers):
     # The solver option is in effect: Knuth counts one pass per epoch, sweeps many (measured
     # 63-80 nearest, 24-36 igame); barycentric's "auto" is sweeps.
     if solvers[0] == "knuth":
-        # One pass per epoch; two for the nearest's veto (the basin, then the values), of a
-        # guard or of steering margins.
+        # One pass per epoch; two for the nearest guard's veto (the basin, then the values).
         vetoed = (options.get("guard_veto", "nearest") == "nearest"
-                  and options.get("nearest_candidates", 1) > 1) or first.steering
+                  and options.get("nearest_candidates", 1) > 1)
         assert ra.sweeps == ra.epochs * (2 if vetoed else 1)
     assert rb.sweeps > 2 * rb.epochs
 
@@ -384,17 +383,15 @@ def test_double_integrator_closed_loop():
 
 
 @pytest.mark.parametrize("start", [[0.0629, 0.4896, 0.5594, -0.8121],
-                                   [0.9176, 0.4838, -0.8255, 0.8995]])
+                                   [0.1226, 0.2581, -0.1885, 0.9384]])
 def test_rollout_holds_the_certified_input_between_certified_states(start):
     # The feedback runs every h/2, the certificate covers a step h from the state where an
     # input was chosen; a state in between can find no input certified (T = inf) although the
-    # step's end is. The rollout then holds the last certified input for the rest of its step
-    # instead of the stateless feedback's. Measured over 400 kernel starts (seed 44) with the
-    # certificate checked one step further (and the default guard of 2 vetoed by the nearest):
-    # such holds occur, 24 of the starts had one where the stateless input differs; since the
-    # swept check stops at the goal (states short of it no longer lose every input) 2 of 400
-    # do, these two. (Before the check, two kernel starts of 1500 failed
-    # with the stateless feedback only; with it, none of 1500 fails either way.)
+    # step's end is, or certify one only for more than the held input's budget (its time less
+    # the time since). The rollout then holds the last certified input for the rest of its
+    # step instead of the stateless feedback's. Measured over 400 kernel starts (seed 44):
+    # with the budget rule 226 of them have such a hold where the stateless input differs
+    # (with the T = inf rule alone 2 of 400 had one). These two are among them.
     planner, _, _ = higher_runs("double-integrator")
     assert planner.in_kernel(start)
     held = planner.rollout(start, None)

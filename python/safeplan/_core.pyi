@@ -1459,21 +1459,20 @@ class Planner:
             probes").
         steering : bool or None, default None
             With ``"nearest"`` (no guard, no cell probes, ``rebuild_growth = 1``): whether a
-            successor is worth, instead of its nearest sample's time, the least over its 4
-            nearest visible samples of the sample's time plus the time to steer to it in a
-            straight line against every disturbance of the set (lost if its nearest visible
-            sample is outside the nearest rule's capture basin, which is therefore unchanged).
-            Only for a control that sets the state's velocity and can hold the robot still
-            (:class:`SingleIntegrator`, :class:`LinearDynamics` with ``A = 0``, ``B`` of full
-            row rank and a drift the control can stem); ``None`` turns it on there. With the
-            nearest sample's time alone the minimum over the inputs seeks
-            the successors whose nearest sample lies a little nearer the goal, and where the
-            disturbance set is small nothing offsets it: certified times came out below the
-            true minimum and were exceeded by up to 12 % in closed loop; with the margins every
-            case measured was conservative and kept, for about twice the solve time
-            (BENCHMARKS.md, "Steering margins"), except in one random world with obstacles
-            near the routes, where flights took up to 13.8 times their claim (an open defect;
-            ``benches/steering_claims.py``).
+            successor is worth, instead of its nearest visible sample's time, the larger of that
+            time and the least over its 4 nearest visible samples of the sample's time plus the
+            time to steer to it in a straight line against every disturbance of the set. The
+            capture basin is the nearest rule's. Only for a control that sets the state's
+            velocity and can hold the robot still (:class:`SingleIntegrator`,
+            :class:`LinearDynamics` with ``A = 0``, ``B`` of full row rank and a drift the
+            control can stem); ``None`` turns it on there. With the nearest sample's time alone
+            the minimum over the inputs seeks the successors whose nearest sample lies a little
+            nearer the goal, and where the disturbance set is small nothing offsets it:
+            certified times came out below the true minimum and were exceeded by up to 12 % in
+            closed loop; the margins raise them (BENCHMARKS.md, "Steering margins"). They never
+            lower the nearest sample's time: taking the least alone let samples behind the
+            nearest one lend times the robot could not reach near obstacles, and flights took up
+            to 13.8 times their claim (``benches/steering_claims.py``).
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
         max_inputs : int, default 32

@@ -39,9 +39,7 @@ impl HoldRule {
     /// remembered); else the held input while its step has not elapsed; else `input`.
     pub fn apply(&mut self, t: f64, value: f64, input: Vec<f64>, step: f64) -> Vec<f64> {
         let running = match &self.certified {
-            Some((since, held_value, held_step, held)) if t - since < held_step - HOLD_SLACK => {
-                Some((held_value - (t - since), held))
-            }
+            Some((since, held_value, held_step, held)) if t - since < held_step - HOLD_SLACK => Some((held_value - (t - since), held)),
             _ => None,
         };
         match running {
