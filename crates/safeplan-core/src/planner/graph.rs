@@ -48,8 +48,8 @@ pub struct Graph {
     pub basin: Vec<bool>,
     /// Weights parallel to `candidates` when interpolating (0 for hits).
     pub weights: Vec<f64>,
-    /// Whether branches carry steering margins: `κ + min_j (T(y_j) + m_j)`
-    /// ([`PlannerSettings::steering`]).
+    /// Whether branches carry steering margins: `κ + max(T(y_0), min_j (T(y_j) + m_j))`
+    /// ([`PlannerSettings::steering`], [`steered_value`]).
     pub steered: bool,
     /// The margins `m_j`, parallel to `candidates` when `steered` (0 for hits). Single
     /// precision: a margin is a fraction of a step, and the graph holds several per branch.

@@ -215,11 +215,10 @@ pub struct PlannerSettings {
     /// holds for the ball they span, so the planner steers clear of such slivers (BENCHMARKS.md,
     /// "Cell probes").
     pub cell_radius: Option<f64>,
-    /// Nearest rule: whether a successor is worth, instead of its nearest sample's time, the
-    /// least over its [`STEERING_CANDIDATES`] nearest visible samples of the sample's time plus
-    /// the time to steer from the successor to it in a straight line against every disturbance
-    /// ([`crate::steering::Steering`]), the nearest visible sample vetoing as the nearest guard
-    /// does (outside the nearest rule's capture basin, the successor is lost). Only where the
+    /// Nearest rule: whether a successor is worth, instead of its nearest visible sample's
+    /// time, the larger of that time and the least over its [`STEERING_CANDIDATES`] nearest
+    /// visible samples of the sample's time plus the time to steer from the successor to it in a
+    /// straight line against every disturbance ([`crate::steering::Steering`]). Only where the
     /// dynamics allow it (a control that sets the state's velocity: the single integrator,
     /// linear dynamics without `A x`) and with the plain nearest rule (no guard, no cell
     /// probes, no patching); `None` (the default) turns it on there.
@@ -228,12 +227,12 @@ pub struct PlannerSettings {
     /// small nothing offsets it: on B2 at `r = 0.01` the certified times were below the true
     /// minimum by 0.011–0.013 s on average and flown up to 1.086× the claim, and with a known
     /// current of 0.7 the claim was 9 % below the physical minimum; with the margins every such
-    /// case was conservative and kept. Why the veto: without it any finite candidate made a
-    /// successor finite, and in a wall with a gap of 0.12 against `|d| ≤ 0.5` at 3 000 samples
-    /// the capture basin doubled (0.47 → 0.91 of the square) and certified starts there were
-    /// flown up to 2.8× their claim under constant fields; with it the basin is the nearest
-    /// rule's and the worst flown / certified 0.92 (docs/design.md, "Steering margins";
-    /// BENCHMARKS.md, "Steering margins").
+    /// case was conservative and kept. Why never below the nearest's time: a candidate behind
+    /// it lends its time only if its input is free from the successor, and near obstacles it is
+    /// not; the least alone doubled a capture basin in front of a narrow gap (0.47 → 0.91) and,
+    /// with a veto by the nearest, still flew certified starts of a campaign world at up to
+    /// 13.8× their claim (docs/design.md, "Steering margins"; BENCHMARKS.md, "The time claims
+    /// kept").
     pub steering: Option<bool>,
     /// Fewest inputs in `U_n` (default 8).
     pub min_inputs: usize,
