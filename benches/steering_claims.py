@@ -6,8 +6,8 @@ with ``steering=False`` on it, ``--starts`` starts from ``sample_starts`` flown 
 constant fields ``0.99 R (cos a, sin a)``. Printed: the largest flown / certified time and the
 runs that reached the goal more than half a step ``h`` after their claim (the campaigns'
 "failed claim"). Seeds 45 and 47 are where the campaigns found certified single-integrator
-starts flown at up to 13.8 and 3.5 times their claim; three fixes since (BENCHMARKS.md, "The time
-claims kept") brought both to 0 late runs.
+starts flown late; here they were flown at up to 13.8 and 3.5 times their claim, and three fixes
+since (BENCHMARKS.md, "The time claims kept") brought both to 0 late runs.
 
 Usage::
 
