@@ -191,6 +191,16 @@ def test_hold_rule_takes_a_new_input_only_within_the_held_inputs_budget():
     np.testing.assert_array_equal(hold.apply(0.16, 5.0, [3.0, 0.0], 0.1), [3.0, 0.0])
 
 
+def test_hold_rule_drops_an_input_held_for_another_game():
+    hold = sp.HoldRule()
+    np.testing.assert_array_equal(hold.apply(0.0, 1.0, [1.0, 0.0], 0.1, game=1), [1.0, 0.0])
+    # Game 2's time is above game 1's budget, but that budget is in game 1's times.
+    np.testing.assert_array_equal(hold.apply(0.05, 1.5, [2.0, 0.0], 0.1, game=2), [2.0, 0.0])
+    np.testing.assert_array_equal(hold.apply(0.06, 1.6, [3.0, 0.0], 0.1, game=2), [2.0, 0.0])
+    # Back in game 1, nothing is held for it: its own input runs.
+    np.testing.assert_array_equal(hold.apply(0.07, 1.9, [4.0, 0.0], 0.1, game=1), [4.0, 0.0])
+
+
 def test_gradient_adversary_drives_a_python_controller_as_the_native_loop(planner):
     # The gradient adversary was once refused with a controller (so `AnytimeController.drive`
     # could not be flown against it). Aimed the same way, the planner's feedback driven from

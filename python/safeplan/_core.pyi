@@ -2436,9 +2436,10 @@ class HoldRule:
     the feedback's input where its time to goal is within the held input's budget (its own time
     less the time since it was chosen) or the held input's step has elapsed, and remember it;
     else hold the last certified input until its step has elapsed. So the guaranteed time never
-    rises along a run. It is the rule :meth:`Planner.rollout` and :func:`safeplan.monte_carlo`
-    apply, for controllers driven from Python (:meth:`safeplan.AnytimeController.drive` uses
-    it).
+    rises along a run. A budget is a time of the game that certified the input: values of
+    another game (``game``) drop the held input. It is the rule :meth:`Planner.rollout` and
+    :func:`safeplan.monte_carlo` apply, for controllers driven from Python
+    (:meth:`safeplan.AnytimeController.drive` uses it).
 
     Examples
     --------
@@ -2455,7 +2456,7 @@ class HoldRule:
 
     def __init__(self) -> None: ...
     def apply(
-        self, t: float, value: float, control: ArrayLike, step_secs: float
+        self, t: float, value: float, control: ArrayLike, step_secs: float, game: int = 0
     ) -> NDArray[np.float64]:
         """The input to apply at time ``t``.
 
@@ -2470,13 +2471,16 @@ class HoldRule:
             The feedback's input at the state.
         step_secs : float
             The step ``h`` of the game that certified the inputs.
+        game : int, default 0
+            Which game ``value`` and ``control`` come from, for a controller that switches
+            games: an input held for another game is dropped.
 
         Returns
         -------
         numpy.ndarray of float64, shape (control_dim,)
             ``control`` where ``value`` is finite and at most the held input's budget, or the held
-            input's step has elapsed (then remembered); else the held input while its step has not
-            elapsed; else ``control``.
+            input's step has elapsed, or it was held for another game (then remembered); else the
+            held input while its step has not elapsed; else ``control``.
 
         Raises
         ------

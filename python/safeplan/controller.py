@@ -669,18 +669,14 @@ class AnytimeController:
             self.events.append({"event": "uncertified_start", "start": x0.tolist(),
                                 "reason": reason})
             hold = _core.HoldRule()
-            held: list[Any] = [None]
             guaranteed = math.inf
 
             def policy(t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
                 check(t, x)
                 u = np.asarray(self.control(x), dtype=np.float64)
-                planner = self._active.planner
-                if held[0] is not planner:
-                    # The held input's budget is in its own game's times.
-                    hold.reset()
-                    held[0] = planner
-                u = hold.apply(t, planner.time_to_goal(x), u, planner.step_secs or 0.0)
+                game = self._active
+                u = hold.apply(t, game.planner.time_to_goal(x), u, game.planner.step_secs or 0.0,
+                               game=game.index)
                 history.append((t, x.copy(), u))
                 return u
         else:

@@ -15,9 +15,10 @@ use crate::convert::vector;
 /// the feedback's input where its time to goal is within the held input's budget (its own time
 /// less the time since it was chosen) or the held input's step has elapsed, and remember it;
 /// else hold the last certified input until its step has elapsed. So the guaranteed time never
-/// rises along a run. It is the rule :meth:`Planner.rollout` and :func:`safeplan.monte_carlo`
-/// apply, for controllers driven from Python (:meth:`safeplan.AnytimeController.drive` uses
-/// it).
+/// rises along a run. A budget is a time of the game that certified the input: values of
+/// another game (``game``) drop the held input. It is the rule :meth:`Planner.rollout` and
+/// :func:`safeplan.monte_carlo` apply, for controllers driven from Python
+/// (:meth:`safeplan.AnytimeController.drive` uses it).
 ///
 /// Examples
 /// --------
@@ -57,13 +58,16 @@ impl PyHoldRule {
     ///     The feedback's input at the state.
     /// step_secs : float
     ///     The step ``h`` of the game that certified the inputs.
+    /// game : int, default 0
+    ///     Which game ``value`` and ``control`` come from, for a controller that switches
+    ///     games: an input held for another game is dropped.
     ///
     /// Returns
     /// -------
     /// numpy.ndarray of float64, shape (control_dim,)
     ///     ``control`` where ``value`` is finite and at most the held input's budget, or the held
-    ///     input's step has elapsed (then remembered); else the held input while its step has not
-    ///     elapsed; else ``control``.
+    ///     input's step has elapsed, or it was held for another game (then remembered); else the
+    ///     held input while its step has not elapsed; else ``control``.
     ///
     /// Raises
     /// ------
@@ -71,6 +75,7 @@ impl PyHoldRule {
     ///     ``control`` is not a vector.
     /// InvalidParameterError
     ///     ``control`` holds a non-finite value.
+    #[pyo3(signature = (t, value, control, step_secs, game = 0))]
     fn apply<'py>(
         &mut self,
         py: Python<'py>,
@@ -78,9 +83,10 @@ impl PyHoldRule {
         #[pyo3(from_py_with = crate::convert::real)] value: f64,
         control: &Bound<'py, PyAny>,
         #[pyo3(from_py_with = crate::convert::real)] step_secs: f64,
+        game: usize,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let u = vector(control, "control", None)?;
-        Ok(PyArray1::from_vec(py, self.rule.apply(t, value, u, step_secs)))
+        Ok(PyArray1::from_vec(py, self.rule.apply_in_game(game, t, value, u, step_secs)))
     }
 
     /// Forget the held input (before a new run).

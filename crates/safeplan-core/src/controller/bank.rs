@@ -609,8 +609,6 @@ impl Bank {
 pub struct Pilot {
     guarantee: Guarantee,
     hold: HoldRule,
-    /// The game whose input the hold rule holds (its budget is in that game's times).
-    held_game: Option<usize>,
     filter: Option<(usize, SafetyFilter)>,
     guaranteed_time: f64,
     interventions: usize,
@@ -667,7 +665,7 @@ impl Pilot {
                 (None, t)
             }
         };
-        Ok(Pilot { guarantee, hold: HoldRule::default(), held_game: None, filter, guaranteed_time, interventions: 0, events })
+        Ok(Pilot { guarantee, hold: HoldRule::default(), filter, guaranteed_time, interventions: 0, events })
     }
 
     /// The guarantee flown under.
@@ -710,13 +708,7 @@ impl Pilot {
         let planner = needed(planners, active)?;
         let step = planner.params().ok_or(Error::NotSolved)?.step;
         let (value, u) = planner.certified_input(x, &mut QueryScratch::default())?;
-        if self.held_game != Some(active) {
-            // Another game's budget is in another game's times; a fallback must not wait
-            // for the step of an input the data just refuted.
-            self.hold.reset();
-            self.held_game = Some(active);
-        }
-        let u = self.hold.apply(t, value, u, step);
+        let u = self.hold.apply_in_game(active, t, value, u, step);
         match &mut self.filter {
             Some((basis, filter)) if active != *basis => {
                 let (applied, intervened) = filter.filter(needed(planners, *basis)?, Some(t), x, &u)?;

@@ -24,35 +24,63 @@ const BUDGET_SLACK: f64 = 1e-9;
 
 /// The rule "hold the last certified input until its step has elapsed, unless a new input
 /// certifies as much".
+///
+/// A held input's budget is a time of the game that certified it: when the values come from
+/// another game (a controller that switches games), the held input is forgotten. A fallback
+/// must not wait out the step of an input the data just refuted, and another game's times are
+/// no budget.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct HoldRule {
-    /// When the last certified input was chosen, its value there, the step it was certified
-    /// for, and the input.
-    certified: Option<(f64, f64, f64, Vec<f64>)>,
+    certified: Option<Held>,
+}
+
+/// The last certified input and what it was certified with.
+#[derive(Debug, Clone, PartialEq)]
+struct Held {
+    /// When it was chosen.
+    since: f64,
+    /// Its guaranteed time to goal there.
+    value: f64,
+    /// The step it was certified for.
+    step: f64,
+    /// The game whose times `value` is in.
+    game: usize,
+    input: Vec<f64>,
 }
 
 impl HoldRule {
-    /// The input to apply at time `t`, given the feedback's `input` there with its guaranteed
-    /// time to goal `value` and the time step `step` of the game that certified it: `input`
-    /// itself where `value` is finite and at most the held input's budget (its value less the
-    /// time since it was chosen), or where the held input's step has elapsed (it is then
-    /// remembered); else the held input while its step has not elapsed; else `input`.
+    /// [`HoldRule::apply_in_game`] for a single game (game 0).
     pub fn apply(&mut self, t: f64, value: f64, input: Vec<f64>, step: f64) -> Vec<f64> {
+        self.apply_in_game(0, t, value, input, step)
+    }
+
+    /// The input to apply at time `t`, given the feedback's `input` there with its guaranteed
+    /// time to goal `value` in game `game`'s times and that game's time step `step`: `input`
+    /// itself where `value` is finite and at most the held input's budget (its value less the
+    /// time since it was chosen), or where the held input's step has elapsed, or where it was
+    /// held for another game (it is then remembered); else the held input while its step has
+    /// not elapsed; else `input`.
+    pub fn apply_in_game(&mut self, game: usize, t: f64, value: f64, input: Vec<f64>, step: f64) -> Vec<f64> {
         let running = match &self.certified {
-            Some((since, held_value, held_step, held)) if t - since < held_step - HOLD_SLACK => Some((held_value - (t - since), held)),
+            Some(h) if h.game == game && t - h.since < h.step - HOLD_SLACK => Some((h.value - (t - h.since), &h.input)),
             _ => None,
         };
         match running {
             Some((budget, _)) if value <= budget + BUDGET_SLACK => {}
             Some((_, held)) => return held.clone(),
             None if value.is_finite() => {}
-            None => return input,
+            None => {
+                if self.certified.as_ref().is_some_and(|h| h.game != game) {
+                    self.certified = None;
+                }
+                return input;
+            }
         }
-        self.certified = Some((t, value, step, input.clone()));
+        self.certified = Some(Held { since: t, value, step, game, input: input.clone() });
         input
     }
 
-    /// Forgets the held input (a new run starts).
+    /// Forgets the held input (a new run starts, or the state left the held input's path).
     pub fn reset(&mut self) {
         self.certified = None;
     }
@@ -115,5 +143,18 @@ mod tests {
         assert_eq!(rule.apply(0.12, 0.86, vec![5.0], 0.1), vec![5.0]);
         // Once the held input's step has elapsed any certified input is taken.
         assert_eq!(rule.apply(0.22, 2.0, vec![6.0], 0.1), vec![6.0]);
+    }
+
+    #[test]
+    fn an_input_held_for_another_game_is_forgotten() {
+        let mut rule = HoldRule::default();
+        assert_eq!(rule.apply_in_game(1, 0.0, 1.0, vec![1.0], 0.1), vec![1.0]);
+        // Game 2's value is above game 1's budget, but that budget is no budget in game 2.
+        assert_eq!(rule.apply_in_game(2, 0.05, 1.5, vec![2.0], 0.1), vec![2.0]);
+        // Now game 2's input is held against game 2's values...
+        assert_eq!(rule.apply_in_game(2, 0.06, 1.6, vec![3.0], 0.1), vec![2.0]);
+        // ...and a game without a certified input there drops it and runs its own input.
+        assert_eq!(rule.apply_in_game(1, 0.07, f64::INFINITY, vec![4.0], 0.1), vec![4.0]);
+        assert_eq!(rule.apply_in_game(2, 0.08, 1.6, vec![5.0], 0.1), vec![5.0]);
     }
 }
