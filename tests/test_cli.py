@@ -61,6 +61,9 @@ def test_demo_monte_carlo_of_the_final_controller(demo):
     assert mc["final"]["collisions"] == 0 and mc["final"]["reached"] == 200
     # Within 12 % of a game planned with the true bound (measured: 1.080).
     assert abs(mc["mean_time_ratio"] - 1.0) <= 0.12
+    # The reference game is flown from every start, certified by it or not; the count of the
+    # ones it certifies is its own query's.
+    assert 0 <= mc["true_bound_game_certified"] <= mc["true_bound_game"]["runs"]
 
 
 def test_demo_figures_and_report(demo, capsys):

@@ -251,6 +251,9 @@ def _evaluate(controller: AnytimeController, s: Any, count: int, sup: float) -> 
     # The reference game may not certify every start of the final one's basin: fly them all.
     theirs: MonteCarloResult = monte_carlo(reference, starts, s.field,
                                            allow_uncertified=True)
+    # How many of those starts the reference game itself certifies: its runs from the others
+    # are flown without a claim.
+    reference_certified = int(np.isfinite(reference.time_to_goal(starts)).sum())
     both = mine.reached & theirs.reached
     ratio = (float(mine.time_to_goal[both].mean() / theirs.time_to_goal[both].mean())
              if both.any() else math.nan)
@@ -258,6 +261,7 @@ def _evaluate(controller: AnytimeController, s: Any, count: int, sup: float) -> 
         "final_bound": controller.active_bound,
         "final": mine.summary(),
         "true_bound_game": theirs.summary(),
+        "true_bound_game_certified": reference_certified,
         "mean_time_ratio": _number(ratio),
     }
 

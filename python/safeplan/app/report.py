@@ -198,7 +198,9 @@ def write_report(out: Path, scenario: Any, controller: Any, runs: list[Any],
             f"{f['reached']} reached the goal, {f['collisions']} collided; mean time "
             f"{f['mean_time_to_goal'][0]:.3f} s (95 % CI {f['mean_time_to_goal'][1]:.3f}–"
             f"{f['mean_time_to_goal'][2]:.3f}) against {t['mean_time_to_goal'][0]:.3f} s for "
-            f"a game planned with the true bound: ratio {mc['mean_time_ratio']:.3f}.", "",
+            f"a game planned with the true bound: ratio {mc['mean_time_ratio']:.3f} (that "
+            f"game certifies {mc['true_bound_game_certified']} of the starts and is flown from "
+            f"all of them).", "",
         ]
     lines += [
         "## Value function and paths", "", "![value](value.png)", "",
