@@ -1244,6 +1244,7 @@ class _PlannerOptions(TypedDict, total=False):
     guard_veto: Literal["nearest", "any"]
     cell_radius: float | None
     steering: bool | None
+    step_levels: int
     min_inputs: int
     max_inputs: int
     disturbance_directions: int
@@ -1473,6 +1474,15 @@ class Planner:
             lower the nearest sample's time: taking the least alone let samples behind the
             nearest one lend times the robot could not reach near obstacles, and flights took up
             to 13.8 times their claim (``benches/steering_claims.py``).
+        step_levels : int, default 1
+            With ``"nearest"`` (no steering, ``rebuild_growth = 1``): how many step lengths
+            ``h, 2h, ..., 2**(step_levels - 1) h`` a branch may hold its input for, in
+            ``[1, 4]``. Each input of ``U_n`` is tried at each length, its step cost the
+            length held; :meth:`control_steps` says how long the feedback holds the input
+            it chose. Beyond 2-D the error is mostly the successor rule's conservative bias,
+            paid once per step, and the capture basin erodes by about a sample spacing per step
+            near barriers: longer steps pay both less often, and the short step remains where
+            long ones die near walls.
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
         max_inputs : int, default 32
@@ -1846,6 +1856,39 @@ class Planner:
         once per step, hold the last certified input where a state certifies none
         (:class:`HoldRule`).
         """
+    @overload
+    def control_steps(self, states: Sequence[float]) -> float:
+        """How long :meth:`control` holds its input at each state, seconds.
+
+        The step of the chosen input's level: :attr:`step_secs` with one step level, one of
+        ``step_secs * 2**k`` with ``step_levels`` (an input is certified for its own step). A
+        closed loop driven from Python passes it to :meth:`HoldRule.apply`.
+
+        Parameters
+        ----------
+        states : array_like, shape (m, state_dim) or (state_dim,)
+            States, one per row, or one state.
+
+        Returns
+        -------
+        numpy.ndarray of float64, shape (m,), or float
+            One step per state; a float for a single state of shape ``(state_dim,)``.
+
+        Raises
+        ------
+        NotFittedError
+            No epoch has completed yet: call :meth:`solve` first.
+        DimensionError
+            ``states`` is not of shape ``(m, state_dim)`` or ``(state_dim,)``.
+        InvalidParameterError
+            ``states`` holds a value that is not a finite number.
+        KeyboardInterrupt
+            Ctrl-C, checked every 4096 states.
+        """
+    @overload
+    def control_steps(self, states: Sequence[Sequence[float]]) -> NDArray[np.float64]: ...
+    @overload
+    def control_steps(self, states: ArrayLike) -> Any: ...
     @property
     def samples(self) -> NDArray[np.float64]:
         """Samples of the current solution, shape ``(n, state_dim)``; ``n = 0`` before."""

@@ -675,7 +675,7 @@ class AnytimeController:
                 check(t, x)
                 u = np.asarray(self.control(x), dtype=np.float64)
                 game = self._active
-                u = hold.apply(t, game.planner.time_to_goal(x), u, game.planner.step_secs or 0.0,
+                u = hold.apply(t, game.planner.time_to_goal(x), u, game.planner.control_steps(x),
                                game=game.index)
                 history.append((t, x.copy(), u))
                 return u

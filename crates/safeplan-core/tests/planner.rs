@@ -536,3 +536,66 @@ fn a_state_just_short_of_the_goal_heading_at_it_is_certified() {
         assert!(t.is_finite() && t < (0.68 - y) / 0.9 + 0.003, "y = {y}: {t}");
     }
 }
+
+#[test]
+fn step_levels_only_add_branches_and_the_feedback_holds_each_input_for_its_own_step() {
+    // The plain nearest rule (no margins, no guard): a game with the step 2h besides h has
+    // every branch of the one-step game, so its least fixed point is at most the other's at
+    // every sample and its capture basin contains the other's.
+    let plain = PlannerSettings { initial_samples: 3000, steering: Some(false), ..Default::default() };
+    let mut one = planner(b2_world(), Scheme::Nearest, plain.clone(), 3);
+    let mut two = planner(b2_world(), Scheme::Nearest, PlannerSettings { step_levels: 2, ..plain }, 3);
+    one.solve(3000, None, &|| false).unwrap();
+    two.solve(3000, None, &|| false).unwrap();
+    assert_eq!(one.params().unwrap().step, two.params().unwrap().step);
+    let (a, b) = (one.sample_times(), two.sample_times());
+    let mut lower = 0;
+    for i in 0..a.len() {
+        assert!(b[i] <= a[i] + 1e-12, "sample {i}: two levels {} above one level {}", b[i], a[i]);
+        lower += (b[i] < a[i] - 1e-9) as usize;
+    }
+    assert!(lower > a.len() / 10, "the long step lowered only {lower} of {} values", a.len());
+    // Knuth's pass and sweeps agree on the mixed costs.
+    let mut graph = two.graph().unwrap();
+    let mut sweeps = Solver::Sweeps(Sweeps::new(&graph, 100_000));
+    assert!(sweeps.work(&mut graph, far().unwrap()));
+    for (i, (&k, &s)) in b.iter().zip(sweeps.values()).enumerate() {
+        assert!(k == s || (k - s).abs() < 1e-9, "node {i}: knuth {k} sweeps {s}");
+    }
+    // Each chosen input is held for its own level's step, and both levels are used.
+    let h = two.params().unwrap().step;
+    let pts = grid_points(12);
+    let steps = two.control_steps(&pts).unwrap();
+    assert!(steps.iter().all(|&s| s == h || s == 2.0 * h), "{steps:?}");
+    assert!(steps.contains(&h) && steps.contains(&(2.0 * h)), "{steps:?}");
+    assert!(one.control_steps(&pts).unwrap().iter().all(|&s| s == h));
+}
+
+#[test]
+fn step_levels_are_refused_where_the_rule_cannot_mix_them() {
+    let bad = |settings: PlannerSettings| {
+        Planner::new(
+            b2_world(),
+            Dynamics::single_integrator(2, 1.0).unwrap(),
+            goal(),
+            DisturbanceSet::Ball { radius: 0.3, directions: 8 },
+            settings,
+            0,
+        )
+        .err()
+        .map(|e| e.to_string())
+    };
+    for settings in [
+        PlannerSettings { step_levels: 0, ..Default::default() },
+        PlannerSettings { step_levels: 5, ..Default::default() },
+        PlannerSettings { step_levels: 2, scheme: Scheme::Igame, ..Default::default() },
+        PlannerSettings { step_levels: 2, steering: Some(true), ..Default::default() },
+        PlannerSettings { step_levels: 2, rebuild_growth: 2.0, steering: Some(false), nearest_candidates: Some(1), ..Default::default() },
+    ] {
+        let err = bad(settings.clone()).unwrap_or_else(|| panic!("accepted {settings:?}"));
+        assert!(err.contains("step_levels"), "{err}");
+    }
+    // Left to its default, steering is off with several levels, not an error.
+    let p = planner(b2_world(), Scheme::Nearest, PlannerSettings { step_levels: 2, ..Default::default() }, 0);
+    assert!(!p.settings().steers());
+}

@@ -338,6 +338,15 @@ fn settings_from(options: Option<&Bound<'_, PyDict>>) -> PyResult<PlannerSetting
 ///         lower the nearest sample's time: taking the least alone let samples behind the
 ///         nearest one lend times the robot could not reach near obstacles, and flights took up
 ///         to 13.8 times their claim (``benches/steering_claims.py``).
+///     step_levels : int, default 1
+///         With ``"nearest"`` (no steering, ``rebuild_growth = 1``): how many step lengths
+///         ``h, 2h, ..., 2**(step_levels - 1) h`` a branch may hold its input for, in
+///         ``[1, 4]``. Each input of ``U_n`` is tried at each length, its step cost the
+///         length held; :meth:`control_steps` says how long the feedback holds the input
+///         it chose. Beyond 2-D the error is mostly the successor rule's conservative bias,
+///         paid once per step, and the capture basin erodes by about a sample spacing per step
+///         near barriers: longer steps pay both less often, and the short step remains where
+///         long ones die near walls.
 ///     min_inputs : int, default 8
 ///         Fewest inputs in ``U_n``, ``>= 2``.
 ///     max_inputs : int, default 32
@@ -974,6 +983,37 @@ impl PyPlanner {
             return Ok(PyArray1::from_vec(py, v).into_any());
         }
         Ok(to_matrix(py, v, m)?.into_any())
+    }
+
+    /// How long :meth:`control` holds its input at each state, seconds.
+    ///
+    /// The step of the chosen input's level: :attr:`step_secs` with one step level, one of
+    /// ``step_secs * 2**k`` with ``step_levels`` (an input is certified for its own step). A
+    /// closed loop driven from Python passes it to :meth:`HoldRule.apply`.
+    ///
+    /// Parameters
+    /// ----------
+    /// states : array_like, shape (m, state_dim) or (state_dim,)
+    ///     States, one per row, or one state.
+    ///
+    /// Returns
+    /// -------
+    /// numpy.ndarray of float64, shape (m,), or float
+    ///     One step per state; a float for a single state of shape ``(state_dim,)``.
+    ///
+    /// Raises
+    /// ------
+    /// NotFittedError
+    ///     No epoch has completed yet: call :meth:`solve` first.
+    /// DimensionError
+    ///     ``states`` is not of shape ``(m, state_dim)`` or ``(state_dim,)``.
+    /// InvalidParameterError
+    ///     ``states`` holds a value that is not a finite number.
+    /// KeyboardInterrupt
+    ///     Ctrl-C, checked every 4096 states.
+    fn control_steps<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let (v, single) = self.evaluate(py, states, |p, s| p.control_steps(s))?;
+        scalar_or_array(py, v, single)
     }
 
     /// Drive the robust feedback from ``start`` in closed loop.

@@ -203,7 +203,7 @@ pub struct Bank {
 /// The time to goal of `planner` at `x` (∞ when unsolved or unavailable).
 fn time_of(planner: Option<&Planner>, x: &[f64], scratch: &mut QueryScratch) -> Result<f64> {
     match planner {
-        Some(p) if p.params().is_some() => Ok(p.certified_input(x, scratch)?.0),
+        Some(p) if p.params().is_some() => Ok(p.certified_input(x, scratch)?.value),
         _ => Ok(f64::INFINITY),
     }
 }
@@ -706,9 +706,8 @@ impl Pilot {
         self.events.extend(bank.select(planners, x)?);
         let active = bank.active();
         let planner = needed(planners, active)?;
-        let step = planner.params().ok_or(Error::NotSolved)?.step;
-        let (value, u) = planner.certified_input(x, &mut QueryScratch::default())?;
-        let u = self.hold.apply_in_game(active, t, value, u, step);
+        let c = planner.certified_input(x, &mut QueryScratch::default())?;
+        let u = self.hold.apply_in_game(active, t, c.value, c.input, c.step);
         match &mut self.filter {
             Some((basis, filter)) if active != *basis => {
                 let (applied, intervened) = filter.filter(needed(planners, *basis)?, Some(t), x, &u)?;

@@ -163,9 +163,8 @@ impl SafetyFilter {
             self.hold.reset();
             return Ok((u, false));
         }
-        let (value, up) = prior.certified_input(x, &mut buffers.query)?;
-        let step = prior.params().ok_or(Error::NotSolved)?.step;
-        let applied = self.hold.apply(t, value, up, step);
+        let c = prior.certified_input(x, &mut buffers.query)?;
+        let applied = self.hold.apply(t, c.value, c.input, c.step);
         let intervened = applied != u;
         if intervened {
             self.interventions += 1;
@@ -236,7 +235,7 @@ impl SafetyFilter {
             if problem.in_goal(&b.end) {
                 continue;
             }
-            let (value, _) = prior.certified_input(&b.end, &mut b.query)?;
+            let value = prior.certified_input(&b.end, &mut b.query)?.value;
             if !(value.is_finite() && value <= left) {
                 return Ok(false);
             }

@@ -40,7 +40,8 @@ pub(super) struct Epoch {
     pub(super) stencils: Option<Stencils>,
     pub(super) clearance: Vec<f64>,
     pub(super) inputs: Vec<f64>,
-    pub(super) stepper: Stepper,
+    /// Motion over each step level ([`EpochParams::level_step`]).
+    pub(super) steppers: Vec<Stepper>,
 }
 
 impl Epoch {
@@ -52,7 +53,7 @@ impl Epoch {
             problem,
             settings,
             params: &self.params,
-            stepper: &self.stepper,
+            steppers: &self.steppers,
             samples: SampleSet {
                 states: &store[..self.params.samples * problem.state_dim()],
                 clearance: &self.clearance,
@@ -69,6 +70,11 @@ impl Epoch {
         problem.dynamics.input_set(k)
     }
 
+    /// The steppers of the epoch's step levels.
+    fn steppers(problem: &Problem, params: &EpochParams) -> Vec<Stepper> {
+        (0..params.levels).map(|k| problem.dynamics.stepper(params.level_step(k))).collect()
+    }
+
     /// The epoch of a saved solution with parameters `params`, rebuilt from its samples.
     pub(super) fn restore(problem: &Problem, settings: &PlannerSettings, params: EpochParams, store: &[f64]) -> Epoch {
         let dim = problem.state_dim();
@@ -78,7 +84,7 @@ impl Epoch {
             index: SpatialIndex::new(states, dim, &problem.lower, &problem.periodic, &problem.metric),
             clearance: states.par_chunks(dim).map(|x| problem.world.clearance(&x[..pd])).collect(),
             inputs: Epoch::inputs(problem, params.inputs),
-            stepper: problem.dynamics.stepper(params.step),
+            steppers: Epoch::steppers(problem, &params),
             stencils: settings.stencils(problem, states),
             params,
         }
@@ -102,7 +108,7 @@ pub(super) struct Solution {
 struct Base {
     params: EpochParams,
     inputs: Vec<f64>,
-    stepper: Stepper,
+    steppers: Vec<Stepper>,
     clearance: Vec<f64>,
     graph: Option<Box<Graph>>,
 }
@@ -163,7 +169,7 @@ impl Planner {
                     Some(sol) if rebuilt_at < target && sol.rebuilt_at == rebuilt_at => Some(Base {
                         params: sol.epoch.params,
                         inputs: sol.epoch.inputs.clone(),
-                        stepper: sol.epoch.stepper.clone(),
+                        steppers: sol.epoch.steppers.clone(),
                         clearance: sol.epoch.clearance.clone(),
                         graph: cached_graph,
                     }),
@@ -394,7 +400,7 @@ impl Planner {
             stencils,
             clearance,
             inputs: base.inputs,
-            stepper: base.stepper,
+            steppers: base.steppers,
         });
         base.graph
     }
@@ -434,11 +440,11 @@ impl Planner {
             )
         };
         let inputs = Epoch::inputs(&self.problem, params.inputs);
-        let stepper = self.problem.dynamics.stepper(params.step);
+        let steppers = Epoch::steppers(&self.problem, &params);
         let mid = Instant::now();
         let stencils = self.settings.stencils(&self.problem, states);
         work.stats.index_secs += mid.elapsed().as_secs_f64();
-        work.epoch = Some(Epoch { params, index, stencils, clearance, inputs, stepper });
+        work.epoch = Some(Epoch { params, index, stencils, clearance, inputs, steppers });
     }
 
     fn publish(&mut self, work: Work) {

@@ -24,8 +24,12 @@ pub struct Graph {
     pub per_group: usize,
     /// Whether the outer operator is the max over disturbances (the paper's order).
     pub disturbance_first: bool,
-    /// Cost of a step to a sampled successor, κ.
+    /// Cost of a step to a sampled successor, κ (of the shortest step level).
     pub kappa: f64,
+    /// Inputs per step level (the controller's order): group `g` holds its input for level
+    /// `g / controls` ([`EpochContext::level_of`]), at the cost `κ · 2^level`. Equal to
+    /// `groups` with one level.
+    pub controls: usize,
     /// Goal nodes (value 0).
     pub goal: Vec<bool>,
     /// Start of each branch's candidates; one more entry than branches.
@@ -101,8 +105,8 @@ pub struct EpochContext<'a> {
     pub settings: &'a PlannerSettings,
     /// The epoch's parameters.
     pub params: &'a EpochParams,
-    /// Motion over one step.
-    pub stepper: &'a Stepper,
+    /// Motion over each step level (`h · 2^k`).
+    pub steppers: &'a [Stepper],
     /// The sample set.
     pub samples: SampleSet<'a>,
     /// Inputs, row-major `|U| × control_dim`.
@@ -110,9 +114,36 @@ pub struct EpochContext<'a> {
 }
 
 impl EpochContext<'_> {
-    /// Number of inputs.
+    /// Number of branch inputs: every control of `U_n` at every step level.
     pub fn input_count(&self) -> usize {
+        self.controls() * self.steppers.len()
+    }
+
+    /// Number of controls in `U_n`.
+    pub fn controls(&self) -> usize {
         self.inputs.len() / self.problem.dynamics.control_dim()
+    }
+
+    /// The step level of branch input `u` (levels outermost).
+    pub fn level_of(&self, u: usize) -> usize {
+        u / self.controls()
+    }
+
+    /// The control of branch input `u`.
+    pub fn control(&self, u: usize) -> &[f64] {
+        let m = self.problem.dynamics.control_dim();
+        let c = u % self.controls();
+        &self.inputs[c * m..(c + 1) * m]
+    }
+
+    /// The motion of branch input `u` over its step.
+    pub fn stepper_of(&self, u: usize) -> &Stepper {
+        &self.steppers[self.level_of(u)]
+    }
+
+    /// The cost of branch input `u`'s step: `κ · 2^level`.
+    pub fn kappa_of(&self, u: usize) -> f64 {
+        self.params.level_kappa(self.level_of(u))
     }
 
     /// All branch outcomes from `x`: calls `f(u, d, outcome, candidates, weights, hidden)` for
@@ -150,16 +181,16 @@ impl EpochContext<'_> {
         mut f: impl FnMut(usize, Outcome, &[u32], &[f64], bool, &[f64]) -> bool,
     ) {
         let p = self.problem.dynamics.disturbance_dim();
-        let m = self.problem.dynamics.control_dim();
         let nd = disturbances.len() / p.max(1);
         let n = self.problem.state_dim();
-        let pieces = self.stepper.substeps;
-        let pad = self.problem.path_pad(self.stepper.h / pieces as f64);
+        let stepper = self.stepper_of(u);
+        let pieces = stepper.substeps;
+        let pad = self.problem.path_pad(stepper.h / pieces as f64);
         let len = pieces * n;
-        let input = &self.inputs[u * m..(u + 1) * m];
+        let input = self.control(u);
         let mut paths = std::mem::take(&mut scratch.paths);
         paths.clear();
-        self.stepper.step_all(x, input, &disturbances[..nd * p], p, &mut paths);
+        stepper.step_all(x, input, &disturbances[..nd * p], p, &mut paths);
         let goal_cut = self.settings.scheme.exact_hitting();
         if nd > 1 && !swept_free(self.problem, x, &paths, nd, pieces, free_radius, pad, goal_cut, scratch) {
             for d in 0..nd {
@@ -170,7 +201,7 @@ impl EpochContext<'_> {
         } else {
             for d in 0..nd {
                 let path = &paths[d * len..(d + 1) * len];
-                let o = branch(self.problem, self.settings, self.params, self.stepper, &self.samples, x, path, free_radius, scratch);
+                let o = branch(self.problem, self.settings, self.params, stepper, &self.samples, x, path, free_radius, scratch);
                 if !f(d, o, &scratch.candidates, &scratch.weights, scratch.hidden, &scratch.end) {
                     break;
                 }
@@ -410,6 +441,7 @@ impl Graph {
             per_group,
             disturbance_first,
             kappa: ctx.params.kappa,
+            controls: if disturbance_first { groups } else { ctx.controls() },
             goal,
             offsets: vec![0],
             candidates: Vec::new(),
@@ -554,13 +586,14 @@ impl Graph {
             let margins = self.margins[s..e].iter().map(|&m| m as f64);
             return steered_value(self.kappa, &self.candidates[s..e], margins, &self.hits, t);
         }
+        let kappa = self.kappa_of(b);
         if self.guarded {
             return match self.candidates[s..e].first() {
                 None => f64::INFINITY,
                 // A branch is one motion: a hit, or sampled candidates only.
                 Some(&c) if c & HIT != 0 => self.hits[(c & !HIT) as usize],
-                Some(_) if self.veto_nearest => vetoed_value(self.kappa, &self.candidates[s..e], t, &self.basin, self.segment),
-                Some(_) => guarded_value(self.kappa, self.candidates[s..e].iter().map(|&y| t[y as usize])),
+                Some(_) if self.veto_nearest => vetoed_value(kappa, &self.candidates[s..e], t, &self.basin, self.segment),
+                Some(_) => guarded_value(kappa, self.candidates[s..e].iter().map(|&y| t[y as usize])),
             };
         }
         let mut best_t = f64::INFINITY;
@@ -572,7 +605,18 @@ impl Graph {
                 best_t = best_t.min(t[c as usize]);
             }
         }
-        best_hit.min(self.kappa + best_t)
+        best_hit.min(kappa + best_t)
+    }
+
+    /// The step cost of branch `b`: `κ · 2^level` of its group's step level (`κ` with one
+    /// level, and in the paper's order, which has one).
+    #[inline]
+    pub fn kappa_of(&self, b: usize) -> f64 {
+        if self.controls >= self.groups {
+            return self.kappa;
+        }
+        let level = (b / self.per_group) % self.groups / self.controls;
+        self.kappa * (1u32 << level) as f64
     }
 
     /// Whether Knuth's pass gives only an upper bound (the max over a stencil's vertices),

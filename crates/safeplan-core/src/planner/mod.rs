@@ -27,8 +27,10 @@ use std::sync::Arc;
 use std::time::Instant;
 
 pub use graph::Graph;
-pub use params::{EpochParams, GuardVeto, OptionValue, PlannerSettings, Scheme, SolverKind, MAX_PROBES, MIN_EPOCH_GROWTH, OPTION_NAMES};
-pub use query::{BranchFate, QueryScratch};
+pub use params::{
+    EpochParams, GuardVeto, OptionValue, PlannerSettings, Scheme, SolverKind, MAX_PROBES, MAX_STEP_LEVELS, MIN_EPOCH_GROWTH, OPTION_NAMES,
+};
+pub use query::{BranchFate, Certified, QueryScratch};
 pub use report::{EpochStats, SolveReport, Status};
 pub use sampling::SamplerKind;
 pub use solve::{residual, residual_range, Knuth, Solver, Sweeps};

@@ -7,6 +7,9 @@ use super::sampling::SamplerKind;
 use crate::error::{Error, Result};
 use crate::problem::Problem;
 
+/// Most [`PlannerSettings::step_levels`].
+pub const MAX_STEP_LEVELS: usize = 4;
+
 /// Smallest [`PlannerSettings::epoch_growth`].
 pub const MIN_EPOCH_GROWTH: f64 = 1.001;
 
@@ -234,6 +237,14 @@ pub struct PlannerSettings {
     /// 13.8× their claim (docs/design.md, "Steering margins"; BENCHMARKS.md, "The time claims
     /// kept").
     pub steering: Option<bool>,
+    /// Nearest rule: how many step lengths a branch may hold its input for, `h, 2h, …,
+    /// 2^{k−1} h` (default 1: the one step `h`). Each input of `U_n` is tried for each length,
+    /// its step cost the length held, and the feedback holds the chosen input for its own
+    /// length. Why: beyond 2-D the error is mostly the successor rule's conservative bias,
+    /// paid once per step, and the capture basin erodes by about a sample spacing per step
+    /// near barriers; longer steps pay both less often but die near walls, where the short
+    /// step remains. At most [`MAX_STEP_LEVELS`]; not with steering margins or patching.
+    pub step_levels: usize,
     /// Fewest inputs in `U_n` (default 8).
     pub min_inputs: usize,
     /// Most inputs in `U_n` (default 32); `U_n` grows as `4 ln n`, in powers of two, between.
@@ -263,6 +274,7 @@ impl Default for PlannerSettings {
             guard_veto: GuardVeto::Nearest,
             cell_radius: None,
             steering: None,
+            step_levels: 1,
             min_inputs: 8,
             max_inputs: 32,
             disturbance_directions: 8,
@@ -298,7 +310,7 @@ pub enum OptionValue {
 pub const STEERING_CANDIDATES: usize = 4;
 
 /// The names [`PlannerSettings::set`] accepts.
-pub const OPTION_NAMES: [&str; 17] = [
+pub const OPTION_NAMES: [&str; 18] = [
     "scheme",
     "solver",
     "sampler",
@@ -310,6 +322,7 @@ pub const OPTION_NAMES: [&str; 17] = [
     "guard_veto",
     "cell_radius",
     "steering",
+    "step_levels",
     "min_inputs",
     "max_inputs",
     "disturbance_directions",
@@ -389,6 +402,7 @@ impl PlannerSettings {
                     v => return Err(v.wrong(name, "True, False or None")),
                 }
             }
+            "step_levels" => self.step_levels = value.count(name)?,
             "min_inputs" => self.min_inputs = value.count(name)?,
             "max_inputs" => self.max_inputs = value.count(name)?,
             "disturbance_directions" => self.disturbance_directions = value.count(name)?,
@@ -409,6 +423,7 @@ impl PlannerSettings {
         if self.steering.is_none() {
             let plain = self.scheme == Scheme::Nearest
                 && self.rebuild_growth == 1.0
+                && self.step_levels == 1
                 && self.nearest_candidates.is_none_or(|k| k == 1)
                 && self.cell_radius.is_none_or(|r| r == 0.0);
             self.steering = Some(can_steer && plain);
@@ -513,6 +528,23 @@ impl PlannerSettings {
             };
             if let Some(clash) = clash {
                 return Err(Error::invalid("steering", format!("margins the plain 'nearest' rule only, not {clash}")));
+            }
+        }
+        if !(1..=MAX_STEP_LEVELS).contains(&self.step_levels) {
+            return Err(Error::invalid("step_levels", format!("must be in [1, {MAX_STEP_LEVELS}], got {}", self.step_levels)));
+        }
+        if self.step_levels > 1 {
+            let clash = if self.scheme != Scheme::Nearest {
+                Some(format!("the {:?} scheme", self.scheme.name()))
+            } else if self.rebuild_growth > 1.0 {
+                Some("patching (rebuild_growth > 1)".to_string())
+            } else if self.steers() {
+                Some("steering margins (steering=True)".to_string())
+            } else {
+                None
+            };
+            if let Some(clash) = clash {
+                return Err(Error::invalid("step_levels", format!("mixes step lengths of the 'nearest' rule only, not {clash}")));
             }
         }
         if self.min_inputs < 2 || self.max_inputs < self.min_inputs || self.max_inputs > 4096 {
@@ -697,6 +729,9 @@ pub struct EpochParams {
     pub goal_dilation: f64,
     /// Number of inputs |U_n|.
     pub inputs: usize,
+    /// Step lengths a branch may hold its input for: `h · 2^k`, `k < levels`
+    /// ([`PlannerSettings::step_levels`]).
+    pub levels: usize,
 }
 
 impl EpochParams {
@@ -718,6 +753,22 @@ impl EpochParams {
             ball_radius: 2.0 * zeta + l * h * zeta + m * l * h * h,
             goal_dilation: dilation,
             inputs: settings.inputs_at(samples),
+            levels: settings.step_levels,
         }
+    }
+
+    /// The step of level `k`: `h · 2^k`.
+    pub fn level_step(&self, k: usize) -> f64 {
+        self.step * (1u32 << k) as f64
+    }
+
+    /// The cost of a step of level `k`: `κ · 2^k` (`κ = h` for the rules that mix levels).
+    pub fn level_kappa(&self, k: usize) -> f64 {
+        self.kappa * (1u32 << k) as f64
+    }
+
+    /// Branch inputs: every input of `U_n` at every level, levels outermost.
+    pub fn branch_inputs(&self) -> usize {
+        self.inputs * self.levels
     }
 }

@@ -275,7 +275,6 @@ fn patch_row(
     let n = problem.state_dim();
     let pd = problem.position_dim();
     let p = problem.dynamics.disturbance_dim();
-    let m = problem.dynamics.control_dim();
     let states = ctx.samples.states;
     let x = &states[i * n..(i + 1) * n];
     problem.disturbance.extreme_points(&x[..pd], p, dist);
@@ -283,10 +282,12 @@ fn patch_row(
     let per_node = graph.branches_per_node();
     debug_assert_eq!(per_node, ctx.input_count() * nd, "the graph's shape is the epoch's");
     let free_radius = problem.world.clearance(&x[..pd]);
-    let pieces = ctx.stepper.substeps;
-    let len = pieces * n;
     let mut retargeted = 0;
     for u in 0..ctx.input_count() {
+        // Patching has one step level (validated), but the motion is the input's own.
+        let stepper = ctx.stepper_of(u);
+        let pieces = stepper.substeps;
+        let len = pieces * n;
         let base = i * per_node + u * nd;
         // Branches that can change: a free end state (one sampled candidate) or a hidden one.
         let live = |b: usize| {
@@ -296,10 +297,10 @@ fn patch_row(
         if !(base..base + nd).any(live) {
             continue;
         }
-        let input = &ctx.inputs[u * m..(u + 1) * m];
+        let input = ctx.control(u);
         paths.clear();
         for d in 0..nd {
-            ctx.stepper.step(x, input, &dist[d * p..(d + 1) * p], paths);
+            stepper.step(x, input, &dist[d * p..(d + 1) * p], paths);
         }
         for d in 0..nd {
             let b = base + d;

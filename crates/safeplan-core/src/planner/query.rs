@@ -25,6 +25,17 @@ pub struct QueryScratch {
     ends: Vec<f64>,
 }
 
+/// The robust input at a state ([`Planner::certified_input`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Certified {
+    /// The guaranteed time to goal (∞ where no input is certified).
+    pub value: f64,
+    /// The input.
+    pub input: Vec<f64>,
+    /// How long the input is certified for: the step of its level.
+    pub step: f64,
+}
+
 /// The inputs in the order of the robust key, and each input's worst branch value.
 #[derive(Default)]
 struct Ranking {
@@ -119,7 +130,7 @@ impl Planner {
         ctx.for_each_branch(x, &mut scratch, &mut dist, |u, d, o, cands, weights, _| {
             fates.push(match o {
                 Outcome::Hit(_) => BranchFate::Hit,
-                Outcome::Candidates if self.branch_value(sol, o, cands, weights).is_finite() => BranchFate::Certified,
+                Outcome::Candidates if self.branch_value(ctx.kappa_of(u), sol, o, cands, weights).is_finite() => BranchFate::Certified,
                 Outcome::Candidates => BranchFate::Outside,
                 Outcome::Dead => {
                     dead.push((fates.len(), u, d));
@@ -130,11 +141,11 @@ impl Planner {
         // A dead branch is the stopping rule's if its motion itself ends free (`dist` now holds
         // the disturbance points the branches used).
         let (n, pd) = (self.problem.state_dim(), self.problem.position_dim());
-        let (m, p) = (self.problem.dynamics.control_dim(), self.problem.dynamics.disturbance_dim());
+        let p = self.problem.dynamics.disturbance_dim();
         let mut path = Vec::new();
         for (at, u, d) in dead {
             path.clear();
-            ctx.stepper.step(x, &sol.epoch.inputs[u * m..(u + 1) * m], &dist[d * p..(d + 1) * p], &mut path);
+            ctx.stepper_of(u).step(x, ctx.control(u), &dist[d * p..(d + 1) * p], &mut path);
             let end = &path[path.len() - n..];
             if self.problem.is_free(end) && self.problem.cannot_stop_clear_by(end, self.problem.world.clearance(&end[..pd])) {
                 fates[at] = BranchFate::CannotStop;
@@ -160,7 +171,8 @@ impl Planner {
             return Ok(Some("the state is not free: in an obstacle or outside the state box".into()));
         }
         let fates = self.branch_fates(&state)?;
-        let nu = self.solution()?.epoch.inputs.len() / self.problem.dynamics.control_dim();
+        let sol = self.solution()?;
+        let nu = sol.epoch.context(&self.problem, &self.settings, &self.store).input_count();
         let rows = fates.chunks(fates.len() / nu.max(1));
         let count = |f: BranchFate| rows.clone().filter(|r| r.contains(&f)).count();
         if self.bellman_values(&state)?[0].is_finite() {
@@ -200,7 +212,9 @@ impl Planner {
         let nu = ctx.input_count();
         let nd = self.problem.disturbance.count(self.problem.dynamics.disturbance_dim()) * if cells { 1 + ctx.cell_probes() } else { 1 };
         let mut q = vec![f64::INFINITY; nu * nd];
-        let value = |u: usize, d: usize, o, cands: &[u32], weights: &[f64], _| q[u * nd + d] = self.branch_value(sol, o, cands, weights);
+        let value = |u: usize, d: usize, o, cands: &[u32], weights: &[f64], _| {
+            q[u * nd + d] = self.branch_value(ctx.kappa_of(u), sol, o, cands, weights)
+        };
         if cells {
             ctx.for_each_probed_branch(x, None, scratch, dist, value);
         } else {
@@ -284,16 +298,15 @@ impl Planner {
         (0..nu).map(|k| (hint + k) % nu).any(|u| {
             let mut finite = true;
             ctx.input_branches(e, u, free_radius, scratch, dist, |_, o, cands, weights, _, _| {
-                finite = self.branch_value(sol, o, cands, weights).is_finite();
+                finite = self.branch_value(ctx.kappa_of(u), sol, o, cands, weights).is_finite();
                 finite
             });
             finite
         })
     }
 
-    /// What one branch is worth on the solution's values.
-    fn branch_value(&self, sol: &Solution, o: Outcome, cands: &[u32], weights: &[f64]) -> f64 {
-        let kappa = sol.epoch.params.kappa;
+    /// What one branch of step cost `kappa` is worth on the solution's values.
+    fn branch_value(&self, kappa: f64, sol: &Solution, o: Outcome, cands: &[u32], weights: &[f64]) -> f64 {
         match o {
             Outcome::Dead => f64::INFINITY,
             Outcome::Hit(c) => c,
@@ -368,12 +381,25 @@ impl Planner {
     /// # Errors
     /// As [`Planner::time_to_goal`].
     pub fn control(&self, states: &[f64]) -> Result<Vec<f64>> {
-        let m = self.problem.dynamics.control_dim();
         let rows = self.batch(states, |sol, x, s| {
             let u = self.checked_lookahead(sol, x, s).1;
-            sol.epoch.inputs[u * m..(u + 1) * m].to_vec()
+            sol.epoch.context(&self.problem, &self.settings, &self.store).control(u).to_vec()
         })?;
         Ok(rows.concat())
+    }
+
+    /// How long the robust feedback at `states` holds its input: the step of the chosen
+    /// input's level ([`PlannerSettings::step_levels`](super::params::PlannerSettings::step_levels);
+    /// the step `h` with one level).
+    ///
+    /// # Errors
+    /// As [`Planner::time_to_goal`].
+    pub fn control_steps(&self, states: &[f64]) -> Result<Vec<f64>> {
+        self.batch(states, |sol, x, s| {
+            let u = self.checked_lookahead(sol, x, s).1;
+            let ctx = sol.epoch.context(&self.problem, &self.settings, &self.store);
+            ctx.stepper_of(u).h
+        })
     }
 
     /// The robust input at one state `x` with its guaranteed time to goal (∞ where no input
@@ -382,17 +408,17 @@ impl Planner {
     ///
     /// # Errors
     /// `x` of the wrong length; no solution yet.
-    pub fn certified_input(&self, x: &[f64], scratch: &mut QueryScratch) -> Result<(f64, Vec<f64>)> {
+    pub fn certified_input(&self, x: &[f64], scratch: &mut QueryScratch) -> Result<Certified> {
         ensure_len("state", x, self.problem.state_dim())?;
         let sol = self.solution()?;
-        let m = self.problem.dynamics.control_dim();
         let mut state = std::mem::take(&mut scratch.state);
         state.clear();
         state.extend_from_slice(x);
         self.problem.wrap(&mut state);
         let (value, u) = self.checked_lookahead(sol, &state, scratch);
         scratch.state = state;
-        Ok((value, sol.epoch.inputs[u * m..(u + 1) * m].to_vec()))
+        let ctx = sol.epoch.context(&self.problem, &self.settings, &self.store);
+        Ok(Certified { value, input: ctx.control(u).to_vec(), step: ctx.stepper_of(u).h })
     }
 
     /// The successor graph kept from the last epoch for the next one to patch (nearest rule;

@@ -24,7 +24,7 @@ use crate::problem::Problem;
 /// carry steering margins (`PlannerSettings::steering`). Version 11: a solution with steering
 /// margins keeps no capture basin (their rule is never below the nearest rule's, which needs
 /// no veto), and its values follow the new rule.
-const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x0b";
+const SAVED_FORMAT: &[u8; 8] = b"spplan\x00\x0c";
 
 /// Samples at which a loaded solution's stored times are checked against the one-step lookahead
 /// (all of them up to this many, else this many spread evenly over the set).

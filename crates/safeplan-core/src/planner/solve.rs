@@ -450,7 +450,7 @@ impl Knuth {
                     if *pending > 0 {
                         continue;
                     }
-                    graph.kappa + v
+                    graph.kappa_of(b) + v
                 };
                 if candidate < self.branch_value[b] {
                     self.branch_value[b] = candidate;

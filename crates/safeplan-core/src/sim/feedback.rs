@@ -90,7 +90,6 @@ impl HoldRule {
 /// public single-state query ([`Planner::certified_input`]).
 pub struct Feedback<'a> {
     planner: &'a Planner,
-    step: f64,
     rule: HoldRule,
     scratch: QueryScratch,
 }
@@ -101,8 +100,8 @@ impl<'a> Feedback<'a> {
     /// # Errors
     /// No solution yet.
     pub fn new(planner: &'a Planner) -> Result<Self> {
-        let step = planner.params().ok_or(crate::error::Error::NotSolved)?.step;
-        Ok(Feedback { planner, step, rule: HoldRule::default(), scratch: QueryScratch::default() })
+        planner.params().ok_or(crate::error::Error::NotSolved)?;
+        Ok(Feedback { planner, rule: HoldRule::default(), scratch: QueryScratch::default() })
     }
 
     /// The input at time `t` and state `x`.
@@ -110,8 +109,8 @@ impl<'a> Feedback<'a> {
     /// # Errors
     /// `x` of the wrong length.
     pub fn control(&mut self, t: f64, x: &[f64]) -> Result<Vec<f64>> {
-        let (value, u) = self.planner.certified_input(x, &mut self.scratch)?;
-        Ok(self.rule.apply(t, value, u, self.step))
+        let c = self.planner.certified_input(x, &mut self.scratch)?;
+        Ok(self.rule.apply(t, c.value, c.input, c.step))
     }
 }
 
