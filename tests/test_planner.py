@@ -994,10 +994,14 @@ def test_why_uncertified_names_the_reason():
     start = sp.sample_starts(car, 1, seed=0)[0]
     assert car.why_uncertified(start) is None
     assert "not free" in car.why_uncertified([0.5, 0.3, 0.0])
-    # Facing the wall 0.02 away: every turn rate's motion hits it.
+    # Facing the wall 0.02 away: every turn rate's motion hits it, but for a few of the shortest
+    # holds, which end where the robot can no longer turn away.
     reason = car.why_uncertified([0.38, 0.3, 0.0])
     assert reason.startswith("no input is certified")
-    assert f"of {len(car.inputs)} inputs, {len(car.inputs)} have a motion that collides" in reason
+    held = len(car.inputs) * car.step_levels
+    assert car.step_levels == 3
+    assert (f"of {held} inputs ({len(car.inputs)} held for each of 3 step lengths), "
+            f"{held - 3} have a motion that collides") in reason
     # States the one-step check refuses exist (about 0.6 % of the free states here), and they
     # are not in the kernel.
     rng = np.random.default_rng(0)

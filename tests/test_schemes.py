@@ -346,8 +346,9 @@ def higher_runs(name):
     # weighted by the dynamics (heading by speed / turn rate) dispersion 0.099, h = 0.213 s,
     # 46.4 MB with the guard of 3. With the cell probes (3-D default) 28.8 MB against 34.9 MB
     # without them on this machine: a probed branch holds 7 motions' guards, but the samples
-    # outside the first pass's basin (most of them here) keep none.
-    ("unicycle", 28.8e6),
+    # outside the first pass's basin (most of them here) keep none. With the three step levels
+    # (3-D default) 72.0 MB: three times the branches, more of them alive.
+    ("unicycle", 72.0e6),
     # Measured solve 1.9-2.3 s, dispersion 0.305, h = 0.453 s, 22.7 MB with 32 inputs; 29.1 MB
     # with the 41 of the double integrator's input set (32 accelerations, the centre and a
     # half-radius ring of 8) guarded by 5, 22.2 MB guarded by 3.

@@ -76,3 +76,16 @@ def test_levels_the_rule_cannot_mix_are_refused(options):
     world, goal = box_triangle_disc()
     with pytest.raises(sp.InvalidParameterError, match="step_levels"):
         sp.Planner(world, sp.SingleIntegrator(dim=2), goal, disturbance_bound=0.1, **options)
+
+
+def test_the_default_is_three_levels_for_3d_states_only():
+    world, goal = box_triangle_disc()
+    unicycle = sp.Planner(world, sp.Unicycle(speed=1.0, max_turn_rate=3.0), goal,
+                          disturbance_bound=0.15)
+    double = sp.Planner(world, sp.DoubleIntegrator(dim=2, max_accel=1.0, max_speed=0.6), goal,
+                        disturbance_bound=0.12)
+    single = sp.Planner(world, sp.SingleIntegrator(dim=2), goal, disturbance_bound=0.1)
+    assert (unicycle.step_levels, double.step_levels, single.step_levels) == (3, 1, 1)
+    assert single.steering  # the 2-D default keeps its margins
+    assert sp.Planner(world, sp.Unicycle(speed=1.0, max_turn_rate=3.0), goal,
+                      disturbance_bound=0.15, step_levels=1).step_levels == 1

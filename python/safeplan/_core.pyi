@@ -1244,7 +1244,7 @@ class _PlannerOptions(TypedDict, total=False):
     guard_veto: Literal["nearest", "any"]
     cell_radius: float | None
     steering: bool | None
-    step_levels: int
+    step_levels: int | None
     min_inputs: int
     max_inputs: int
     disturbance_directions: int
@@ -1474,15 +1474,18 @@ class Planner:
             lower the nearest sample's time: taking the least alone let samples behind the
             nearest one lend times the robot could not reach near obstacles, and flights took up
             to 13.8 times their claim (``benches/steering_claims.py``).
-        step_levels : int, default 1
+        step_levels : int or None, default None
             With ``"nearest"`` (no steering, ``rebuild_growth = 1``): how many step lengths
             ``h, 2h, ..., 2**(step_levels - 1) h`` a branch may hold its input for, in
             ``[1, 4]``. Each input of ``U_n`` is tried at each length, its step cost the
             length held; :meth:`control_steps` says how long the feedback holds the input
-            it chose. Beyond 2-D the error is mostly the successor rule's conservative bias,
-            paid once per step, and the capture basin erodes by about a sample spacing per step
-            near barriers: longer steps pay both less often, and the short step remains where
-            long ones die near walls.
+            it chose. ``None`` picks by the state's dimension: 3 for 3-D states, 1 otherwise.
+            Beyond 2-D the error is mostly the successor rule's conservative bias, paid once
+            per step, and the capture basin erodes by about a sample spacing per step near
+            barriers: longer steps pay both less often, and the short step remains where long
+            ones die near walls. On the 3-D unicycle three levels cut the mean error against
+            hj-reachability from 0.034 to 0.009 s at 16 000 samples; in 4-D the double
+            integrator's long holds die against its speed box (BENCHMARKS.md, "Step levels").
         min_inputs : int, default 8
             Fewest inputs in ``U_n``, ``>= 2``.
         max_inputs : int, default 32
@@ -1939,6 +1942,10 @@ class Planner:
     def cell_radius(self) -> float:
         """The radius of the cell probes in use, in dispersion bounds: the option, or the
         default for this state's dimension (0.15 in 3-D, 0 otherwise); 0 without probes."""
+    @property
+    def step_levels(self) -> int:
+        """The step levels in use: the option, or the default for this state's dimension (3 in
+        3-D, 1 otherwise); 1 where the rule does not mix them."""
     @property
     def steering(self) -> bool:
         """Whether successors carry steering margins (the option, or its default: on for a

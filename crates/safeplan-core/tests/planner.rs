@@ -544,7 +544,7 @@ fn step_levels_only_add_branches_and_the_feedback_holds_each_input_for_its_own_s
     // every sample and its capture basin contains the other's.
     let plain = PlannerSettings { initial_samples: 3000, steering: Some(false), ..Default::default() };
     let mut one = planner(b2_world(), Scheme::Nearest, plain.clone(), 3);
-    let mut two = planner(b2_world(), Scheme::Nearest, PlannerSettings { step_levels: 2, ..plain }, 3);
+    let mut two = planner(b2_world(), Scheme::Nearest, PlannerSettings { step_levels: Some(2), ..plain }, 3);
     one.solve(3000, None, &|| false).unwrap();
     two.solve(3000, None, &|| false).unwrap();
     assert_eq!(one.params().unwrap().step, two.params().unwrap().step);
@@ -586,16 +586,27 @@ fn step_levels_are_refused_where_the_rule_cannot_mix_them() {
         .map(|e| e.to_string())
     };
     for settings in [
-        PlannerSettings { step_levels: 0, ..Default::default() },
-        PlannerSettings { step_levels: 5, ..Default::default() },
-        PlannerSettings { step_levels: 2, scheme: Scheme::Igame, ..Default::default() },
-        PlannerSettings { step_levels: 2, steering: Some(true), ..Default::default() },
-        PlannerSettings { step_levels: 2, rebuild_growth: 2.0, steering: Some(false), nearest_candidates: Some(1), ..Default::default() },
+        PlannerSettings { step_levels: Some(0), ..Default::default() },
+        PlannerSettings { step_levels: Some(5), ..Default::default() },
+        PlannerSettings { step_levels: Some(2), scheme: Scheme::Igame, ..Default::default() },
+        PlannerSettings { step_levels: Some(2), steering: Some(true), ..Default::default() },
+        PlannerSettings {
+            step_levels: Some(2),
+            rebuild_growth: 2.0,
+            steering: Some(false),
+            nearest_candidates: Some(1),
+            ..Default::default()
+        },
     ] {
         let err = bad(settings.clone()).unwrap_or_else(|| panic!("accepted {settings:?}"));
         assert!(err.contains("step_levels"), "{err}");
     }
+    // The default by the state's dimension: three levels for 3-D states only.
+    let levels = |dim: usize, steer: bool| PlannerSettings::default().resolved(dim, steer).levels();
+    assert_eq!((levels(2, true), levels(2, false), levels(3, false), levels(4, false)), (1, 1, 3, 1));
+    let patched = PlannerSettings { rebuild_growth: 2.0, nearest_candidates: Some(1), ..Default::default() };
+    assert_eq!(patched.resolved(3, false).levels(), 1);
     // Left to its default, steering is off with several levels, not an error.
-    let p = planner(b2_world(), Scheme::Nearest, PlannerSettings { step_levels: 2, ..Default::default() }, 0);
+    let p = planner(b2_world(), Scheme::Nearest, PlannerSettings { step_levels: Some(2), ..Default::default() }, 0);
     assert!(!p.settings().steers());
 }

@@ -238,13 +238,15 @@ pub struct PlannerSettings {
     /// kept").
     pub steering: Option<bool>,
     /// Nearest rule: how many step lengths a branch may hold its input for, `h, 2h, …,
-    /// 2^{k−1} h` (default 1: the one step `h`). Each input of `U_n` is tried for each length,
-    /// its step cost the length held, and the feedback holds the chosen input for its own
-    /// length. Why: beyond 2-D the error is mostly the successor rule's conservative bias,
-    /// paid once per step, and the capture basin erodes by about a sample spacing per step
-    /// near barriers; longer steps pay both less often but die near walls, where the short
-    /// step remains. At most [`MAX_STEP_LEVELS`]; not with steering margins or patching.
-    pub step_levels: usize,
+    /// 2^{k−1} h`. Each input of `U_n` is tried for each length, its step cost the length
+    /// held, and the feedback holds the chosen input for its own length. `None` (the default)
+    /// picks by the state's dimension when the problem is built
+    /// ([`PlannerSettings::default_step_levels`]). Why: beyond 2-D the error is mostly the
+    /// successor rule's conservative bias, paid once per step, and the capture basin erodes by
+    /// about a sample spacing per step near barriers; longer steps pay both less often but die
+    /// near walls, where the short step remains. At most [`MAX_STEP_LEVELS`]; not with
+    /// steering margins or patching.
+    pub step_levels: Option<usize>,
     /// Fewest inputs in `U_n` (default 8).
     pub min_inputs: usize,
     /// Most inputs in `U_n` (default 32); `U_n` grows as `4 ln n`, in powers of two, between.
@@ -274,7 +276,7 @@ impl Default for PlannerSettings {
             guard_veto: GuardVeto::Nearest,
             cell_radius: None,
             steering: None,
-            step_levels: 1,
+            step_levels: None,
             min_inputs: 8,
             max_inputs: 32,
             disturbance_directions: 8,
@@ -402,7 +404,12 @@ impl PlannerSettings {
                     v => return Err(v.wrong(name, "True, False or None")),
                 }
             }
-            "step_levels" => self.step_levels = value.count(name)?,
+            "step_levels" => {
+                self.step_levels = match value {
+                    OptionValue::Absent => None,
+                    v => Some(v.count(name)?),
+                }
+            }
             "min_inputs" => self.min_inputs = value.count(name)?,
             "max_inputs" => self.max_inputs = value.count(name)?,
             "disturbance_directions" => self.disturbance_directions = value.count(name)?,
@@ -423,7 +430,7 @@ impl PlannerSettings {
         if self.steering.is_none() {
             let plain = self.scheme == Scheme::Nearest
                 && self.rebuild_growth == 1.0
-                && self.step_levels == 1
+                && self.step_levels.is_none_or(|k| k == 1)
                 && self.nearest_candidates.is_none_or(|k| k == 1)
                 && self.cell_radius.is_none_or(|r| r == 0.0);
             self.steering = Some(can_steer && plain);
@@ -438,7 +445,32 @@ impl PlannerSettings {
         if self.cell_radius.is_none() {
             self.cell_radius = Some(if self.has_cells() { PlannerSettings::default_cell_radius(state_dim) } else { 0.0 });
         }
+        if self.step_levels.is_none() {
+            let mixes = self.scheme == Scheme::Nearest && self.rebuild_growth == 1.0 && !self.steers();
+            self.step_levels = Some(if mixes { PlannerSettings::default_step_levels(state_dim) } else { 1 });
+        }
         self
+    }
+
+    /// The default [`PlannerSettings::step_levels`] for states of `state_dim` dimensions: 3
+    /// for 3-D states (the unicycle), 1 otherwise. Measured (BENCHMARKS.md, "Step levels"): on
+    /// the 3-D unicycle at 16 000 samples three levels cut the mean error against
+    /// hj-reachability from 0.034 to 0.009 s and the uncertified reachable states from 15 % to
+    /// 6 %, and grew the kernels of the soundness worlds by 12–30 %, with no failure against the
+    /// adversary suite; in 4-D the double integrator's long holds die against its speed box
+    /// (the same kernels to three digits, for 2–3 times the solve); 2-D keeps its steering
+    /// margins, which do not mix with levels.
+    pub fn default_step_levels(state_dim: usize) -> usize {
+        if state_dim == 3 {
+            3
+        } else {
+            1
+        }
+    }
+
+    /// The step levels in use (1 before the problem resolves the default).
+    pub fn levels(&self) -> usize {
+        self.step_levels.unwrap_or(1)
     }
 
     /// The Delaunay stencils of an interpolating scheme over these states (2-D states; other
@@ -530,10 +562,10 @@ impl PlannerSettings {
                 return Err(Error::invalid("steering", format!("margins the plain 'nearest' rule only, not {clash}")));
             }
         }
-        if !(1..=MAX_STEP_LEVELS).contains(&self.step_levels) {
-            return Err(Error::invalid("step_levels", format!("must be in [1, {MAX_STEP_LEVELS}], got {}", self.step_levels)));
+        if !(1..=MAX_STEP_LEVELS).contains(&self.levels()) {
+            return Err(Error::invalid("step_levels", format!("must be in [1, {MAX_STEP_LEVELS}], got {}", self.levels())));
         }
-        if self.step_levels > 1 {
+        if self.levels() > 1 {
             let clash = if self.scheme != Scheme::Nearest {
                 Some(format!("the {:?} scheme", self.scheme.name()))
             } else if self.rebuild_growth > 1.0 {
@@ -753,7 +785,7 @@ impl EpochParams {
             ball_radius: 2.0 * zeta + l * h * zeta + m * l * h * h,
             goal_dilation: dilation,
             inputs: settings.inputs_at(samples),
-            levels: settings.step_levels,
+            levels: settings.levels(),
         }
     }
 

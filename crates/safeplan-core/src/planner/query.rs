@@ -172,7 +172,12 @@ impl Planner {
         }
         let fates = self.branch_fates(&state)?;
         let sol = self.solution()?;
-        let nu = sol.epoch.context(&self.problem, &self.settings, &self.store).input_count();
+        let ctx = sol.epoch.context(&self.problem, &self.settings, &self.store);
+        let nu = ctx.input_count();
+        let inputs = match sol.epoch.params.levels {
+            1 => format!("{nu} inputs"),
+            levels => format!("{nu} inputs ({} held for each of {levels} step lengths)", ctx.controls()),
+        };
         let rows = fates.chunks(fates.len() / nu.max(1));
         let count = |f: BranchFate| rows.clone().filter(|r| r.contains(&f)).count();
         if self.bellman_values(&state)?[0].is_finite() {
@@ -182,7 +187,7 @@ impl Planner {
             ));
         }
         Ok(Some(format!(
-            "no input is certified: of {nu} inputs, {} have a motion that collides or leaves the state box, {} end where the robot cannot stop or turn away before a barrier, and {} lead to states outside the capture basin (an input can count several times)",
+            "no input is certified: of {inputs}, {} have a motion that collides or leaves the state box, {} end where the robot cannot stop or turn away before a barrier, and {} lead to states outside the capture basin (an input can count several times)",
             count(BranchFate::Dead),
             count(BranchFate::CannotStop),
             count(BranchFate::Outside)
