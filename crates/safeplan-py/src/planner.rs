@@ -947,7 +947,7 @@ impl PyPlanner {
     /// ties go to fewer unreachable branches, then the lower mean, then the lower value
     /// without disturbance. For ``"nearest"`` and ``"barycentric"`` it is the first input in
     /// that order whose certificate passes the check one step further (see
-    /// :meth:`time_to_goal`). Hold it for at most one time step :attr:`step_secs`.
+    /// :meth:`time_to_goal`). Hold it for at most its step (:meth:`control_steps`).
     /// Outside the capture basin the control is a best effort, not a guarantee.
     ///
     /// Parameters
@@ -974,7 +974,7 @@ impl PyPlanner {
     ///
     /// Notes
     /// -----
-    /// The input is certified for one step :attr:`step_secs` from ``x`` (against every
+    /// The input is certified for its step (:meth:`control_steps`) from ``x`` (against every
     /// disturbance of the set) only where :meth:`time_to_goal` is finite; elsewhere it is the
     /// input with the fewest unreachable outcomes, with no guarantee. Applied more often than
     /// once per step, hold the last certified input where a state certifies none
